@@ -1,0 +1,12 @@
+# The skelcap executable: main.cc plus one cmd_<name>.cc per subcommand.
+file(GLOB SKELCAP_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
+add_executable(skelcap main.cc ${SKELCAP_CLI_COMMANDS})
+set(SKELCAP_CLI_LIBS "")
+foreach(stage IN LISTS SKELCAP_STAGES)
+  if(TARGET skelcap_${stage})
+    list(APPEND SKELCAP_CLI_LIBS skelcap_${stage})
+  endif()
+endforeach()
+target_link_libraries(skelcap PRIVATE skelcap_build_flags ${SKELCAP_CLI_LIBS} CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
+set_target_properties(skelcap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,57 @@
+#include "skelcap/core/polygon.h"
+
+#include <algorithm>
+
+#include "skelcap/core/camera.h"
+
+namespace skelcap {
+
+double SignedArea(const std::vector<Vec2>& polygon) {
+  const size_t n = polygon.size();
+  if (n < 3) return 0.0;
+  double twice = 0.0;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    twice += polygon[j].x() * polygon[i].y() - polygon[i].x() * polygon[j].y();
+  }
+  return 0.5 * twice;
+}
+
+double Area(const Silhouette& silhouette) {
+  double a = 0.0;
+  for (const Contour& c : silhouette.contours) a += SignedArea(c.points);
+  return a;
+}
+
+bool Contains(const Silhouette& silhouette, const Vec2& p) {
+  bool inside = false;
+  for (const Contour& c : silhouette.contours) {
+    const auto& pts = c.points;
+    const size_t n = pts.size();
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      const Vec2& a = pts[j];
+      const Vec2& b = pts[i];
+      if ((a.y() > p.y()) != (b.y() > p.y())) {
+        const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+        if (p.x() < x) inside = !inside;
+      }
+    }
+  }
+  return inside;
+}
+
+void FixOrientation(Silhouette* silhouette) {
+  for (Contour& c : silhouette->contours) {
+    const double a = SignedArea(c.points);
+    if ((a < 0.0) != c.is_hole) std::reverse(c.points.begin(), c.points.end());
+  }
+}
+
+Silhouette UndistortSilhouette(const Silhouette& silhouette, const Camera& camera) {
+  Silhouette out = silhouette;
+  if (!camera.HasDistortion()) return out;
+  for (Contour& c : out.contours)
+    for (Vec2& p : c.points) p = camera.Undistort(p);
+  return out;
+}
+
+}  // namespace skelcap
