@@ -1,0 +1,1 @@
+skelcap_add_stage(body DEPS skelcap_core tomlplusplus::tomlplusplus)

@@ -1,0 +1,1 @@
+skelcap_add_stage(io DEPS skelcap_core ${OpenCV_LIBS} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
