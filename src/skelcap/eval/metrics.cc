@@ -1,0 +1,148 @@
+#include "skelcap/eval/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+
+void EvalOptions::Check() const {
+  SKELCAP_REQUIRE(mistrack_threshold_m > 0.0 && std::isfinite(mistrack_threshold_m),
+                  "eval: mistrack threshold must be > 0 m, got " << mistrack_threshold_m);
+  for (double t : pck_thresholds_m)
+    SKELCAP_REQUIRE(t > 0.0 && std::isfinite(t), "eval: PCK threshold must be > 0 m, got " << t);
+  SKELCAP_REQUIRE(num_worst_frames >= 0, "eval: number of worst frames must be >= 0");
+}
+
+EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
+                          const EvalOptions& options) {
+  options.Check();
+  std::map<int, const JointPositions*> pred_by_frame;
+  for (const auto& row : predicted.rows)
+    if (row.joints) pred_by_frame[row.frame] = &*row.joints;
+
+  EvalResult r;
+  r.pck_thresholds_m = options.pck_thresholds_m;
+  r.pck.assign(options.pck_thresholds_m.size(), 0.0);
+  std::array<double, kNumJoints> joint_sum{};
+  std::vector<double> all_errors;
+  for (const auto& row : truth.rows) {
+    if (!row.joints) continue;
+    ++r.truth_frames;
+    auto it = pred_by_frame.find(row.frame);
+    if (it == pred_by_frame.end()) {
+      ++r.missing_frames;
+      r.mistracked_frame_ids.push_back(row.frame);
+      continue;
+    }
+    ++r.compared_frames;
+    FrameError fe;
+    fe.frame = row.frame;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const double e = ((*it->second)[j] - (*row.joints)[j]).norm();
+      joint_sum[j] += e;
+      all_errors.push_back(e);
+      fe.mean_m += e / static_cast<double>(kNumJoints);
+      if (e > fe.max_m) {
+        fe.max_m = e;
+        fe.worst_joint = j;
+      }
+      for (size_t k = 0; k < r.pck.size(); ++k)
+        if (e <= options.pck_thresholds_m[k]) r.pck[k] += 1.0;
+    }
+    if (fe.max_m > options.mistrack_threshold_m) r.mistracked_frame_ids.push_back(row.frame);
+    r.per_frame.push_back(fe);
+  }
+  SKELCAP_REQUIRE(r.truth_frames > 0, "eval: the truth table has no frame with joints");
+  std::sort(r.mistracked_frame_ids.begin(), r.mistracked_frame_ids.end());
+  r.mistracked_frames = static_cast<int>(r.mistracked_frame_ids.size());
+  if (r.compared_frames > 0) {
+    const double n = static_cast<double>(all_errors.size());
+    double sum = 0.0;
+    for (double e : all_errors) sum += e;
+    r.mpjpe_m = sum / n;
+    for (int j = 0; j < kNumJoints; ++j) r.per_joint_mpjpe_m[j] = joint_sum[j] / r.compared_frames;
+    for (double& p : r.pck) p /= n;
+    std::vector<double> sorted = all_errors;
+    std::sort(sorted.begin(), sorted.end());
+    const size_t m = sorted.size();
+    r.median_m = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
+    r.max_m = sorted.back();
+  }
+  r.worst_frames = r.per_frame;
+  std::stable_sort(r.worst_frames.begin(), r.worst_frames.end(),
+                   [](const FrameError& a, const FrameError& b) { return a.mean_m > b.mean_m; });
+  if (static_cast<int>(r.worst_frames.size()) > options.num_worst_frames)
+    r.worst_frames.resize(options.num_worst_frames);
+  return r;
+}
+
+std::string EvalResult::Report() const {
+  std::ostringstream os;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "frames: %d with truth, %d compared, %d without a prediction\n",
+                truth_frames, compared_frames, missing_frames);
+  os << buf;
+  std::snprintf(buf, sizeof buf, "MPJPE %.1f mm, median %.1f mm, max %.1f mm\n", mpjpe_m * 1e3,
+                median_m * 1e3, max_m * 1e3);
+  os << buf;
+  for (size_t k = 0; k < pck.size(); ++k) {
+    std::snprintf(buf, sizeof buf, "PCK@%.0fmm %.1f %%\n", pck_thresholds_m[k] * 1e3, pck[k] * 100);
+    os << buf;
+  }
+  std::snprintf(buf, sizeof buf, "mistracked frames: %d of %d\n", mistracked_frames, truth_frames);
+  os << buf;
+  os << "per joint (mm):\n";
+  for (int j = 0; j < kNumJoints; ++j) {
+    std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", kJointNames[j], per_joint_mpjpe_m[j] * 1e3);
+    os << buf;
+  }
+  if (!worst_frames.empty()) {
+    os << "worst frames (mean / max mm, worst joint):\n";
+    for (const FrameError& f : worst_frames) {
+      std::snprintf(buf, sizeof buf, "  %6d %7.1f %7.1f %s\n", f.frame, f.mean_m * 1e3,
+                    f.max_m * 1e3, f.worst_joint >= 0 ? kJointNames[f.worst_joint] : "-");
+      os << buf;
+    }
+  }
+  return os.str();
+}
+
+nlohmann::json EvalResult::ToJson() const {
+  nlohmann::json j;
+  j["format"] = "skelcap-eval";
+  j["version"] = 1;
+  j["truth_frames"] = truth_frames;
+  j["compared_frames"] = compared_frames;
+  j["missing_frames"] = missing_frames;
+  j["mpjpe_mm"] = mpjpe_m * 1e3;
+  j["median_mm"] = median_m * 1e3;
+  j["max_mm"] = max_m * 1e3;
+  nlohmann::json per_joint = nlohmann::json::object();
+  for (int k = 0; k < kNumJoints; ++k) per_joint[kJointNames[k]] = per_joint_mpjpe_m[k] * 1e3;
+  j["per_joint_mm"] = per_joint;
+  nlohmann::json pck_j = nlohmann::json::object();
+  for (size_t k = 0; k < pck.size(); ++k) {
+    char key[32];
+    std::snprintf(key, sizeof key, "%.0f", pck_thresholds_m[k] * 1e3);
+    pck_j[key] = pck[k];
+  }
+  j["pck"] = pck_j;
+  j["mistracked_frames"] = mistracked_frames;
+  j["mistracked_frame_ids"] = mistracked_frame_ids;
+  nlohmann::json worst = nlohmann::json::array();
+  for (const FrameError& f : worst_frames)
+    worst.push_back({{"frame", f.frame},
+                     {"mean_mm", f.mean_m * 1e3},
+                     {"max_mm", f.max_m * 1e3},
+                     {"worst_joint", f.worst_joint >= 0 ? kJointNames[f.worst_joint] : ""}});
+  j["worst_frames"] = worst;
+  return j;
+}
+
+}  // namespace skelcap
