@@ -1,0 +1,470 @@
+#include "skelcap/body/skeleton_model.h"
+
+#include <toml++/toml.h>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+// Ankle height / body height (Drillis-Contini): the floor-to-pelvis distance
+// is thigh + shin + this.
+constexpr double kAnkleHeightFraction = 0.039;
+
+Mat3 Skew(const Vec3& v) {
+  Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+Mat3 RotX(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Mat3 m;
+  m << 1, 0, 0, 0, c, -s, 0, s, c;
+  return m;
+}
+
+Mat3 RotY(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Mat3 m;
+  m << c, 0, s, 0, 1, 0, -s, 0, c;
+  return m;
+}
+
+// Lengths: Drillis & Contini (1966) as tabulated by Winter, "Biomechanics and
+// Motor Control of Human Movement", fig. 4.1: shoulder height 0.818 H, hip
+// (pelvis) height 0.530 H, knee 0.285 H, ankle 0.039 H, upper arm 0.186 H,
+// forearm 0.146 H, hand 0.108 H; head centre at eye height 0.936 H. The bars
+// span the joint centres: shoulders 0.21 H (biacromial width 0.259 H minus
+// the humeral heads), hips 0.10 H.
+constexpr const char* kDefaultToml = R"toml(
+format = "skelcap-body-model"
+version = 1
+name = "menier2006"
+default_height_m = 1.75
+
+[[segment]]
+name = "spine"
+parent = ""
+rest_direction = [0.0, 0.0, 1.0]
+length_fraction = 0.288
+sigma_m = 0.03
+
+[[segment]]
+name = "shoulders"
+parent = "spine"
+attach = "end"
+centred = true
+rest_direction = [0.0, -1.0, 0.0]
+length_fraction = 0.21
+sigma_m = 0.03
+
+[[segment]]
+name = "hips"
+parent = ""
+centred = true
+rest_direction = [0.0, -1.0, 0.0]
+length_fraction = 0.10
+sigma_m = 0.03
+
+[[segment]]
+name = "head"
+parent = "spine"
+attach = "end"
+rest_direction = [0.0, 0.0, 1.0]
+length_fraction = 0.117
+sigma_m = 0.02
+joint = true
+singular_axis = [1.0, 0.0, 0.0]
+alpha_limits_deg = [-45.0, 45.0]
+beta_limits_deg = [-45.0, 60.0]
+
+[[segment]]
+name = "l_upper_arm"
+parent = "shoulders"
+attach = "start"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.186
+sigma_m = 0.01
+joint = true
+singular_axis = [-0.70710678118654752, -0.70710678118654752, 0.0]
+alpha_limits_deg = [-240.0, 240.0]
+beta_limits_deg = [-88.0, 88.0]
+
+[[segment]]
+name = "l_forearm"
+parent = "l_upper_arm"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.146
+extension_fraction = 0.35
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-155.0, 10.0]
+beta_limits_deg = [-85.0, 85.0]
+
+[[segment]]
+name = "r_upper_arm"
+parent = "shoulders"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.186
+sigma_m = 0.01
+joint = true
+singular_axis = [-0.70710678118654752, 0.70710678118654752, 0.0]
+alpha_limits_deg = [-240.0, 240.0]
+beta_limits_deg = [-88.0, 88.0]
+
+[[segment]]
+name = "r_forearm"
+parent = "r_upper_arm"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.146
+extension_fraction = 0.35
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-155.0, 10.0]
+beta_limits_deg = [-85.0, 85.0]
+
+[[segment]]
+name = "l_thigh"
+parent = "hips"
+attach = "start"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.245
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-125.0, 35.0]
+beta_limits_deg = [-30.0, 55.0]
+
+[[segment]]
+name = "l_shin"
+parent = "l_thigh"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.246
+extension_fraction = 0.05
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-5.0, 150.0]
+beta_limits_deg = [-20.0, 20.0]
+
+[[segment]]
+name = "r_thigh"
+parent = "hips"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.245
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-125.0, 35.0]
+beta_limits_deg = [-55.0, 30.0]
+
+[[segment]]
+name = "r_shin"
+parent = "r_thigh"
+attach = "end"
+rest_direction = [0.0, 0.0, -1.0]
+length_fraction = 0.246
+extension_fraction = 0.05
+sigma_m = 0.01
+joint = true
+singular_axis = [0.0, 1.0, 0.0]
+alpha_limits_deg = [-5.0, 150.0]
+beta_limits_deg = [-20.0, 20.0]
+)toml";
+
+Vec3 ReadVec3(const toml::node_view<const toml::node>& node, const std::string& where) {
+  const toml::array* arr = node.as_array();
+  SKELCAP_REQUIRE(arr != nullptr && arr->size() == 3, where << " must be an array of 3 numbers");
+  Vec3 v;
+  for (int i = 0; i < 3; ++i) {
+    const auto x = (*arr)[i].value<double>();
+    SKELCAP_REQUIRE(x.has_value(), where << "[" << i << "] is not a number");
+    v[i] = *x;
+  }
+  return v;
+}
+
+std::array<double, 2> ReadLimitsDeg(const toml::node_view<const toml::node>& node,
+                                    const std::string& where, std::array<double, 2> fallback) {
+  if (!node) return fallback;
+  const toml::array* arr = node.as_array();
+  SKELCAP_REQUIRE(arr != nullptr && arr->size() == 2, where << " must be [lo, hi] in degrees");
+  std::array<double, 2> out{};
+  for (int i = 0; i < 2; ++i) {
+    const auto x = (*arr)[i].value<double>();
+    SKELCAP_REQUIRE(x.has_value(), where << "[" << i << "] is not a number");
+    out[i] = *x * kDeg;
+  }
+  return out;
+}
+
+}  // namespace
+
+Mat3 ExpSO3(const Vec3& phi) { return RotationFromRodrigues(phi); }
+
+Vec3 LogSO3(const Mat3& rotation) { return RodriguesFromRotation(rotation); }
+
+Mat3 RightJacobianSO3(const Vec3& phi) {
+  const double theta2 = phi.squaredNorm();
+  const Mat3 k = Skew(phi);
+  if (theta2 < 1e-10) return Mat3::Identity() - 0.5 * k + (1.0 / 6.0) * k * k;
+  const double theta = std::sqrt(theta2);
+  return Mat3::Identity() - (1.0 - std::cos(theta)) / theta2 * k +
+         (theta - std::sin(theta)) / (theta2 * theta) * k * k;
+}
+
+Pose Pose::FromParams(const PoseParams& params) {
+  Pose pose;
+  pose.world_from_body.translation = params.segment<3>(0);
+  pose.world_from_body.rotation = ExpSO3(params.segment<3>(3));
+  pose.angles = params.segment<kNumJointAngles>(6);
+  return pose;
+}
+
+PoseParams Pose::ToParams() const {
+  PoseParams p;
+  p.segment<3>(0) = world_from_body.translation;
+  p.segment<3>(3) = LogSO3(world_from_body.rotation);
+  p.segment<kNumJointAngles>(6) = angles;
+  return p;
+}
+
+double Pose::Heading() const {
+  const Vec3 x = world_from_body.rotation.col(0);
+  return std::atan2(x.y(), x.x());
+}
+
+const char* ModelSpec::DefaultToml() { return kDefaultToml; }
+
+ModelSpec ModelSpec::Default() {
+  static const ModelSpec spec = FromTomlString(kDefaultToml, "<built-in model>");
+  return spec;
+}
+
+ModelSpec ModelSpec::FromTomlFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  SKELCAP_REQUIRE(in.good(), path.string() << ": cannot open the body model file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return FromTomlString(ss.str(), path.string());
+}
+
+ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    SKELCAP_THROW(source_name << ": invalid TOML: " << e.description() << " (line "
+                              << e.source().begin.line << ")");
+  }
+  const auto format = root["format"].value<std::string>();
+  SKELCAP_REQUIRE(format && *format == "skelcap-body-model",
+                  source_name << ": key 'format' must be \"skelcap-body-model\"");
+  const auto version = root["version"].value<int64_t>();
+  SKELCAP_REQUIRE(version && *version == 1, source_name << ": key 'version' must be 1");
+  ModelSpec spec;
+  spec.name = root["name"].value_or(std::string("unnamed"));
+  spec.default_height_m = root["default_height_m"].value_or(1.75);
+  const toml::array* segs = root["segment"].as_array();
+  SKELCAP_REQUIRE(segs != nullptr && segs->size() == kNumSegments,
+                  source_name << ": expected " << kNumSegments << " [[segment]] tables");
+  for (int s = 0; s < kNumSegments; ++s) {
+    const toml::table* t = (*segs)[s].as_table();
+    SKELCAP_REQUIRE(t != nullptr, source_name << ": segment " << s << " is not a table");
+    const toml::node_view<const toml::node> node{t};
+    SegmentSpec& seg = spec.segments[s];
+    seg.name = node["name"].value_or(std::string());
+    const std::string where = source_name + ": segment '" + seg.name + "'";
+    SKELCAP_REQUIRE(seg.name == kSegmentNames[s],
+                    source_name << ": segment " << s << " must be named '" << kSegmentNames[s]
+                                << "', got '" << seg.name << "'");
+    const std::string parent = node["parent"].value_or(std::string());
+    seg.parent = -1;
+    if (!parent.empty()) {
+      for (int p = 0; p < s; ++p) {
+        if (parent == kSegmentNames[p]) seg.parent = p;
+      }
+      SKELCAP_REQUIRE(seg.parent >= 0,
+                      where << ": parent '" << parent << "' is not an earlier segment");
+    }
+    const std::string attach = node["attach"].value_or(std::string("end"));
+    SKELCAP_REQUIRE(attach == "end" || attach == "start",
+                    where << ": attach must be \"start\" or \"end\"");
+    seg.attach_at_end = attach == "end";
+    seg.centred = node["centred"].value_or(false);
+    seg.rest_direction = ReadVec3(node["rest_direction"], where + ": rest_direction");
+    seg.length_fraction = node["length_fraction"].value_or(-1.0);
+    seg.extension_fraction = node["extension_fraction"].value_or(0.0);
+    seg.sigma_m = node["sigma_m"].value_or(-1.0);
+    seg.has_joint = node["joint"].value_or(false);
+    if (seg.has_joint) {
+      seg.singular_axis = ReadVec3(node["singular_axis"], where + ": singular_axis");
+      seg.alpha_limits =
+          ReadLimitsDeg(node["alpha_limits_deg"], where + ": alpha_limits_deg", seg.alpha_limits);
+      seg.beta_limits =
+          ReadLimitsDeg(node["beta_limits_deg"], where + ": beta_limits_deg", seg.beta_limits);
+    }
+  }
+  spec.Check();
+  return spec;
+}
+
+void ModelSpec::Check() const {
+  SKELCAP_REQUIRE(default_height_m > 0.5 && default_height_m < 2.5,
+                  "body model '" << name << "': default_height_m must be in (0.5, 2.5) m");
+  for (int s = 0; s < kNumSegments; ++s) {
+    const SegmentSpec& seg = segments[s];
+    const std::string where = "body model '" + name + "': segment '" + seg.name + "'";
+    SKELCAP_REQUIRE(seg.name == kSegmentNames[s],
+                    where << ": segment " << s << " must be '" << kSegmentNames[s] << "'");
+    SKELCAP_REQUIRE(seg.parent < s && seg.parent >= -1, where << ": parent must come earlier");
+    SKELCAP_REQUIRE(std::abs(seg.rest_direction.norm() - 1.0) < 1e-6,
+                    where << ": rest_direction must be a unit vector");
+    SKELCAP_REQUIRE(seg.length_fraction > 0.0 && seg.length_fraction < 1.0,
+                    where << ": length_fraction must be in (0, 1)");
+    SKELCAP_REQUIRE(seg.extension_fraction >= 0.0 && seg.extension_fraction < 1.0,
+                    where << ": extension_fraction must be in [0, 1)");
+    SKELCAP_REQUIRE(seg.sigma_m > 0.0 && seg.sigma_m < 1.0,
+                    where << ": sigma_m must be in (0, 1) m");
+    const bool must_have_joint = s >= kHeadSegment;
+    SKELCAP_REQUIRE(seg.has_joint == must_have_joint,
+                    where << (must_have_joint ? ": needs a two-DOF joint (joint = true)"
+                                              : ": is rigid to the root (no joint)"));
+    if (seg.has_joint) {
+      SKELCAP_REQUIRE(std::abs(seg.singular_axis.norm() - 1.0) < 1e-6,
+                      where << ": singular_axis must be a unit vector");
+      SKELCAP_REQUIRE(std::abs(seg.singular_axis.dot(seg.rest_direction)) < 1e-6,
+                      where << ": singular_axis must be perpendicular to rest_direction");
+      SKELCAP_REQUIRE(seg.alpha_limits[0] < seg.alpha_limits[1],
+                      where << ": alpha limits must satisfy lo < hi");
+      SKELCAP_REQUIRE(seg.beta_limits[0] < seg.beta_limits[1],
+                      where << ": beta limits must satisfy lo < hi");
+    }
+  }
+}
+
+BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), height_m_(height_m) {
+  spec_.Check();
+  SKELCAP_REQUIRE(height_m > 0.5 && height_m < 2.5,
+                  "body height " << height_m << " m is outside (0.5, 2.5) m");
+  int joint = 0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    const SegmentSpec& seg = spec_.segments[s];
+    length_m_[s] = seg.length_fraction * height_m;
+    segment_joint_[s] = seg.has_joint ? joint++ : -1;
+    if (seg.has_joint) {
+      SKELCAP_CHECK(kJointSegment[segment_joint_[s]] == s);
+      const Vec3 a = seg.singular_axis;
+      const Vec3 d0 = seg.rest_direction;
+      joint_frame_[s].col(0) = a;
+      joint_frame_[s].col(1) = d0.cross(a);
+      joint_frame_[s].col(2) = d0;
+    } else {
+      joint_frame_[s].setIdentity();
+    }
+    if (seg.parent >= 0) ancestor_joints_[s] = ancestor_joints_[seg.parent];
+    if (seg.has_joint) ancestor_joints_[s].push_back(segment_joint_[s]);
+  }
+  SKELCAP_CHECK(joint == kNumModelJoints);
+}
+
+double BodyModel::rest_pelvis_height_m() const {
+  return length_m_[kLThigh] + length_m_[kLShin] + kAnkleHeightFraction * height_m_;
+}
+
+void BodyModel::Forward(const Pose& pose, Kinematics* kin) const {
+  kin->root_rotation = pose.world_from_body.rotation;
+  kin->root_translation = pose.world_from_body.translation;
+  for (int s = 0; s < kNumSegments; ++s) {
+    const SegmentSpec& seg = spec_.segments[s];
+    const Mat3& parent_rotation = seg.parent >= 0 ? kin->rotation[seg.parent] : kin->root_rotation;
+    Vec3 attach;
+    if (seg.parent < 0) {
+      attach = kin->root_translation;
+    } else {
+      attach = seg.attach_at_end ? kin->end[seg.parent] : kin->start[seg.parent];
+    }
+    const int k = segment_joint_[s];
+    if (k >= 0) {
+      const Mat3& c = joint_frame_[s];
+      const double alpha = pose.angles[2 * k];
+      const double beta = pose.angles[2 * k + 1];
+      const Mat3 pc = parent_rotation * c;
+      const Mat3 rx = RotX(alpha);
+      kin->rotation[s] = pc * rx * RotY(beta) * c.transpose();
+      kin->axis_alpha[k] = pc.col(0);
+      kin->axis_beta[k] = pc * rx.col(1);
+      kin->joint_origin[k] = attach;
+    } else {
+      kin->rotation[s] = parent_rotation;
+    }
+    const Vec3 dir = kin->rotation[s] * seg.rest_direction;
+    const double len = length_m_[s];
+    kin->start[s] = seg.centred ? Vec3(attach - 0.5 * len * dir) : attach;
+    kin->end[s] = kin->start[s] + len * dir;
+    kin->tip[s] = kin->end[s] + seg.extension_fraction * len * dir;
+  }
+}
+
+void BodyModel::PointJacobianTangent(const Kinematics& kin, int segment, const Vec3& p,
+                                     PointJacobian* J) const {
+  J->setZero();
+  J->block<3, 3>(0, 0).setIdentity();
+  // p = R q + t, R -> R Exp(delta): dp = -R [q]x delta.
+  const Vec3 q = kin.root_rotation.transpose() * (p - kin.root_translation);
+  J->block<3, 3>(0, 3) = -kin.root_rotation * Skew(q);
+  for (int k : ancestor_joints_[segment]) {
+    const Vec3 r = p - kin.joint_origin[k];
+    J->col(6 + 2 * k) = kin.axis_alpha[k].cross(r);
+    J->col(7 + 2 * k) = kin.axis_beta[k].cross(r);
+  }
+}
+
+void BodyModel::SegmentEndJacobians(const Kinematics& kin, int segment, PointJacobian* J_start,
+                                    PointJacobian* J_end) const {
+  PointJacobianTangent(kin, segment, kin.start[segment], J_start);
+  PointJacobianTangent(kin, segment, kin.end[segment], J_end);
+}
+
+JointPositions BodyModel::Joints(const Kinematics& kin) const {
+  JointPositions j;
+  j[kPelvis] = 0.5 * (kin.start[kHips] + kin.end[kHips]);
+  j[kNeck] = kin.end[kSpine];
+  j[kHead] = kin.end[kHeadSegment];
+  j[kLShoulder] = kin.start[kShoulders];
+  j[kRShoulder] = kin.end[kShoulders];
+  j[kLElbow] = kin.end[kLUpperArm];
+  j[kLWrist] = kin.end[kLForearm];
+  j[kRElbow] = kin.end[kRUpperArm];
+  j[kRWrist] = kin.end[kRForearm];
+  j[kLHip] = kin.start[kHips];
+  j[kRHip] = kin.end[kHips];
+  j[kLKnee] = kin.end[kLThigh];
+  j[kLAnkle] = kin.end[kLShin];
+  j[kRKnee] = kin.end[kRThigh];
+  j[kRAnkle] = kin.end[kRShin];
+  return j;
+}
+
+Eigen::Matrix<double, kNumPoseParams, kNumPoseParams> TangentToParamsJacobian(
+    const PoseParams& params) {
+  Eigen::Matrix<double, kNumPoseParams, kNumPoseParams> m;
+  m.setIdentity();
+  m.block<3, 3>(3, 3) = RightJacobianSO3(params.segment<3>(3));
+  return m;
+}
+
+}  // namespace skelcap

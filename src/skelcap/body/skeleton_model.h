@@ -1,0 +1,220 @@
+// The skeletal articulated model of Ménier, Boyer, Raffin (3DPVT 2006, §2):
+// 12 line segments, 9 two-DOF joints and a 6-DOF root, 24 degrees of freedom.
+// The figure and the per-joint choices are in docs/MODEL.md.
+//
+// Frames.
+//  - world: metres, z up, floor z = 0 (core/types.h).
+//  - body (the root frame): origin at the pelvis (midpoint of the two hip
+//    joint centres), x forward (the way the person faces), y to the person's
+//    left, z up. world_from_body is the root transform.
+//  - At rest (all joint angles 0) every segment frame coincides with the body
+//    frame, so the model file gives rest directions and singular axes in the
+//    body frame.
+//
+// Segments (kSegmentNames order; the same as synth/actor.h kModelSegmentNames):
+//   0 spine        pelvis -> neck, rigid to the root
+//   1 shoulders    l_shoulder -> r_shoulder, a bar centred on the neck, rigid
+//   2 hips         l_hip -> r_hip, a bar centred on the pelvis, rigid
+//   3 head         neck -> head centre                  joint "neck"
+//   4 l_upper_arm  l_shoulder -> l_elbow                joint "l_shoulder"
+//   5 l_forearm    l_elbow -> l_wrist (+ hand extension) joint "l_elbow"
+//   6 r_upper_arm, 7 r_forearm                           joints "r_shoulder", "r_elbow"
+//   8 l_thigh      l_hip -> l_knee                      joint "l_hip"
+//   9 l_shin       l_knee -> l_ankle (+ extension)       joint "l_knee"
+//  10 r_thigh, 11 r_shin                                 joints "r_hip", "r_knee"
+//
+// Two-DOF joints (paper §2, Euler pair). Each joint has a rest direction d0
+// and a singular axis a (unit, a ⟂ d0), both in the body frame at rest; with
+// b = d0 × a and C = [a b d0] (columns), the child frame is
+//   world_from_child = world_from_parent * C * Rx(alpha) * Ry(beta) * C^T
+// so the segment direction is C Rx(alpha) Ry(beta) e_z: beta tilts the segment
+// from d0 towards a, alpha turns it about a. The pair is singular only where
+// the segment points along ±a (beta = ±90°), so a is put where the joint
+// rarely goes (chosen per joint in docs/MODEL.md).
+//
+// Parameters (kNumPoseParams = 24, the output of a fit):
+//   [0..2]  root translation t (world, m) = the pelvis in world
+//   [3..5]  root rotation vector r (rad), world_from_body = Exp(r)
+//   [6+2k, 7+2k]  (alpha_k, beta_k) of joint k (rad), k in kJointNames order
+// Jacobians are taken with respect to the tangent parameters, which differ
+// from the 24 parameters only in the rotation: the root is perturbed as
+// R * Exp(delta) (a right, body-frame increment), which has no singularity;
+// TangentToParamsJacobian converts when the rotation vector itself is needed.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "skelcap/core/joints.h"
+#include "skelcap/core/types.h"
+
+namespace skelcap {
+
+inline constexpr int kNumSegments = 12;
+inline constexpr int kNumModelJoints = 9;  // two-DOF joints
+inline constexpr int kNumPoseParams = 24;
+inline constexpr int kNumJointAngles = 2 * kNumModelJoints;
+
+enum Segment : int {
+  kSpine = 0,
+  kShoulders,
+  kHips,
+  kHeadSegment,
+  kLUpperArm,
+  kLForearm,
+  kRUpperArm,
+  kRForearm,
+  kLThigh,
+  kLShin,
+  kRThigh,
+  kRShin,
+};
+
+inline constexpr std::array<const char*, kNumSegments> kSegmentNames = {
+    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
+    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
+
+// Names of the two-DOF joints in parameter order; joint k drives segment
+// kJointSegment[k].
+inline constexpr std::array<const char*, kNumModelJoints> kModelJointNames = {
+    "neck", "l_shoulder", "l_elbow", "r_shoulder", "r_elbow", "l_hip", "l_knee", "r_hip", "r_knee"};
+inline constexpr std::array<int, kNumModelJoints> kJointSegment = {
+    kHeadSegment, kLUpperArm, kLForearm, kRUpperArm, kRForearm, kLThigh, kLShin, kRThigh, kRShin};
+
+using PoseParams = Eigen::Matrix<double, kNumPoseParams, 1>;
+using JointAngles = Eigen::Matrix<double, kNumJointAngles, 1>;
+
+// A pose: root transform plus the 18 joint angles (alpha_0, beta_0, ...).
+struct Pose {
+  Rigid3 world_from_body;
+  JointAngles angles = JointAngles::Zero();
+
+  static Pose FromParams(const PoseParams& params);
+  PoseParams ToParams() const;
+  // Heading: angle of the body x axis projected on the floor, from world x
+  // towards world y (rad, (-pi, pi]).
+  double Heading() const;
+};
+
+// One segment of the model file.
+struct SegmentSpec {
+  std::string name;
+  int parent = -1;            // parent segment index; -1 = the root (pelvis origin)
+  bool attach_at_end = true;  // starts at the parent's end (else its start); ignored for the root
+  bool centred = false;       // the segment is centred on its attach point (the bars)
+  Vec3 rest_direction = Vec3::UnitZ();  // unit, body frame at rest
+  double length_fraction = 0.1;         // length / body height, (0, 1)
+  // The distance primitive of the fit extends past the end joint by this
+  // fraction of the length (hand beyond the wrist, foot below the ankle);
+  // [0, 1). Joint positions are not affected.
+  double extension_fraction = 0.0;
+  double sigma_m = 0.01;               // noise of the medial points around the segment (m), (0, 1)
+  bool has_joint = false;              // a two-DOF joint at the segment's start
+  Vec3 singular_axis = Vec3::UnitX();  // unit, ⟂ rest_direction, body frame at rest
+  // Soft limits (rad) of alpha and beta; lo < hi. Outside, the fit adds a
+  // penalty (FitOptions::limit_sigma_rad).
+  std::array<double, 2> alpha_limits{-4.0, 4.0};
+  std::array<double, 2> beta_limits{-1.5, 1.5};
+};
+
+// The model as data (a TOML file, format "skelcap-body-model" version 1; see
+// docs/MODEL.md and docs/FORMATS.md). Segment names and order are fixed
+// (kSegmentNames); parents, directions, lengths, sigmas, axes and limits are
+// free.
+struct ModelSpec {
+  std::string name = "menier2006";
+  double default_height_m = 1.75;
+  std::array<SegmentSpec, kNumSegments> segments;
+
+  // The paper's model with Drillis-Contini / Winter length ratios (built in).
+  static ModelSpec Default();
+  // Parses a model file; throws skelcap::Error naming the file and key.
+  static ModelSpec FromTomlFile(const std::filesystem::path& path);
+  static ModelSpec FromTomlString(const std::string& text, const std::string& source_name);
+  // The built-in default as TOML text (what Default() parses).
+  static const char* DefaultToml();
+  // Throws skelcap::Error naming the segment and field that is invalid.
+  void Check() const;
+};
+
+// Forward-kinematics result for one pose (world frame). Segment s spans
+// start[s] -> end[s] (its joints); the distance primitive of the fit spans
+// start[s] -> tip[s] (end extended by extension_fraction).
+struct Kinematics {
+  Mat3 root_rotation = Mat3::Identity();  // world_from_body
+  Vec3 root_translation = Vec3::Zero();
+  std::array<Mat3, kNumSegments> rotation;  // world_from_segment
+  std::array<Vec3, kNumSegments> start;
+  std::array<Vec3, kNumSegments> end;
+  std::array<Vec3, kNumSegments> tip;
+  // Per joint k: world origin (the driven segment's start) and the world
+  // directions of its alpha and beta axes at this pose.
+  std::array<Vec3, kNumModelJoints> joint_origin;
+  std::array<Vec3, kNumModelJoints> axis_alpha;
+  std::array<Vec3, kNumModelJoints> axis_beta;
+};
+
+// 3 x 24 Jacobian of a world point w.r.t. the tangent parameters.
+using PointJacobian = Eigen::Matrix<double, 3, kNumPoseParams>;
+
+// A model scaled to a body height. Immutable; const methods are thread-safe.
+class BodyModel {
+ public:
+  // Throws skelcap::Error if the spec is invalid or height_m is outside (0.5, 2.5).
+  BodyModel(const ModelSpec& spec, double height_m);
+
+  const ModelSpec& spec() const { return spec_; }
+  double height_m() const { return height_m_; }
+  double length_m(int segment) const { return length_m_[segment]; }
+  double sigma_m(int segment) const { return spec_.segments[segment].sigma_m; }
+  // Joint index driving a segment, or -1 for the rigid torso segments.
+  int segment_joint(int segment) const { return segment_joint_[segment]; }
+  // Joints (indices) whose angles move segment s, root side first.
+  const std::vector<int>& ancestor_joints(int segment) const { return ancestor_joints_[segment]; }
+  // Standing height of the pelvis above the floor at rest (m): thigh + shin
+  // + the ankle height (0.039 of the body height, Drillis-Contini).
+  double rest_pelvis_height_m() const;
+
+  void Forward(const Pose& pose, Kinematics* kin) const;
+
+  // Jacobian of a point rigidly attached to segment s (e.g. its start, end,
+  // or the closest point to a datum) at world position p, w.r.t. the tangent
+  // parameters (t, delta, angles).
+  void PointJacobianTangent(const Kinematics& kin, int segment, const Vec3& p,
+                            PointJacobian* J_point_tangent) const;
+  // Jacobians of start[s] and end[s] w.r.t. the tangent parameters.
+  void SegmentEndJacobians(const Kinematics& kin, int segment, PointJacobian* J_start_tangent,
+                           PointJacobian* J_end_tangent) const;
+
+  // The 15-joint table (core/joints.h) from the segment ends:
+  //   pelvis = hips bar midpoint (= root origin), neck = spine end,
+  //   head = head end, l/r_shoulder = shoulders start/end, l/r_hip = hips
+  //   start/end, elbows/knees = upper arm/thigh ends, wrists/ankles =
+  //   forearm/shin ends (the joint, not the extended tip).
+  JointPositions Joints(const Kinematics& kin) const;
+
+ private:
+  ModelSpec spec_;
+  double height_m_;
+  std::array<double, kNumSegments> length_m_{};
+  std::array<int, kNumSegments> segment_joint_{};
+  std::array<std::vector<int>, kNumSegments> ancestor_joints_;
+  std::array<Mat3, kNumSegments> joint_frame_;  // C = [a b d0]
+};
+
+// Chain rule from tangent to rotation-vector parameters:
+//   J_x_params = J_x_tangent * TangentToParamsJacobian(params)
+// The matrix is the identity except the rotation block, Jr(r) (the right
+// Jacobian of SO(3) at r), since Exp(r + dr) = Exp(r) Exp(Jr(r) dr).
+Eigen::Matrix<double, kNumPoseParams, kNumPoseParams> TangentToParamsJacobian(
+    const PoseParams& params);
+
+// Right Jacobian of SO(3): Exp(phi + dphi) ≈ Exp(phi) Exp(Jr(phi) dphi).
+Mat3 RightJacobianSO3(const Vec3& phi);
+// Exp and Log of SO(3) (rotation vectors).
+Mat3 ExpSO3(const Vec3& phi);
+Vec3 LogSO3(const Mat3& rotation);
+
+}  // namespace skelcap
