@@ -1,0 +1,172 @@
+#include "skelcap/medial/inside_test.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+int Orient2(double ax, double ay, double bx, double by, double px, double py) {
+  return static_cast<int>(K::Orientation_2()(K::Point_2(ax, ay), K::Point_2(bx, by), K::Point_2(px, py)));
+}
+
+int Orient3(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p) {
+  return static_cast<int>(K::Orientation_3()(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
+                                             K::Point_3(c.x(), c.y(), c.z()), K::Point_3(p.x(), p.y(), p.z())));
+}
+
+// orient2d(a, b, q') for q' = q + (eps, eps^2), eps -> 0+. Never 0 for a != b.
+// The extra terms are (b.u - a.u) eps^2 - (b.v - a.v) eps, so a tie is broken
+// by the sign of a.v - b.v, then by b.u - a.u. Reversing the edge flips the
+// result, so a point on a shared edge lies on exactly one of its two sides.
+int PerturbedOrient2(const Vec3& a, const Vec3& b, const Vec3& q) {
+  const int s = Orient2(a.x(), a.y(), b.x(), b.y(), q.x(), q.y());
+  if (s != 0) return s;
+  if (a.y() != b.y()) return a.y() > b.y() ? 1 : -1;
+  return b.x() > a.x() ? 1 : -1;
+}
+
+}  // namespace
+
+Vec3 MeshInsideTest::Permute(const Vec3& p) const {
+  switch (axis_) {
+    case 0:
+      return Vec3(p.y(), p.z(), p.x());
+    case 1:
+      return Vec3(p.z(), p.x(), p.y());
+    default:
+      return p;
+  }
+}
+
+void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
+  SKELCAP_REQUIRE(cells_per_triangle >= 0.1 && cells_per_triangle <= 16.0,
+                  "MeshInsideTest::Build: cells_per_triangle = " << cells_per_triangle
+                                                                  << " must be in [0.1, 16]");
+  tris_.clear();
+  nu_ = nv_ = 0;
+  cell_start_.clear();
+  cell_tris_.clear();
+  if (mesh.vertices.empty() || mesh.faces.empty()) return;
+
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (const auto& face : mesh.faces)
+    for (int v : face) {
+      SKELCAP_REQUIRE(v >= 0 && v < static_cast<int>(mesh.vertices.size()),
+                      "MeshInsideTest::Build: face vertex index " << v << " out of range [0, "
+                                                                  << mesh.vertices.size() << ")");
+      lo = lo.cwiseMin(mesh.vertices[v]);
+      hi = hi.cwiseMax(mesh.vertices[v]);
+    }
+  const Vec3 extent = hi - lo;
+  extent.minCoeff(&axis_);
+
+  for (const auto& face : mesh.faces) {
+    for (size_t k = 1; k + 1 < face.size(); ++k) {
+      Tri t;
+      t.a = Permute(mesh.vertices[face[0]]);
+      t.b = Permute(mesh.vertices[face[k]]);
+      t.c = Permute(mesh.vertices[face[k + 1]]);
+      // A triangle seen edge-on from the ray axis can never be crossed by the
+      // perturbed ray.
+      t.orient_uv = Orient2(t.a.x(), t.a.y(), t.b.x(), t.b.y(), t.c.x(), t.c.y());
+      if (t.orient_uv == 0) continue;
+      t.umin = std::min({t.a.x(), t.b.x(), t.c.x()});
+      t.umax = std::max({t.a.x(), t.b.x(), t.c.x()});
+      t.vmin = std::min({t.a.y(), t.b.y(), t.c.y()});
+      t.vmax = std::max({t.a.y(), t.b.y(), t.c.y()});
+      tris_.push_back(t);
+    }
+  }
+  if (tris_.empty()) return;
+
+  const Vec3 plo = Permute(lo), phi = Permute(hi);
+  const double su = std::max(phi.x() - plo.x(), 1e-9), sv = std::max(phi.y() - plo.y(), 1e-9);
+  const double cells = std::max(1.0, cells_per_triangle * tris_.size());
+  nu_ = std::clamp(static_cast<int>(std::round(std::sqrt(cells * su / sv))), 1, 4096);
+  nv_ = std::clamp(static_cast<int>(std::round(cells / nu_)), 1, 4096);
+  // Margins so that rounding in the cell index can never drop a triangle.
+  const double mu = 1e-9 * su + 1e-12, mv = 1e-9 * sv + 1e-12;
+  u0_ = plo.x() - mu;
+  v0_ = plo.y() - mv;
+  inv_du_ = nu_ / (su + 2 * mu);
+  inv_dv_ = nv_ / (sv + 2 * mv);
+
+  auto cell_range = [&](double a, double b, double origin, double inv, int n, int* first, int* last) {
+    *first = std::clamp(static_cast<int>(std::floor((a - origin) * inv)) - 0, 0, n - 1);
+    *last = std::clamp(static_cast<int>(std::floor((b - origin) * inv)), 0, n - 1);
+    // Expand by one cell where a bound sits within rounding of a cell edge.
+    const double fa = (a - origin) * inv - *first, fb = (b - origin) * inv - *last;
+    if (fa < 1e-6 && *first > 0) --*first;
+    if (fb > 1.0 - 1e-6 && *last < n - 1) ++*last;
+  };
+
+  cell_start_.assign(static_cast<size_t>(nu_) * nv_ + 1, 0);
+  for (const Tri& t : tris_) {
+    int i0, i1, j0, j1;
+    cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
+    cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) ++cell_start_[static_cast<size_t>(j) * nu_ + i + 1];
+  }
+  for (size_t k = 1; k < cell_start_.size(); ++k) cell_start_[k] += cell_start_[k - 1];
+  cell_tris_.resize(cell_start_.back());
+  cell_fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (int ti = 0; ti < static_cast<int>(tris_.size()); ++ti) {
+    const Tri& t = tris_[ti];
+    int i0, i1, j0, j1;
+    cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
+    cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
+  }
+}
+
+bool MeshInsideTest::Crosses(const Tri& t, const Vec3& q) {
+  // Conservative box reject; the exact predicates decide every borderline case.
+  if (q.x() < t.umin || q.x() > t.umax || q.y() < t.vmin || q.y() > t.vmax) return false;
+  if (PerturbedOrient2(t.a, t.b, q) != t.orient_uv) return false;
+  if (PerturbedOrient2(t.b, t.c, q) != t.orient_uv) return false;
+  if (PerturbedOrient2(t.c, t.a, q) != t.orient_uv) return false;
+  // The ray q + s * w_axis (s > 0) hits the triangle iff q lies below its plane
+  // as seen along w: orient3d(a, b, c, q) has the sign opposite to the (u, v)
+  // orientation. A point on the plane (0) is on the surface: not counted.
+  const int o3 = Orient3(t.a, t.b, t.c, q);
+  return o3 == -t.orient_uv;
+}
+
+bool MeshInsideTest::Contains(const Vec3& point_in_world) const {
+  if (nu_ == 0) return false;
+  const Vec3 q = Permute(point_in_world);
+  const double fu = (q.x() - u0_) * inv_du_, fv = (q.y() - v0_) * inv_dv_;
+  if (!(fu >= 0.0 && fv >= 0.0 && fu < nu_ && fv < nv_)) return false;
+  const size_t k = static_cast<size_t>(static_cast<int>(fv)) * nu_ + static_cast<int>(fu);
+  bool inside = false;
+  for (int idx = cell_start_[k]; idx < cell_start_[k + 1]; ++idx) {
+    if (Crosses(tris_[cell_tris_[idx]], q)) inside = !inside;
+  }
+  return inside;
+}
+
+bool MeshInsideTest::ContainsBruteForce(const Vec3& point_in_world) const {
+  const Vec3 q = Permute(point_in_world);
+  bool inside = false;
+  for (const Tri& t : tris_)
+    if (Crosses(t, q)) inside = !inside;
+  return inside;
+}
+
+void MeshInsideTest::Classify(std::span<const Vec3> points, std::span<uint8_t> inside) const {
+  SKELCAP_CHECK(points.size() == inside.size());
+  for (size_t i = 0; i < points.size(); ++i) inside[i] = Contains(points[i]) ? 1 : 0;
+}
+
+}  // namespace skelcap

@@ -1,0 +1,154 @@
+// Medial-axis points of the visual hull: the "skeleton data" the skeletal
+// model is fitted to (paper §3, after Attali et al.; Fig. 3(b)-(d)).
+//
+// Algorithm, per frame:
+//  1. Surface points: hull vertices plus a uniform resampling of the faces
+//     (surface_sampling.h).
+//  2. The 3D Delaunay triangulation of the surface points (CGAL, exact
+//     predicates); the Voronoi centre C of every finite tetrahedron
+//     (P1, P2, P3, P4) is its circumcentre, with
+//       radius          rho(C)   = |C - P1|                         (metres)
+//       bisector angle  theta(C) = max_{i != j} angle(P_i, C, P_j)   (radians)
+//  3. Pruning: keep C when rho > min_radius_m and theta > min_bisector_angle_rad
+//     (paper: 4 cm and 160 degrees), and C is inside the hull (exact
+//     ray-parity test, inside_test.h).
+// The order of the three filters does not change the result; the cheap
+// radius and angle filters run first so that the inside test only sees their
+// survivors. Degenerate (flat) tetrahedra, whose circumcentre is undefined or
+// numerically meaningless, are dropped and counted.
+//
+// A body sampled with ~2000 surface points gives ~13000 tetrahedra, of which a
+// few hundred centres survive the default pruning.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "skelcap/core/types.h"
+#include "skelcap/hull/hull_mesh.h"
+#include "skelcap/medial/inside_test.h"
+#include "skelcap/medial/surface_sampling.h"
+
+namespace skelcap {
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+struct MedialOptions {
+  // Surface points of the hull (used by the HullMesh entry point only).
+  SurfaceSamplingOptions sampling;
+  // Keep C only when rho(C) > min_radius_m. Metres, [0, 10]; 0 disables.
+  double min_radius_m = 0.04;
+  // Keep C only when theta(C) > min_bisector_angle_rad. Radians, [0, pi];
+  // 0 disables. Default 160 degrees.
+  double min_bisector_angle_rad = 160.0 * kPi / 180.0;
+  // A tetrahedron is degenerate (dropped) when its volume is below
+  // degenerate_volume_ratio * |P2-P1| |P3-P1| |P4-P1| / 6; (0, 1e-3].
+  double degenerate_volume_ratio = 1e-9;
+  // Throws skelcap::Error naming the option that is out of range.
+  void Check() const;
+};
+
+// The kept Voronoi centres, all arrays of length size().
+struct MedialPoints {
+  std::vector<Vec3> points;                // #M centres, world, metres
+  std::vector<double> radius_m;            // #M rho(C), metres
+  std::vector<double> bisector_angle_rad;  // #M theta(C), radians in [0, pi]
+
+  size_t size() const { return points.size(); }
+  bool empty() const { return points.empty(); }
+  void clear() {
+    points.clear();
+    radius_m.clear();
+    bisector_angle_rad.clear();
+  }
+};
+
+enum class MedialStatus {
+  kNotRun,              // default: Extract was not called
+  kOk,                  // at least one point kept
+  kNoPointsKept,        // ran, but every centre was pruned or outside
+  kTooFewSurfacePoints  // fewer than 4 surface points, or all coplanar
+};
+const char* MedialStatusName(MedialStatus status);
+
+struct MedialSummary {
+  MedialStatus status = MedialStatus::kNotRun;
+  std::string message = "not run";
+  // Counters, in pipeline order; each is the number left after that step.
+  int num_surface_points = 0;     // points given to the triangulation
+  int num_delaunay_vertices = 0;  // after CGAL merged duplicate points
+  int num_tetrahedra = 0;         // finite tetrahedra = Voronoi centres
+  int num_degenerate = 0;         // dropped as flat (not in the counts below)
+  int num_after_radius = 0;       // rho > min_radius_m
+  int num_after_angle = 0;        // ... and theta > min_bisector_angle_rad
+  int num_kept = 0;               // ... and inside the hull
+  // Wall-clock seconds per phase.
+  double sampling_s = 0.0;      // surface points (HullMesh entry point only)
+  double inside_build_s = 0.0;  // MeshInsideTest::Build (HullMesh entry only)
+  double delaunay_s = 0.0;      // triangulation (including spatial sort)
+  double centres_s = 0.0;       // circumcentres, rho, theta, radius/angle filters
+  double inside_s = 0.0;        // inside test of the survivors
+  double total_s = 0.0;
+  // One line: status, counts and milliseconds.
+  std::string BriefReport() const;
+};
+
+// Reusable medial-axis extractor. Keeps the triangulation's point buffer,
+// the candidate buffers, the surface sampler and the mesh inside test
+// between frames, so that extracting frames of similar size allocates nothing
+// in skelcap's own buffers once warm (CGAL's triangulation reallocates its
+// cell and vertex blocks every frame; see docs/results/medial.md for counts).
+// Not thread-safe: use one extractor per thread.
+class MedialAxisExtractor {
+ public:
+  // Calls options.Check().
+  explicit MedialAxisExtractor(const MedialOptions& options = {});
+  ~MedialAxisExtractor();
+  MedialAxisExtractor(const MedialAxisExtractor&) = delete;
+  MedialAxisExtractor& operator=(const MedialAxisExtractor&) = delete;
+
+  const MedialOptions& options() const { return options_; }
+
+  // Full pipeline on a closed hull mesh: samples its surface, builds the
+  // exact mesh inside test, extracts. Replaces *out. An empty hull gives
+  // kTooFewSurfacePoints.
+  MedialSummary Extract(const HullMesh& hull, MedialPoints* out);
+
+  // Core: Delaunay of `surface_points` (world, metres; duplicates allowed),
+  // pruning, then `inside` on the survivors. Replaces *out (kept points in
+  // the triangulation's cell order, which is deterministic for given input).
+  MedialSummary Extract(std::span<const Vec3> surface_points, const InsideTest& inside,
+                        MedialPoints* out);
+
+  // The surface points of the last HullMesh extraction.
+  const std::vector<Vec3>& surface_points() const { return surface_points_; }
+
+  // Capacity of the internal buffers (for allocation checks in benchmarks).
+  size_t BufferCapacityBytes() const;
+
+ private:
+  struct Delaunay;  // CGAL types stay in medial_axis.cc
+  MedialOptions options_;
+  SurfaceSampler sampler_;
+  MeshInsideTest mesh_inside_;
+  std::vector<Vec3> surface_points_;
+  std::vector<Vec3> candidates_;
+  std::vector<double> candidate_radius_;
+  std::vector<double> candidate_min_cos_;
+  std::vector<uint8_t> candidate_inside_;
+  std::unique_ptr<Delaunay> delaunay_;
+};
+
+// One-shot convenience: MedialAxisExtractor(options).Extract(hull, out).
+MedialSummary ExtractMedialPoints(const HullMesh& hull, const MedialOptions& options,
+                                  MedialPoints* out);
+
+// Bare CGAL Delaunay of `points` (spatial sort + insertion, same kernel and
+// code path as the extractor) returning the number of finite tetrahedra. The
+// baseline of medial_benchmark.cc's speed ratio.
+int DelaunayTetrahedronCount(std::span<const Vec3> points);
+
+}  // namespace skelcap
