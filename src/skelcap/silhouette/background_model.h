@@ -1,0 +1,84 @@
+// Per-pixel statistical model of the empty scene seen by one camera (paper
+// Sec. 3.1, "silhouettes are obtained by background subtraction").
+//
+// The model stores, per pixel, the mean colour mu = (B, G, R) of the empty
+// scene and a noise spread s (the RMS over the three channels of the
+// per-channel standard deviation, in 8-bit levels, floored at
+// BackgroundModelOptions::min_spread). It is built from
+//  - one plate image (spread = min_spread everywhere),
+//  - several frames of the empty scene, e.g. a background video (mean and
+//    spread over the frames), or
+//  - the per-pixel median of frames that contain the person (the fallback for
+//    a camera without a plate; correct where the person covers a pixel in
+//    less than half of the frames).
+// Images are 8-bit BGR (CV_8UC3), as cv::imread gives them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace skelcap {
+
+struct BackgroundModelOptions {
+  // Floor on the per-pixel noise spread s, 8-bit levels (> 0). It keeps the
+  // classifier from reacting to quantization and compression noise where the
+  // plate frames happen to agree exactly, and is the spread of a model built
+  // from a single image.
+  double min_spread = 2.5;
+  // Ceiling on s, 8-bit levels (>= min_spread): pixels that flicker a lot in
+  // the plate (monitors, moving leaves) would otherwise never be foreground.
+  double max_spread = 20.0;
+  // At most this many frames are used by FromFrames / FromMedian (>= 1).
+  int max_frames = 100;
+
+  void Check() const;  // throws skelcap::Error naming the bad field
+};
+
+class BackgroundModel {
+ public:
+  BackgroundModel() = default;
+
+  // From one plate image (CV_8UC3).
+  static BackgroundModel FromImage(const cv::Mat& plate_bgr, const BackgroundModelOptions& options);
+  // Mean and spread over frames of the empty scene (all CV_8UC3, same size,
+  // at least one). Only the first options.max_frames are used.
+  static BackgroundModel FromFrames(const std::vector<cv::Mat>& frames_bgr,
+                                    const BackgroundModelOptions& options);
+  // Per-pixel, per-channel median of frames that may contain the person;
+  // spread = 1.4826 x median absolute deviation (clamped as above).
+  static BackgroundModel FromMedian(const std::vector<cv::Mat>& frames_bgr,
+                                    const BackgroundModelOptions& options);
+
+  // Copies share pixel data (cv::Mat semantics); Clone() does not.
+  BackgroundModel Clone() const {
+    BackgroundModel m = *this;
+    m.stats_ = stats_.clone();
+    return m;
+  }
+
+  bool empty() const { return stats_.empty(); }
+  cv::Size size() const { return stats_.size(); }
+  int frames_used() const { return frames_used_; }
+
+  // CV_32FC4 per pixel: mean B, G, R (8-bit levels, >= 1 so that the colour
+  // direction is defined), and the variance s^2 (levels^2).
+  const cv::Mat& stats() const { return stats_; }
+  // Mean colour as a CV_8UC3 picture (for display).
+  cv::Mat MeanImage() const;
+  // Spread s as CV_32F (levels).
+  cv::Mat Spread() const;
+
+  // Slow update mu <- mu + rate * (I - mu) at the pixels where `background`
+  // (CV_8U, same size) is nonzero. rate in [0, 1]; 0 does nothing.
+  void Update(const cv::Mat& image_bgr, const cv::Mat& background, double rate);
+
+ private:
+  static BackgroundModel FromMeanAndVariance(const cv::Mat& mean, const cv::Mat& variance,
+                                             const BackgroundModelOptions& options, int frames);
+  cv::Mat stats_;
+  int frames_used_ = 0;
+};
+
+}  // namespace skelcap

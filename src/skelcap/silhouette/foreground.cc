@@ -1,0 +1,127 @@
+#include "skelcap/silhouette/foreground.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video.hpp>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+
+const char* ForegroundMethodName(ForegroundMethod method) {
+  switch (method) {
+    case ForegroundMethod::kHorprasert:
+      return "horprasert";
+    case ForegroundMethod::kMog2:
+      return "mog2";
+    case ForegroundMethod::kKnn:
+      return "knn";
+  }
+  return "?";
+}
+
+ForegroundMethod ParseForegroundMethod(const std::string& name) {
+  if (name == "horprasert") return ForegroundMethod::kHorprasert;
+  if (name == "mog2") return ForegroundMethod::kMog2;
+  if (name == "knn") return ForegroundMethod::kKnn;
+  SKELCAP_THROW("unknown foreground method '" << name << "' (horprasert, mog2 or knn)");
+}
+
+void ForegroundOptions::Check() const {
+  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  SKELCAP_REQUIRE(positive(chroma_threshold),
+                  "ForegroundOptions: chroma_threshold must be > 0, got " << chroma_threshold);
+  SKELCAP_REQUIRE(brightness_min > 0.0 && brightness_min < 1.0,
+                  "ForegroundOptions: brightness_min must be in (0, 1), got " << brightness_min);
+  SKELCAP_REQUIRE(brightness_max > 1.0 && std::isfinite(brightness_max),
+                  "ForegroundOptions: brightness_max must be > 1, got " << brightness_max);
+  SKELCAP_REQUIRE(positive(brightness_threshold),
+                  "ForegroundOptions: brightness_threshold must be > 0, got "
+                      << brightness_threshold);
+  SKELCAP_REQUIRE(positive(mog2_var_threshold),
+                  "ForegroundOptions: mog2_var_threshold must be > 0, got " << mog2_var_threshold);
+  SKELCAP_REQUIRE(positive(knn_dist2_threshold),
+                  "ForegroundOptions: knn_dist2_threshold must be > 0, got "
+                      << knn_dist2_threshold);
+  SKELCAP_REQUIRE(shadow_threshold > 0.0 && shadow_threshold < 1.0,
+                  "ForegroundOptions: shadow_threshold must be in (0, 1), got "
+                      << shadow_threshold);
+}
+
+void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
+                        const ForegroundOptions& options, cv::Mat* mask) {
+  SKELCAP_CHECK(image_bgr.type() == CV_8UC3 && image_bgr.size() == model.size());
+  mask->create(image_bgr.size(), CV_8U);
+  const float tc2 = static_cast<float>(options.chroma_threshold * options.chroma_threshold);
+  const float tb2 = static_cast<float>(options.brightness_threshold * options.brightness_threshold);
+  const float amin = static_cast<float>(options.brightness_min);
+  const float amax = static_cast<float>(options.brightness_max);
+  const int width = image_bgr.cols;
+  for (int r = 0; r < image_bgr.rows; ++r) {
+    const uint8_t* __restrict in = image_bgr.ptr<uint8_t>(r);
+    const float* __restrict st = model.stats().ptr<float>(r);
+    uint8_t* __restrict out = mask->ptr<uint8_t>(r);
+    // Branch-free so that the compiler vectorizes the row. Divisions are
+    // avoided by comparing both sides multiplied by q = |mu|^2 > 0:
+    //   CD^2 q      = |I x mu|^2   (Lagrange's identity; no cancellation),
+    //   alpha q     = I . mu,
+    //   (alpha-1)^2 |mu|^2 q = (I . mu - q)^2.
+    for (int c = 0; c < width; ++c) {
+      const float b = in[3 * c], g = in[3 * c + 1], rr = in[3 * c + 2];
+      const float mb = st[4 * c], mg = st[4 * c + 1], mr = st[4 * c + 2], s2 = st[4 * c + 3];
+      const float q = mb * mb + mg * mg + mr * mr;
+      const float p = b * mb + g * mg + rr * mr;
+      const float x = g * mr - rr * mg, y = rr * mb - b * mr, z = b * mg - g * mb;
+      const float cross2 = x * x + y * y + z * z;
+      const float s2q = s2 * q;
+      const float d = p - q;
+      const bool chroma = cross2 > tc2 * s2q;
+      const bool out_of_range = (p < amin * q) | (p > amax * q);
+      const bool bright = out_of_range & (d * d > tb2 * s2q);
+      out[c] = static_cast<uint8_t>(-static_cast<int>(chroma | bright));
+    }
+  }
+}
+
+ForegroundClassifier::ForegroundClassifier(const BackgroundModel& model,
+                                           const std::vector<cv::Mat>& plate_frames,
+                                           const ForegroundOptions& options)
+    : options_(options), model_(model.Clone()) {
+  options_.Check();
+  SKELCAP_REQUIRE(!model_.empty(), "ForegroundClassifier: the background model is empty");
+  if (options_.method == ForegroundMethod::kHorprasert) return;
+  std::vector<cv::Mat> train = plate_frames;
+  if (train.empty()) train.push_back(model_.MeanImage());
+  const int history = std::max<int>(static_cast<int>(train.size()), 2);
+  if (options_.method == ForegroundMethod::kMog2) {
+    auto mog = cv::createBackgroundSubtractorMOG2(history, options_.mog2_var_threshold, true);
+    mog->setShadowThreshold(options_.shadow_threshold);
+    mog->setShadowValue(127);
+    opencv_ = mog;
+  } else {
+    auto knn = cv::createBackgroundSubtractorKNN(history, options_.knn_dist2_threshold, true);
+    knn->setShadowThreshold(options_.shadow_threshold);
+    knn->setShadowValue(127);
+    opencv_ = knn;
+  }
+  cv::Mat scratch;
+  for (const cv::Mat& f : train) {
+    SKELCAP_REQUIRE(f.type() == CV_8UC3 && f.size() == model_.size(),
+                    "ForegroundClassifier: a plate frame is not 8-bit BGR of the model's size");
+    opencv_->apply(f, scratch, -1.0);
+  }
+}
+
+void ForegroundClassifier::Classify(const cv::Mat& image_bgr, cv::Mat* mask) {
+  SKELCAP_CHECK(!model_.empty());
+  if (!opencv_) {
+    ClassifyHorprasert(model_, image_bgr, options_, mask);
+    return;
+  }
+  // Frozen model: learning rate 0. Shadow (127) counts as background.
+  opencv_->apply(image_bgr, opencv_mask_, 0.0);
+  cv::threshold(opencv_mask_, *mask, 200, 255, cv::THRESH_BINARY);
+}
+
+}  // namespace skelcap
