@@ -6,12 +6,14 @@
 // All three formats store the pose as cam_from_world (x_cam = R x_world + T)
 // with OpenCV camera axes (x right, y down, z forward). What differs:
 //
-//  | format      | files                 | rotation           | T unit | size        |
-//  |-------------|-----------------------|--------------------|--------|-------------|
-//  | kEasyMocap  | intri.yml + extri.yml | Rot_ 3x3 (+R_ 3x1) | metre  | H_, W_      |
-//  | kCalibToml  | Calib.toml            | rotation 3 Rodrigues| metre | size [w, h] |
-//  | kOpenCvXml  | <cam>/config.xml      | Rotation 3x1 or 3x3| mm     | ImageWidth/ImageHeight,
-//  else the video beside it |
+//  | format     | files                 | rotation              | T unit | image size  |
+//  |------------|-----------------------|-----------------------|--------|-------------|
+//  | kEasyMocap | intri.yml + extri.yml | Rot_ 3x3 (and R_ 3x1) | metre  | W_, H_      |
+//  | kCalibToml | Calib.toml            | rotation (Rodrigues)  | metre  | size [w, h] |
+//  | kOpenCvXml | <cam>/config.xml      | Rotation 3x1 or 3x3   | mm     | (1)         |
+//
+// (1) ImageWidth/ImageHeight when present, else the first video beside
+// config.xml, else CalibrationReadOptions::fallback_width/height.
 //
 // Readers return metres (translations are scaled by the file's unit, see
 // CalibrationReadOptions::units). They do not change the world frame: the
@@ -20,7 +22,8 @@
 // convert --reorient-floor` command does this).
 //
 // Writers go through io/atomic_file.h and first call Camera::Check() on every
-// camera. Doubles are written with 17 significant digits (exact round trip).
+// camera. Doubles are written so that they read back exactly (17 significant digits
+// in YAML/XML, the shortest exact form in TOML).
 #pragma once
 
 #include <filesystem>
