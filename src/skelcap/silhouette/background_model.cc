@@ -43,16 +43,17 @@ BackgroundModel BackgroundModel::FromMeanAndVariance(const cv::Mat& mean, const 
   const float max_var = static_cast<float>(options.max_spread * options.max_spread);
   BackgroundModel model;
   model.frames_used_ = frames;
-  model.stats_.create(mean.size(), CV_32FC4);
+  for (cv::Mat& p : model.planes_) p.create(mean.size(), CV_32F);
   for (int r = 0; r < mean.rows; ++r) {
     const cv::Vec3f* m = mean.ptr<cv::Vec3f>(r);
     const float* v = variance.ptr<float>(r);
-    cv::Vec4f* out = model.stats_.ptr<cv::Vec4f>(r);
+    float* out[4];
+    for (int k = 0; k < 4; ++k) out[k] = model.planes_[k].ptr<float>(r);
     for (int c = 0; c < mean.cols; ++c) {
       // A mean of exactly zero has no colour direction; one level is below
       // any noise floor and keeps the distortion measures defined.
-      out[c] = cv::Vec4f(std::max(m[c][0], 1.0f), std::max(m[c][1], 1.0f),
-                         std::max(m[c][2], 1.0f), std::clamp(v[c], min_var, max_var));
+      for (int k = 0; k < 3; ++k) out[k][c] = std::max(m[c][k], 1.0f);
+      out[3][c] = std::clamp(v[c], min_var, max_var);
     }
   }
   return model;
@@ -132,18 +133,29 @@ BackgroundModel BackgroundModel::FromMedian(const std::vector<cv::Mat>& frames_b
   return FromMeanAndVariance(mean, variance, options, n);
 }
 
+BackgroundModel BackgroundModel::Clone() const {
+  BackgroundModel m;
+  m.frames_used_ = frames_used_;
+  for (int k = 0; k < 4; ++k) m.planes_[k] = planes_[k].clone();
+  return m;
+}
+
+cv::Vec4f BackgroundModel::At(int row, int col) const {
+  cv::Vec4f v;
+  for (int k = 0; k < 4; ++k) v[k] = planes_[k].at<float>(row, col);
+  return v;
+}
+
 cv::Mat BackgroundModel::MeanImage() const {
-  cv::Mat planes[4], bgr, out;
-  cv::split(stats_, planes);
-  cv::merge(planes, 3, bgr);
+  cv::Mat bgr, out;
+  cv::merge(planes_, 3, bgr);
   bgr.convertTo(out, CV_8UC3);
   return out;
 }
 
 cv::Mat BackgroundModel::Spread() const {
-  cv::Mat var, s;
-  cv::extractChannel(stats_, var, 3);
-  cv::sqrt(var, s);
+  cv::Mat s;
+  cv::sqrt(planes_[3], s);
   return s;
 }
 
@@ -157,15 +169,13 @@ void BackgroundModel::Update(const cv::Mat& image_bgr, const cv::Mat& background
                   "BackgroundModel::Update: the background mask is not CV_8U of the model's size");
   if (rate == 0.0) return;
   const float a = static_cast<float>(rate);
-  for (int r = 0; r < stats_.rows; ++r) {
+  for (int r = 0; r < image_bgr.rows; ++r) {
     const uint8_t* in = image_bgr.ptr<uint8_t>(r);
     const uint8_t* bg = background.ptr<uint8_t>(r);
-    float* s = stats_.ptr<float>(r);
-    for (int c = 0; c < stats_.cols; ++c) {
-      if (!bg[c]) continue;
-      for (int k = 0; k < 3; ++k) {
-        float& m = s[4 * c + k];
-        m = std::max(1.0f, m + a * (in[3 * c + k] - m));
+    for (int k = 0; k < 3; ++k) {
+      float* m = planes_[k].ptr<float>(r);
+      for (int c = 0; c < image_bgr.cols; ++c) {
+        if (bg[c]) m[c] = std::max(1.0f, m[c] + a * (in[3 * c + k] - m[c]));
       }
     }
   }

@@ -52,19 +52,18 @@ class BackgroundModel {
                                     const BackgroundModelOptions& options);
 
   // Copies share pixel data (cv::Mat semantics); Clone() does not.
-  BackgroundModel Clone() const {
-    BackgroundModel m = *this;
-    m.stats_ = stats_.clone();
-    return m;
-  }
+  BackgroundModel Clone() const;
 
-  bool empty() const { return stats_.empty(); }
-  cv::Size size() const { return stats_.size(); }
+  bool empty() const { return planes_[0].empty(); }
+  cv::Size size() const { return planes_[0].size(); }
   int frames_used() const { return frames_used_; }
 
-  // CV_32FC4 per pixel: mean B, G, R (8-bit levels, >= 1 so that the colour
-  // direction is defined), and the variance s^2 (levels^2).
-  const cv::Mat& stats() const { return stats_; }
+  // Planar CV_32F images (planar so that the classifier's row loops
+  // vectorize): plane 0, 1, 2 = mean B, G, R (8-bit levels, >= 1 so that the
+  // colour direction is defined), plane 3 = the variance s^2 (levels^2).
+  const cv::Mat& plane(int k) const { return planes_[k]; }
+  // Mean (B, G, R) and variance at one pixel.
+  cv::Vec4f At(int row, int col) const;
   // Mean colour as a CV_8UC3 picture (for display).
   cv::Mat MeanImage() const;
   // Spread s as CV_32F (levels).
@@ -77,7 +76,7 @@ class BackgroundModel {
  private:
   static BackgroundModel FromMeanAndVariance(const cv::Mat& mean, const cv::Mat& variance,
                                              const BackgroundModelOptions& options, int frames);
-  cv::Mat stats_;
+  cv::Mat planes_[4];
   int frames_used_ = 0;
 };
 

@@ -49,6 +49,41 @@ void ForegroundOptions::Check() const {
                       << shadow_threshold);
 }
 
+namespace {
+
+// One row of the per-pixel test (see foreground.h). Divisions are avoided by
+// comparing both sides multiplied by q = |mu|^2 > 0:
+//   CD^2 q               = |I|^2 q - (I . mu)^2,
+//   alpha q              = I . mu,
+//   (alpha-1)^2 |mu|^2 q = (I . mu - q)^2.
+// (|I|^2 q is below 4e10, so the float rounding of the difference stays far
+// below the threshold tc2 s^2 q >= tc2 min_spread^2 * 3.)
+// Written branch-free over planar model rows so that the compiler vectorizes
+// it; on x86-64 an AVX2 clone is chosen at load time when the CPU has it.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void HorprasertRow(const uint8_t* __restrict in, const float* __restrict mean_b,
+                   const float* __restrict mean_g, const float* __restrict mean_r,
+                   const float* __restrict variance, uint8_t* __restrict out, int width,
+                   float tc2, float tb2, float amin, float amax) {
+  for (int c = 0; c < width; ++c) {
+    const float b = in[3 * c], g = in[3 * c + 1], r = in[3 * c + 2];
+    const float mb = mean_b[c], mg = mean_g[c], mr = mean_r[c];
+    const float q = mb * mb + mg * mg + mr * mr;
+    const float p = b * mb + g * mg + r * mr;
+    const float i2 = b * b + g * g + r * r;
+    const float s2q = variance[c] * q;
+    const float d = p - q;
+    const int chroma = i2 * q - p * p > tc2 * s2q;
+    const int range = (p < amin * q) | (p > amax * q);
+    const int bright = range & (d * d > tb2 * s2q);
+    out[c] = static_cast<uint8_t>(-(chroma | bright));
+  }
+}
+
+}  // namespace
+
 void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
                         const ForegroundOptions& options, cv::Mat* mask) {
   SKELCAP_CHECK(image_bgr.type() == CV_8UC3 && image_bgr.size() == model.size());
@@ -57,30 +92,11 @@ void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
   const float tb2 = static_cast<float>(options.brightness_threshold * options.brightness_threshold);
   const float amin = static_cast<float>(options.brightness_min);
   const float amax = static_cast<float>(options.brightness_max);
-  const int width = image_bgr.cols;
   for (int r = 0; r < image_bgr.rows; ++r) {
-    const uint8_t* __restrict in = image_bgr.ptr<uint8_t>(r);
-    const float* __restrict st = model.stats().ptr<float>(r);
-    uint8_t* __restrict out = mask->ptr<uint8_t>(r);
-    // Branch-free so that the compiler vectorizes the row. Divisions are
-    // avoided by comparing both sides multiplied by q = |mu|^2 > 0:
-    //   CD^2 q      = |I x mu|^2   (Lagrange's identity; no cancellation),
-    //   alpha q     = I . mu,
-    //   (alpha-1)^2 |mu|^2 q = (I . mu - q)^2.
-    for (int c = 0; c < width; ++c) {
-      const float b = in[3 * c], g = in[3 * c + 1], rr = in[3 * c + 2];
-      const float mb = st[4 * c], mg = st[4 * c + 1], mr = st[4 * c + 2], s2 = st[4 * c + 3];
-      const float q = mb * mb + mg * mg + mr * mr;
-      const float p = b * mb + g * mg + rr * mr;
-      const float x = g * mr - rr * mg, y = rr * mb - b * mr, z = b * mg - g * mb;
-      const float cross2 = x * x + y * y + z * z;
-      const float s2q = s2 * q;
-      const float d = p - q;
-      const bool chroma = cross2 > tc2 * s2q;
-      const bool out_of_range = (p < amin * q) | (p > amax * q);
-      const bool bright = out_of_range & (d * d > tb2 * s2q);
-      out[c] = static_cast<uint8_t>(-static_cast<int>(chroma | bright));
-    }
+    HorprasertRow(image_bgr.ptr<uint8_t>(r), model.plane(0).ptr<float>(r),
+                  model.plane(1).ptr<float>(r), model.plane(2).ptr<float>(r),
+                  model.plane(3).ptr<float>(r), mask->ptr<uint8_t>(r), image_bgr.cols, tc2, tb2,
+                  amin, amax);
   }
 }
 

@@ -181,14 +181,14 @@ TEST(SilhouetteExtractorTest, SlowUpdateFollowsTheBackground) {
   scene.image.convertTo(brighter, -1, 1.2);
   const SilhouetteResult r = extractor.Extract(brighter, 0);
   ASSERT_EQ(r.status, SilhouetteStatus::kOk) << r.Report();
-  const cv::Vec4f before = model.stats().at<cv::Vec4f>(5, 5);
-  const cv::Vec4f after = extractor.model().stats().at<cv::Vec4f>(5, 5);
+  const cv::Vec4f before = model.At(5, 5);
+  const cv::Vec4f after = extractor.model().At(5, 5);
   const cv::Vec3b seen = brighter.at<cv::Vec3b>(5, 5);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(after[k], 0.5 * (before[k] + seen[k]), 1e-3);
   // Under the figure the model does not move.
   const cv::Point in(scene.mask.cols / 2, scene.mask.rows / 2);
   ASSERT_TRUE(scene.mask.at<uint8_t>(in));
-  EXPECT_EQ(model.stats().at<cv::Vec4f>(in), extractor.model().stats().at<cv::Vec4f>(in));
+  EXPECT_EQ(model.At(in.y, in.x), extractor.model().At(in.y, in.x));
 }
 
 TEST(SilhouetteFromMaskTest, MasksReadFromFilesGiveTheSameSilhouette) {

@@ -1,0 +1,133 @@
+// Speed of the silhouette stage on one core for a 780x580 frame of the toy
+// scene (toy_scene.h). Target: classification + clean-up + contours
+// (BM_Extract) <= 1.5 ms. Run:
+//   build-*/bench/silhouette_benchmark --benchmark_min_time=0.5
+#include <benchmark/benchmark.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "skelcap/silhouette/silhouette_extractor.h"
+#include "skelcap/silhouette/toy_scene.h"
+
+namespace skelcap {
+namespace {
+
+const ToyScene& Scene() {
+  static const ToyScene scene = [] {
+    cv::setNumThreads(1);  // one core, also for OpenCV's own parallel loops
+    ToySceneOptions o;     // 780 x 580
+    return MakeToyScene(o);
+  }();
+  return scene;
+}
+
+void BM_ClassifyHorprasert(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  const SilhouetteOptions o;
+  const BackgroundModel model = BackgroundModel::FromFrames(s.plates, o.background);
+  cv::Mat mask;
+  for (auto _ : state) {
+    ClassifyHorprasert(model, s.image, o.foreground, &mask);
+    benchmark::DoNotOptimize(mask.data);
+  }
+}
+BENCHMARK(BM_ClassifyHorprasert)->Unit(benchmark::kMillisecond);
+
+void BM_ClassifyOpencv(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  SilhouetteOptions o;
+  o.foreground.method = state.range(0) == 0 ? ForegroundMethod::kMog2 : ForegroundMethod::kKnn;
+  const BackgroundModel model = BackgroundModel::FromFrames(s.plates, o.background);
+  ForegroundClassifier classifier(model, s.plates, o.foreground);
+  cv::Mat mask;
+  for (auto _ : state) {
+    classifier.Classify(s.image, &mask);
+    benchmark::DoNotOptimize(mask.data);
+  }
+  state.SetLabel(ForegroundMethodName(o.foreground.method));
+}
+BENCHMARK(BM_ClassifyOpencv)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_Cleanup(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  const SilhouetteOptions o;
+  const BackgroundModel model = BackgroundModel::FromFrames(s.plates, o.background);
+  cv::Mat raw;
+  ClassifyHorprasert(model, s.image, o.foreground, &raw);
+  CleanupWorkspace ws;
+  std::vector<CrackContour> contours;
+  for (auto _ : state) {
+    const CleanupStats st = CleanupMask(raw, o.cleanup, &ws, &contours);
+    benchmark::DoNotOptimize(st.foreground_px);
+  }
+}
+BENCHMARK(BM_Cleanup)->Unit(benchmark::kMillisecond);
+
+// Crack tracing alone on the exact mask, against OpenCV's pixel-centre
+// tracer on the same mask (for reference: it gives chains of pixel centres,
+// not the crack boundary).
+void BM_TraceCrack(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  CrackTraceWorkspace ws;
+  std::vector<CrackContour> contours;
+  for (auto _ : state) {
+    TraceCrackContours(s.mask, &contours, &ws);
+    benchmark::DoNotOptimize(contours.data());
+  }
+}
+BENCHMARK(BM_TraceCrack)->Unit(benchmark::kMillisecond);
+
+void BM_OpencvFindContours(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;
+  cv::Mat copy;
+  for (auto _ : state) {
+    s.mask.copyTo(copy);  // findContours in OpenCV 4 does not modify, but older ones did
+    cv::findContours(copy, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
+    benchmark::DoNotOptimize(contours.data());
+  }
+}
+BENCHMARK(BM_OpencvFindContours)->Unit(benchmark::kMillisecond);
+
+void BM_OpencvConnectedComponents(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  cv::Mat labels, stats, centroids;
+  for (auto _ : state) {
+    const int n = cv::connectedComponentsWithStats(s.mask, labels, stats, centroids, 8, CV_32S);
+    benchmark::DoNotOptimize(n);
+  }
+}
+BENCHMARK(BM_OpencvConnectedComponents)->Unit(benchmark::kMillisecond);
+
+// The whole per-frame path: classification, clean-up, contours, simplification.
+void BM_Extract(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  SilhouetteOptions o;
+  o.foreground.method = static_cast<ForegroundMethod>(state.range(0));
+  const BackgroundModel model = BackgroundModel::FromFrames(s.plates, o.background);
+  SilhouetteExtractor extractor(model, s.plates, o, "bench");
+  SilhouetteResult r;
+  double classify = 0, cleanup = 0, simplify = 0;
+  for (auto _ : state) {
+    extractor.Extract(s.image, 0, &r);
+    benchmark::DoNotOptimize(r.foreground_px);
+    classify += r.classify_ms;
+    cleanup += r.cleanup_ms;
+    simplify += r.simplify_ms;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["classify_ms"] = classify / n;
+  state.counters["cleanup_ms"] = cleanup / n;
+  state.counters["simplify_ms"] = simplify / n;
+  state.counters["vertices"] = r.vertices;
+  state.counters["iou"] = MaskIoU(r.mask, s.mask);
+  state.SetLabel(ForegroundMethodName(o.foreground.method));
+}
+BENCHMARK(BM_Extract)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace skelcap
+
+BENCHMARK_MAIN();
