@@ -52,6 +52,75 @@ const std::map<std::string, Region>& RegionOfBone() {
   return m;
 }
 
+// How each model segment (kModelSegmentNames order) is lengthened on the
+// rig: one or two parts (left/right halves for the widths), each stretching
+// `stretch` bones from the mean head of `start` bones to the mean head of
+// `end` bones (empty: the centre of the head) and translating the subtrees
+// of `moved`.
+struct SegmentPart {
+  std::vector<const char*> start, end, stretch, moved;
+};
+const std::array<std::vector<SegmentPart>, 12>& SegmentParts() {
+  static const std::array<std::vector<SegmentPart>, 12> t = [] {
+    std::array<std::vector<SegmentPart>, 12> p;
+    p[0] = {{{"upperleg01.L", "upperleg01.R"},
+             {"neck01"},
+             {"spine05", "spine04", "spine03", "spine02", "spine01", "breast.L", "breast.R"},
+             {"neck01", "clavicle.L", "clavicle.R"}}};
+    p[1] = {{{"upperarm01.L", "upperarm01.R"},
+             {"upperarm01.L"},
+             {"clavicle.L", "shoulder01.L"},
+             {"upperarm01.L"}},
+            {{"upperarm01.L", "upperarm01.R"},
+             {"upperarm01.R"},
+             {"clavicle.R", "shoulder01.R"},
+             {"upperarm01.R"}}};
+    p[2] = {{{"upperleg01.L", "upperleg01.R"}, {"upperleg01.L"}, {"pelvis.L"}, {"upperleg01.L"}},
+            {{"upperleg01.L", "upperleg01.R"}, {"upperleg01.R"}, {"pelvis.R"}, {"upperleg01.R"}}};
+    p[3] = {{{"neck01"}, {}, {"neck01", "neck02", "neck03"}, {"head"}}};
+    p[4] = {
+        {{"upperarm01.L"}, {"lowerarm01.L"}, {"upperarm01.L", "upperarm02.L"}, {"lowerarm01.L"}}};
+    p[5] = {{{"lowerarm01.L"}, {"wrist.L"}, {"lowerarm01.L", "lowerarm02.L"}, {"wrist.L"}}};
+    p[6] = {
+        {{"upperarm01.R"}, {"lowerarm01.R"}, {"upperarm01.R", "upperarm02.R"}, {"lowerarm01.R"}}};
+    p[7] = {{{"lowerarm01.R"}, {"wrist.R"}, {"lowerarm01.R", "lowerarm02.R"}, {"wrist.R"}}};
+    p[8] = {
+        {{"upperleg01.L"}, {"lowerleg01.L"}, {"upperleg01.L", "upperleg02.L"}, {"lowerleg01.L"}}};
+    p[9] = {{{"lowerleg01.L"}, {"foot.L"}, {"lowerleg01.L", "lowerleg02.L"}, {"foot.L"}}};
+    p[10] = {
+        {{"upperleg01.R"}, {"lowerleg01.R"}, {"upperleg01.R", "upperleg02.R"}, {"lowerleg01.R"}}};
+    p[11] = {{{"lowerleg01.R"}, {"foot.R"}, {"lowerleg01.R", "lowerleg02.R"}, {"foot.R"}}};
+    return p;
+  }();
+  return t;
+}
+
+void ApplySegmentScales(const std::array<double, 12>& scale, MakeHumanBody* body) {
+  auto mean_head = [&](const std::vector<const char*>& names) {
+    if (names.empty()) return SubtreeVertexCentroid(*body, body->Bone("head"));
+    Vec3 sum = Vec3::Zero();
+    for (const char* n : names) sum += body->bones[body->Bone(n)].head;
+    return Vec3(sum / static_cast<double>(names.size()));
+  };
+  auto indices = [&](const std::vector<const char*>& names) {
+    std::vector<int> out;
+    for (const char* n : names) out.push_back(body->Bone(n));
+    return out;
+  };
+  for (int s = 0; s < 12; ++s) {
+    if (scale[s] == 1.0) continue;
+    // Both halves of a width are measured before either moves.
+    std::vector<std::pair<Vec3, Vec3>> ends;
+    for (const SegmentPart& part : SegmentParts()[s])
+      ends.push_back({mean_head(part.start), mean_head(part.end)});
+    for (size_t k = 0; k < ends.size(); ++k) {
+      const SegmentPart& part = SegmentParts()[s][k];
+      StretchSegment(ends[k].first, ends[k].second, scale[s], indices(part.stretch),
+                     indices(part.moved), body);
+    }
+  }
+}
+
 }  // namespace
 
 void ActorOptions::Check() const {
@@ -179,6 +248,7 @@ SyntheticActor::SyntheticActor(const ActorOptions& options, const std::filesyste
   s.options = options;
   s.body = LoadMakeHuman(data_dir / "makehuman");
   MakeHumanBody& body = s.body;
+  ApplySegmentScales(options.segment_scale, &body);
 
   // Uniform scale to the wanted standing height, feet at z = 0 in the rest pose.
   double zmin = 1e30, zmax = -1e30;
@@ -197,14 +267,7 @@ SyntheticActor::SyntheticActor(const ActorOptions& options, const std::filesyste
   for (int j = 0; j < kNumJoints; ++j)
     for (const char* name : TruthBones()[j]) s.truth_bones[j].push_back(body.Bone(name));
   s.head_bone = body.Bone("head");
-  int n_head = 0;
-  for (int v = 0; v < static_cast<int>(body.rest_vertices.size()); ++v)
-    if (body.IsInSubtree(DominantBone(body.weights, v), s.head_bone)) {
-      s.head_centre_rest += body.rest_vertices[v];
-      ++n_head;
-    }
-  SKELCAP_CHECK(n_head > 0);
-  s.head_centre_rest /= n_head;
+  s.head_centre_rest = SubtreeVertexCentroid(body, s.head_bone);
   s.AssignMaterials();
 
   // Motion.

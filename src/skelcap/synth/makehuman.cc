@@ -117,6 +117,57 @@ int DominantBone(const SkinWeights& w, int v) {
   return best;
 }
 
+Vec3 SubtreeVertexCentroid(const MakeHumanBody& body, int bone) {
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (int v = 0; v < static_cast<int>(body.rest_vertices.size()); ++v)
+    if (body.IsInSubtree(DominantBone(body.weights, v), bone)) {
+      sum += body.rest_vertices[v];
+      ++n;
+    }
+  SKELCAP_REQUIRE(n > 0, "MakeHuman body: no vertex is dominated by bone '"
+                             << body.bones[bone].name << "' or its descendants");
+  return sum / n;
+}
+
+void StretchSegment(const Vec3& start, const Vec3& end, double factor,
+                    const std::vector<int>& stretch_bones, const std::vector<int>& moved_roots,
+                    MakeHumanBody* body) {
+  SKELCAP_REQUIRE(factor > 0, "StretchSegment: factor must be > 0, is " << factor);
+  const Vec3 d = end - start;
+  SKELCAP_REQUIRE(d.norm() > 1e-12, "StretchSegment: the segment has zero length");
+  const int nb = static_cast<int>(body->bones.size());
+  // Affine map x -> a * x + t of every bone.
+  std::vector<Mat3> a(nb, Mat3::Identity());
+  std::vector<Vec3> t(nb, Vec3::Zero());
+  const Vec3 u = d.normalized();
+  const Mat3 s = Mat3::Identity() + (factor - 1) * u * u.transpose();
+  for (int b : stretch_bones) {
+    SKELCAP_REQUIRE(b >= 0 && b < nb, "StretchSegment: bone index " << b << " out of range");
+    a[b] = s;
+    t[b] = start - s * start;
+  }
+  for (int r : moved_roots) {
+    SKELCAP_REQUIRE(r >= 0 && r < nb, "StretchSegment: bone index " << r << " out of range");
+    for (int b = 0; b < nb; ++b)
+      if (body->IsInSubtree(b, r)) t[b] += (factor - 1) * d;
+  }
+  for (int b = 0; b < nb; ++b) {
+    body->bones[b].head = a[b] * body->bones[b].head + t[b];
+    body->bones[b].tail = a[b] * body->bones[b].tail + t[b];
+  }
+  const SkinWeights& w = body->weights;
+  for (int v = 0; v < static_cast<int>(body->rest_vertices.size()); ++v) {
+    Mat3 m = Mat3::Zero();
+    Vec3 o = Vec3::Zero();
+    for (int k = w.begin[v]; k < w.begin[v + 1]; ++k) {
+      m += w.weight[k] * a[w.bone[k]];
+      o += w.weight[k] * t[w.bone[k]];
+    }
+    body->rest_vertices[v] = m * body->rest_vertices[v] + o;
+  }
+}
+
 MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
   const auto obj_path = dir / "base.obj";
   const auto skel_path = dir / "default.mhskel";

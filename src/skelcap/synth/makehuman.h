@@ -67,4 +67,21 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir);
 // Index of the bone with the largest weight at vertex v.
 int DominantBone(const SkinWeights& weights, int v);
 
+// Mean rest position of the body vertices whose dominant bone is `bone` or
+// one of its descendants (e.g. the centre of the head for "head").
+Vec3 SubtreeVertexCentroid(const MakeHumanBody& body, int bone);
+
+// Changes the body's rest proportions: lengthens the segment start -> end by
+// `factor` (> 0). Bones in `stretch_bones` are stretched along the unit
+// direction u = (end - start) / |end - start| about `start`,
+//   S(x) = start + (I + (factor - 1) u u^T) (x - start);
+// every bone in the subtrees of `moved_roots` is translated by
+// (factor - 1) (end - start); other bones stay. Bone heads and tails follow
+// their bone's map; a vertex moves by the skin-weighted blend of its bones'
+// maps, so the skin stays smooth across joints. Throws skelcap::Error when a
+// bone index is out of range or the segment has zero length.
+void StretchSegment(const Vec3& start, const Vec3& end, double factor,
+                    const std::vector<int>& stretch_bones, const std::vector<int>& moved_roots,
+                    MakeHumanBody* body);
+
 }  // namespace skelcap
