@@ -46,13 +46,79 @@ double HullMesh::Area() const {
   return area;
 }
 
+namespace {
+
+double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+// Ear clipping of one simple planar polygon, in the plane's 2D projection
+// (drop the dominant axis of its normal). O(n^2); hull faces are small.
+void EarClip(const std::vector<Vec3>& vertices, const std::vector<int>& f,
+             std::vector<std::array<int, 3>>* tris) {
+  Vec3 n = Vec3::Zero();
+  for (size_t k = 0; k < f.size(); ++k)
+    n += vertices[f[k]].cross(vertices[f[(k + 1) % f.size()]]);
+  int drop = 0;
+  n.cwiseAbs().maxCoeff(&drop);
+  const int ax = (drop + 1) % 3, ay = (drop + 2) % 3;
+  const double sign = n[drop] >= 0 ? 1.0 : -1.0;
+  std::vector<Eigen::Vector2d> p(f.size());
+  for (size_t k = 0; k < f.size(); ++k)
+    p[k] = Eigen::Vector2d(vertices[f[k]][ax], sign * vertices[f[k]][ay]);
+  std::vector<int> idx(f.size());
+  for (size_t k = 0; k < f.size(); ++k) idx[k] = static_cast<int>(k);
+  size_t guard = 0;
+  while (idx.size() > 3 && guard++ < 4 * f.size() * f.size()) {
+    bool clipped = false;
+    const size_t m = idx.size();
+    for (size_t k = 0; k < m; ++k) {
+      const int a = idx[(k + m - 1) % m], b = idx[k], c = idx[(k + 1) % m];
+      if (Cross2(p[b] - p[a], p[c] - p[b]) <= 0) continue;  // reflex or flat
+      bool empty = true;
+      for (size_t j = 0; j < m && empty; ++j) {
+        const int q = idx[j];
+        if (q == a || q == b || q == c) continue;
+        empty = !(Cross2(p[b] - p[a], p[q] - p[a]) >= 0 && Cross2(p[c] - p[b], p[q] - p[b]) >= 0 &&
+                  Cross2(p[a] - p[c], p[q] - p[c]) >= 0);
+      }
+      if (!empty) continue;
+      tris->push_back({f[a], f[b], f[c]});
+      idx.erase(idx.begin() + static_cast<long>(k));
+      clipped = true;
+      break;
+    }
+    if (!clipped) break;
+  }
+  // Whatever is left (degenerate rounding cases) is fanned.
+  for (size_t k = 1; k + 1 < idx.size(); ++k) tris->push_back({f[idx[0]], f[idx[k]], f[idx[k + 1]]});
+}
+
+}  // namespace
+
 std::vector<std::array<int, 3>> HullMesh::Triangles() const {
   std::vector<std::array<int, 3>> tris;
   size_t n = 0;
   for (const auto& f : faces) n += f.size() >= 3 ? f.size() - 2 : 0;
   tris.reserve(n);
   for (const auto& f : faces) {
-    for (size_t k = 1; k + 1 < f.size(); ++k) tris.push_back({f[0], f[k], f[k + 1]});
+    if (f.size() < 3) continue;
+    // Convex faces (the common case) are fanned; others are ear-clipped.
+    Vec3 nrm = Vec3::Zero();
+    for (size_t k = 0; k < f.size(); ++k)
+      nrm += vertices[f[k]].cross(vertices[f[(k + 1) % f.size()]]);
+    bool convex = true;
+    for (size_t k = 0; k < f.size() && convex; ++k) {
+      const Vec3& a = vertices[f[k]];
+      const Vec3& b = vertices[f[(k + 1) % f.size()]];
+      const Vec3& c = vertices[f[(k + 2) % f.size()]];
+      convex = (b - a).cross(c - b).dot(nrm) >= 0;
+    }
+    if (convex) {
+      for (size_t k = 1; k + 1 < f.size(); ++k) tris.push_back({f[0], f[k], f[k + 1]});
+    } else {
+      EarClip(vertices, f, &tris);
+    }
   }
   return tris;
 }

@@ -35,7 +35,8 @@ struct HullMesh {
   double Volume() const;
   // Total face area (m^2).
   double Area() const;
-  // Fan triangulation of every face: #T x 3 vertex indices.
+  // Triangulation of every face (fan for convex faces, ear clipping for the
+  // others): #T x 3 vertex indices, outward (counter-clockwise) orientation.
   std::vector<std::array<int, 3>> Triangles() const;
 };
 
