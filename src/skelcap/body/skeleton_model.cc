@@ -1,6 +1,7 @@
 #include "skelcap/body/skeleton_model.h"
 
 #include <toml++/toml.h>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -437,6 +438,13 @@ void BodyModel::SegmentEndJacobians(const Kinematics& kin, int segment, PointJac
                                     PointJacobian* J_end) const {
   PointJacobianTangent(kin, segment, kin.start[segment], J_start);
   PointJacobianTangent(kin, segment, kin.end[segment], J_end);
+}
+
+std::array<double, 2> BodyModel::AnglesForDirection(int segment,
+                                                    const Vec3& direction_in_parent) const {
+  SKELCAP_CHECK(segment_joint_[segment] >= 0);
+  const Vec3 d = joint_frame_[segment].transpose() * direction_in_parent.normalized();
+  return {std::atan2(-d.y(), d.z()), std::asin(std::clamp(d.x(), -1.0, 1.0))};
 }
 
 JointPositions BodyModel::Joints(const Kinematics& kin) const {

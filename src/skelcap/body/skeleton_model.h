@@ -188,6 +188,12 @@ class BodyModel {
   void SegmentEndJacobians(const Kinematics& kin, int segment, PointJacobian* J_start_tangent,
                            PointJacobian* J_end_tangent) const;
 
+  // (alpha, beta) of the joint driving `segment` that points it along
+  // `direction_in_parent` (unit, in the parent segment's frame, = the body
+  // frame for segments hanging from the torso). The inverse of the Euler
+  // pair: beta = asin(a . d), alpha = atan2(-b . d, d0 . d).
+  std::array<double, 2> AnglesForDirection(int segment, const Vec3& direction_in_parent) const;
+
   // The 15-joint table (core/joints.h) from the segment ends:
   //   pelvis = hips bar midpoint (= root origin), neck = spine end,
   //   head = head end, l/r_shoulder = shoulders start/end, l/r_hip = hips

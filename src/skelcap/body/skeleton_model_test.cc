@@ -200,3 +200,29 @@ TEST(SkeletonModelTest, BadModelFilesNameTheProblem) {
 
 }  // namespace
 }  // namespace skelcap
+
+namespace skelcap {
+namespace {
+
+TEST(SkeletonModelTest, AnglesForDirectionInvertsTheEulerPair) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 0; k < kNumModelJoints; ++k) {
+    const int s = kJointSegment[k];
+    for (int trial = 0; trial < 5; ++trial) {
+      const Vec3 want = Vec3(n(rng), n(rng), n(rng)).normalized();
+      Pose pose;
+      const auto ab = model.AnglesForDirection(s, want);
+      pose.angles[2 * k] = ab[0];
+      pose.angles[2 * k + 1] = ab[1];
+      Kinematics kin;
+      model.Forward(pose, &kin);  // parents at rest: parent frame = body frame
+      const Vec3 got = (kin.end[s] - kin.start[s]).normalized();
+      EXPECT_LT((got - want).norm(), 1e-9) << kModelJointNames[k];
+    }
+  }
+}
+
+}  // namespace
+}  // namespace skelcap

@@ -1,0 +1,270 @@
+#include "skelcap/fit/pose_fitter.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "skelcap/core/error.h"
+#include "skelcap/fit/ceres_lm.h"
+
+namespace skelcap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Per-segment constants of the mixture: log(P(a = j)) - log(sqrt(2 pi) sigma_j)
+// and 1 / (2 sigma_j^2); the outlier's log(prior * density).
+struct MixtureConstants {
+  std::array<double, kNumSegments> log_c{};
+  std::array<double, kNumSegments> inv_2s2{};
+  std::array<double, kNumSegments> inv_sigma{};
+  double log_outlier = -INFINITY;
+};
+
+MixtureConstants MakeConstants(const BodyModel& model, const FitOptions& options,
+                               double anneal = 1.0) {
+  MixtureConstants c;
+  double total = 0.0;
+  std::array<double, kNumSegments> len{};
+  for (int s = 0; s < kNumSegments; ++s) {
+    len[s] = model.length_m(s) * (1.0 + model.spec().segments[s].extension_fraction);
+    total += len[s];
+  }
+  const double inlier = options.outlier_class ? 1.0 - options.outlier_probability : 1.0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    const double sigma = model.sigma_m(s) * options.sigma_scale * anneal;
+    c.log_c[s] = std::log(inlier * len[s] / total) - std::log(std::sqrt(2.0 * M_PI) * sigma);
+    c.inv_2s2[s] = 0.5 / (sigma * sigma);
+    c.inv_sigma[s] = 1.0 / sigma;
+  }
+  if (options.outlier_class) {
+    c.log_outlier = std::log(options.outlier_probability / options.outlier_range_m);
+  }
+  return c;
+}
+
+inline double SquaredDistanceToSegment(const Vec3& x, const Vec3& a, const Vec3& b) {
+  const Vec3 e = b - a;
+  const double ee = e.squaredNorm();
+  double u = ee > 0 ? (x - a).dot(e) / ee : 0.0;
+  u = std::clamp(u, 0.0, 1.0);
+  return (x - a - u * e).squaredNorm();
+}
+
+struct Totals {
+  double log_likelihood = 0.0;
+  std::array<double, kNumSegments> support{};
+  double outlier_support = 0.0;
+};
+
+// The E-step. Pairs (if not null) receive each point's `nearest_segments`
+// most probable segments with w >= min_pair_weight.
+void RunEStep(const Kinematics& kin, const std::vector<Vec3>& points, const FitOptions& options,
+              const MixtureConstants& c, std::vector<PointSegmentPair>* pairs, Totals* totals) {
+  *totals = Totals();
+  if (pairs != nullptr) pairs->clear();
+  std::array<double, kNumSegments> l{};
+  const int keep = options.nearest_segments;
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    const Vec3& x = points[i];
+    double lmax = c.log_outlier;
+    for (int s = 0; s < kNumSegments; ++s) {
+      l[s] = c.log_c[s] - c.inv_2s2[s] * SquaredDistanceToSegment(x, kin.start[s], kin.tip[s]);
+      lmax = std::max(lmax, l[s]);
+    }
+    // exp() only where it matters: terms 30 nats below the maximum are 1e-13.
+    double sum = 0.0;
+    for (int s = 0; s < kNumSegments; ++s) {
+      const double t = l[s] - lmax;
+      l[s] = t > -30.0 ? std::exp(t) : 0.0;
+      sum += l[s];
+    }
+    const double outlier = options.outlier_class ? std::exp(c.log_outlier - lmax) : 0.0;
+    sum += outlier;
+    totals->log_likelihood += lmax + std::log(sum);
+    const double inv = 1.0 / sum;
+    totals->outlier_support += outlier * inv;
+    for (int s = 0; s < kNumSegments; ++s) {
+      l[s] *= inv;
+      totals->support[s] += l[s];
+    }
+    if (pairs == nullptr) continue;
+    // Top-k by weight (k is tiny: selection by repeated max).
+    for (int k = 0; k < keep; ++k) {
+      int best = -1;
+      double wbest = options.min_pair_weight;
+      for (int s = 0; s < kNumSegments; ++s) {
+        if (l[s] >= wbest && l[s] > 0.0) {
+          wbest = l[s];
+          best = s;
+        }
+      }
+      if (best < 0) break;
+      pairs->push_back({i, best, std::sqrt(wbest) * c.inv_sigma[best]});
+      l[best] = -1.0;  // taken
+    }
+  }
+}
+
+}  // namespace
+
+void FitOptions::Check() const {
+  SKELCAP_REQUIRE(max_em_iterations >= 1, "FitOptions.max_em_iterations must be >= 1");
+  SKELCAP_REQUIRE(lm_iterations_per_m_step >= 1,
+                  "FitOptions.lm_iterations_per_m_step must be >= 1");
+  SKELCAP_REQUIRE(em_tolerance >= 0, "FitOptions.em_tolerance must be >= 0");
+  SKELCAP_REQUIRE(nearest_segments >= 1 && nearest_segments <= kNumSegments,
+                  "FitOptions.nearest_segments must be in [1, 12]");
+  SKELCAP_REQUIRE(min_pair_weight >= 0 && min_pair_weight < 1,
+                  "FitOptions.min_pair_weight must be in [0, 1)");
+  SKELCAP_REQUIRE(sigma_scale > 0, "FitOptions.sigma_scale must be > 0");
+  SKELCAP_REQUIRE(anneal_start_scale >= 1, "FitOptions.anneal_start_scale must be >= 1");
+  SKELCAP_REQUIRE(anneal_iterations >= 1, "FitOptions.anneal_iterations must be >= 1");
+  SKELCAP_REQUIRE(outlier_probability > 0 && outlier_probability < 1,
+                  "FitOptions.outlier_probability must be in (0, 1)");
+  SKELCAP_REQUIRE(outlier_range_m > 0, "FitOptions.outlier_range_m must be > 0");
+  SKELCAP_REQUIRE(limit_sigma_rad >= 0, "FitOptions.limit_sigma_rad must be >= 0");
+  SKELCAP_REQUIRE(angle_prior_sigma_rad >= 0, "FitOptions.angle_prior_sigma_rad must be >= 0");
+  SKELCAP_REQUIRE(min_points >= 1, "FitOptions.min_points must be >= 1");
+  lm.Check();
+}
+
+const char* FitStatusName(FitSummary::Status s) {
+  switch (s) {
+    case FitSummary::Status::kNotRun:
+      return "not run";
+    case FitSummary::Status::kConverged:
+      return "converged";
+    case FitSummary::Status::kMaxIterations:
+      return "max iterations";
+    case FitSummary::Status::kTooFewPoints:
+      return "too few points";
+    case FitSummary::Status::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+std::string FitSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "fit: " << FitStatusName(status) << ", " << num_points << " points, " << em_iterations
+     << " EM / " << lm_iterations << " LM iterations, log-likelihood/point "
+     << initial_log_likelihood << " -> " << log_likelihood << ", " << total_ms << " ms";
+  return os.str();
+}
+
+double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points,
+                         const FitOptions& options, const Pose& pose,
+                         std::array<double, kNumSegments>* support) {
+  options.Check();
+  if (points.empty()) return 0.0;
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  Totals totals;
+  RunEStep(kin, points, options, MakeConstants(model, options), nullptr, &totals);
+  if (support != nullptr) *support = totals.support;
+  return totals.log_likelihood / static_cast<double>(points.size());
+}
+
+PoseFitter::PoseFitter(const BodyModel* model) : model_(model) { SKELCAP_CHECK(model != nullptr); }
+
+FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose) {
+  options.Check();
+  const auto t0 = Clock::now();
+  FitSummary summary;
+  summary.num_points = static_cast<int>(points.size());
+  if (summary.num_points < options.min_points) {
+    summary.status = FitSummary::Status::kTooFewPoints;
+    summary.message = "only " + std::to_string(summary.num_points) + " points (need " +
+                      std::to_string(options.min_points) + ")";
+    return summary;
+  }
+  const MixtureConstants c_final = MakeConstants(*model_, options);
+  std::vector<MixtureConstants> c_anneal;
+  if (options.anneal_start_scale > 1.0) {
+    for (int e = 0; e < options.anneal_iterations; ++e) {
+      const double scale = std::pow(options.anneal_start_scale,
+                                    1.0 - static_cast<double>(e) / options.anneal_iterations);
+      c_anneal.push_back(MakeConstants(*model_, options, scale));
+    }
+  }
+  const double inv_n = 1.0 / static_cast<double>(points.size());
+  SkeletonProblem problem(model_, &points, &pairs_, options.limit_sigma_rad);
+  if (options.angle_prior_sigma_rad > 0) {
+    problem.SetAnglePrior(pose->angles, options.angle_prior_sigma_rad);
+  }
+  DenseLmOptions lm_options = options.lm;
+  lm_options.max_iterations = options.lm_iterations_per_m_step;
+
+  Kinematics kin;
+  Totals totals;
+  double previous_ll = 0.0;
+  summary.status = FitSummary::Status::kMaxIterations;
+  for (int em = 0; em < options.max_em_iterations; ++em) {
+    const auto te = Clock::now();
+    const bool annealing = em < static_cast<int>(c_anneal.size());
+    model_->Forward(*pose, &kin);
+    RunEStep(kin, points, options, annealing ? c_anneal[em] : c_final, &pairs_, &totals);
+    double ll = totals.log_likelihood * inv_n;
+    if (em == 0 && annealing) {
+      // Report the initial likelihood under the final sigmas.
+      Totals t0_totals;
+      RunEStep(kin, points, options, c_final, nullptr, &t0_totals);
+      summary.initial_log_likelihood = t0_totals.log_likelihood * inv_n;
+    } else if (em == 0) {
+      summary.initial_log_likelihood = ll;
+    }
+    const auto tm = Clock::now();
+    summary.e_step_ms += Ms(te, tm);
+    const bool was_annealing = em > 0 && em - 1 < static_cast<int>(c_anneal.size());
+    if (em > 0 && !annealing && !was_annealing &&
+        std::abs(ll - previous_ll) < options.em_tolerance) {
+      summary.status = FitSummary::Status::kConverged;
+      break;
+    }
+    previous_ll = ll;
+    problem.SetAnchor(*pose);
+    Eigen::VectorXd y = problem.AnchorVector();
+    DenseLmSummary lm_summary;
+    if (options.backend == LmBackend::kCeres) {
+      lm_summary = SolveWithCeres(lm_options, &problem, &y);
+    } else {
+      lm_summary = lm_.Solve(lm_options, &problem, &y);
+    }
+    summary.m_step_ms += Ms(tm, Clock::now());
+    summary.em_iterations = em + 1;
+    summary.lm_iterations += lm_summary.iterations;
+    summary.last_lm_termination = lm_summary.termination;
+    summary.final_cost = lm_summary.final_cost;
+    summary.num_pairs = static_cast<int>(pairs_.size());
+    if (lm_summary.termination == DenseLmSummary::Termination::kFailed) {
+      summary.status = FitSummary::Status::kFailed;
+      summary.message = "the M-step could not evaluate the objective";
+      break;
+    }
+    *pose = problem.PoseAt(y);
+  }
+  if (summary.status == FitSummary::Status::kMaxIterations) {
+    // One more E-step so that likelihood and support describe the final pose.
+    const auto te = Clock::now();
+    model_->Forward(*pose, &kin);
+    RunEStep(kin, points, options, c_final, nullptr, &totals);
+    summary.e_step_ms += Ms(te, Clock::now());
+  }
+  summary.log_likelihood = totals.log_likelihood * inv_n;
+  summary.segment_support = totals.support;
+  summary.outlier_support = totals.outlier_support;
+  if (summary.status == FitSummary::Status::kConverged) summary.message = "EM converged";
+  if (summary.status == FitSummary::Status::kMaxIterations) {
+    summary.message = "EM stopped at max_em_iterations";
+  }
+  summary.total_ms = Ms(t0, Clock::now());
+  return summary;
+}
+
+}  // namespace skelcap

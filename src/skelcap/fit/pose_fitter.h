@@ -1,0 +1,105 @@
+// Fitting the skeletal model to medial-axis points by EM (paper §4.1-4.2).
+//
+// Generative model: point X_i belongs to segment j with prior
+// P(a_i = j) ∝ length_j (primitive length incl. extension), and given that,
+// its distance to the segment is N(d(X_i, s_j); 0, sigma_j^2) (1-D, 1/m).
+// Optionally a uniform outlier class (Horaud et al. 2009) with prior
+// outlier_probability and density 1 / outlier_range_m over the distance, so
+// phantom-volume points need not be explained by a limb.
+//
+// E-step: w_ij = P(a_i = j | X_i, S) over all 12 segments (+ outlier).
+// M-step: minimise sum_ij w_ij d^2 / (2 sigma_j^2) (+ joint-limit penalties)
+// by Levenberg-Marquardt (SkeletonProblem), keeping per point only its
+// `nearest_segments` most probable segments (paper §5.4).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "skelcap/body/skeleton_model.h"
+#include "skelcap/fit/dense_lm.h"
+#include "skelcap/fit/skeleton_problem.h"
+
+namespace skelcap {
+
+enum class LmBackend {
+  kDenseLm,  // fit/dense_lm.h, normal equations from sparse rows (default: fastest)
+  kCeres,    // ceres::Solver, LM with dense normal Cholesky, same residuals/Jacobians
+};
+
+struct FitOptions {
+  int max_em_iterations = 15;        // E+M rounds; >= 1
+  int lm_iterations_per_m_step = 2;  // LM linearizations per M-step (generalised EM); >= 1
+  // Stop when the mean log-likelihood per point changes by less (nats); >= 0.
+  double em_tolerance = 1e-3;
+  int nearest_segments = 3;       // segments kept per point in the M-step; 1..12
+  double min_pair_weight = 1e-3;  // drop attachments with smaller w_ij; [0, 1)
+  double sigma_scale = 1.0;       // multiplies every segment sigma; > 0
+  // Deterministic annealing: the first EM rounds use sigmas multiplied by
+  // anneal_start_scale, shrinking geometrically to 1 over anneal_iterations
+  // rounds, so that limbs a few sigmas away from their points still attract
+  // them. anneal_start_scale = 1 disables; >= 1. anneal_iterations >= 1.
+  double anneal_start_scale = 3.0;
+  int anneal_iterations = 4;
+  bool outlier_class = false;         // uniform outlier class (see header comment)
+  double outlier_probability = 0.05;  // its prior; (0, 1)
+  double outlier_range_m = 2.0;       // its density is 1 / range over the distance; > 0
+  double limit_sigma_rad = 0.05;      // soft joint-limit penalty width; 0 disables limits
+  // Pull of the joint angles towards the initial guess (a temporal prior when
+  // tracking, rad); 0 disables.
+  double angle_prior_sigma_rad = 0.0;
+  LmBackend backend = LmBackend::kDenseLm;
+  DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
+  int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1
+  // Throws skelcap::Error naming the field out of range.
+  void Check() const;
+};
+
+struct FitSummary {
+  enum class Status { kNotRun, kConverged, kMaxIterations, kTooFewPoints, kFailed };
+  Status status = Status::kNotRun;
+  std::string message = "not run";
+  int num_points = 0;
+  int em_iterations = 0;
+  int lm_iterations = 0;                // total linearizations over all M-steps
+  int num_pairs = 0;                    // attachments in the last M-step
+  double initial_log_likelihood = 0.0;  // mean per point at the initial pose (nats)
+  double log_likelihood = 0.0;          // mean per point at the final pose (nats)
+  double final_cost = 0.0;              // last M-step objective
+  // Expected number of points attached to each segment (sum_i w_ij) and to
+  // the outlier class, at the final pose.
+  std::array<double, kNumSegments> segment_support{};
+  double outlier_support = 0.0;
+  DenseLmSummary::Termination last_lm_termination = DenseLmSummary::Termination::kNotRun;
+  double e_step_ms = 0.0;
+  double m_step_ms = 0.0;
+  double total_ms = 0.0;
+  std::string BriefReport() const;
+};
+
+const char* FitStatusName(FitSummary::Status s);
+
+// E-step alone at a pose: mean log-likelihood per point (nats) and, if
+// support != nullptr, sum_i w_ij per segment. For scoring candidates.
+double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points,
+                         const FitOptions& options, const Pose& pose,
+                         std::array<double, kNumSegments>* support = nullptr);
+
+// Reusable fitter (buffers kept between frames). Not thread-safe; use one per
+// thread. `model` must outlive the fitter.
+class PoseFitter {
+ public:
+  explicit PoseFitter(const BodyModel* model);
+
+  // Fits *pose (in: initial guess, out: result) to the points (world, m).
+  // Expected data outcomes (too few points, not converged) are in the summary.
+  FitSummary Fit(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose);
+
+ private:
+  const BodyModel* model_;
+  std::vector<PointSegmentPair> pairs_;
+  DenseLmSolver lm_;
+};
+
+}  // namespace skelcap

@@ -1,0 +1,168 @@
+#include "skelcap/fit/pose_fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "skelcap/core/error.h"
+#include "skelcap/fit/synthetic_points.h"
+
+namespace skelcap {
+namespace {
+
+double MeanJointError(const BodyModel& model, const Pose& a, const BodyModel& truth_model,
+                      const Pose& truth) {
+  Kinematics ka, kb;
+  model.Forward(a, &ka);
+  truth_model.Forward(truth, &kb);
+  const JointPositions ja = model.Joints(ka), jb = truth_model.Joints(kb);
+  double sum = 0;
+  for (int j = 0; j < kNumJoints; ++j) sum += (ja[j] - jb[j]).norm();
+  return sum / static_cast<double>(kNumJoints);
+}
+
+Pose Perturb(const Pose& pose, double angle_noise, double pos_noise, std::mt19937* rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Pose out = pose;
+  for (int i = 0; i < kNumJointAngles; ++i) out.angles[i] += angle_noise * g(*rng);
+  out.world_from_body.translation += pos_noise * Vec3(g(*rng), g(*rng), g(*rng));
+  out.world_from_body.rotation =
+      out.world_from_body.rotation * ExpSO3(Vec3(g(*rng), g(*rng), g(*rng)) * 0.5 * angle_noise);
+  return out;
+}
+
+TEST(PoseFitterTest, RecoversAWalkingPoseFromThePreviousFrame) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  std::mt19937 rng(42);
+  const WalkOptions walk;
+  PointSamplingOptions sampling;
+  for (int frame : {1, 7, 15}) {
+    const Pose truth = SyntheticWalkPose(model, walk, frame);
+    const std::vector<Vec3> points = SampleMedialPoints(model, truth, sampling, &rng);
+    Pose pose = Perturb(SyntheticWalkPose(model, walk, frame - 1), 0.03, 0.01, &rng);
+    const double before = MeanJointError(model, pose, model, truth);
+    const FitSummary s = fitter.Fit(points, FitOptions(), &pose);
+    const double after = MeanJointError(model, pose, model, truth);
+    EXPECT_LT(after, 0.03) << "frame " << frame << ": " << s.BriefReport();
+    EXPECT_LT(after, before);
+    EXPECT_GT(s.log_likelihood, s.initial_log_likelihood);
+    EXPECT_NE(s.status, FitSummary::Status::kFailed);
+    EXPECT_GT(s.em_iterations, 0);
+    EXPECT_GT(s.lm_iterations, 0);
+    // Every segment explains points.
+    for (int seg = 0; seg < kNumSegments; ++seg) EXPECT_GT(s.segment_support[seg], 5.0) << seg;
+  }
+}
+
+TEST(PoseFitterTest, CeresBackendReachesTheSamePose) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  std::mt19937 rng(7);
+  const Pose truth = SyntheticWalkPose(model, WalkOptions(), 5);
+  const std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
+  const Pose guess = Perturb(SyntheticWalkPose(model, WalkOptions(), 4), 0.03, 0.01, &rng);
+  FitOptions options;
+  options.max_em_iterations = 40;
+  options.em_tolerance = 1e-7;
+  Pose a = guess, b = guess;
+  const FitSummary sa = fitter.Fit(points, options, &a);
+  options.backend = LmBackend::kCeres;
+  const FitSummary sb = fitter.Fit(points, options, &b);
+  EXPECT_NEAR(sa.log_likelihood, sb.log_likelihood, 1e-3) << sa.BriefReport() << "\n"
+                                                          << sb.BriefReport();
+  EXPECT_LT(MeanJointError(model, a, model, b), 2e-3);
+}
+
+TEST(PoseFitterTest, TwoOrThreeNearestSegmentsGiveTheAllSegmentsPose) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  std::mt19937 rng(9);
+  const Pose truth = SyntheticWalkPose(model, WalkOptions(), 11);
+  const std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
+  const Pose guess = Perturb(truth, 0.1, 0.03, &rng);
+  FitOptions options;
+  options.em_tolerance = 1e-6;
+  options.max_em_iterations = 40;
+  options.nearest_segments = kNumSegments;
+  options.min_pair_weight = 0.0;
+  Pose all = guess;
+  fitter.Fit(points, options, &all);
+  options.nearest_segments = 3;
+  options.min_pair_weight = 1e-3;
+  Pose three = guess;
+  fitter.Fit(points, options, &three);
+  EXPECT_LT(MeanJointError(model, all, model, three), 3e-3);
+}
+
+TEST(PoseFitterTest, OutlierClassAbsorbsUniformOutliers) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  std::mt19937 rng(3);
+  PointSamplingOptions sampling;
+  sampling.outlier_fraction = 0.2;
+  sampling.num_phantom_blobs = 0;
+  const Pose truth = SyntheticWalkPose(model, WalkOptions(), 3);
+  int num_outliers = 0;
+  const std::vector<Vec3> points = SampleMedialPoints(model, truth, sampling, &rng, &num_outliers);
+  FitOptions options;
+  options.outlier_class = true;
+  Pose pose = truth;
+  const FitSummary s = fitter.Fit(points, options, &pose);
+  // Most uniform outliers land far from any segment; a few fall near one.
+  EXPECT_GT(s.outlier_support, 0.5 * num_outliers);
+  // ... and only a few inliers (the feet and the torso sheet fit the model least).
+  EXPECT_LT(s.outlier_support, num_outliers + 0.1 * (points.size() - num_outliers));
+  EXPECT_LT(MeanJointError(model, pose, model, truth), 0.03);
+}
+
+TEST(PoseFitterTest, TooFewPointsIsReportedNotThrown) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  Pose pose;
+  pose.angles[3] = 0.25;
+  const Pose before = pose;
+  const FitSummary s = fitter.Fit(std::vector<Vec3>(5, Vec3::Zero()), FitOptions(), &pose);
+  EXPECT_EQ(s.status, FitSummary::Status::kTooFewPoints);
+  EXPECT_EQ(pose.angles, before.angles);
+  EXPECT_EQ(s.em_iterations, 0);
+}
+
+TEST(PoseFitterTest, BadOptionsThrowNamingTheField) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  PoseFitter fitter(&model);
+  FitOptions options;
+  options.nearest_segments = 0;
+  Pose pose;
+  try {
+    fitter.Fit(std::vector<Vec3>(50, Vec3::Zero()), options, &pose);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nearest_segments"), std::string::npos);
+  }
+}
+
+TEST(SyntheticPointsTest, WalkStaysInsideTheJointLimits) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const WalkOptions walk;
+  for (int frame = 0; frame < 60; ++frame) {
+    const Pose pose = SyntheticWalkPose(model, walk, frame);
+    for (int k = 0; k < kNumModelJoints; ++k) {
+      const SegmentSpec& seg = model.spec().segments[kJointSegment[k]];
+      EXPECT_GE(pose.angles[2 * k], seg.alpha_limits[0]) << kModelJointNames[k] << " " << frame;
+      EXPECT_LE(pose.angles[2 * k], seg.alpha_limits[1]) << kModelJointNames[k] << " " << frame;
+      EXPECT_GE(pose.angles[2 * k + 1], seg.beta_limits[0]) << kModelJointNames[k] << " " << frame;
+      EXPECT_LE(pose.angles[2 * k + 1], seg.beta_limits[1]) << kModelJointNames[k] << " " << frame;
+    }
+    // Feet stay near the floor, the pelvis moves at the walking speed.
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    EXPECT_LT(std::min(kin.end[kLShin].z(), kin.end[kRShin].z()), 0.13);
+  }
+  const Vec3 a = SyntheticWalkPose(model, walk, 0).world_from_body.translation;
+  const Vec3 b = SyntheticWalkPose(model, walk, 1).world_from_body.translation;
+  EXPECT_NEAR((b - a).head<2>().norm() * walk.fps, walk.speed_mps, 0.01);
+}
+
+}  // namespace
+}  // namespace skelcap

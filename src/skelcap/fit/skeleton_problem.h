@@ -1,0 +1,75 @@
+// The M-step objective of the EM fit (paper §4.2) for fixed E-step weights,
+// as a least-squares problem with analytic Jacobians:
+//
+//   F(y) = sum_pairs w_ij d(X_i, s_j(y))^2 / (2 sigma_j^2)       (data)
+//        + sum_angles 0.5 (excess over the joint limits / limit_sigma)^2
+//        + sum_angles 0.5 ((angle - prior) / prior_sigma)^2       (optional)
+//
+// d(X, s) is the distance from the point to the segment's distance primitive
+// start -> tip (Kinematics). Each data residual is the scalar
+// r = sqrt(w)/sigma * d. Its derivative needs no derivative of the clamped
+// foot-point parameter u: inside the segment the foot-point moves along the
+// segment, which is orthogonal to X - foot; at a clamped end u is constant.
+// So dr/dy = -sqrt(w)/sigma * n^T dfoot/dy|_u fixed, n = (X - foot) / d.
+//
+// Parameters y (24, Euclidean for the solver): (t, delta, angles) with
+// world_from_body = (R_anchor Exp(delta), t); the anchor is the pose at the
+// start of the M-step, so delta stays small and the rotation has no
+// singularity.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "skelcap/body/skeleton_model.h"
+#include "skelcap/fit/dense_lm.h"
+
+namespace skelcap {
+
+// One E-step attachment kept for the M-step: point index, segment, and
+// sqrt(w_ij) / sigma_j (1/m).
+struct PointSegmentPair {
+  int point = 0;
+  int segment = 0;
+  double scale = 0.0;
+};
+
+class SkeletonProblem : public DenseLmProblem {
+ public:
+  // Non-owning: model, points and pairs must outlive the problem and not
+  // change while it is solved. limit_sigma_rad <= 0 disables the limits.
+  SkeletonProblem(const BodyModel* model, const std::vector<Vec3>* points,
+                  const std::vector<PointSegmentPair>* pairs, double limit_sigma_rad);
+
+  void SetAnchor(const Pose& pose);
+  // An angle prior (e.g. the previous frame's angles); sigma <= 0 disables.
+  void SetAnglePrior(const JointAngles& mean, double sigma_rad);
+  // y at the anchor: (t, 0, angles).
+  Eigen::VectorXd AnchorVector() const;
+  Pose PoseAt(const Eigen::VectorXd& y) const;
+
+  int NumParameters() const override { return kNumPoseParams; }
+  // Data pairs + 18 limit residuals + 18 prior residuals (zero when off).
+  int NumResiduals() const;
+  bool Cost(const Eigen::VectorXd& y, double* cost) override;
+  bool Linearize(const Eigen::VectorXd& y, double* cost, Eigen::MatrixXd* jtj,
+                 Eigen::VectorXd* jtr) override;
+  // All residuals and, if jacobian != nullptr, the NumResiduals() x 24
+  // Jacobian in row-major order (the layout of ceres::CostFunction). Used by
+  // the Ceres backend and the tests.
+  void Evaluate(const double* y, double* residuals, double* jacobian) const;
+
+ private:
+  const BodyModel* model_;
+  const std::vector<Vec3>* points_;
+  const std::vector<PointSegmentPair>* pairs_;
+  double limit_sigma_;
+  Mat3 anchor_rotation_ = Mat3::Identity();
+  Vec3 anchor_translation_ = Vec3::Zero();
+  JointAngles anchor_angles_ = JointAngles::Zero();
+  JointAngles prior_mean_ = JointAngles::Zero();
+  double prior_sigma_ = 0.0;
+  std::array<double, kNumJointAngles> lo_{}, hi_{};
+};
+
+}  // namespace skelcap

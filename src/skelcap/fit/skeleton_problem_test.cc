@@ -1,0 +1,118 @@
+#include "skelcap/fit/skeleton_problem.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace skelcap {
+namespace {
+
+struct Fixture {
+  BodyModel model{ModelSpec::Default(), 1.75};
+  std::vector<Vec3> points;
+  std::vector<PointSegmentPair> pairs;
+  Pose pose;
+};
+
+// Random pose; points near every segment, some beyond the ends (clamped foot
+// points), each attached to its own segment and to a random other one.
+void MakeFixture(std::mt19937* rng, Fixture* f) {
+  std::uniform_real_distribution<double> u(-0.6, 0.6);
+  std::normal_distribution<double> g(0.0, 0.05);
+  PoseParams p;
+  for (int i = 0; i < kNumPoseParams; ++i) p[i] = u(*rng);
+  p.segment<3>(3) *= 4.0;
+  f->pose = Pose::FromParams(p);
+  // Drive some angles outside the limits so the penalty rows are active.
+  f->pose.angles[2 * 6] = -0.5;  // l_knee alpha below -5 deg
+  f->pose.angles[1] = 1.3;       // neck beta above 60 deg
+  Kinematics kin;
+  f->model.Forward(f->pose, &kin);
+  std::uniform_real_distribution<double> t(-0.3, 1.3);
+  std::uniform_int_distribution<int> seg(0, kNumSegments - 1);
+  for (int s = 0; s < kNumSegments; ++s) {
+    for (int i = 0; i < 6; ++i) {
+      const double at = t(*rng);
+      const Vec3 x =
+          kin.start[s] + at * (kin.tip[s] - kin.start[s]) + Vec3(g(*rng), g(*rng), g(*rng));
+      const int idx = static_cast<int>(f->points.size());
+      f->points.push_back(x);
+      f->pairs.push_back({idx, s, 3.0 + i});
+      f->pairs.push_back({idx, seg(*rng), 0.5});
+    }
+  }
+}
+
+TEST(SkeletonProblemTest, JacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 5; ++trial) {
+    Fixture f;
+    MakeFixture(&rng, &f);
+    SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
+    problem.SetAnglePrior(JointAngles::Constant(0.1), 0.3);
+    problem.SetAnchor(f.pose);
+    Eigen::VectorXd y = problem.AnchorVector();
+    y.segment<3>(3) = Vec3(0.2, -0.3, 0.1);  // away from the anchor: Jr(delta) != I
+    const int m = problem.NumResiduals();
+    Eigen::VectorXd r(m), rp(m), rm(m);
+    Eigen::Matrix<double, Eigen::Dynamic, kNumPoseParams, Eigen::RowMajor> J(m, kNumPoseParams);
+    problem.Evaluate(y.data(), r.data(), J.data());
+    const double eps = 1e-7;
+    for (int i = 0; i < kNumPoseParams; ++i) {
+      Eigen::VectorXd yp = y, ym = y;
+      yp[i] += eps;
+      ym[i] -= eps;
+      problem.Evaluate(yp.data(), rp.data(), nullptr);
+      problem.Evaluate(ym.data(), rm.data(), nullptr);
+      const Eigen::VectorXd fd = (rp - rm) / (2 * eps);
+      for (int row = 0; row < m; ++row) {
+        EXPECT_NEAR(fd[row], J(row, i), 2e-5 * (1.0 + std::abs(fd[row])))
+            << "trial " << trial << " residual " << row << " param " << i;
+      }
+    }
+  }
+}
+
+TEST(SkeletonProblemTest, NormalEquationsAgreeWithTheDenseJacobian) {
+  std::mt19937 rng(2);
+  Fixture f;
+  MakeFixture(&rng, &f);
+  SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
+  problem.SetAnglePrior(JointAngles::Constant(-0.2), 0.5);
+  problem.SetAnchor(f.pose);
+  Eigen::VectorXd y = problem.AnchorVector();
+  y.segment<3>(3) = Vec3(-0.1, 0.05, 0.3);
+  const int m = problem.NumResiduals();
+  Eigen::VectorXd r(m);
+  Eigen::Matrix<double, Eigen::Dynamic, kNumPoseParams, Eigen::RowMajor> J(m, kNumPoseParams);
+  problem.Evaluate(y.data(), r.data(), J.data());
+  double cost = 0, cost2 = 0;
+  Eigen::MatrixXd jtj;
+  Eigen::VectorXd jtr;
+  ASSERT_TRUE(problem.Linearize(y, &cost, &jtj, &jtr));
+  ASSERT_TRUE(problem.Cost(y, &cost2));
+  EXPECT_NEAR(cost, 0.5 * r.squaredNorm(), 1e-9 * cost);
+  EXPECT_NEAR(cost2, cost, 1e-12 * cost);
+  const Eigen::MatrixXd dense_jtj = J.transpose() * J;
+  const Eigen::VectorXd dense_jtr = J.transpose() * r;
+  EXPECT_LT((jtj - dense_jtj).norm(), 1e-9 * dense_jtj.norm());
+  EXPECT_LT((jtr - dense_jtr).norm(), 1e-9 * dense_jtr.norm());
+}
+
+TEST(SkeletonProblemTest, PoseAtTheAnchorIsTheAnchor) {
+  std::mt19937 rng(3);
+  Fixture f;
+  MakeFixture(&rng, &f);
+  SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.0);
+  problem.SetAnchor(f.pose);
+  const Pose back = problem.PoseAt(problem.AnchorVector());
+  EXPECT_LT((back.world_from_body.rotation - f.pose.world_from_body.rotation).norm(), 1e-15);
+  EXPECT_EQ(back.angles, f.pose.angles);
+  // Limits off: only data residuals contribute.
+  Eigen::VectorXd r(problem.NumResiduals());
+  problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
+  EXPECT_EQ(r.tail(2 * kNumJointAngles).norm(), 0.0);
+}
+
+}  // namespace
+}  // namespace skelcap
