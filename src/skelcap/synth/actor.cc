@@ -333,7 +333,9 @@ void SyntheticActor::Pose(int frame, std::vector<Vec3>* vertices_in_world,
   SKELCAP_REQUIRE(frame >= 0 && frame < impl_->num_frames, "SyntheticActor::Pose: frame "
                                                                << frame << " is not in [0, "
                                                                << impl_->num_frames << ")");
-  std::vector<Rigid3> m;
+  // Per-thread buffer: no allocation per frame, and Pose stays safe to call
+  // from several threads.
+  thread_local std::vector<Rigid3> m;
   impl_->BoneMotions(frame, &m);
   if (vertices_in_world != nullptr)
     SkinLinearBlend(impl_->body.rest_vertices, impl_->body.weights, m, vertices_in_world);

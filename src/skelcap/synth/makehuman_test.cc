@@ -69,6 +69,13 @@ TEST(MakeHumanTest, TheSurfaceIsClosed) {
   int bad = 0;
   for (const auto& [e, n] : edges) bad += n != 2;
   EXPECT_EQ(bad, 0);
+  // Counter-clockwise seen from outside: the signed volume is positive, and
+  // that of a human body (about 0.06 m^3 for 1.67 m).
+  double volume = 0;
+  const auto& v = Body().rest_vertices;
+  for (const auto& t : Body().triangles) volume += v[t[0]].dot(v[t[1]].cross(v[t[2]])) / 6.0;
+  EXPECT_GT(volume, 0.03);
+  EXPECT_LT(volume, 0.12);
 }
 
 TEST(MakeHumanTest, StretchSegmentLengthensOnlyThatSegment) {

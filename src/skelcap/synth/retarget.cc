@@ -206,10 +206,12 @@ void Retargeter::BvhPositions(double source_frame, std::vector<Vec3>* positions)
 }
 
 void Retargeter::Pose(double source_frame, std::vector<Rigid3>* posed_from_rest) const {
-  std::vector<Rigid3> g;
+  // Per-thread buffers: no allocation per frame, safe for concurrent callers.
+  thread_local std::vector<Rigid3> g;
+  thread_local std::vector<Mat3> row_rotation;
   BvhGlobal(source_frame, &g);
   const Mat3& w = WorldFromBvh();
-  std::vector<Mat3> row_rotation(rows_.size());
+  row_rotation.resize(rows_.size());
   for (size_t r = 0; r < rows_.size(); ++r)
     row_rotation[r] = w * g[rows_[r].bvh_joint].rotation * w.transpose() * rows_[r].q;
 
