@@ -16,6 +16,9 @@ void BackgroundModelOptions::Check() const {
                   "BackgroundModelOptions: max_spread must be >= min_spread (" << min_spread
                                                                               << "), got "
                                                                               << max_spread);
+  SKELCAP_REQUIRE(relative_spread >= 0.0 && relative_spread < 1.0,
+                  "BackgroundModelOptions: relative_spread must be in [0, 1), got "
+                      << relative_spread);
   SKELCAP_REQUIRE(max_frames >= 1,
                   "BackgroundModelOptions: max_frames must be >= 1, got " << max_frames);
 }
@@ -41,6 +44,7 @@ BackgroundModel BackgroundModel::FromMeanAndVariance(const cv::Mat& mean, const 
   options.Check();
   const float min_var = static_cast<float>(options.min_spread * options.min_spread);
   const float max_var = static_cast<float>(options.max_spread * options.max_spread);
+  const float rel2 = static_cast<float>(options.relative_spread * options.relative_spread);
   BackgroundModel model;
   model.frames_used_ = frames;
   for (cv::Mat& p : model.planes_) p.create(mean.size(), CV_32F);
@@ -52,8 +56,12 @@ BackgroundModel BackgroundModel::FromMeanAndVariance(const cv::Mat& mean, const 
     for (int c = 0; c < mean.cols; ++c) {
       // A mean of exactly zero has no colour direction; one level is below
       // any noise floor and keeps the distortion measures defined.
-      for (int k = 0; k < 3; ++k) out[k][c] = std::max(m[c][k], 1.0f);
-      out[3][c] = std::clamp(v[c], min_var, max_var);
+      float mu2 = 0.0f;
+      for (int k = 0; k < 3; ++k) {
+        out[k][c] = std::max(m[c][k], 1.0f);
+        mu2 += out[k][c] * out[k][c];
+      }
+      out[3][c] = std::clamp(std::max(v[c], min_var) + rel2 * mu2, min_var, max_var);
     }
   }
   return model;

@@ -27,9 +27,16 @@ struct BackgroundModelOptions {
   // plate frames happen to agree exactly, and is the spread of a model built
   // from a single image.
   double min_spread = 2.5;
-  // Ceiling on s, 8-bit levels (>= min_spread): pixels that flicker a lot in
-  // the plate (monitors, moving leaves) would otherwise never be foreground.
-  double max_spread = 20.0;
+  // Relative spread r (>= 0): the spread becomes sqrt(s^2 + (r |mu|)^2), an
+  // allowance for colour changes proportional to the intensity that a plate
+  // does not show (white balance and exposure drift between the plate and the
+  // sequence, compression of bright areas). 0.01 tolerates a 1% colour drift
+  // at every threshold unit.
+  double relative_spread = 0.01;
+  // Ceiling on the spread, 8-bit levels (>= min_spread): pixels that flicker
+  // a lot in the plate (monitors, moving leaves) would otherwise never be
+  // foreground.
+  double max_spread = 30.0;
   // At most this many frames are used by FromFrames / FromMedian (>= 1).
   int max_frames = 100;
 

@@ -30,8 +30,9 @@ struct CleanupOptions {
   int open_radius_px = 1;
   int close_radius_px = 1;
   // Components with filled area < this fraction of the largest are removed
-  // (in [0, 1); 0 keeps every component). A hand is about 1% of a body.
-  double min_component_fraction = 0.003;
+  // (in [0, 1); 0 keeps every component). A hand seen from the front is
+  // about 2% of the body's silhouette, so it stays.
+  double min_component_fraction = 0.005;
   // Holes with area < this fraction of the largest component are filled
   // (in [0, 1); 0 fills nothing).
   double max_hole_fraction = 0.002;

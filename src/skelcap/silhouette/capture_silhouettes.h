@@ -1,0 +1,79 @@
+// Silhouettes of a whole capture (io/capture.h): the Silhouette of camera c
+// at frame f, read from the capture's mask/ folder when it has one, computed
+// from the colour frames and background plates otherwise (paper Sec. 3.1).
+//
+// Background per camera, in order of preference:
+//  1. its plate(s) in background/: a video gives the per-pixel mean and spread
+//     over up to `plate_frames` of its frames (evenly spaced), an image the
+//     image itself with the floor spread (background_model.h);
+//  2. no plate: the per-pixel median of `median_frames` frames of the
+//     sequence, evenly spaced over it, with a warning (warnings()). The median
+//     is the empty scene wherever the person covers a pixel in fewer than half
+//     of those frames; a person who never moves stays in the background.
+// Models are built lazily, on the first frame asked of each camera.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "skelcap/io/capture.h"
+#include "skelcap/silhouette/silhouette_extractor.h"
+
+namespace skelcap {
+
+struct CaptureSilhouetteOptions {
+  SilhouetteOptions silhouette;
+  // Read mask/ when the capture has it (exact masks of a synthetic capture);
+  // false computes the silhouettes from the images even then.
+  bool use_masks = true;
+  // Plate video frames used for the model (>= 1).
+  int plate_frames = 100;
+  // Sequence frames used for the median fallback (>= 3).
+  int median_frames = 31;
+
+  void Check() const;  // throws skelcap::Error naming the bad field
+};
+
+class CaptureSilhouettes {
+ public:
+  // `capture` is not owned and must outlive this object; it is used (Image(),
+  // not const) by Get. Throws skelcap::Error on bad options or when the
+  // capture has neither masks nor images.
+  CaptureSilhouettes(Capture* capture, const CaptureSilhouetteOptions& options);
+  ~CaptureSilhouettes();
+  CaptureSilhouettes(const CaptureSilhouettes&) = delete;
+  CaptureSilhouettes& operator=(const CaptureSilhouettes&) = delete;
+
+  // Silhouette of camera `cam` at frame index `f` (0 <= f < num_frames).
+  // Bad input throws skelcap::Error naming the camera, the frame and the file
+  // (unreadable image, image or plate of the wrong size); an empty or full
+  // silhouette is reported in the result.
+  void Get(int f, int cam, SilhouetteResult* result);
+  SilhouetteResult Get(int f, int cam) {
+    SilhouetteResult r;
+    Get(f, cam, &r);
+    return r;
+  }
+
+  // True when silhouettes are read from mask/.
+  bool reads_masks() const { return reads_masks_; }
+  // How the background of each camera was obtained, once built: "plate
+  // video (N frames)", "plate image", "median of N frames", or "" (not yet).
+  const std::string& background_source(int cam) const;
+  // Warnings so far (one sentence each, naming the camera).
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  // The extractor of camera `cam` (building its model if needed); for
+  // overlays and inspection. Not available when reading masks (throws).
+  SilhouetteExtractor& Extractor(int cam);
+
+ private:
+  Capture* capture_;
+  CaptureSilhouetteOptions options_;
+  bool reads_masks_ = false;
+  std::vector<std::unique_ptr<SilhouetteExtractor>> extractors_;
+  std::vector<std::string> sources_;
+  std::vector<std::string> warnings_;
+};
+
+}  // namespace skelcap
