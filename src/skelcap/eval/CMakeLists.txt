@@ -1,1 +1,1 @@
-skelcap_add_stage(eval DEPS skelcap_core nlohmann_json::nlohmann_json)
+skelcap_add_stage(eval DEPS skelcap_io skelcap_core nlohmann_json::nlohmann_json)
