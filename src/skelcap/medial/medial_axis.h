@@ -11,7 +11,7 @@
 //       bisector angle  theta(C) = max_{i != j} angle(P_i, C, P_j)   (radians)
 //  3. Pruning: keep C when rho > min_radius_m and theta > min_bisector_angle_rad
 //     (paper: 4 cm and 160 degrees), and C is inside the hull (exact
-//     ray-parity test, inside_test.h).
+//     ray-parity test, point_in_solid.h).
 // The order of the three filters does not change the result; the cheap
 // radius and angle filters run first so that the inside test only sees their
 // survivors. Degenerate (flat) tetrahedra, whose circumcentre is undefined or
@@ -29,7 +29,7 @@
 
 #include "skelcap/core/types.h"
 #include "skelcap/hull/hull_mesh.h"
-#include "skelcap/medial/inside_test.h"
+#include "skelcap/medial/point_in_solid.h"
 #include "skelcap/medial/surface_sampling.h"
 
 namespace skelcap {

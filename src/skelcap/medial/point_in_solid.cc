@@ -1,4 +1,4 @@
-#include "skelcap/medial/inside_test.h"
+#include "skelcap/medial/point_in_solid.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 

@@ -64,6 +64,7 @@ class MeshInsideTest : public InsideTest {
   // triangle, without the grid (O(#T) per query).
   bool ContainsBruteForce(const Vec3& point_in_world) const;
 
+  // Fan triangles kept (those seen edge-on from the ray axis are dropped).
   int num_triangles() const { return static_cast<int>(tris_.size()); }
   int ray_axis() const { return axis_; }  // 0 = x, 1 = y, 2 = z
 

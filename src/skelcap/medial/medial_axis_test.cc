@@ -1,0 +1,301 @@
+#include "skelcap/medial/medial_axis.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "skelcap/core/error.h"
+#include "skelcap/medial/test_shapes.h"
+
+namespace skelcap {
+namespace {
+
+using testing::Capsule;
+using testing::DistanceToSegment;
+using testing::kTestPi;
+
+constexpr double kDeg = kTestPi / 180.0;
+
+// Union of capsules, exact up to rounding (analytic distance to each axis).
+class CapsuleUnionInside : public InsideTest {
+ public:
+  explicit CapsuleUnionInside(std::vector<Capsule> caps) : caps_(std::move(caps)) {}
+  void Classify(std::span<const Vec3> points, std::span<uint8_t> inside) const override {
+    for (size_t i = 0; i < points.size(); ++i) {
+      inside[i] = 0;
+      for (const Capsule& c : caps_)
+        if (DistanceToSegment(points[i], c.a, c.b) < c.radius_m) inside[i] = 1;
+    }
+  }
+
+ private:
+  std::vector<Capsule> caps_;
+};
+
+// Points on the boundary of the union: each capsule sampled at ~spacing, minus
+// the points inside another capsule.
+std::vector<Vec3> SampleCapsuleUnion(const std::vector<Capsule>& caps, double spacing) {
+  std::vector<Vec3> out;
+  for (size_t k = 0; k < caps.size(); ++k) {
+    const HullMesh m = testing::MakeCapsuleHull(caps[k].a, caps[k].b, caps[k].radius_m, spacing);
+    for (const Vec3& p : m.vertices) {
+      bool covered = false;
+      for (size_t j = 0; j < caps.size() && !covered; ++j)
+        covered = j != k && DistanceToSegment(p, caps[j].a, caps[j].b) < caps[j].radius_m;
+      if (!covered) out.push_back(p);
+    }
+  }
+  return out;
+}
+
+TEST(MedialAxis, CylinderGivesPointsOnItsAxisWithRadiusR) {
+  const double R = 0.1, H = 0.8;
+  const HullMesh cylinder = testing::MakeCylinderHull(R, H, 48);
+  MedialOptions options;
+  options.sampling.spacing_m = 0.01;
+  MedialPoints medial;
+  const MedialSummary s = ExtractMedialPoints(cylinder, options, &medial);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
+  ASSERT_GT(medial.size(), 50u);
+  EXPECT_EQ(s.num_kept, static_cast<int>(medial.size()));
+  double zmin = 1e9, zmax = -1e9, max_off_axis = 0.0;
+  for (size_t i = 0; i < medial.size(); ++i) {
+    const Vec3& c = medial.points[i];
+    max_off_axis = std::max(max_off_axis, c.head<2>().norm());
+    EXPECT_LT(c.head<2>().norm(), 0.02 * R) << c.transpose();
+    EXPECT_GT(medial.bisector_angle_rad[i], 160 * kDeg);
+    EXPECT_GT(medial.radius_m[i], 0.04);
+    if (std::abs(c.z()) < 0.5 * H - R) {
+      EXPECT_NEAR(medial.radius_m[i], R, 0.02 * R) << c.transpose();
+    }
+    zmin = std::min(zmin, c.z());
+    zmax = std::max(zmax, c.z());
+  }
+  std::printf("cylinder: max distance to axis %.5f m (R = %.2f)\n", max_off_axis, R);
+  // The axis is covered from cap to cap (the medial axis ends R from a cap).
+  EXPECT_LT(zmin, -(0.5 * H - R) + 0.05);
+  EXPECT_GT(zmax, (0.5 * H - R) - 0.05);
+}
+
+TEST(MedialAxis, SphereGivesPointsNearItsCentre) {
+  const double R = 0.3;
+  const Vec3 centre(0.2, -0.1, 1.2);
+  const HullMesh sphere = testing::MakeUvSphereHull(R, 16, 24, centre);
+  // Vertices only: all cospherical, every Voronoi centre is the centre.
+  MedialOptions options;
+  options.sampling.spacing_m = 0.0;
+  MedialPoints medial;
+  MedialSummary s = ExtractMedialPoints(sphere, options, &medial);
+  ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
+  for (size_t i = 0; i < medial.size(); ++i) {
+    EXPECT_LT((medial.points[i] - centre).norm(), 1e-6 * R);
+    EXPECT_NEAR(medial.radius_m[i], R, 1e-6 * R);
+  }
+  // Resampled faces lie slightly inside the sphere, which breaks the
+  // cospherical tie: the large Voronoi balls are centred near the centre. (The
+  // bisector angle is not tested: the medial axis of a sphere is one point,
+  // and which 4 of the nearly cospherical points span a tetrahedron, hence its
+  // largest angle at C, is arbitrary.)
+  options.sampling.spacing_m = 0.03;
+  options.min_radius_m = 0.5 * R;
+  options.min_bisector_angle_rad = 0.0;
+  s = ExtractMedialPoints(sphere, options, &medial);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
+  double worst = 0.0;
+  for (size_t i = 0; i < medial.size(); ++i) {
+    worst = std::max(worst, (medial.points[i] - centre).norm());
+    EXPECT_NEAR(medial.radius_m[i], R, 0.05 * R);
+  }
+  std::printf("sphere (resampled): %zu points, farthest %.4f m from the centre\n", medial.size(),
+              worst);
+  EXPECT_GT(medial.size(), 10u);
+  EXPECT_LT(worst, 0.1 * R);
+}
+
+TEST(MedialAxis, FlatBoxGivesItsMidSheet) {
+  const double a = 0.3, b = 0.2, c = 0.06;  // half extents
+  const HullMesh box = testing::MakeBoxHull(Vec3(-a, -b, -c), Vec3(a, b, c));
+  MedialOptions options;
+  options.sampling.spacing_m = 0.015;
+  MedialPoints medial;
+  const MedialSummary s = ExtractMedialPoints(box, options, &medial);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
+  Vec2 lo(1e9, 1e9), hi(-1e9, -1e9);
+  for (size_t i = 0; i < medial.size(); ++i) {
+    const Vec3& p = medial.points[i];
+    EXPECT_LT(std::abs(p.z()), 0.05 * c) << p.transpose();
+    // The mid sheet is the rectangle |x| <= a - c, |y| <= b - c.
+    EXPECT_LT(std::abs(p.x()), a - c + 0.01) << p.transpose();
+    EXPECT_LT(std::abs(p.y()), b - c + 0.01) << p.transpose();
+    EXPECT_NEAR(medial.radius_m[i], c, 0.1 * c);
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  // It is a sheet, not a line: the points cover most of the rectangle.
+  EXPECT_GT(hi.x() - lo.x(), 0.8 * 2 * (a - c));
+  EXPECT_GT(hi.y() - lo.y(), 0.8 * 2 * (b - c));
+}
+
+// Runs the stick figure with the given thresholds.
+std::pair<MedialSummary, MedialPoints> RunFigure(double r_min, double theta_min) {
+  const auto caps = testing::StickFigureCapsules();
+  const std::vector<Vec3> surface = SampleCapsuleUnion(caps, 0.025);
+  MedialOptions options;
+  options.min_radius_m = r_min;
+  options.min_bisector_angle_rad = theta_min;
+  MedialAxisExtractor extractor(options);
+  MedialPoints medial;
+  const MedialSummary s = extractor.Extract(surface, CapsuleUnionInside(caps), &medial);
+  return {s, medial};
+}
+
+std::set<std::tuple<double, double, double>> AsSet(const MedialPoints& m) {
+  std::set<std::tuple<double, double, double>> out;
+  for (const Vec3& p : m.points) out.insert({p.x(), p.y(), p.z()});
+  return out;
+}
+
+TEST(MedialAxis, StickFigurePointsLieOnTheBones) {
+  const auto caps = testing::StickFigureCapsules();
+  const auto [s, medial] = RunFigure(0.04, 160 * kDeg);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
+  std::map<std::string, std::pair<int, int>> per_part;  // within 3 cm, total
+  int within = 0;
+  for (const Vec3& p : medial.points) {
+    double best = 1e9;
+    size_t part = 0;
+    for (size_t k = 0; k < caps.size(); ++k) {
+      const double d = DistanceToSegment(p, caps[k].a, caps[k].b);
+      if (d < best) {
+        best = d;
+        part = k;
+      }
+    }
+    auto& e = per_part[caps[part].name];
+    e.second++;
+    if (best < 0.03) {
+      e.first++;
+      ++within;
+    }
+  }
+  for (const auto& [name, e] : per_part)
+    std::printf("  %-12s %4d points, %5.1f %% within 3 cm\n", name.c_str(), e.second,
+                100.0 * e.first / e.second);
+  const double frac = double(within) / medial.size();
+  std::printf("stick figure: %zu points, %.1f %% within 3 cm of the bones\n", medial.size(),
+              100 * frac);
+  EXPECT_GE(frac, 0.95);
+  // Every limb segment gets data (forearms, 5 cm radius, are the thinnest).
+  for (const char* limb : {"l_forearm", "r_forearm", "l_shin", "r_shin", "l_thigh", "spine"})
+    EXPECT_GE(per_part[limb].second, 5) << limb;
+}
+
+TEST(MedialAxis, PruningIsMonotoneInItsThresholds) {
+  const double radii[] = {0.0, 0.02, 0.04, 0.06};
+  const double angles[] = {0.0, 120 * kDeg, 160 * kDeg, 170 * kDeg};
+  std::vector<std::vector<std::set<std::tuple<double, double, double>>>> sets(4);
+  std::vector<std::vector<MedialSummary>> sums(4);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      auto [s, m] = RunFigure(radii[i], angles[j]);
+      sets[i].push_back(AsSet(m));
+      sums[i].push_back(s);
+      EXPECT_GE(s.num_tetrahedra, s.num_after_radius + 0);
+      EXPECT_GE(s.num_after_radius, s.num_after_angle);
+      EXPECT_GE(s.num_after_angle, s.num_kept);
+    }
+  auto subset = [](const auto& small, const auto& big) {
+    for (const auto& p : small)
+      if (!big.count(p)) return false;
+    return true;
+  };
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      if (i + 1 < 4) {
+        EXPECT_TRUE(subset(sets[i + 1][j], sets[i][j])) << i << " " << j;
+        EXPECT_LE(sums[i + 1][j].num_after_radius, sums[i][j].num_after_radius);
+      }
+      if (j + 1 < 4) {
+        EXPECT_TRUE(subset(sets[i][j + 1], sets[i][j])) << i << " " << j;
+      }
+    }
+  // The thresholds do bite: the unpruned set is much larger than the default.
+  EXPECT_GT(sets[0][0].size(), 3 * sets[2][2].size());
+  EXPECT_GT(sets[2][2].size(), sets[3][3].size());
+}
+
+TEST(MedialAxis, EmptyAndCoplanarInputAreReportedNotThrown) {
+  MedialAxisExtractor extractor;
+  MedialPoints medial;
+  const CapsuleUnionInside nothing({});
+  MedialSummary s = extractor.Extract(std::vector<Vec3>{}, nothing, &medial);
+  EXPECT_EQ(s.status, MedialStatus::kTooFewSurfacePoints);
+  const std::vector<Vec3> flat = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.5, 0.2, 0}};
+  s = extractor.Extract(flat, nothing, &medial);
+  EXPECT_EQ(s.status, MedialStatus::kTooFewSurfacePoints);
+  EXPECT_TRUE(medial.empty());
+  s = extractor.Extract(HullMesh{}, &medial);
+  EXPECT_EQ(s.status, MedialStatus::kTooFewSurfacePoints);
+  EXPECT_EQ(std::string(MedialStatusName(s.status)), "too_few_surface_points");
+  // Everything outside the solid: ran, nothing kept.
+  s = extractor.Extract(SampleCapsuleUnion(testing::StickFigureCapsules(), 0.03), nothing, &medial);
+  EXPECT_EQ(s.status, MedialStatus::kNoPointsKept);
+  EXPECT_GT(s.num_after_angle, 0);
+  EXPECT_EQ(s.num_kept, 0);
+}
+
+TEST(MedialAxis, OptionsCheckNamesTheField) {
+  MedialOptions o;
+  EXPECT_NO_THROW(o.Check());
+  o.min_radius_m = -1;
+  try {
+    o.Check();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("min_radius_m"), std::string::npos);
+  }
+  o = MedialOptions();
+  o.min_bisector_angle_rad = 4.0;
+  EXPECT_THROW(o.Check(), Error);
+  o = MedialOptions();
+  o.sampling.spacing_m = 1e-5;
+  EXPECT_THROW(MedialAxisExtractor{o}, Error);
+  o = MedialOptions();
+  o.degenerate_volume_ratio = 0;
+  EXPECT_THROW(o.Check(), Error);
+}
+
+TEST(MedialAxis, WarmExtractorKeepsItsBuffersAndResult) {
+  const HullMesh cylinder = testing::MakeCylinderHull(0.1, 0.6, 32);
+  MedialOptions options;
+  options.sampling.spacing_m = 0.02;
+  MedialAxisExtractor extractor(options);
+  MedialPoints first, again;
+  extractor.Extract(cylinder, &first);
+  const size_t bytes = extractor.BufferCapacityBytes();
+  for (int i = 0; i < 3; ++i) extractor.Extract(cylinder, &again);
+  EXPECT_EQ(extractor.BufferCapacityBytes(), bytes);
+  ASSERT_EQ(first.size(), again.size());
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(first.points[i], again.points[i]);
+  EXPECT_GT(extractor.surface_points().size(), cylinder.vertices.size());
+}
+
+TEST(MedialAxis, BareDelaunayCountMatchesExtractor) {
+  const auto caps = testing::StickFigureCapsules();
+  const std::vector<Vec3> surface = SampleCapsuleUnion(caps, 0.03);
+  MedialAxisExtractor extractor;
+  MedialPoints medial;
+  const MedialSummary s = extractor.Extract(surface, CapsuleUnionInside(caps), &medial);
+  EXPECT_EQ(DelaunayTetrahedronCount(surface), s.num_tetrahedra);
+  EXPECT_EQ(s.num_delaunay_vertices, static_cast<int>(surface.size()));
+}
+
+}  // namespace
+}  // namespace skelcap
