@@ -40,12 +40,15 @@ struct FitOptions {
   // anneal_start_scale, shrinking geometrically to 1 over anneal_iterations
   // rounds, so that limbs a few sigmas away from their points still attract
   // them. anneal_start_scale = 1 disables; >= 1. anneal_iterations >= 1.
-  double anneal_start_scale = 3.0;
-  int anneal_iterations = 4;
-  bool outlier_class = false;         // uniform outlier class (see header comment)
+  double anneal_start_scale = 5.0;
+  int anneal_iterations = 5;
+  // Uniform outlier class (see header comment). On by default: measured on
+  // the synthetic walk (docs/results/fit.md) it removes the pull of phantom
+  // and stray points on the torso.
+  bool outlier_class = true;
   double outlier_probability = 0.05;  // its prior; (0, 1)
   double outlier_range_m = 2.0;       // its density is 1 / range over the distance; > 0
-  double limit_sigma_rad = 0.05;      // soft joint-limit penalty width; 0 disables limits
+  double limit_sigma_rad = 0.01;      // soft joint-limit penalty width; 0 disables limits
   // Pull of the joint angles towards the initial guess (a temporal prior when
   // tracking, rad); 0 disables.
   double angle_prior_sigma_rad = 0.0;

@@ -1,0 +1,381 @@
+#include "skelcap/fit/tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+void SetDirection(const BodyModel& model, int segment, const Vec3& dir, Pose* pose) {
+  const auto ab = model.AnglesForDirection(segment, dir);
+  const int k = model.segment_joint(segment);
+  pose->angles[2 * k] = ab[0];
+  pose->angles[2 * k + 1] = ab[1];
+}
+
+// A standing candidate: heading, arms down (slightly abducted) or raised
+// sideways, knees and elbows slightly bent (so that the limits are not at
+// their edges).
+Pose StandingPose(const BodyModel& model, const Vec3& pelvis, double heading, bool arms_raised) {
+  Pose pose;
+  pose.world_from_body.translation = pelvis;
+  pose.world_from_body.rotation = Eigen::AngleAxisd(heading, Vec3::UnitZ()).toRotationMatrix();
+  const double abd = arms_raised ? 1.45 : 0.15;
+  SetDirection(model, kLUpperArm, Vec3(0.0, std::sin(abd), -std::cos(abd)), &pose);
+  SetDirection(model, kRUpperArm, Vec3(0.0, -std::sin(abd), -std::cos(abd)), &pose);
+  for (int fore : {kLForearm, kRForearm}) {
+    SetDirection(model, fore, Vec3(std::sin(0.2), 0.0, -std::cos(0.2)), &pose);
+  }
+  for (int shin : {kLShin, kRShin}) {
+    SetDirection(model, shin, Vec3(-std::sin(0.1), 0.0, -std::cos(0.1)), &pose);
+  }
+  return pose;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+// Limb chains: the segments whose joints a local re-initialization re-seeds.
+struct Chain {
+  int proximal;
+  int distal;  // -1 for the head
+};
+constexpr std::array<Chain, 5> kChains = {{{kHeadSegment, -1},
+                                           {kLUpperArm, kLForearm},
+                                           {kRUpperArm, kRForearm},
+                                           {kLThigh, kLShin},
+                                           {kRThigh, kRShin}}};
+
+}  // namespace
+
+FitOptions InitOptions::DefaultFit() {
+  FitOptions fit;
+  fit.max_em_iterations = 40;
+  fit.lm_iterations_per_m_step = 3;
+  fit.anneal_start_scale = 5.0;
+  fit.anneal_iterations = 10;
+  return fit;
+}
+
+void InitOptions::Check() const {
+  SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
+  fit.Check();
+}
+
+double EstimateHeightFromPoints(const std::vector<Vec3>& points) {
+  if (points.size() < 50) return 0.0;
+  std::vector<double> z(points.size());
+  for (size_t i = 0; i < points.size(); ++i) z[i] = points[i].z();
+  const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + k, z.end());
+  return z[k] / 0.935;
+}
+
+InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
+                          const InitOptions& options) {
+  options.Check();
+  const auto t0 = Clock::now();
+  InitResult best;
+  if (points.empty()) {
+    best.fit.status = FitSummary::Status::kTooFewPoints;
+    best.fit.message = "no points";
+    return best;
+  }
+  std::vector<double> xs(points.size()), ys(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    xs[i] = points[i].x();
+    ys[i] = points[i].y();
+  }
+  const Vec3 pelvis(Median(xs), Median(ys), model.rest_pelvis_height_m());
+  PoseFitter fitter(&model);
+  bool have = false;
+  for (int arms = 0; arms < (options.try_arms_raised ? 2 : 1); ++arms) {
+    for (int h = 0; h < options.num_headings; ++h) {
+      const double heading = -M_PI + 2.0 * M_PI * h / options.num_headings;
+      Pose pose = StandingPose(model, pelvis, heading, arms == 1);
+      const FitSummary fit = fitter.Fit(points, options.fit, &pose);
+      ++best.num_candidates;
+      if (fit.status == FitSummary::Status::kTooFewPoints) {
+        best.fit = fit;
+        best.total_ms = Ms(t0, Clock::now());
+        return best;
+      }
+      if (!have || fit.log_likelihood > best.fit.log_likelihood) {
+        best.pose = pose;
+        best.fit = fit;
+        have = true;
+      }
+    }
+  }
+  best.total_ms = Ms(t0, Clock::now());
+  return best;
+}
+
+void TrackerOptions::Check() const {
+  fit.Check();
+  init.Check();
+  SKELCAP_REQUIRE(num_particles >= 1, "TrackerOptions.num_particles must be >= 1");
+  SKELCAP_REQUIRE(particle_sigma_rad > 0, "TrackerOptions.particle_sigma_rad must be > 0");
+  SKELCAP_REQUIRE(particle_sigma_m > 0, "TrackerOptions.particle_sigma_m must be > 0");
+  SKELCAP_REQUIRE(fps > 0, "TrackerOptions.fps must be > 0");
+  SKELCAP_REQUIRE(min_limb_support >= 0, "TrackerOptions.min_limb_support must be >= 0");
+  SKELCAP_REQUIRE(likelihood_window >= 1, "TrackerOptions.likelihood_window must be >= 1");
+  SKELCAP_REQUIRE(likelihood_drop >= 0, "TrackerOptions.likelihood_drop must be >= 0");
+  SKELCAP_REQUIRE(max_root_speed_mps >= 0, "TrackerOptions.max_root_speed_mps must be >= 0");
+  SKELCAP_REQUIRE(max_joint_speed_mps >= 0, "TrackerOptions.max_joint_speed_mps must be >= 0");
+  SKELCAP_REQUIRE(limb_seeds >= 1, "TrackerOptions.limb_seeds must be >= 1");
+}
+
+const char* FrameStatusName(FrameStatus s) {
+  switch (s) {
+    case FrameStatus::kNotRun:
+      return "not_run";
+    case FrameStatus::kInitialized:
+      return "initialized";
+    case FrameStatus::kTracked:
+      return "tracked";
+    case FrameStatus::kLimbRecovered:
+      return "limb_recovered";
+    case FrameStatus::kReinitialized:
+      return "reinitialized";
+    case FrameStatus::kSuspect:
+      return "suspect";
+    case FrameStatus::kNoPoints:
+      return "no_points";
+  }
+  return "?";
+}
+
+std::string TrackResult::BriefReport() const {
+  std::ostringstream os;
+  os << "frame " << frame << ": " << FrameStatusName(status) << " (" << message << "), "
+     << fit.em_iterations << " EM / " << fit.lm_iterations << " LM, log-likelihood/point "
+     << fit.log_likelihood << ", " << total_ms << " ms";
+  return os.str();
+}
+
+Tracker::Tracker(const BodyModel& model, const TrackerOptions& options)
+    : model_(model), options_(options), fitter_(&model_), rng_(options.seed) {
+  options_.Check();
+}
+
+void Tracker::Reset() {
+  initialized_ = false;
+  have_before_last_ = false;
+  recent_ll_.clear();
+}
+
+Pose Tracker::Predict() {
+  if (options_.prediction == Prediction::kConstantVelocity && have_before_last_) {
+    Pose p = last_;
+    p.world_from_body.translation +=
+        last_.world_from_body.translation - before_last_.world_from_body.translation;
+    const Mat3 delta =
+        before_last_.world_from_body.rotation.transpose() * last_.world_from_body.rotation;
+    p.world_from_body.rotation = last_.world_from_body.rotation * delta;
+    p.angles += last_.angles - before_last_.angles;
+    return p;
+  }
+  if (options_.prediction == Prediction::kParticleFilter) {
+    std::normal_distribution<double> g(0.0, 1.0);
+    Pose best = last_;
+    double best_ll = PoseLogLikelihood(model_, *current_points_, options_.fit, last_);
+    for (int i = 1; i < options_.num_particles; ++i) {
+      Pose p = last_;
+      for (int a = 0; a < kNumJointAngles; ++a)
+        p.angles[a] += options_.particle_sigma_rad * g(rng_);
+      p.world_from_body.translation += options_.particle_sigma_m * Vec3(g(rng_), g(rng_), g(rng_));
+      const double ll = PoseLogLikelihood(model_, *current_points_, options_.fit, p);
+      if (ll > best_ll) {
+        best_ll = ll;
+        best = p;
+      }
+    }
+    return best;
+  }
+  return last_;
+}
+
+void Tracker::Fill(const Pose& pose, TrackResult* result) const {
+  Kinematics kin;
+  model_.Forward(pose, &kin);
+  result->has_pose = true;
+  result->params = pose.ToParams();
+  result->segment_start = kin.start;
+  result->segment_end = kin.end;
+  result->joints = model_.Joints(kin);
+}
+
+void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
+                    TrackResult* r) const {
+  (void)points;
+  r->unsupported.fill(false);
+  if (options_.min_limb_support > 0) {
+    for (int s = kHeadSegment; s < kNumSegments; ++s) {
+      r->unsupported[s] = fit.segment_support[s] < options_.min_limb_support;
+    }
+  }
+  r->running_median_log_likelihood = Median(recent_ll_);
+  r->low_likelihood =
+      options_.likelihood_drop > 0 &&
+      static_cast<int>(recent_ll_.size()) >= std::min(5, options_.likelihood_window) &&
+      fit.log_likelihood < r->running_median_log_likelihood - options_.likelihood_drop;
+  r->too_fast = false;
+  if (initialized_) {
+    const double dt = frames_since_pose_ / options_.fps;
+    Kinematics kin;
+    model_.Forward(pose, &kin);
+    const JointPositions j = model_.Joints(kin);
+    const double root =
+        (pose.world_from_body.translation - last_.world_from_body.translation).norm();
+    if (options_.max_root_speed_mps > 0 && root / dt > options_.max_root_speed_mps)
+      r->too_fast = true;
+    if (options_.max_joint_speed_mps > 0) {
+      for (int i = 0; i < kNumJoints; ++i) {
+        if ((j[i] - last_joints_[i]).norm() / dt > options_.max_joint_speed_mps) r->too_fast = true;
+      }
+    }
+  }
+}
+
+bool Tracker::RecoverLimbs(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                           TrackResult* result) {
+  bool any = false;
+  for (const Chain& chain : kChains) {
+    const bool bad = result->unsupported[chain.proximal] ||
+                     (chain.distal >= 0 && result->unsupported[chain.distal]);
+    if (!bad) continue;
+    any = true;
+    // Seeds: the proximal segment along several directions of a cone around
+    // its rest direction (or straight for the head), the distal one straight.
+    const Vec3 rest = model_.spec().segments[chain.proximal].rest_direction;
+    const Vec3 side = rest.unitOrthogonal();
+    for (int i = 0; i < options_.limb_seeds; ++i) {
+      const double az = 2.0 * M_PI * i / options_.limb_seeds;
+      const double tilt = chain.distal < 0 ? 0.2 : 0.6;
+      const Vec3 dir = (std::cos(tilt) * rest +
+                        std::sin(tilt) * (std::cos(az) * side + std::sin(az) * rest.cross(side)))
+                           .normalized();
+      Pose seed = *pose;
+      SetDirection(model_, chain.proximal, dir, &seed);
+      if (chain.distal >= 0) {
+        const int k = model_.segment_joint(chain.distal);
+        seed.angles[2 * k] = 0.0;
+        seed.angles[2 * k + 1] = 0.0;
+      }
+      const FitSummary f = fitter_.Fit(points, options_.fit, &seed);
+      ++result->candidates_tried;
+      if (f.log_likelihood > fit->log_likelihood) {
+        *pose = seed;
+        *fit = f;
+      }
+    }
+  }
+  return any;
+}
+
+TrackResult Tracker::Step(const std::vector<Vec3>& points) {
+  const auto t0 = Clock::now();
+  TrackResult result;
+  result.frame = frame_++;
+  current_points_ = &points;
+  if (static_cast<int>(points.size()) < options_.fit.min_points) {
+    result.status = FrameStatus::kNoPoints;
+    result.message = "only " + std::to_string(points.size()) + " points";
+    ++frames_since_pose_;
+    result.total_ms = Ms(t0, Clock::now());
+    return result;
+  }
+  Pose pose;
+  FitSummary fit;
+  if (!initialized_) {
+    const InitResult init = InitializePose(model_, points, options_.init);
+    pose = init.pose;
+    fit = fitter_.Fit(points, options_.fit, &pose);  // same units as the running median
+    result.candidates_tried = init.num_candidates;
+    result.status = FrameStatus::kInitialized;
+    result.message = "automatic initialization, best of " + std::to_string(init.num_candidates);
+    Check(points, pose, fit, &result);
+  } else {
+    pose = Predict();
+    fit = fitter_.Fit(points, options_.fit, &pose);
+    result.status = FrameStatus::kTracked;
+    result.message = "ok";
+    Check(points, pose, fit, &result);
+    const bool limb_bad =
+        std::any_of(result.unsupported.begin(), result.unsupported.end(), [](bool b) { return b; });
+    if (options_.reinitialize && limb_bad && !result.low_likelihood && !result.too_fast) {
+      const double before = fit.log_likelihood;
+      RecoverLimbs(points, &pose, &fit, &result);
+      Check(points, pose, fit, &result);
+      const bool still = std::any_of(result.unsupported.begin(), result.unsupported.end(),
+                                     [](bool b) { return b; });
+      if (fit.log_likelihood > before && !still) {
+        result.status = FrameStatus::kLimbRecovered;
+        result.message = "a limb lost its points and was re-seeded";
+      } else {
+        result.message = "a limb has no supporting points";
+      }
+    }
+    if (options_.reinitialize && (result.low_likelihood || result.too_fast)) {
+      const InitResult init = InitializePose(model_, points, options_.init);
+      result.candidates_tried += init.num_candidates;
+      // Compare under the tracking fit's mixture (the init may use another).
+      const double init_ll = PoseLogLikelihood(model_, points, options_.fit, init.pose);
+      if (init_ll > fit.log_likelihood) {
+        pose = init.pose;
+        fit = fitter_.Fit(points, options_.fit, &pose);  // same units as the running median
+        result.status = FrameStatus::kReinitialized;
+        result.message = result.too_fast
+                             ? "moved too fast; re-initialized"
+                             : "likelihood far below the running median; re-initialized";
+        Check(points, pose, fit, &result);
+        // After a global re-initialization the speed check compares with a
+        // pose that was wrong: do not count it against the new one.
+        result.too_fast = false;
+      }
+    }
+    if (result.status == FrameStatus::kTracked && (result.low_likelihood || result.too_fast)) {
+      result.status = FrameStatus::kSuspect;
+      result.message = result.too_fast ? "joints moved faster than a body moves"
+                                       : "likelihood far below the running median";
+    }
+  }
+  result.fit = fit;
+  Fill(pose, &result);
+  // Constant velocity only between two consecutive well-tracked frames.
+  const bool good =
+      result.status == FrameStatus::kTracked || result.status == FrameStatus::kLimbRecovered;
+  before_last_ = last_;
+  have_before_last_ = initialized_ && frames_since_pose_ == 1 && good && last_good_;
+  last_good_ = good || result.status == FrameStatus::kInitialized;
+  last_ = pose;
+  last_joints_ = result.joints;
+  initialized_ = true;
+  frames_since_pose_ = 1;
+  if (!result.low_likelihood) {
+    recent_ll_.push_back(fit.log_likelihood);
+    if (static_cast<int>(recent_ll_.size()) > options_.likelihood_window) {
+      recent_ll_.erase(recent_ll_.begin());
+    }
+  }
+  current_points_ = nullptr;
+  result.total_ms = Ms(t0, Clock::now());
+  return result;
+}
+
+}  // namespace skelcap

@@ -1,0 +1,147 @@
+// Frame-to-frame tracking of the skeletal model (paper §4.3) with automatic
+// initialization and lost-frame detection, which the paper leaves out and a
+// real tool needs.
+//
+// Per frame: predict a guess from the previous poses (Prediction), fit it by
+// EM (PoseFitter), then check the result: a limb with (almost) no supporting
+// points, a log-likelihood far below the running median, or joints moving
+// faster than a body moves flag the frame, which is re-initialized locally
+// (the unsupported limb is re-seeded in several directions) or globally
+// (InitializePose around the last position). The first frame, and any frame
+// after the track was lost, starts with InitializePose: no hint is needed.
+//
+// The pipeline calls Tracker::Step once per frame, in order.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "skelcap/body/skeleton_model.h"
+#include "skelcap/fit/pose_fitter.h"
+
+namespace skelcap {
+
+// Automatic initialization: the person is found at the median (x, y) of the
+// points, standing (pelvis at the model's rest height), and the model is
+// fitted from num_headings headings x arm poses (down, and raised sideways
+// if try_arms_raised); the most likely fit wins. Left and right follow from
+// the heading: the joint limits (knees bend backwards, elbows forwards) make
+// a mirrored body less likely once any knee or elbow is bent.
+struct InitOptions {
+  int num_headings = 8;           // headings tried, evenly spaced; >= 1
+  bool try_arms_raised = true;    // also start with the arms raised sideways
+  FitOptions fit = DefaultFit();  // fit of each candidate (wide annealing, more rounds)
+  static FitOptions DefaultFit();
+  void Check() const;
+};
+
+struct InitResult {
+  Pose pose;
+  FitSummary fit;  // of the winning candidate
+  int num_candidates = 0;
+  double total_ms = 0.0;
+};
+
+InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
+                          const InitOptions& options);
+
+// Body height from medial points of a standing person: the 99th percentile
+// of z divided by the head centre's height fraction (0.935, Drillis-Contini).
+// Returns 0 when there are fewer than 50 points.
+double EstimateHeightFromPoints(const std::vector<Vec3>& points);
+
+enum class Prediction {
+  kPrevious,          // guess(t+1) = pose(t) (paper's choice, default)
+  kConstantVelocity,  // guess(t+1) = pose(t) + (pose(t) - pose(t-1)), per parameter
+  kParticleFilter,    // best of N noisy copies of pose(t) by likelihood, then fit
+};
+
+struct TrackerOptions {
+  FitOptions fit;  // per-frame fit
+  InitOptions init;
+  Prediction prediction = Prediction::kPrevious;
+  int num_particles = 100;           // kParticleFilter; >= 1
+  double particle_sigma_rad = 0.08;  // noise of each joint angle per particle; > 0
+  double particle_sigma_m = 0.02;    // noise of the root position per particle; > 0
+  uint32_t seed = 1;                 // particle noise
+  double fps = 27.0;                 // frame rate for the speed checks; > 0
+  // Lost-frame detection (0 disables each check).
+  double min_limb_support = 3.0;      // points a head/limb segment needs; >= 0
+  int likelihood_window = 30;         // frames of the running median; >= 1
+  double likelihood_drop = 1.5;       // nats/point below the running median; >= 0
+  double max_root_speed_mps = 4.0;    // pelvis speed; >= 0
+  double max_joint_speed_mps = 15.0;  // any joint's speed; >= 0
+  bool reinitialize = true;           // re-initialize flagged frames (else only flag)
+  int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
+  void Check() const;
+};
+
+enum class FrameStatus {
+  kNotRun,
+  kInitialized,    // automatic initialization (first frame, or after kLost)
+  kTracked,        // fitted from the prediction, no check failed
+  kLimbRecovered,  // a limb lost its support and was re-seeded
+  kReinitialized,  // the frame looked lost and was re-initialized globally
+  kSuspect,        // a check failed and re-initialization did not help
+  kNoPoints,       // too few points: no estimate, the track continues from the last pose
+};
+
+const char* FrameStatusName(FrameStatus s);
+
+struct TrackResult {
+  int frame = 0;  // index of the Step() call
+  FrameStatus status = FrameStatus::kNotRun;
+  std::string message = "not run";
+  bool has_pose = false;
+  PoseParams params = PoseParams::Zero();  // the 24 parameters (skeleton_model.h)
+  std::array<Vec3, kNumSegments> segment_start{};
+  std::array<Vec3, kNumSegments> segment_end{};
+  JointPositions joints{};  // 15-joint table (BodyModel::Joints for the mapping)
+  FitSummary fit;           // the fit that produced the pose
+  // Checks.
+  std::array<bool, kNumSegments> unsupported{};
+  bool low_likelihood = false;
+  bool too_fast = false;
+  double running_median_log_likelihood = 0.0;
+  int candidates_tried = 0;  // fits beyond the first (re-initialization)
+  double total_ms = 0.0;
+  std::string BriefReport() const;
+};
+
+class Tracker {
+ public:
+  // Copies the model. Throws skelcap::Error on invalid options.
+  Tracker(const BodyModel& model, const TrackerOptions& options);
+
+  TrackResult Step(const std::vector<Vec3>& points);
+  // Forgets the track; the next Step initializes.
+  void Reset();
+  const BodyModel& model() const { return model_; }
+
+ private:
+  Pose Predict();
+  void Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
+             TrackResult* result) const;
+  bool RecoverLimbs(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                    TrackResult* result);
+  void Fill(const Pose& pose, TrackResult* result) const;
+
+  BodyModel model_;
+  TrackerOptions options_;
+  PoseFitter fitter_;
+  std::mt19937 rng_;
+  int frame_ = 0;
+  bool initialized_ = false;
+  Pose last_, before_last_;
+  bool have_before_last_ = false;
+  bool last_good_ = false;
+  int frames_since_pose_ = 1;
+  JointPositions last_joints_{};
+  const std::vector<Vec3>* current_points_ = nullptr;  // valid during Step()
+  std::vector<double> recent_ll_;
+};
+
+}  // namespace skelcap
