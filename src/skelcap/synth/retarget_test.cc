@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "skelcap/core/error.h"
 
@@ -64,6 +65,9 @@ TEST_P(RetargetClipTest, ReproducesTheBvhBoneDirections) {
   // back, neck, upper neck, head.
   EXPECT_GE(checked_rows, 17);
   EXPECT_LT(worst, 0.5);
+  std::ostringstream os;
+  os << worst;
+  RecordProperty("worst_angle_deg", os.str());
 }
 
 INSTANTIATE_TEST_SUITE_P(CmuClips, RetargetClipTest,
