@@ -1,5 +1,6 @@
 #include "skelcap/io/bvh.h"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <charconv>
@@ -201,7 +202,9 @@ class Parser {
     m_.frame_time_s = lex_.Number({ft[2], li});
     SKELCAP_REQUIRE(m_.frame_time_s > 0.0,
                     source_ << ":" << li << ": Frame Time must be > 0, is " << ft[2]);
-    m_.values.reserve(static_cast<size_t>(num_frames) * m_.num_channels);
+    // A lying frame count must not allocate: reserve at most what the lines hold.
+    m_.values.reserve(static_cast<size_t>(std::min(num_frames, lex_.NumLines() - li)) *
+                      m_.num_channels);
     // Which columns are positions (scaled).
     std::vector<bool> is_position(m_.num_channels, false);
     for (const BvhJoint& j : m_.joints)

@@ -199,6 +199,10 @@ TEST(BvhTest, TruncatedFilesAreErrors) {
   // Too many frame lines.
   EXPECT_NE(ErrorOf(text + "1 2 3 4 5 6 7 8 9\n").find("more frame lines"), std::string::npos);
   EXPECT_THROW(ReadBvh("/nonexistent/x.bvh"), Error);
+  // A frame count far beyond the file's lines is a truncation, not an allocation.
+  std::string liar = text;
+  liar.replace(liar.find("Frames: 2"), 9, "Frames: 2000000000");
+  EXPECT_NE(ErrorOf(liar).find("truncated"), std::string::npos) << ErrorOf(liar);
 }
 
 }  // namespace

@@ -168,7 +168,8 @@ void StretchSegment(const Vec3& start, const Vec3& end, double factor,
   }
 }
 
-MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
+namespace {
+MakeHumanBody LoadMakeHumanUnchecked(const std::filesystem::path& dir) {
   const auto obj_path = dir / "base.obj";
   const auto skel_path = dir / "default.mhskel";
   const auto weights_path = dir / "default_weights.mhw";
@@ -193,9 +194,9 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
   SKELCAP_REQUIRE(skel.contains("bones") && skel.contains("joints"),
                   skel_path.string() << ": missing 'bones' or 'joints'");
   auto joint_point = [&](const std::string& key) {
-    SKELCAP_REQUIRE(skel["joints"].contains(key),
+    SKELCAP_REQUIRE(skel.at("joints").contains(key),
                     skel_path.string() << ": joint '" << key << "' is not in 'joints'");
-    const auto& list = skel["joints"][key];
+    const auto& list = skel.at("joints").at(key);
     SKELCAP_REQUIRE(list.is_array() && !list.empty(),
                     skel_path.string() << ": joint '" << key << "' has no vertices");
     Vec3 sum = Vec3::Zero();
@@ -210,12 +211,12 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
   };
   std::map<std::string, std::vector<std::string>> children;
   std::string root_name;
-  for (const auto& [name, b] : skel["bones"].items()) {
-    if (b["parent"].is_null()) {
+  for (const auto& [name, b] : skel.at("bones").items()) {
+    if (b.at("parent").is_null()) {
       SKELCAP_REQUIRE(root_name.empty(), skel_path.string() << ": two root bones");
       root_name = name;
     } else {
-      children[b["parent"].get<std::string>()].push_back(name);
+      children[b.at("parent").get<std::string>()].push_back(name);
     }
   }
   SKELCAP_REQUIRE(!root_name.empty(), skel_path.string() << ": no root bone");
@@ -225,17 +226,17 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
   while (!todo.empty()) {
     const auto [name, parent] = todo.front();
     todo.pop();
-    const auto& b = skel["bones"][name];
+    const auto& b = skel.at("bones").at(name);
     MakeHumanBone bone;
     bone.name = name;
     bone.parent = parent;
-    bone.head = joint_point(b["head"].get<std::string>());
-    bone.tail = joint_point(b["tail"].get<std::string>());
+    bone.head = joint_point(b.at("head").get<std::string>());
+    bone.tail = joint_point(b.at("tail").get<std::string>());
     index[name] = static_cast<int>(body.bones.size());
     body.bones.push_back(bone);
     for (const auto& c : children[name]) todo.push({c, index[name]});
   }
-  SKELCAP_REQUIRE(body.bones.size() == skel["bones"].size(),
+  SKELCAP_REQUIRE(body.bones.size() == skel.at("bones").size(),
                   skel_path.string() << ": some bones are not connected to the root");
 
   // Skin weights restricted to the body vertices, normalised per vertex.
@@ -243,7 +244,7 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
   SKELCAP_REQUIRE(mhw.contains("weights"), weights_path.string() << ": missing 'weights'");
   const int nv = static_cast<int>(body.rest_vertices.size());
   std::vector<std::vector<std::pair<int, double>>> per_vertex(nv);
-  for (const auto& [bone_name, list] : mhw["weights"].items()) {
+  for (const auto& [bone_name, list] : mhw.at("weights").items()) {
     const auto it = index.find(bone_name);
     SKELCAP_REQUIRE(it != index.end(), weights_path.string() << ": weights of bone '" << bone_name
                                                              << "', which is not in the rig");
@@ -269,6 +270,18 @@ MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
     sw.begin.push_back(static_cast<int>(sw.bone.size()));
   }
   return body;
+}
+}  // namespace
+
+MakeHumanBody LoadMakeHuman(const std::filesystem::path& dir) {
+  try {
+    return LoadMakeHumanUnchecked(dir);
+  } catch (const nlohmann::json::exception& e) {
+    // A value of the wrong type or a missing key deep in the rig or weights.
+    SKELCAP_THROW(dir.string() << ": unexpected structure in default.mhskel or "
+                                  "default_weights.mhw: "
+                               << e.what());
+  }
 }
 
 }  // namespace skelcap

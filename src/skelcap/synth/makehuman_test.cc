@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "skelcap/core/error.h"
@@ -100,6 +101,28 @@ TEST(MakeHumanTest, MissingFilesNameTheFile) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("base.obj"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MakeHumanTest, MalformedRigIsAnErrorNamingTheFolder) {
+  const auto src = std::filesystem::path(SKELCAP_TEST_DATA_DIR) / "makehuman";
+  const auto dir = std::filesystem::path(SKELCAP_TEST_TMP_DIR) / "makehuman_bad";
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"base.obj", "default_weights.mhw"})
+    std::filesystem::copy_file(src / f, dir / f, std::filesystem::copy_options::overwrite_existing);
+  { std::ofstream(dir / "default.mhskel") << R"({"bones": {"root": 5}, "joints": {}})"; }
+  try {
+    LoadMakeHuman(dir);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("makehuman_bad"), std::string::npos) << e.what();
+  }
+  { std::ofstream(dir / "default.mhskel") << "{ not json"; }
+  try {
+    LoadMakeHuman(dir);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("default.mhskel"), std::string::npos) << e.what();
   }
 }
 
