@@ -10,13 +10,23 @@
 #include <random>
 #include <vector>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "skelcap/core/camera.h"
 #include "skelcap/core/polygon.h"
 #include "skelcap/core/types.h"
 #include "skelcap/hull/hull_mesh.h"
+#include "skelcap/silhouette/contour.h"
+#include "skelcap/synth/camera_rig.h"
 #include "skelcap/synth/rasterizer.h"
+#include "skelcap/synth/test_meshes.h"
 
 namespace skelcap::hull_test {
 
@@ -184,6 +194,125 @@ inline double ProjectionIoU(const HullMesh& mesh, const Camera& cam, const Silho
   }
   const double inter = cv::countNonZero(a & b), uni = cv::countNonZero(a | b);
   return uni > 0 ? inter / uni : 1.0;
+}
+
+// A synthetic human capture: the CapsuleWalker stick figure (synth) at
+// `frame`, seen by the default 6-camera 780x580 ring, rendered to masks and
+// traced into crack contours simplified by Douglas-Peucker at `tolerance_px`
+// (the silhouette stage's default is 0.7 px).
+struct HumanScene {
+  std::vector<Camera> cameras;
+  std::vector<Silhouette> silhouettes;
+  int contour_vertices = 0;
+};
+inline HumanScene MakeHumanScene(int frame, double tolerance_px, int num_cameras = 6) {
+  HumanScene sc;
+  CapsuleWalkerOptions wo;
+  wo.num_frames = std::max(frame + 1, 1);
+  const CapsuleWalker walker(wo);
+  std::vector<Vec3> verts;
+  JointPositions joints;
+  walker.Pose(frame, &verts, &joints);
+  CameraRigOptions ro;
+  ro.num_cameras = num_cameras;
+  sc.cameras = MakeCameraRing(ro, CaptureVolume());
+  RasterOptions rop;
+  rop.z_buffer = false;
+  for (const Camera& cam : sc.cameras) {
+    RasterBuffers buf;
+    buf.Reset(cam.width, cam.height, false);
+    RasterizeMesh(cam, verts, walker.Triangles(), rop, &buf);
+    std::vector<CrackContour> cracks;
+    TraceCrackContours(buf.mask, &cracks);
+    Silhouette sil;
+    for (const CrackContour& c : cracks) {
+      Contour ct = c.ToContour();
+      if (tolerance_px > 0) ct.points = SimplifyClosedPolygon(ct.points, tolerance_px);
+      sc.contour_vertices += static_cast<int>(ct.points.size());
+      sil.contours.push_back(std::move(ct));
+    }
+    sc.silhouettes.push_back(std::move(sil));
+  }
+  return sc;
+}
+
+// The Middlebury dino (data/dino, see its README): cameras from
+// dinoSR_par.txt and silhouettes by the data set's recipe (threshold 0.19 --
+// stored --, dilate 10, erode 7), traced as crack contours and simplified at
+// `tolerance_px`. good_only: the 15 views of dinoSR_good_silhouette_images.txt.
+inline HumanScene LoadDino(const std::filesystem::path& dir, bool good_only,
+                           double tolerance_px = 0.7) {
+  HumanScene sc;
+  std::vector<std::string> good;
+  {
+    std::ifstream g(dir / "dinoSR_good_silhouette_images.txt");
+    std::string line;
+    std::getline(g, line);
+    while (std::getline(g, line))
+      if (!line.empty()) good.push_back(line.substr(0, line.find_first_of(" \r")));
+  }
+  std::ifstream in(dir / "dinoSR_par.txt");
+  int n = 0;
+  in >> n;
+  for (int i = 0; i < n; ++i) {
+    std::string name;
+    Mat3 K, R;
+    Vec3 t;
+    in >> name;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) in >> K(r, c);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) in >> R(r, c);
+    in >> t.x() >> t.y() >> t.z();
+    if (good_only && std::find(good.begin(), good.end(), name) == good.end()) continue;
+    Camera cam;
+    cam.name = name;
+    cam.width = 640;
+    cam.height = 480;
+    cam.SetK(K);
+    cam.cam_from_world = Rigid3(R, t);
+    const std::string stem = name.substr(0, name.size() - 4);
+    cv::Mat m = cv::imread((dir / "masks" / (stem + "_t019.png")).string(), cv::IMREAD_GRAYSCALE);
+    if (m.empty()) continue;
+    cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(21, 21)));
+    cv::erode(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
+    std::vector<CrackContour> cracks;
+    TraceCrackContours(m, &cracks);
+    Silhouette sil;
+    for (const CrackContour& c : cracks) {
+      Contour ct = c.ToContour();
+      if (tolerance_px > 0) ct.points = SimplifyClosedPolygon(ct.points, tolerance_px);
+      sc.contour_vertices += static_cast<int>(ct.points.size());
+      sil.contours.push_back(std::move(ct));
+    }
+    sc.cameras.push_back(cam);
+    sc.silhouettes.push_back(std::move(sil));
+  }
+  return sc;
+}
+
+// Flat-shaded picture of a mesh seen by `cam` (grey by the facing ratio,
+// white background).
+inline cv::Mat3b RenderFlat(const HullMesh& mesh, const Camera& cam) {
+  RasterBuffers buf;
+  buf.Reset(cam.width, cam.height, true);
+  const auto tris = mesh.Triangles();
+  RasterOptions ro;
+  ro.near_m = 1e-4;
+  RasterizeMesh(cam, mesh.vertices, tris, ro, &buf);
+  cv::Mat3b img(cam.height, cam.width, cv::Vec3b(255, 255, 255));
+  const Vec3 C = cam.Centre();
+  for (int r = 0; r < cam.height; ++r)
+    for (int c = 0; c < cam.width; ++c) {
+      const int t = buf.triangle(r, c);
+      if (t < 0) continue;
+      const Vec3& a = mesh.vertices[tris[t][0]];
+      const Vec3 nrm = (mesh.vertices[tris[t][1]] - a).cross(mesh.vertices[tris[t][2]] - a).normalized();
+      const double shade = std::abs(nrm.dot((C - a).normalized()));
+      const uchar g = static_cast<uchar>(40 + 200 * shade);
+      img(r, c) = cv::Vec3b(g, static_cast<uchar>(g * 0.95), static_cast<uchar>(g * 0.85));
+    }
+  return img;
 }
 
 }  // namespace skelcap::hull_test

@@ -91,6 +91,10 @@ struct CamData {
   Vec3 axis;
   std::vector<std::vector<Vec2>> contours;  // cleaned
   std::vector<int> first_plane;             // per contour: plane id of edge 0
+  // Labels refer to the caller's Silhouette: contour index and the index of
+  // each kept point there.
+  std::vector<int> orig_contour;
+  std::vector<std::vector<int>> orig_index;
   // Flattened edges for bins: (contour, edge).
   std::vector<std::pair<int, int>> edges;
   // y-slab bins over all edges, for inside tests without an epipole.
@@ -115,13 +119,17 @@ int BinOf(double angle, int nbins) {
   return ((b % nbins) + nbins) % nbins;
 }
 
-// Removes duplicate and collinear points; returns false when < 3 remain.
-bool CleanContour(std::vector<Vec2>* pts, double eps) {
+// Removes duplicate points, collinear points and zero-width spikes (a point
+// within eps of the line through its neighbours); `orig` follows the points
+// (their index in the input contour). Returns false when < 3 remain.
+bool CleanContour(std::vector<Vec2>* pts, std::vector<int>* orig, double eps) {
   auto& p = *pts;
+  auto& o = *orig;
   bool changed = true;
   while (changed && p.size() >= 3) {
     changed = false;
     std::vector<Vec2> out;
+    std::vector<int> out_o;
     out.reserve(p.size());
     const size_t n = p.size();
     for (size_t i = 0; i < n; ++i) {
@@ -130,17 +138,48 @@ bool CleanContour(std::vector<Vec2>* pts, double eps) {
       const Vec2& c = p[(i + 1) % n];
       const double len = (c - a).norm();
       const bool dup = (b - a).norm() <= eps;
-      const bool collinear = len > 0 && std::abs(Cross2(b - a, c - a)) / len <= eps &&
-                             (b - a).dot(c - b) > 0;
+      const bool collinear = len > 0 && std::abs(Cross2(b - a, c - a)) / len <= eps;
       if (dup || collinear || len == 0) {
         changed = true;
         continue;
       }
       out.push_back(b);
+      out_o.push_back(o[i]);
     }
     p.swap(out);
+    o.swap(out_o);
   }
   return p.size() >= 3 && SignedArea(p) != 0.0;
+}
+
+// Crack contours may touch at a pixel corner (two contours, or one contour
+// passing twice through a corner). Touching cones would make the hull
+// non-manifold along the common viewing ray, so every copy of a repeated
+// point is moved inwards by kSeparationPx along its angle bisector: the
+// silhouettes change by ~1e-7 px^2 and the cones no longer touch.
+constexpr double kSeparationPx = 1e-7;
+void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double eps) {
+  std::map<std::pair<double, double>, int> count;
+  auto key = [eps](const Vec2& p) {
+    const double q = std::max(eps, 1e-12);
+    return std::make_pair(std::round(p.x() / q), std::round(p.y() / q));
+  };
+  for (const auto& c : *contours)
+    for (const Vec2& p : c) ++count[key(p)];
+  for (auto& c : *contours) {
+    const size_t n = c.size();
+    std::vector<Vec2> moved = c;
+    for (size_t i = 0; i < n; ++i) {
+      if (count[key(c[i])] < 2) continue;
+      const Vec2 a = (c[i] - c[(i + n - 1) % n]).normalized();
+      const Vec2 b = (c[(i + 1) % n] - c[i]).normalized();
+      // Inside is on the left, (-dy, dx), of every edge.
+      Vec2 dir = Vec2(-a.y(), a.x()) + Vec2(-b.y(), b.x());
+      if (dir.norm() < 1e-6) dir = Vec2(-a.y(), a.x());
+      moved[i] = c[i] + kSeparationPx * dir.normalized();
+    }
+    c.swap(moved);
+  }
 }
 
 // A half-plane g.x + h <= 0 in plane coordinates, with the id of its plane.
@@ -261,10 +300,15 @@ bool Builder::Setup() {
       for (const Vec2& p : pts)
         SKELCAP_REQUIRE(p.allFinite(), "camera '" << cam.name << "': contour " << c
                                                   << " has a non-finite point");
-      if (!CleanContour(&pts, opt_.contour_epsilon_px)) continue;
+      std::vector<int> orig(pts.size());
+      std::iota(orig.begin(), orig.end(), 0);
+      if (!CleanContour(&pts, &orig, opt_.contour_epsilon_px)) continue;
       cd.contours.push_back(std::move(pts));
+      cd.orig_contour.push_back(static_cast<int>(c));
+      cd.orig_index.push_back(std::move(orig));
     }
     if (cd.contours.empty()) return false;
+    SeparateTouchingVertices(&cd.contours, opt_.contour_epsilon_px);
   }
   // Cone planes.
   for (int k = 0; k < n; ++k) {
@@ -278,8 +322,8 @@ bool Builder::Setup() {
         Plane pl;
         pl.kind = PlaneKind::kCone;
         pl.camera = k;
-        pl.contour = static_cast<int>(c);
-        pl.edge = e;
+        pl.contour = cd.orig_contour[c];
+        pl.edge = cd.orig_index[c][e];
         pl.dir_p = cameras_[k].RayDirectionIdeal(pts[e]);
         pl.dir_q = cameras_[k].RayDirectionIdeal(pts[(e + 1) % m]);
         // d(p) x d(q) points into the silhouette side (contour inside on the left).
@@ -633,33 +677,38 @@ void Builder::BuildPlaneFace(int pid, PlaneFace* face) {
       pieces.push_back(pc);
     }
   }
-  // W edges are split where a trace ends on them.
-  for (size_t j = nw; j < pieces.size(); ++j) {
-    for (int end = 0; end < 2; ++end) {
-      const int lab = end == 0 ? pieces[j].key_a : pieces[j].key_b;
-      for (int w = 0; w < nw; ++w) {
-        if (pieces[w].plane != lab) continue;
-        const Vec2 pt = end == 0 ? pieces[j].a : pieces[j].b;
-        const Vec2 ab = pieces[w].b - pieces[w].a;
-        const double tt = std::clamp((pt - pieces[w].a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-        pieces[w].splits.push_back({tt, pieces[j].plane});
-      }
-    }
-  }
-  // Crossings between traces of different cameras.
-  for (size_t i = nw; i < pieces.size(); ++i)
-    for (size_t j = i + 1; j < pieces.size(); ++j) {
+  // Split every pair of pieces where they meet, end points included (several
+  // planes through one point are common: a vertex of a polyhedron seen by
+  // several cameras). Collinear overlapping pieces split each other at their
+  // end points.
+  auto add_split = [&](Piece& P, double t, int key) {
+    const double len = (P.b - P.a).norm();
+    if (t * len <= tol2 || (1 - t) * len <= tol2) return;
+    P.splits.push_back({t, key});
+  };
+  for (size_t i = 0; i < pieces.size(); ++i)
+    for (size_t j = std::max<size_t>(i + 1, nw); j < pieces.size(); ++j) {
       Piece& P = pieces[i];
       Piece& Q = pieces[j];
-      if (P.camera == Q.camera) continue;
-      const Vec2 r = P.b - P.a, s = Q.b - Q.a;
-      const double den = Cross2(r, s);
-      if (den == 0) continue;
+      if (P.camera == Q.camera && P.camera >= 0 && i >= static_cast<size_t>(nw)) continue;
+      const Vec2 r = P.b - P.a, sv = Q.b - Q.a;
+      const double lr = r.norm(), ls = sv.norm();
+      if (lr == 0 || ls == 0) continue;
+      const double den = Cross2(r, sv);
       const Vec2 qp = Q.a - P.a;
-      const double tp = Cross2(qp, s) / den, tq = Cross2(qp, r) / den;
-      if (tp <= 0 || tp >= 1 || tq <= 0 || tq >= 1) continue;
-      P.splits.push_back({tp, Q.plane});
-      Q.splits.push_back({tq, P.plane});
+      if (std::abs(den) <= 1e-12 * lr * ls) {
+        if (std::abs(Cross2(r, qp)) / lr > tol2) continue;  // parallel, apart
+        add_split(P, qp.dot(r) / (lr * lr), Q.key_a);
+        add_split(P, (Q.b - P.a).dot(r) / (lr * lr), Q.key_b);
+        add_split(Q, (P.a - Q.a).dot(sv) / (ls * ls), P.key_a);
+        add_split(Q, (P.b - Q.a).dot(sv) / (ls * ls), P.key_b);
+        continue;
+      }
+      const double tp = Cross2(qp, sv) / den, tq = Cross2(qp, r) / den;
+      const double ep = tol2 / lr, eq = tol2 / ls;
+      if (tp < -ep || tp > 1 + ep || tq < -eq || tq > 1 + eq) continue;
+      add_split(P, tp, Q.plane);
+      add_split(Q, tq, P.plane);
     }
   // Keep the sub-pieces inside every other cone.
   for (Piece& P : pieces) {
@@ -1113,7 +1162,9 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
         return buf;
       }
       if (!half.emplace(key(a, b), c).second) {
-        std::snprintf(buf, sizeof(buf), "edge %d->%d is used twice in the same direction", a, b);
+        std::snprintf(buf, sizeof(buf),
+                      "edge %d->%d is used twice in the same direction (faces %d and %zu)", a, b,
+                      face_of[key(a, b)], f);
         return buf;
       }
       face_of[key(a, b)] = static_cast<int>(f);

@@ -70,10 +70,10 @@ struct HullOptions {
   double contour_epsilon_px = 1e-9;
   // A point within this distance (pixels) of another camera's contour edge is
   // "on" that edge and classified by the symbolic rule. [0, 1e-2].
-  double on_edge_tolerance_px = 1e-7;
+  double on_edge_tolerance_px = 1e-8;
   // Hull vertices closer than merge_tolerance * (box diagonal) are merged.
   // [0, 1e-3].
-  double merge_tolerance = 1e-10;
+  double merge_tolerance = 1e-11;
   // Polar bins per camera pair for the contour edge search (>= 1).
   int polar_bins = 256;
   // Run the closed/2-manifold check on the result (cheap; O(#half-edges)).

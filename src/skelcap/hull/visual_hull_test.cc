@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "skelcap/core/error.h"
 #include "skelcap/hull/hull_test_scenes.h"
 
@@ -14,6 +16,21 @@ using hull_test::GeneralCameras;
 
 void ExpectGoodHull(const HullResult& r, const std::vector<Camera>& cams,
                     const std::vector<Silhouette>& sils, double min_iou = 0.999) {
+  if (getenv("HULL_DEBUG") && !r.ok()) {
+    int f1 = -1, f2 = -1;
+    if (sscanf(r.message.c_str() + r.message.find("(faces"), "(faces %d and %d", &f1, &f2) == 2) {
+      for (int f : {f1, f2}) {
+        const auto& l = r.mesh.face_labels[f];
+        printf("face %d: cam %d contour %d edge %d:", f, l.camera, l.contour, l.edge);
+        for (int v : r.mesh.faces[f]) {
+          printf(" %d[", v);
+          for (const auto& g : r.mesh.vertex_generators[v]) printf("%d/%d/%d ", g.camera, g.contour, g.edge);
+          printf("]");
+        }
+        printf("\n");
+      }
+    }
+  }
   ASSERT_TRUE(r.ok()) << r.Report();
   if (getenv("HULL_VERBOSE")) printf("%s\n", r.Report().c_str());
   EXPECT_EQ(CheckClosedManifold(r.mesh), "");
@@ -53,5 +70,115 @@ TEST(VisualHull, PolygonizedSphere) {
     ExpectGoodHull(r, cams, sils);
   }
 }
+}  // namespace
+}  // namespace skelcap
+namespace skelcap {
+namespace {
+
+TEST(VisualHull, SyntheticHumanSixCameras) {
+  for (int frame : {0, 17}) {
+    const auto sc = hull_test::MakeHumanScene(frame, 0.7);
+    const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
+    SCOPED_TRACE(r.Report());
+    ExpectGoodHull(r, sc.cameras, sc.silhouettes);
+    EXPECT_GT(r.mesh.Volume(), 0.02);
+  }
+}
+
+TEST(VisualHull, FewerThanTwoCamerasIsAnError) {
+  const auto cams = GeneralCameras(1, Vec3(0, 0, 1), 3.0);
+  const std::vector<Silhouette> sils{hull_test::SphereSilhouette(cams[0], Vec3(0, 0, 1), 0.3, 12)};
+  EXPECT_THROW(ComputeVisualHull(cams, sils), Error);
+  EXPECT_THROW(ComputeVisualHull({}, {}), Error);
+}
+
+TEST(VisualHull, MismatchedSizesAndBadOptionsAreErrors) {
+  const auto cams = GeneralCameras(2, Vec3(0, 0, 1), 3.0);
+  const std::vector<Silhouette> one{hull_test::SphereSilhouette(cams[0], Vec3(0, 0, 1), 0.3, 12)};
+  EXPECT_THROW(ComputeVisualHull(cams, one), Error);
+  HullOptions o;
+  o.near_plane_m = 0;
+  EXPECT_THROW(o.Check(), Error);
+  o = HullOptions();
+  o.polar_bins = 0;
+  EXPECT_THROW(o.Check(), Error);
+  o = HullOptions();
+  o.bounding_box.min = Vec3(0, 0, 0);
+  o.bounding_box.max = Vec3(1, 0, 1);
+  EXPECT_THROW(o.Check(), Error);
+}
+
+TEST(VisualHull, DisagreeingSilhouettesGiveEmpty) {
+  // Each camera sees a sphere at a different place: no common volume.
+  const auto cams = GeneralCameras(3, Vec3(0, 0, 1), 3.0, 5);
+  std::vector<Silhouette> sils;
+  sils.push_back(hull_test::SphereSilhouette(cams[0], Vec3(0.8, 0, 1), 0.2, 16));
+  sils.push_back(hull_test::SphereSilhouette(cams[1], Vec3(-0.8, 0.5, 1), 0.2, 16));
+  sils.push_back(hull_test::SphereSilhouette(cams[2], Vec3(0, -0.9, 1.5), 0.2, 16));
+  const HullResult r = ComputeVisualHull(cams, sils);
+  EXPECT_EQ(r.status, HullStatus::kEmpty) << r.Report();
+  EXPECT_TRUE(r.mesh.empty());
+  // An empty silhouette in one camera.
+  sils[1].contours.clear();
+  EXPECT_EQ(ComputeVisualHull(cams, sils).status, HullStatus::kEmpty);
+}
+
+TEST(VisualHull, TwoSpheresGiveTwoParts) {
+  const Vec3 a(-0.6, 0, 1), b(0.6, 0.1, 1.1);
+  // Cameras high above so that the two spheres never overlap in any view.
+  std::vector<Camera> cams;
+  for (int i = 0; i < 4; ++i) {
+    const double az = 0.3 + i * M_PI / 2;
+    cams.push_back(hull_test::LookAt(Vec3(0.7 * std::cos(az), 0.7 * std::sin(az), 5.0),
+                                     Vec3(0, 0, 1), 780, 580, 500));
+  }
+  std::vector<Silhouette> sils;
+  for (const Camera& c : cams) {
+    Silhouette s = hull_test::SphereSilhouette(c, a, 0.25, 64);
+    s.contours.push_back(hull_test::SphereSilhouette(c, b, 0.25, 20).contours[0]);
+    sils.push_back(s);
+  }
+  const HullResult r = ComputeVisualHull(cams, sils);
+  EXPECT_EQ(r.status, HullStatus::kSplit) << r.Report();
+  EXPECT_EQ(r.num_parts, 2);
+  EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+  for (size_t k = 0; k < cams.size(); ++k)
+    EXPECT_GE(hull_test::ProjectionIoU(r.mesh, cams[k], sils[k]), 0.998);
+}
+
+TEST(VisualHull, SilhouetteWithHoleGivesATunnel) {
+  // A square ring seen along its axis by a camera, and from the side by two
+  // others: the hull is a box with a square tunnel (genus 1).
+  const Vec3 centre(0, 0, 1);
+  std::vector<Camera> cams{hull_test::LookAt(Vec3(0.01, 0.02, 4.0), centre),
+                           hull_test::LookAt(Vec3(3.0, 0.2, 1.1), centre),
+                           hull_test::LookAt(Vec3(-0.3, 3.0, 0.9), centre)};
+  std::vector<Silhouette> sils;
+  std::vector<Vec3> outer = hull_test::CubeVertices(centre, 0.4);
+  for (Vec3& v : outer) v.z() = centre.z() + (v.z() - centre.z()) * 0.25;
+  for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, outer));
+  // Camera 0 sees the hole: the projection of the inner square, reversed.
+  std::vector<Vec3> inner = hull_test::CubeVertices(centre, 0.15);
+  Silhouette hole = ConvexSilhouette(cams[0], inner);
+  std::reverse(hole.contours[0].points.begin(), hole.contours[0].points.end());
+  hole.contours[0].is_hole = true;
+  sils[0].contours.push_back(hole.contours[0]);
+  const HullResult r = ComputeVisualHull(cams, sils);
+  ASSERT_TRUE(r.ok()) << r.Report();
+  EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+  // Euler characteristic V - E + F = 2 - 2g = 0 for a torus.
+  size_t half_edges = 0;
+  const auto tris = r.mesh.Triangles();
+  std::set<std::pair<int, int>> edges;
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) edges.insert(std::minmax(t[k], t[(k + 1) % 3]));
+  half_edges = edges.size();
+  EXPECT_EQ(static_cast<long>(r.mesh.vertices.size()) - static_cast<long>(half_edges) +
+                static_cast<long>(tris.size()),
+            0);
+  for (size_t k = 0; k < cams.size(); ++k)
+    EXPECT_GE(hull_test::ProjectionIoU(r.mesh, cams[k], sils[k]), 0.999) << k;
+}
+
 }  // namespace
 }  // namespace skelcap

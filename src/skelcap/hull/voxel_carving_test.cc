@@ -1,0 +1,83 @@
+#include "skelcap/hull/voxel_carving.h"
+
+#include <gtest/gtest.h>
+
+#include "skelcap/core/error.h"
+#include "skelcap/hull/hull_test_scenes.h"
+#include "skelcap/hull/visual_hull.h"
+
+namespace skelcap {
+namespace {
+
+// The exact hull and 5 mm voxel carving of the same silhouettes agree in volume.
+void ExpectSameVolume(const std::vector<Camera>& cams, const std::vector<Silhouette>& sils,
+                      double rel) {
+  const HullResult r = ComputeVisualHull(cams, sils);
+  ASSERT_TRUE(r.ok()) << r.Report();
+  VoxelCarvingOptions vo;
+  vo.box = r.box;
+  vo.voxel_size_m = 0.005;
+  const VoxelCarvingResult v = CarveVoxels(cams, sils, vo);
+  ASSERT_EQ(v.status, VoxelCarvingStatus::kOk);
+  EXPECT_NEAR(v.volume_m3, r.mesh.Volume(), rel * r.mesh.Volume()) << v.Report() << "\n" << r.Report();
+  EXPECT_GT(v.num_exact_tests, 0);
+}
+
+TEST(VoxelCarving, CubeMatchesExactHull) {
+  const Vec3 centre(0.1, -0.2, 1.0);
+  const auto cams = hull_test::GeneralCameras(5, centre, 3.0, 7);
+  std::vector<Silhouette> sils;
+  for (const Camera& c : cams)
+    sils.push_back(hull_test::ConvexSilhouette(c, hull_test::CubeVertices(centre, 0.3)));
+  ExpectSameVolume(cams, sils, 0.02);
+}
+
+TEST(VoxelCarving, SyntheticHumanMatchesExactHull) {
+  const auto sc = hull_test::MakeHumanScene(5, 0.7);
+  ExpectSameVolume(sc.cameras, sc.silhouettes, 0.02);
+}
+
+TEST(VoxelCarving, SphereVoxelCountIsExactForCentres) {
+  // Every occupied voxel centre projects inside every silhouette, and its
+  // neighbours outside the region are empty: check against Contains directly.
+  const Vec3 centre(0, 0, 1);
+  const auto cams = hull_test::GeneralCameras(3, centre, 3.0, 3);
+  std::vector<Silhouette> sils;
+  for (const Camera& c : cams) sils.push_back(hull_test::SphereSilhouette(c, centre, 0.3, 20));
+  VoxelCarvingOptions vo;
+  vo.box.min = centre - Vec3::Constant(0.35);
+  vo.box.max = centre + Vec3::Constant(0.35);
+  vo.voxel_size_m = 0.02;
+  const VoxelCarvingResult v = CarveVoxels(cams, sils, vo);
+  int64_t count = 0;
+  for (int k = 0; k < v.nz; ++k)
+    for (int j = 0; j < v.ny; ++j)
+      for (int i = 0; i < v.nx; ++i) {
+        const Vec3 x = v.origin + v.voxel_size_m * Vec3(i + 0.5, j + 0.5, k + 0.5);
+        bool in = true;
+        for (size_t c = 0; c < cams.size(); ++c)
+          in = in && Contains(sils[c], cams[c].ProjectIdeal(x));
+        count += in;
+        EXPECT_EQ(in, v.occupancy[i + v.nx * (j + v.ny * k)] == 1) << i << " " << j << " " << k;
+      }
+  EXPECT_EQ(count, v.num_occupied);
+  EXPECT_GT(count, 100);
+}
+
+TEST(VoxelCarving, BadInputIsAnError) {
+  const auto cams = hull_test::GeneralCameras(2, Vec3(0, 0, 1), 3.0);
+  std::vector<Silhouette> sils(2);
+  VoxelCarvingOptions vo;  // empty box
+  EXPECT_THROW(CarveVoxels(cams, sils, vo), Error);
+  vo.box.min = Vec3::Zero();
+  vo.box.max = Vec3::Ones();
+  vo.voxel_size_m = 0;
+  EXPECT_THROW(vo.Check(), Error);
+  vo.voxel_size_m = 0.1;
+  EXPECT_THROW(CarveVoxels({cams[0]}, {sils[0]}, vo), Error);
+  // Empty silhouettes: nothing occupied, reported not thrown.
+  EXPECT_EQ(CarveVoxels(cams, sils, vo).status, VoxelCarvingStatus::kEmpty);
+}
+
+}  // namespace
+}  // namespace skelcap
