@@ -50,6 +50,8 @@ DenseLmSummary DenseLmSolver::Solve(const DenseLmOptions& options, DenseLmProble
   SKELCAP_CHECK(x->size() == n);
   DenseLmSummary summary;
   jtj_.resize(n, n);
+  jtj_new_.resize(n, n);
+  jtr_new_.resize(n);
   lhs_.resize(n, n);
   jtr_.resize(n);
   dx_.resize(n);
@@ -86,8 +88,14 @@ DenseLmSummary DenseLmSolver::Solve(const DenseLmOptions& options, DenseLmProble
         break;
       }
       x_new_ = *x + dx_;
+      // The candidate is linearized right away (one pass gives cost and
+      // normal equations) unless this is the last iteration, where only
+      // its cost is needed.
+      const bool last = it + 1 == options.max_iterations;
       double new_cost = 0.0;
-      const bool ok = problem->Cost(x_new_, &new_cost) && std::isfinite(new_cost);
+      const bool ok = (last ? problem->Cost(x_new_, &new_cost)
+                            : problem->Linearize(x_new_, &new_cost, &jtj_new_, &jtr_new_)) &&
+                      std::isfinite(new_cost);
       // Predicted decrease of the quadratic model: -(g.dx + 0.5 dx.JtJ.dx).
       const double predicted = -(jtr_.dot(dx_) + 0.5 * dx_.dot(jtj_ * dx_));
       const double actual = cost - new_cost;
@@ -99,10 +107,12 @@ DenseLmSummary DenseLmSolver::Solve(const DenseLmOptions& options, DenseLmProble
         ++summary.accepted_steps;
         accepted = true;
         const bool small = actual <= options.function_tolerance * cost;
-        if (!problem->Linearize(*x, &cost, &jtj_, &jtr_)) {
-          summary.termination = DenseLmSummary::Termination::kFailed;
-          stop = true;
-        } else if (small) {
+        cost = new_cost;
+        if (!last) {
+          jtj_.swap(jtj_new_);
+          jtr_.swap(jtr_new_);
+        }
+        if (small) {
           summary.termination = DenseLmSummary::Termination::kFunctionTolerance;
           stop = true;
         }

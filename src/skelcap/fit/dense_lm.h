@@ -65,8 +65,8 @@ class DenseLmSolver {
   DenseLmSummary Solve(const DenseLmOptions& options, DenseLmProblem* problem, Eigen::VectorXd* x);
 
  private:
-  Eigen::MatrixXd jtj_, lhs_;
-  Eigen::VectorXd jtr_, dx_, x_new_;
+  Eigen::MatrixXd jtj_, jtj_new_, lhs_;
+  Eigen::VectorXd jtr_, jtr_new_, dx_, x_new_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
 };
 

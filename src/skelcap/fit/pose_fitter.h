@@ -30,7 +30,7 @@ enum class LmBackend {
 
 struct FitOptions {
   int max_em_iterations = 15;        // E+M rounds; >= 1
-  int lm_iterations_per_m_step = 2;  // LM linearizations per M-step (generalised EM); >= 1
+  int lm_iterations_per_m_step = 1;  // LM linearizations per M-step (generalised EM); >= 1
   // Stop when the mean log-likelihood per point changes by less (nats); >= 0.
   double em_tolerance = 1e-3;
   int nearest_segments = 3;       // segments kept per point in the M-step; 1..12
@@ -40,8 +40,8 @@ struct FitOptions {
   // anneal_start_scale, shrinking geometrically to 1 over anneal_iterations
   // rounds, so that limbs a few sigmas away from their points still attract
   // them. anneal_start_scale = 1 disables; >= 1. anneal_iterations >= 1.
-  double anneal_start_scale = 5.0;
-  int anneal_iterations = 5;
+  double anneal_start_scale = 3.0;
+  int anneal_iterations = 3;
   // Uniform outlier class (see header comment). On by default: measured on
   // the synthetic walk (docs/results/fit.md) it removes the pull of phantom
   // and stray points on the torso.

@@ -60,12 +60,67 @@ constexpr std::array<Chain, 5> kChains = {{{kHeadSegment, -1},
                                            {kLThigh, kLShin},
                                            {kRThigh, kRShin}}};
 
+// Head and limb segments whose support is below min_support points, or
+// whose support per metre is below ratio x the median over head and limbs
+// (a limb folded onto its neighbour keeps a few shared points).
+std::array<bool, kNumSegments> WeakSegments(const BodyModel& model, const FitSummary& fit,
+                                            double min_support, double ratio) {
+  std::array<bool, kNumSegments> weak{};
+  std::vector<double> density;
+  for (int s = kHeadSegment; s < kNumSegments; ++s) {
+    density.push_back(fit.segment_support[s] / model.length_m(s));
+  }
+  const double median = Median(density);
+  for (int s = kHeadSegment; s < kNumSegments; ++s) {
+    weak[s] = fit.segment_support[s] < min_support ||
+              fit.segment_support[s] / model.length_m(s) < ratio * median;
+  }
+  return weak;
+}
+
+// Re-seeds every limb chain with a weak segment in `seeds` directions (a cone
+// around the rest direction for the proximal joint, the distal joint
+// straight) and keeps the most likely fit. Returns the number of fits.
+int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Vec3>& points,
+                const FitOptions& options, int seeds, const std::array<bool, kNumSegments>& weak,
+                Pose* pose, FitSummary* fit) {
+  int tried = 0;
+  for (const Chain& chain : kChains) {
+    const bool bad = weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
+    if (!bad) continue;
+    const Vec3 rest = model.spec().segments[chain.proximal].rest_direction;
+    const Vec3 side = rest.unitOrthogonal();
+    const Pose base = *pose;
+    for (int i = 0; i < seeds; ++i) {
+      const double az = 2.0 * M_PI * i / seeds;
+      const double tilt = chain.distal < 0 ? 0.2 : 0.6;
+      const Vec3 dir = (std::cos(tilt) * rest +
+                        std::sin(tilt) * (std::cos(az) * side + std::sin(az) * rest.cross(side)))
+                           .normalized();
+      Pose seed = base;
+      SetDirection(model, chain.proximal, dir, &seed);
+      if (chain.distal >= 0) {
+        const int k = model.segment_joint(chain.distal);
+        seed.angles[2 * k] = 0.0;
+        seed.angles[2 * k + 1] = 0.0;
+      }
+      const FitSummary f = fitter->Fit(points, options, &seed);
+      ++tried;
+      if (f.log_likelihood > fit->log_likelihood) {
+        *pose = seed;
+        *fit = f;
+      }
+    }
+  }
+  return tried;
+}
+
 }  // namespace
 
 FitOptions InitOptions::DefaultFit() {
   FitOptions fit;
   fit.max_em_iterations = 40;
-  fit.lm_iterations_per_m_step = 3;
+  fit.lm_iterations_per_m_step = 2;
   fit.anneal_start_scale = 5.0;
   fit.anneal_iterations = 10;
   return fit;
@@ -73,6 +128,10 @@ FitOptions InitOptions::DefaultFit() {
 
 void InitOptions::Check() const {
   SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
+  SKELCAP_REQUIRE(limb_seeds >= 1, "InitOptions.limb_seeds must be >= 1");
+  SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
+  SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
+                  "InitOptions.min_support_ratio must be in [0, 1)");
   fit.Check();
 }
 
@@ -121,6 +180,11 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       }
     }
   }
+  // A limb folded onto its neighbour is a local minimum the candidates share.
+  const auto weak =
+      WeakSegments(model, best.fit, options.min_limb_support, options.min_support_ratio);
+  best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
+                                     &best.pose, &best.fit);
   best.total_ms = Ms(t0, Clock::now());
   return best;
 }
@@ -133,6 +197,8 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(particle_sigma_m > 0, "TrackerOptions.particle_sigma_m must be > 0");
   SKELCAP_REQUIRE(fps > 0, "TrackerOptions.fps must be > 0");
   SKELCAP_REQUIRE(min_limb_support >= 0, "TrackerOptions.min_limb_support must be >= 0");
+  SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
+                  "TrackerOptions.min_support_ratio must be in [0, 1)");
   SKELCAP_REQUIRE(likelihood_window >= 1, "TrackerOptions.likelihood_window must be >= 1");
   SKELCAP_REQUIRE(likelihood_drop >= 0, "TrackerOptions.likelihood_drop must be >= 0");
   SKELCAP_REQUIRE(max_root_speed_mps >= 0, "TrackerOptions.max_root_speed_mps must be >= 0");
@@ -223,12 +289,7 @@ void Tracker::Fill(const Pose& pose, TrackResult* result) const {
 void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
                     TrackResult* r) const {
   (void)points;
-  r->unsupported.fill(false);
-  if (options_.min_limb_support > 0) {
-    for (int s = kHeadSegment; s < kNumSegments; ++s) {
-      r->unsupported[s] = fit.segment_support[s] < options_.min_limb_support;
-    }
-  }
+  r->unsupported = WeakSegments(model_, fit, options_.min_limb_support, options_.min_support_ratio);
   r->running_median_log_likelihood = Median(recent_ll_);
   r->low_likelihood =
       options_.likelihood_drop > 0 &&
@@ -254,38 +315,10 @@ void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const Fit
 
 bool Tracker::RecoverLimbs(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
                            TrackResult* result) {
-  bool any = false;
-  for (const Chain& chain : kChains) {
-    const bool bad = result->unsupported[chain.proximal] ||
-                     (chain.distal >= 0 && result->unsupported[chain.distal]);
-    if (!bad) continue;
-    any = true;
-    // Seeds: the proximal segment along several directions of a cone around
-    // its rest direction (or straight for the head), the distal one straight.
-    const Vec3 rest = model_.spec().segments[chain.proximal].rest_direction;
-    const Vec3 side = rest.unitOrthogonal();
-    for (int i = 0; i < options_.limb_seeds; ++i) {
-      const double az = 2.0 * M_PI * i / options_.limb_seeds;
-      const double tilt = chain.distal < 0 ? 0.2 : 0.6;
-      const Vec3 dir = (std::cos(tilt) * rest +
-                        std::sin(tilt) * (std::cos(az) * side + std::sin(az) * rest.cross(side)))
-                           .normalized();
-      Pose seed = *pose;
-      SetDirection(model_, chain.proximal, dir, &seed);
-      if (chain.distal >= 0) {
-        const int k = model_.segment_joint(chain.distal);
-        seed.angles[2 * k] = 0.0;
-        seed.angles[2 * k + 1] = 0.0;
-      }
-      const FitSummary f = fitter_.Fit(points, options_.fit, &seed);
-      ++result->candidates_tried;
-      if (f.log_likelihood > fit->log_likelihood) {
-        *pose = seed;
-        *fit = f;
-      }
-    }
-  }
-  return any;
+  const int tried = ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds,
+                                result->unsupported, pose, fit);
+  result->candidates_tried += tried;
+  return tried > 0;
 }
 
 TrackResult Tracker::Step(const std::vector<Vec3>& points) {

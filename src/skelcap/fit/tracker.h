@@ -31,9 +31,13 @@ namespace skelcap {
 // the heading: the joint limits (knees bend backwards, elbows forwards) make
 // a mirrored body less likely once any knee or elbow is bent.
 struct InitOptions {
-  int num_headings = 8;           // headings tried, evenly spaced; >= 1
-  bool try_arms_raised = true;    // also start with the arms raised sideways
-  FitOptions fit = DefaultFit();  // fit of each candidate (wide annealing, more rounds)
+  int num_headings = 8;         // headings tried, evenly spaced; >= 1
+  bool try_arms_raised = true;  // also start with the arms raised sideways
+  // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
+  double min_limb_support = 3.0;   // >= 0
+  double min_support_ratio = 0.3;  // [0, 1)
+  int limb_seeds = 6;              // >= 1
+  FitOptions fit = DefaultFit();   // fit of each candidate (wide annealing, more rounds)
   static FitOptions DefaultFit();
   void Check() const;
 };
@@ -69,7 +73,11 @@ struct TrackerOptions {
   uint32_t seed = 1;                 // particle noise
   double fps = 27.0;                 // frame rate for the speed checks; > 0
   // Lost-frame detection (0 disables each check).
-  double min_limb_support = 3.0;      // points a head/limb segment needs; >= 0
+  // A head/limb segment is unsupported with fewer points than
+  // min_limb_support, or fewer per metre than min_support_ratio x the median
+  // over head and limbs (a limb folded onto its neighbour).
+  double min_limb_support = 3.0;      // >= 0
+  double min_support_ratio = 0.3;     // [0, 1); 0 disables the relative test
   int likelihood_window = 30;         // frames of the running median; >= 1
   double likelihood_drop = 1.5;       // nats/point below the running median; >= 0
   double max_root_speed_mps = 4.0;    // pelvis speed; >= 0

@@ -1,0 +1,119 @@
+// Speed of one tracking fit (~1000 medial points, synthetic walk, previous
+// frame as the initial guess) for the two M-step backends, the number of
+// segments kept per point, and the three prediction modes. Run on one core:
+//   taskset -c 0 build-*/bench/fit_benchmark
+// Counters: em = EM rounds per frame, lm = LM iterations per frame.
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <vector>
+
+#include "skelcap/fit/pose_fitter.h"
+#include "skelcap/fit/synthetic_points.h"
+#include "skelcap/fit/tracker.h"
+
+namespace skelcap {
+namespace {
+
+struct Frames {
+  std::vector<std::vector<Vec3>> points;
+  std::vector<Pose> truth;
+};
+
+const Frames& WalkFrames(const BodyModel& model) {
+  static const Frames frames = [&] {
+    Frames f;
+    std::mt19937 rng(1);
+    for (int i = 0; i < 28; ++i) {
+      f.truth.push_back(SyntheticWalkPose(model, WalkOptions(), i));
+      f.points.push_back(SampleMedialPoints(model, f.truth.back(), PointSamplingOptions(), &rng));
+    }
+    return f;
+  }();
+  return frames;
+}
+
+// One frame fitted from the previous frame's truth.
+void BM_FitFrame(benchmark::State& state) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const Frames& frames = WalkFrames(model);
+  PoseFitter fitter(&model);
+  FitOptions options;
+  options.backend = state.range(0) == 0 ? LmBackend::kDenseLm : LmBackend::kCeres;
+  options.nearest_segments = static_cast<int>(state.range(1));
+  double em = 0, lm = 0, n = 0;
+  int i = 1;
+  for (auto _ : state) {
+    Pose pose = frames.truth[i - 1];
+    const FitSummary s = fitter.Fit(frames.points[i], options, &pose);
+    benchmark::DoNotOptimize(pose);
+    em += s.em_iterations;
+    lm += s.lm_iterations;
+    n += 1;
+    i = i + 1 < static_cast<int>(frames.points.size()) ? i + 1 : 1;
+  }
+  state.counters["em"] = em / n;
+  state.counters["lm"] = lm / n;
+  state.SetLabel(options.backend == LmBackend::kDenseLm ? "dense_lm" : "ceres");
+}
+BENCHMARK(BM_FitFrame)
+    ->ArgNames({"ceres", "nearest"})
+    ->Args({0, 3})
+    ->Args({0, 2})
+    ->Args({0, 12})
+    ->Args({1, 3})
+    ->Unit(benchmark::kMillisecond);
+
+// The E-step alone (likelihood of one pose), the particle filter's unit cost.
+void BM_EStep(benchmark::State& state) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const Frames& frames = WalkFrames(model);
+  const FitOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(PoseLogLikelihood(model, frames.points[1], options, frames.truth[1]));
+  }
+}
+BENCHMARK(BM_EStep)->Unit(benchmark::kMicrosecond);
+
+// A tracked frame (prediction + fit + checks) per prediction mode.
+void BM_TrackerStep(benchmark::State& state) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const Frames& frames = WalkFrames(model);
+  TrackerOptions options;
+  options.prediction = static_cast<Prediction>(state.range(0));
+  options.reinitialize = false;
+  Tracker tracker(model, options);
+  tracker.Step(frames.points[0]);  // automatic initialization, not timed
+  int i = 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(tracker.Step(frames.points[i]));
+    if (++i == static_cast<int>(frames.points.size())) {
+      state.PauseTiming();
+      tracker.Reset();
+      tracker.Step(frames.points[0]);
+      i = 1;
+      state.ResumeTiming();
+    }
+  }
+}
+BENCHMARK(BM_TrackerStep)
+    ->ArgName("prediction")
+    ->Arg(static_cast<int>(Prediction::kPrevious))
+    ->Arg(static_cast<int>(Prediction::kConstantVelocity))
+    ->Arg(static_cast<int>(Prediction::kParticleFilter))
+    ->Unit(benchmark::kMillisecond);
+
+// Automatic initialization (16 candidate fits).
+void BM_InitializePose(benchmark::State& state) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const Frames& frames = WalkFrames(model);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(InitializePose(model, frames.points[0], InitOptions()));
+  }
+}
+BENCHMARK(BM_InitializePose)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace skelcap
+
+BENCHMARK_MAIN();
