@@ -1,0 +1,1 @@
+skelcap_add_stage(pipeline DEPS skelcap_fit skelcap_body skelcap_medial skelcap_hull skelcap_silhouette skelcap_eval skelcap_io skelcap_core TBB::tbb nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus TEST_DEPS skelcap_synth)
