@@ -4,6 +4,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -541,6 +542,74 @@ std::vector<cv::Mat> Capture::Background(int cam, int max_frames) const {
     ++w;
   }
   return out;
+}
+
+std::string DescribeCapture(const Capture& capture) {
+  const CaptureSummary& sum = capture.summary();
+  std::ostringstream s;
+  char line[512];
+  s << "capture: " << capture.dir().string() << "\n";
+  s << "calibration: " << CalibrationFormatName(sum.calibration) << ", " << sum.num_cameras
+    << " cameras (centre: camera position in world, metres)\n";
+  std::snprintf(line, sizeof(line), "  %-10s %9s %9s %9s %8s %8s %-11s %s\n", "camera", "size",
+                "fx", "fy", "cx", "cy", "distortion", "centre in world (m)");
+  s << line;
+  for (const Camera& c : capture.cameras()) {
+    int used = 0;
+    for (size_t i = 0; i < c.dist.size(); ++i)
+      if (c.dist[i] != 0.0) used = static_cast<int>(i) + 1;
+    const std::string dist =
+        c.model == DistortionModel::kNone
+            ? "none"
+            : std::string(DistortionModelName(c.model)) + "(" + std::to_string(used) + ")";
+    const std::string size = std::to_string(c.width) + "x" + std::to_string(c.height);
+    const Vec3 centre = c.Centre();
+    std::snprintf(line, sizeof(line),
+                  "  %-10s %9s %9.2f %9.2f %8.2f %8.2f %-11s (%.3f, %.3f, %.3f)\n", c.name.c_str(),
+                  size.c_str(), c.fx, c.fy, c.cx, c.cy, dist.c_str(), centre.x(), centre.y(),
+                  centre.z());
+    s << line;
+  }
+  s << "frames: " << sum.num_frames;
+  switch (sum.frames) {
+    case FrameSource::kImages:
+      s << " (images/<cam>/NNNNNN.*)";
+      break;
+    case FrameSource::kVideos:
+      s << " (videos/<cam>.*)";
+      break;
+    case FrameSource::kMasksOnly:
+      s << " (masks only)";
+      break;
+    case FrameSource::kNone:
+      s << " (no images, videos or masks)";
+      break;
+  }
+  if (sum.num_frames > 0)
+    s << ", frame numbers " << capture.FrameNumber(0) << ".."
+      << capture.FrameNumber(sum.num_frames - 1);
+  s << "\n";
+  s << "images: " << (capture.has_images() ? (capture.has_videos() ? "yes (videos)" : "yes") : "no")
+    << "\n";
+  s << "masks: " << (sum.has_masks ? "yes" : "no") << "\n";
+  s << "background: " << sum.num_backgrounds << "/" << sum.num_cameras << " cameras";
+  bool first = true;
+  for (int c = 0; c < capture.num_cameras(); ++c) {
+    if (!capture.has_background(c)) continue;
+    s << (first ? " (" : ", ") << capture.cameras()[static_cast<size_t>(c)].name << ": "
+      << capture.NumBackgroundFrames(c) << " plate"
+      << (capture.NumBackgroundFrames(c) == 1 ? "" : "s");
+    first = false;
+  }
+  s << (sum.num_backgrounds ? ")\n" : "\n");
+  s << "ground truth: ";
+  if (sum.has_gt) {
+    s << "gt/joints3d.csv, " << sum.gt_rows << " rows\n";
+  } else {
+    s << "no\n";
+  }
+  for (const std::string& n : sum.notes) s << "note: " << n << "\n";
+  return s.str();
 }
 
 }  // namespace skelcap

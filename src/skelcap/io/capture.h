@@ -148,4 +148,9 @@ class Capture {
   std::unique_ptr<State> s_;
 };
 
+// A multi-line description for `skelcap info` / `skelcap demo`: the cameras
+// (name, size, focal lengths, principal point, distortion, centre in world in
+// metres), the frame count and source, and which inputs are present.
+std::string DescribeCapture(const Capture& capture);
+
 }  // namespace skelcap
