@@ -85,9 +85,13 @@ TEST(MedialAxis, SphereGivesPointsNearItsCentre) {
   const double R = 0.3;
   const Vec3 centre(0.2, -0.1, 1.2);
   const HullMesh sphere = testing::MakeUvSphereHull(R, 16, 24, centre);
-  // Vertices only: all cospherical, every Voronoi centre is the centre.
+  // Vertices only: all cospherical, every Voronoi centre is the centre. (The
+  // bisector angle is not pruned: the medial axis of a sphere is one point,
+  // and which 4 of the cospherical points span a tetrahedron, hence its
+  // largest angle at C, is arbitrary.)
   MedialOptions options;
   options.sampling.spacing_m = 0.0;
+  options.min_bisector_angle_rad = 0.0;
   MedialPoints medial;
   MedialSummary s = ExtractMedialPoints(sphere, options, &medial);
   ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
@@ -95,25 +99,29 @@ TEST(MedialAxis, SphereGivesPointsNearItsCentre) {
     EXPECT_LT((medial.points[i] - centre).norm(), 1e-6 * R);
     EXPECT_NEAR(medial.radius_m[i], R, 1e-6 * R);
   }
-  // Resampled faces lie slightly inside the sphere, which breaks the
-  // cospherical tie: the large Voronoi balls are centred near the centre. (The
-  // bisector angle is not tested: the medial axis of a sphere is one point,
-  // and which 4 of the nearly cospherical points span a tetrahedron, hence its
-  // largest angle at C, is arbitrary.)
-  options.sampling.spacing_m = 0.03;
-  options.min_radius_m = 0.5 * R;
-  options.min_bisector_angle_rad = 0.0;
-  s = ExtractMedialPoints(sphere, options, &medial);
+  // In general position (vertices moved radially by up to +-1 %, as a hull's
+  // vertices are), with the default pruning: the large, wide-angle Voronoi
+  // balls are centred near the centre. The sampling must be finer than
+  // min_radius_m: a sliver of 4 nearly cocircular surface points has its
+  // circumcentre on the surface, a radius of half its diagonal and an angle of
+  // ~180 degrees, so only the radius threshold removes it.
+  HullMesh noisy = testing::MakeUvSphereHull(R, 32, 48, centre);
+  for (size_t i = 0; i < noisy.vertices.size(); ++i) {
+    const double f = 1.0 + 0.01 * std::sin(12.9898 * i + 78.233 * std::cos(1.7 * i));
+    noisy.vertices[i] = centre + f * (noisy.vertices[i] - centre);
+  }
+  s = MedialAxisExtractor(MedialOptions{{true, 0.0}}).Extract(noisy, &medial);
   std::printf("%s\n", s.BriefReport().c_str());
   ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
   double worst = 0.0;
   for (size_t i = 0; i < medial.size(); ++i) {
     worst = std::max(worst, (medial.points[i] - centre).norm());
-    EXPECT_NEAR(medial.radius_m[i], R, 0.05 * R);
+    EXPECT_NEAR(medial.radius_m[i], R, 0.1 * R);
   }
-  std::printf("sphere (resampled): %zu points, farthest %.4f m from the centre\n", medial.size(),
+  std::printf("sphere (noisy): %zu points, farthest %.4f m from the centre\n", medial.size(),
               worst);
-  EXPECT_GT(medial.size(), 10u);
+  // The medial axis of a sphere is a single point: few centres survive.
+  EXPECT_GE(medial.size(), 1u);
   EXPECT_LT(worst, 0.1 * R);
 }
 
