@@ -351,6 +351,86 @@ TEST(CalibrationErrors, EasyMocapBadImageSizeAndNames) {
             std::string::npos);
 }
 
+TEST(CalibrationErrors, EasyMocapRodriguesOnlyAndIntriPath) {
+  RawYaml y = GoodYaml();
+  Set(&y.extri, "Rot_cam_a", std::nullopt);  // R_ alone is enough (EasyMocap reads R_)
+  const fs::path dir = WriteYaml("rvec_only", y);
+  const std::vector<Camera> a = ReadCalibration(dir / "intri.yml");  // the file, not the folder
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_LT((a[0].cam_from_world.rotation - RotationFromRodrigues(Vec3(0.1, 0.2, 0.3)))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-15);
+  // Neither R_ nor Rot_.
+  Set(&y.extri, "R_cam_a", std::nullopt);
+  const fs::path dir2 = WriteYaml("no_rotation", y);
+  EXPECT_ERROR_NAMES(ErrorOf([&] { ReadCalibration(dir2); }), dir2 / "extri.yml", "cam_a",
+                     "R_cam_a");
+}
+
+// A Calib.toml as Pose2Sim writes it (integer-valued numbers, a metadata
+// table, section names that differ from the camera names).
+TEST(Calibration, ReadsHandWrittenPose2SimToml) {
+  const fs::path dir = TmpDir("pose2sim");
+  std::ofstream(dir / "Calib.toml") << R"([int_cam01_img]
+name = "int_cam01_img"
+size = [ 1088, 1920]
+matrix = [ [ 1677.5, 0.0, 543.5], [ 0.0, 1677.5, 959.5], [ 0, 0, 1]]
+distortions = [ -0.052, 0.0, 0.0, 0.0]
+rotation = [ 1.41, -1.06, 0.74]
+translation = [ 0.15, 0.67, 4.55]
+fisheye = false
+
+[cam_b]
+size = [ 640.0, 480.0]
+matrix = [ [ 500.0, 0.0, 320.0], [ 0.0, 500.0, 240.0], [ 0.0, 0.0, 1.0]]
+distortions = [ 0.01, 0.02, 0.03, 0.04]
+rotation = [ 0.0, 0.0, 0.0]
+translation = [ 0.0, 0.0, 2.0]
+fisheye = true
+
+[metadata]
+adjusted = false
+error = 0.0
+)";
+  const std::vector<Camera> cams = ReadCalibration(dir / "Calib.toml");
+  ASSERT_EQ(cams.size(), 2u);
+  EXPECT_EQ(cams[0].name, "int_cam01_img");
+  EXPECT_EQ(cams[0].width, 1088);
+  EXPECT_EQ(cams[0].height, 1920);
+  EXPECT_EQ(cams[0].model, DistortionModel::kRadTan);
+  EXPECT_DOUBLE_EQ(cams[0].dist[0], -0.052);
+  EXPECT_DOUBLE_EQ(cams[0].cam_from_world.translation.z(), 4.55);
+  EXPECT_EQ(cams[1].name, "cam_b");  // from the table name
+  EXPECT_EQ(cams[1].model, DistortionModel::kFisheye);
+  EXPECT_DOUBLE_EQ(cams[1].dist[3], 0.04);
+  EXPECT_TRUE(cams[1].cam_from_world.rotation.isIdentity(0.0));
+}
+
+TEST(Calibration, EasyMocapNamesWrittenAsNumbers) {
+  const fs::path dir = TmpDir("int_names");
+  std::vector<Camera> cams = TestCameras(9);
+  cams.resize(1);
+  cams[0].name = "7";
+  WriteEasyMocap(dir, cams);
+  // Rewrite `names` with an unquoted number, as some tools do.
+  for (const char* file : {"intri.yml", "extri.yml"}) {
+    std::ifstream in(dir / file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    const size_t at = text.find("- \"7\"");
+    ASSERT_NE(at, std::string::npos) << text;
+    text.replace(at, 5, "- 7");
+    in.close();
+    std::ofstream(dir / file) << text;
+  }
+  const std::vector<Camera> back = ReadCalibration(dir);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].name, "7");
+  EXPECT_DOUBLE_EQ(back[0].fx, cams[0].fx);
+}
+
 // ---------------------------------------------------------------------------
 // Bad input, Calib.toml: edit one line of a good file.
 
