@@ -3,8 +3,8 @@
 //
 // Input: a body-like closed mesh, the 12 capsules of the stick figure
 // (test_shapes.h) shortened so that they are disjoint (then their union is a
-// closed mesh and the exact mesh inside test applies), tessellated at ~3 cm:
-// ~2000 vertices, used as the surface points (resampling off), as the paper's
+// closed mesh and the exact mesh inside test applies), tessellated at ~3.5 cm:
+// ~2000 vertices (jittered into general position), used as the surface points (resampling off), as the paper's
 // ~2000 hull vertices.
 //
 // Allocation check: a counting global operator new; each benchmark reports
@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <random>
 
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/medial/test_shapes.h"
@@ -47,11 +48,19 @@ HullMesh BodyLikeMesh(double spacing) {
     testing::AppendHull(testing::MakeCapsuleHull(c.a + cut * dir, c.b - cut * dir, c.radius_m, spacing),
                         &body);
   }
+  // A tessellated capsule is maximally degenerate for Delaunay (every two
+  // adjacent rings are cospherical), which sends CGAL to exact arithmetic on
+  // most insertions; a real hull's vertices are in general position. Move
+  // every vertex by up to +-1.5 mm (fixed seed): the fan triangles still
+  // form a closed surface.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.0015, 0.0015);
+  for (Vec3& v : body.vertices) v += Vec3(u(rng), u(rng), u(rng));
   return body;
 }
 
 struct Fixture {
-  HullMesh body = BodyLikeMesh(0.03);
+  HullMesh body = BodyLikeMesh(0.035);
   MeshInsideTest inside{body};
 };
 const Fixture& GetFixture() {

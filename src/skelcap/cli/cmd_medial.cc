@@ -1,0 +1,99 @@
+// `skelcap medial <capture> --frame N --out medial.ply [--hull-out hull.ply]`:
+// the medial-axis points of one frame (paper §3): silhouettes of every camera
+// (read from mask/ or computed), the exact visual hull, then the Voronoi
+// centres kept by the radius / bisector-angle pruning, written as a
+// skelcap_medial_points PLY (medial/medial_ply.h, docs/FORMATS.md).
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "skelcap/cli/command.h"
+#include "skelcap/core/error.h"
+#include "skelcap/hull/visual_hull.h"
+#include "skelcap/io/capture.h"
+#include "skelcap/medial/medial_axis.h"
+#include "skelcap/medial/medial_ply.h"
+#include "skelcap/silhouette/capture_silhouettes.h"
+
+namespace skelcap::cli {
+namespace {
+
+struct MedialArgs {
+  std::string capture;
+  int frame = 0;
+  std::string out = "medial.ply";
+  std::string hull_out;
+  bool compute_silhouettes = false;
+  double min_angle_deg = 160.0;  // bound to the flag; copied into options in radians
+  MedialOptions options;
+  HullOptions hull;
+};
+
+void Run(MedialArgs& a) {
+  a.options.min_bisector_angle_rad = a.min_angle_deg * kPi / 180.0;
+  a.options.Check();
+  a.hull.Check();
+  Capture capture = Capture::Open(a.capture);
+  SKELCAP_REQUIRE(a.frame >= 0 && a.frame < capture.num_frames(),
+                  a.capture << ": --frame " << a.frame << " is out of range [0, "
+                            << capture.num_frames() << ")");
+  CaptureSilhouetteOptions so;
+  so.use_masks = !a.compute_silhouettes;
+  CaptureSilhouettes source(&capture, so);
+  const std::vector<Camera>& cameras = capture.cameras();
+  std::vector<Silhouette> silhouettes(cameras.size());
+  SilhouetteResult r;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    source.Get(a.frame, static_cast<int>(c), &r);
+    if (r.status != SilhouetteStatus::kOk) std::printf("note: %s\n", r.message.c_str());
+    silhouettes[c] = UndistortSilhouette(r.silhouette, cameras[c]);
+  }
+  const HullResult hull = ComputeVisualHull(cameras, silhouettes, a.hull);
+  std::printf("hull: %s\n", hull.Report().c_str());
+  if (!a.hull_out.empty() && !hull.mesh.empty()) {
+    WritePly(a.hull_out, hull.mesh);
+    std::printf("wrote %s\n", a.hull_out.c_str());
+  }
+  SKELCAP_REQUIRE(hull.ok(), a.capture << ": frame " << a.frame
+                                       << ": no usable visual hull (" << hull.message << ")");
+  MedialAxisExtractor extractor(a.options);
+  MedialPoints medial;
+  const MedialSummary s = extractor.Extract(hull.mesh, &medial);
+  std::printf("%s\n", s.BriefReport().c_str());
+  WriteMedialPly(a.out, medial);
+  std::printf("wrote %s (%zu points)\n", a.out.c_str(), medial.size());
+}
+
+void Setup(CLI::App& app) {
+  auto args = std::make_shared<MedialArgs>();
+  auto* cmd = app.add_subcommand(
+      "medial", "Medial-axis points of one frame: silhouettes -> visual hull -> pruned Voronoi centres");
+  cmd->add_option("capture", args->capture, "Capture folder (see docs/FORMATS.md)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--frame", args->frame, "Frame index, in [0, number of frames)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "Output PLY (x y z radius bisector_angle per point)")
+      ->capture_default_str();
+  cmd->add_option("--hull-out", args->hull_out, "Also write the visual hull mesh (PLY)");
+  cmd->add_flag("--compute-silhouettes", args->compute_silhouettes,
+                "Compute silhouettes from images even when the capture has mask/");
+  cmd->add_option("--min-radius", args->options.min_radius_m,
+                  "Keep a Voronoi centre when its radius exceeds this (metres, [0, 10])")
+      ->capture_default_str();
+  cmd->add_option("--min-angle", args->min_angle_deg,
+                  "Keep a Voronoi centre when its bisector angle exceeds this (degrees, [0, 180])")
+      ->capture_default_str();
+  cmd->add_option("--spacing", args->options.sampling.spacing_m,
+                  "Resample hull faces every this many metres (0 = hull vertices only)")
+      ->capture_default_str();
+  cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
+                  "Use the hull vertices as surface points")
+      ->capture_default_str();
+  cmd->callback([args] { Run(*args); });
+}
+
+}  // namespace
+SKELCAP_REGISTER_COMMAND(500, Setup);
+}  // namespace skelcap::cli
