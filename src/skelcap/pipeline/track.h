@@ -1,0 +1,118 @@
+// `skelcap track`: the whole pipeline on a capture folder (issue 8).
+//
+// Per frame: the silhouette of every camera (read from mask/ or computed from
+// the colour frames, silhouette/), undistorted to ideal pixels, the exact
+// visual hull (hull/), its medial-axis points (medial/), and the skeletal fit
+// and tracking (fit/). Frames are processed in order; with threads > 1 the
+// silhouettes, hulls and medial points of later frames are computed while the
+// current frame is fitted. Every stage is deterministic and the fit consumes
+// frames in order, so the results do not depend on the thread count.
+//
+// Outputs in the output folder (docs/FORMATS.md), each written atomically:
+//   joints3d.csv   the 15-joint table (frames without an estimate are empty)
+//   motion.bvh     the skeleton animation (pipeline/export.h)
+//   motion.trc     OpenSim markers, y up
+//   poses.jsonl    one JSON object per frame: parameters, joints, status,
+//                  cost, log-likelihood, per-stage timings
+//   report.json    frames, statuses, lost/re-initialized frames, per-stage
+//                  time (median, p95), end-to-end fps
+//   hulls/NNNNNN.ply, medial/NNNNNN.ply   with save_hulls / save_medial
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "skelcap/fit/tracker.h"
+#include "skelcap/hull/visual_hull.h"
+#include "skelcap/medial/medial_axis.h"
+#include "skelcap/silhouette/capture_silhouettes.h"
+
+namespace skelcap {
+
+struct TrackOptions {
+  CaptureSilhouetteOptions silhouettes;
+  HullOptions hull;
+  MedialOptions medial;
+  TrackerOptions tracker;
+  // Body model file (TOML, body/skeleton_model.h); empty = the built-in model.
+  std::string model_file;
+  // Body height in metres, (0.5, 2.5); 0 = estimated from the first frames
+  // (the median over up to height_frames frames of the hull's top, which a
+  // standing person's head touches).
+  double height_m = 0.0;
+  int height_frames = 10;  // >= 1
+  // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
+  int first_frame = 0;
+  int num_frames = -1;
+  // Worker threads for silhouettes, hull and medial points; >= 1.
+  int threads = 1;
+  bool save_hulls = false;   // hulls/NNNNNN.ply
+  bool save_medial = false;  // medial/NNNNNN.ply
+  void Check() const;
+};
+
+// Per-stage wall-clock milliseconds of one frame.
+struct StageTimes {
+  double silhouettes_ms = 0.0;
+  double hull_ms = 0.0;
+  double medial_ms = 0.0;
+  double fit_ms = 0.0;
+  double total_ms = 0.0;  // sum of the four
+};
+
+struct FrameRecord {
+  int index = 0;         // frame index in the capture
+  int frame_number = 0;  // the capture's frame number (file name)
+  HullStatus hull_status = HullStatus::kNotRun;
+  std::string hull_message;
+  int hull_vertices = 0;
+  int hull_faces = 0;
+  int hull_parts = 0;
+  int medial_points = 0;
+  int empty_silhouettes = 0;  // cameras whose silhouette was empty
+  StageTimes times;
+  TrackResult track;
+};
+
+struct TimeStats {
+  double median_ms = 0.0;
+  double p95_ms = 0.0;
+  double mean_ms = 0.0;
+};
+
+struct TrackSummary {
+  int frames = 0;
+  std::array<int, 7> status_counts{};  // by FrameStatus
+  int frames_with_pose = 0;
+  int lost_frames = 0;            // kSuspect + kNoPoints
+  int reinitialized_frames = 0;   // kReinitialized + kLimbRecovered
+  std::vector<int> flagged_frames;  // frame numbers not kTracked / kInitialized
+  double height_m = 0.0;
+  bool height_estimated = false;
+  TimeStats silhouettes, hull, medial, fit, total;
+  double wall_s = 0.0;       // the whole run, including reading and writing
+  double fps = 0.0;          // frames / wall_s
+  std::vector<std::string> warnings;
+  std::vector<FrameRecord> records;  // every frame, in order
+
+  nlohmann::json ToJson() const;  // report.json (format "skelcap-track-report", version 1)
+  std::string Report() const;     // a few lines for the terminal
+};
+
+// Called after every frame with (frames done, frames in total, last record).
+using TrackProgress = std::function<void(int, int, const FrameRecord&)>;
+
+// Tracks the capture in `capture_dir` and writes the outputs into `out_dir`
+// (created). Bad input (capture layout, calibration, images, options) throws
+// skelcap::Error naming the file, camera or frame; data outcomes (empty hull,
+// lost frame) are reported per frame.
+TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
+                          const std::filesystem::path& out_dir, const TrackOptions& options,
+                          const TrackProgress& progress = nullptr);
+
+}  // namespace skelcap

@@ -1,0 +1,126 @@
+#include "skelcap/pipeline/track.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "skelcap/core/error.h"
+#include "skelcap/eval/metrics.h"
+#include "skelcap/io/joint_table.h"
+#include "skelcap/pipeline/export.h"
+#include "skelcap/synth/synth.h"
+
+namespace skelcap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A short synthetic walk with exact masks, written once for the whole test.
+class TrackTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::path(SKELCAP_TEST_TMP_DIR) / "track_test");
+    fs::remove_all(*dir_);
+    SynthOptions o;
+    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
+    o.actor.first_frame = 40;
+    o.actor.num_frames = 12;
+    o.write_images = false;
+    o.write_background = false;
+    o.threads = 2;
+    WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, *dir_ / "capture");
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path* dir_;
+};
+fs::path* TrackTest::dir_ = nullptr;
+
+TEST_F(TrackTest, TracksTheWalkAndWritesEveryOutput) {
+  TrackOptions options;
+  int calls = 0;
+  const TrackSummary s =
+      TrackCapture(*dir_ / "capture", *dir_ / "out1", options,
+                   [&](int done, int total, const FrameRecord&) {
+                     ++calls;
+                     EXPECT_EQ(done, calls);
+                     EXPECT_EQ(total, 12);
+                   });
+  EXPECT_EQ(calls, 12);
+  EXPECT_EQ(s.frames, 12);
+  EXPECT_EQ(s.frames_with_pose, 12);
+  EXPECT_TRUE(s.height_estimated);
+  EXPECT_GT(s.height_m, 1.6);
+  EXPECT_LT(s.height_m, 1.95);
+  for (const char* f : {"joints3d.csv", "motion.bvh", "motion.trc", "poses.jsonl", "report.json"})
+    EXPECT_TRUE(fs::exists(*dir_ / "out1" / f)) << f;
+
+  // Accuracy against the truth: a sanity band here; docs/RESULTS.md has the
+  // measured figures on the full walk.
+  const JointTable pred = ReadJointTable(*dir_ / "out1/joints3d.csv");
+  const JointTable truth = ReadJointTable(*dir_ / "capture/gt/joints3d.csv");
+  const EvalResult e = EvaluateJoints(pred, truth);
+  EXPECT_EQ(e.compared_frames, 12);
+  EXPECT_LT(e.mpjpe_m, 0.08);
+
+  // The BVH reproduces joints3d.csv within 1e-6 m.
+  const JointTable from_bvh = JointsFromExportedBvh(ReadBvh(*dir_ / "out1/motion.bvh"));
+  ASSERT_EQ(from_bvh.rows.size(), pred.rows.size());
+  double worst = 0.0;
+  for (size_t f = 0; f < pred.rows.size(); ++f)
+    for (int k = 0; k < kNumJoints; ++k)
+      worst = std::max(worst, ((*from_bvh.rows[f].joints)[k] - (*pred.rows[f].joints)[k]).norm());
+  EXPECT_LT(worst, 1e-6);
+
+  // poses.jsonl has one object per frame, report.json the counts.
+  std::ifstream jl(*dir_ / "out1/poses.jsonl");
+  int lines = 0;
+  for (std::string line; std::getline(jl, line); ++lines) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["params"].size(), 24u);
+    EXPECT_TRUE(j["joints"].contains("l_wrist"));
+  }
+  EXPECT_EQ(lines, 12);
+  std::ifstream rj(*dir_ / "out1/report.json");
+  const auto report = nlohmann::json::parse(rj);
+  EXPECT_EQ(report["format"], "skelcap-track-report");
+  EXPECT_EQ(report["frames"], 12);
+  EXPECT_TRUE(report["stage_times"]["hull"].contains("p95_ms"));
+}
+
+TEST_F(TrackTest, ThreadsGiveIdenticalResults) {
+  TrackOptions options;
+  options.num_frames = 6;
+  options.save_hulls = true;
+  options.save_medial = true;
+  TrackCapture(*dir_ / "capture", *dir_ / "t1", options);
+  options.threads = 2;
+  TrackCapture(*dir_ / "capture", *dir_ / "t2", options);
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(slurp(*dir_ / "t1/joints3d.csv"), slurp(*dir_ / "t2/joints3d.csv"));
+  EXPECT_EQ(slurp(*dir_ / "t1/motion.bvh"), slurp(*dir_ / "t2/motion.bvh"));
+  EXPECT_TRUE(fs::exists(*dir_ / "t2/hulls/000000.ply"));
+  EXPECT_TRUE(fs::exists(*dir_ / "t2/medial/000005.ply"));
+}
+
+TEST_F(TrackTest, BadInputIsNamed) {
+  TrackOptions options;
+  options.first_frame = 1000;
+  try {
+    TrackCapture(*dir_ / "capture", *dir_ / "bad", options);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("first frame 1000"), std::string::npos) << e.what();
+  }
+  options = {};
+  options.threads = 0;
+  EXPECT_THROW(TrackCapture(*dir_ / "capture", *dir_ / "bad", options), Error);
+  EXPECT_THROW(TrackCapture(*dir_ / "no_such_capture", *dir_ / "bad", TrackOptions{}), Error);
+}
+
+}  // namespace
+}  // namespace skelcap
