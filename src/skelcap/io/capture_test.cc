@@ -310,6 +310,30 @@ TEST(Capture, BadLayouts) {
   EXPECT_TRUE(Contains(ErrorOf([&] { Capture::Open(dir); }), "joints3d.csv:1"));
 }
 
+TEST(Capture, TomlCalibrationJpegAndGreyImagesUnnumberedFiles) {
+  const fs::path dir = TmpDir("mixed");
+  WriteCalibToml(dir / "Calib.toml", TwoCameras());
+  for (int f = 0; f < 2; ++f) {
+    WriteImage(dir / "images" / "c0" / (Num(f) + ".jpg"), Pattern(0, f));
+    WriteImage(dir / "images" / "c1" / (Num(f) + ".png"), cv::Mat(kH, kW, CV_8UC1, cv::Scalar(77)));
+  }
+  // Files that are not frames are ignored.
+  std::ofstream(dir / "images" / "c0" / "notes.txt") << "x";
+  WriteImage(dir / "images" / "c0" / "thumb.png", Pattern(0, 0));
+  WriteImage(dir / "images" / "c1" / ".000005.png", Pattern(0, 0));
+  Capture cap = Capture::Open(dir);
+  EXPECT_EQ(cap.summary().calibration, CalibrationFormat::kCalibToml);
+  ASSERT_EQ(cap.num_frames(), 2);
+  const cv::Mat jpg = cap.Image(1, 0);
+  EXPECT_EQ(jpg.type(), CV_8UC3);
+  EXPECT_NEAR(cv::mean(jpg)[0], 20.0, 3.0);  // lossy, close to the written 20
+  const cv::Mat grey = cap.Image(0, 1);
+  ASSERT_EQ(grey.type(), CV_8UC3);  // converted to BGR
+  EXPECT_EQ(grey.at<cv::Vec3b>(3, 4), cv::Vec3b(77, 77, 77));
+  EXPECT_FALSE(cap.has_masks());
+  EXPECT_TRUE(Contains(ErrorOf([&] { cap.Mask(0, 0); }), "no masks"));
+}
+
 TEST(Capture, ExtraFoldersAreNotedNotFatal) {
   const fs::path dir = ImageCapture("extra", {0});
   WriteImage(dir / "images" / "c9" / "000000.png", Pattern(0, 0));
