@@ -1,0 +1,290 @@
+#include "skelcap/pipeline/track_config.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+using Type = ConfigEntry::Type;
+
+std::string FormatDouble(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  std::string s = os.str();
+  // TOML floats need a '.' or an exponent.
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+double ParseDouble(const std::string& key, const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  SKELCAP_REQUIRE(!text.empty() && end == text.c_str() + text.size() && errno == 0 && std::isfinite(v),
+                  "option " << key << ": '" << text << "' is not a finite number");
+  return v;
+}
+
+int ParseInt(const std::string& key, const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  SKELCAP_REQUIRE(!text.empty() && end == text.c_str() + text.size() && errno == 0 &&
+                      v >= -2147483647L && v <= 2147483647L,
+                  "option " << key << ": '" << text << "' is not an integer");
+  return static_cast<int>(v);
+}
+
+bool ParseBool(const std::string& key, const std::string& text) {
+  if (text == "true" || text == "1" || text == "on" || text == "yes") return true;
+  if (text == "false" || text == "0" || text == "off" || text == "no") return false;
+  SKELCAP_THROW("option " << key << ": '" << text << "' is not true or false");
+}
+
+class Binder {
+ public:
+  explicit Binder(std::vector<ConfigEntry>* out) : out_(out) {}
+
+  void Double(const char* section, const char* name, double* v, const char* help) {
+    const std::string key = std::string(section) + "." + name;
+    Add(section, name, help, Type::kDouble, {}, [v] { return FormatDouble(*v); },
+        [v, key](const std::string& t) { *v = ParseDouble(key, t); });
+  }
+  // An angle stored in radians, exposed in degrees.
+  void Degrees(const char* section, const char* name, double* rad, const char* help) {
+    const std::string key = std::string(section) + "." + name;
+    Add(section, name, help, Type::kDouble, {}, [rad] { return FormatDouble(*rad * 180.0 / M_PI); },
+        [rad, key](const std::string& t) { *rad = ParseDouble(key, t) * M_PI / 180.0; });
+  }
+  void Int(const char* section, const char* name, int* v, const char* help) {
+    const std::string key = std::string(section) + "." + name;
+    Add(section, name, help, Type::kInt, {}, [v] { return std::to_string(*v); },
+        [v, key](const std::string& t) { *v = ParseInt(key, t); });
+  }
+  void Bool(const char* section, const char* name, bool* v, const char* help) {
+    const std::string key = std::string(section) + "." + name;
+    Add(section, name, help, Type::kBool, {}, [v] { return std::string(*v ? "true" : "false"); },
+        [v, key](const std::string& t) { *v = ParseBool(key, t); });
+  }
+  void String(const char* section, const char* name, std::string* v, const char* help) {
+    Add(section, name, help, Type::kString, {}, [v] { return *v; },
+        [v](const std::string& t) { *v = t; });
+  }
+  template <typename E>
+  void Choice(const char* section, const char* name, E* v, std::vector<std::pair<std::string, E>> names,
+              const char* help) {
+    const std::string key = std::string(section) + "." + name;
+    std::vector<std::string> choices;
+    for (const auto& [n, e] : names) choices.push_back(n);
+    Add(section, name, help, Type::kChoice, choices,
+        [v, names] {
+          for (const auto& [n, e] : names)
+            if (e == *v) return n;
+          return std::string("?");
+        },
+        [v, names, key, choices](const std::string& t) {
+          for (const auto& [n, e] : names)
+            if (n == t) {
+              *v = e;
+              return;
+            }
+          std::string all;
+          for (const auto& c : choices) all += (all.empty() ? "" : ", ") + c;
+          SKELCAP_THROW("option " << key << ": '" << t << "' is not one of " << all);
+        });
+  }
+
+ private:
+  void Add(const char* section, const char* name, const char* help, Type type,
+           std::vector<std::string> choices, std::function<std::string()> get,
+           std::function<void(const std::string&)> set) {
+    ConfigEntry e;
+    e.section = section;
+    e.name = name;
+    e.help = help;
+    e.type = type;
+    e.choices = std::move(choices);
+    e.get = std::move(get);
+    e.set = std::move(set);
+    out_->push_back(std::move(e));
+  }
+  std::vector<ConfigEntry>* out_;
+};
+
+std::string NodeText(const toml::node& node, const ConfigEntry& e, const std::string& source) {
+  const std::string where = source + ": " + e.Key();
+  switch (e.type) {
+    case Type::kDouble:
+      if (auto v = node.value<double>()) return FormatDouble(*v);
+      SKELCAP_THROW(where << " must be a number");
+    case Type::kInt:
+      if (node.is_integer()) return std::to_string(*node.value<int64_t>());
+      SKELCAP_THROW(where << " must be an integer");
+    case Type::kBool:
+      if (auto v = node.value<bool>()) return *v ? "true" : "false";
+      SKELCAP_THROW(where << " must be true or false");
+    case Type::kString:
+    case Type::kChoice:
+      if (auto v = node.value<std::string>()) return *v;
+      SKELCAP_THROW(where << " must be a string");
+  }
+  return "";
+}
+
+}  // namespace
+
+std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
+  std::vector<ConfigEntry> entries;
+  Binder b(&entries);
+  // [track]
+  b.String("track", "model_file", &o->model_file, "body model file (TOML); empty = built-in model");
+  b.Double("track", "height_m", &o->height_m, "body height in metres; 0 = estimate from the first frames");
+  b.Int("track", "height_frames", &o->height_frames, "frames used to estimate the height");
+  b.Int("track", "first_frame", &o->first_frame, "first frame index to track");
+  b.Int("track", "num_frames", &o->num_frames, "frames to track; -1 = to the end");
+  b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");
+  b.Bool("track", "save_hulls", &o->save_hulls, "write hulls/NNNNNN.ply");
+  b.Bool("track", "save_medial", &o->save_medial, "write medial/NNNNNN.ply");
+  // [silhouettes]
+  CaptureSilhouetteOptions& s = o->silhouettes;
+  b.Bool("silhouettes", "use_masks", &s.use_masks, "read mask/ when the capture has it");
+  b.Choice("silhouettes", "method", &s.silhouette.foreground.method,
+           {{"horprasert", ForegroundMethod::kHorprasert},
+            {"mog2", ForegroundMethod::kMog2},
+            {"knn", ForegroundMethod::kKnn}},
+           "foreground classifier");
+  b.Double("silhouettes", "chroma_threshold", &s.silhouette.foreground.chroma_threshold,
+           "Horprasert chromaticity distortion threshold (noise spreads)");
+  b.Double("silhouettes", "brightness_min", &s.silhouette.foreground.brightness_min,
+           "Horprasert: darker than this brightness ratio is foreground");
+  b.Double("silhouettes", "brightness_max", &s.silhouette.foreground.brightness_max,
+           "Horprasert: brighter than this brightness ratio is foreground");
+  b.Double("silhouettes", "simplify_tolerance_px", &s.silhouette.simplify_tolerance_px,
+           "Douglas-Peucker tolerance of the contours, pixels");
+  b.Int("silhouettes", "open_radius_px", &s.silhouette.cleanup.open_radius_px, "opening radius, pixels");
+  b.Int("silhouettes", "close_radius_px", &s.silhouette.cleanup.close_radius_px, "closing radius, pixels");
+  b.Double("silhouettes", "min_component_fraction", &s.silhouette.cleanup.min_component_fraction,
+           "components smaller than this fraction of the largest are removed");
+  b.Double("silhouettes", "max_hole_fraction", &s.silhouette.cleanup.max_hole_fraction,
+           "holes smaller than this fraction are filled");
+  b.Double("silhouettes", "update_rate", &s.silhouette.update_rate, "slow background update rate; 0 = off");
+  b.Int("silhouettes", "plate_frames", &s.plate_frames, "background video frames used for the model");
+  b.Int("silhouettes", "median_frames", &s.median_frames, "frames of the median background without a plate");
+  // [hull]
+  b.Double("hull", "near_plane_m", &o->hull.near_plane_m, "points nearer to a camera are cut off, metres");
+  b.Int("hull", "polar_bins", &o->hull.polar_bins, "polar bins per camera pair");
+  // [medial]
+  b.Double("medial", "min_radius_m", &o->medial.min_radius_m, "keep centres with ball radius above this, metres");
+  b.Degrees("medial", "min_bisector_angle_deg", &o->medial.min_bisector_angle_rad,
+            "keep centres with bisector angle above this, degrees");
+  b.Double("medial", "spacing_m", &o->medial.sampling.spacing_m, "surface resampling spacing, metres");
+  b.Bool("medial", "include_vertices", &o->medial.sampling.include_vertices,
+         "use the hull vertices as surface points");
+  // [fit]
+  FitOptions& f = o->tracker.fit;
+  b.Int("fit", "max_em_iterations", &f.max_em_iterations, "E+M rounds per frame");
+  b.Int("fit", "lm_iterations_per_m_step", &f.lm_iterations_per_m_step, "LM linearizations per M-step");
+  b.Double("fit", "em_tolerance", &f.em_tolerance, "EM convergence tolerance");
+  b.Int("fit", "nearest_segments", &f.nearest_segments, "segments kept per point in the M-step");
+  b.Double("fit", "sigma_scale", &f.sigma_scale, "multiplies every segment sigma");
+  b.Bool("fit", "outlier_class", &f.outlier_class, "uniform outlier class in the E-step");
+  b.Double("fit", "outlier_probability", &f.outlier_probability, "prior of the outlier class");
+  b.Choice("fit", "backend", &f.backend, {{"dense", LmBackend::kDenseLm}, {"ceres", LmBackend::kCeres}},
+           "Levenberg-Marquardt implementation");
+  b.Int("fit", "min_points", &f.min_points, "fewer medial points: no fit for the frame");
+  // [tracker]
+  TrackerOptions& t = o->tracker;
+  b.Choice("tracker", "prediction", &t.prediction,
+           {{"previous", Prediction::kPrevious},
+            {"constant_velocity", Prediction::kConstantVelocity},
+            {"particle_filter", Prediction::kParticleFilter}},
+           "initial guess of each frame");
+  b.Int("tracker", "num_particles", &t.num_particles, "particles of the particle filter");
+  b.Double("tracker", "fps", &t.fps, "frame rate of the capture, frames per second");
+  b.Double("tracker", "min_limb_support", &t.min_limb_support, "points a limb needs; 0 = no check");
+  b.Double("tracker", "likelihood_drop", &t.likelihood_drop,
+           "nats per point below the running median that flag a frame; 0 = no check");
+  b.Double("tracker", "max_root_speed_mps", &t.max_root_speed_mps, "pelvis speed limit, m/s; 0 = no check");
+  b.Double("tracker", "max_joint_speed_mps", &t.max_joint_speed_mps, "joint speed limit, m/s; 0 = no check");
+  b.Bool("tracker", "reinitialize", &t.reinitialize, "re-initialize flagged frames");
+  b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
+  return entries;
+}
+
+void LoadTrackConfigString(const std::string& text, const std::string& source, TrackOptions* options) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    SKELCAP_THROW(source << ": line " << e.source().begin.line << ": " << e.description());
+  }
+  std::vector<ConfigEntry> entries = TrackConfigEntries(options);
+  std::map<std::string, ConfigEntry*> by_key;
+  std::map<std::string, bool> sections;
+  for (ConfigEntry& e : entries) {
+    by_key[e.Key()] = &e;
+    sections[e.section] = true;
+  }
+  for (const auto& [sec, node] : root) {
+    const std::string section(sec.str());
+    SKELCAP_REQUIRE(sections.count(section) && node.is_table(),
+                    source << ": unknown section [" << section << "]");
+    for (const auto& [k, value] : *node.as_table()) {
+      const std::string key = section + "." + std::string(k.str());
+      auto it = by_key.find(key);
+      SKELCAP_REQUIRE(it != by_key.end(), source << ": unknown key '" << k.str() << "' in [" << section << "]");
+      try {
+        it->second->set(NodeText(value, *it->second, source));
+      } catch (const Error& e) {
+        SKELCAP_THROW(source << ": " << e.what());
+      }
+    }
+  }
+}
+
+void LoadTrackConfig(const std::filesystem::path& file, TrackOptions* options) {
+  std::ifstream in(file, std::ios::binary);
+  SKELCAP_REQUIRE(in, file.string() << ": cannot open the config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  LoadTrackConfigString(ss.str(), file.string(), options);
+}
+
+std::string TrackConfigToml(const TrackOptions& options) {
+  TrackOptions copy = options;
+  std::vector<ConfigEntry> entries = TrackConfigEntries(&copy);
+  std::ostringstream os;
+  os << "# skelcap track configuration (every option with its effective value)\n";
+  std::string section;
+  for (const ConfigEntry& e : entries) {
+    if (e.section != section) {
+      section = e.section;
+      os << "\n[" << section << "]\n";
+    }
+    os << "# " << e.help;
+    if (e.type == Type::kChoice) {
+      os << " (";
+      for (size_t i = 0; i < e.choices.size(); ++i) os << (i ? ", " : "") << e.choices[i];
+      os << ")";
+    }
+    os << "\n" << e.name << " = ";
+    if (e.type == Type::kString || e.type == Type::kChoice) {
+      os << toml::value<std::string>(e.get());
+    } else {
+      os << e.get();
+    }
+    os << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace skelcap

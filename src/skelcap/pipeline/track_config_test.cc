@@ -1,0 +1,76 @@
+#include "skelcap/pipeline/track_config.h"
+
+#include <gtest/gtest.h>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
+  TrackOptions a;
+  a.height_m = 1.82;
+  a.medial.min_bisector_angle_rad = 170.0 * M_PI / 180.0;
+  a.tracker.prediction = Prediction::kConstantVelocity;
+  a.tracker.fit.backend = LmBackend::kCeres;
+  a.model_file = "my model.toml";
+  const std::string text = TrackConfigToml(a);
+  TrackOptions b;
+  LoadTrackConfigString(text, "printed", &b);
+  EXPECT_EQ(b.height_m, 1.82);
+  EXPECT_NEAR(b.medial.min_bisector_angle_rad, a.medial.min_bisector_angle_rad, 1e-15);
+  EXPECT_EQ(b.tracker.prediction, Prediction::kConstantVelocity);
+  EXPECT_EQ(b.tracker.fit.backend, LmBackend::kCeres);
+  EXPECT_EQ(b.model_file, "my model.toml");
+  EXPECT_EQ(TrackConfigToml(b), text);
+}
+
+TEST(TrackConfigTest, EveryEntryIsInThePrintedConfig) {
+  TrackOptions o;
+  const std::string text = TrackConfigToml(o);
+  for (const ConfigEntry& e : TrackConfigEntries(&o))
+    EXPECT_NE(text.find("\n" + e.name + " = "), std::string::npos) << e.Key();
+}
+
+TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
+  TrackOptions o;
+  LoadTrackConfigString("[hull]\npolar_bins = 64\n[medial]\nmin_radius_m = 0.05\n", "cfg", &o);
+  EXPECT_EQ(o.hull.polar_bins, 64);
+  EXPECT_EQ(o.medial.min_radius_m, 0.05);
+  EXPECT_EQ(o.threads, TrackOptions{}.threads);
+}
+
+std::string ErrorOf(const std::string& text) {
+  TrackOptions o;
+  try {
+    LoadTrackConfigString(text, "cfg.toml", &o);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TrackConfigTest, BadConfigsNameTheFileAndKey) {
+  EXPECT_NE(ErrorOf("[hull]\nbins = 3\n").find("cfg.toml: unknown key 'bins' in [hull]"), std::string::npos);
+  EXPECT_NE(ErrorOf("[nope]\nx = 1\n").find("unknown section [nope]"), std::string::npos);
+  EXPECT_NE(ErrorOf("[hull]\npolar_bins = \"many\"\n").find("hull.polar_bins must be an integer"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[tracker]\nprediction = \"psychic\"\n").find("is not one of previous"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[hull\n").find("cfg.toml: line 1"), std::string::npos);
+  // A float key accepts integers.
+  EXPECT_EQ(ErrorOf("[medial]\nmin_radius_m = 0\n"), "");
+}
+
+TEST(TrackConfigTest, TextSettersRejectGarbage) {
+  TrackOptions o;
+  for (ConfigEntry& e : TrackConfigEntries(&o)) {
+    if (e.type == ConfigEntry::Type::kDouble || e.type == ConfigEntry::Type::kInt ||
+        e.type == ConfigEntry::Type::kBool) {
+      EXPECT_THROW(e.set("x1"), Error) << e.Key();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace skelcap
