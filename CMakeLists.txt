@@ -22,6 +22,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
+find_package(PNG REQUIRED)  # synth: fast PNG writer (fixed row filter)
 # CGAL and Ceres are found by the stages that use them (hull, medial, fit) so
 # that their heavy headers stay in few translation units.
 find_package(CGAL REQUIRED)

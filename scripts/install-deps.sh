@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libceres-dev
-  libopencv-dev
+  libopencv-dev libpng-dev
   libtbb-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -1,21 +1,17 @@
 #include "skelcap/synth/scene.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "skelcap/core/error.h"
+#include "skelcap/synth/cpu_timer.h"
 
 namespace skelcap {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 // Integer hash -> [0, 1): stable procedural texture, no tables.
 double Hash01(int64_t a, int64_t b, int64_t c) {
@@ -262,10 +258,10 @@ void SceneRenderer::RenderImage(int cam_index, const std::vector<Vec3>& vertices
                             << " vertices");
   const Camera& cam = cameras_[cam_index];
   const View& view = views_[cam_index];
-  const auto t0 = Clock::now();
+  const double t0 = ThreadCpuSeconds();
   ws->raster.Reset(cam.width, cam.height, true);
   RasterizeMesh(cam, vertices_in_world, triangles, RasterOptions{}, &ws->raster, &ws->raster_ws);
-  const auto t1 = Clock::now();
+  const double t1 = ThreadCpuSeconds();
 
   view.plate.copyTo(*image);
   if (!shadow.factor.empty()) {
@@ -351,10 +347,10 @@ void SceneRenderer::RenderImage(int cam_index, const std::vector<Vec3>& vertices
       for (size_t i = 0; i < n; ++i) px[i] = lut[px[i]];
     }
   }
-  const auto t2 = Clock::now();
+  const double t2 = ThreadCpuSeconds();
   if (timings) {
-    timings->raster_s += Seconds(t0, t1);
-    timings->shade_s += Seconds(t1, t2);
+    timings->raster_s += t1 - t0;
+    timings->shade_s += t2 - t1;
   }
 }
 

@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <string_view>
 
@@ -18,6 +18,8 @@
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/calibration.h"
 #include "skelcap/io/joint_table.h"
+#include "skelcap/synth/cpu_timer.h"
+#include "skelcap/synth/png_writer.h"
 
 namespace skelcap {
 namespace fs = std::filesystem;
@@ -34,12 +36,39 @@ std::string FrameName(int frame) {
   return buf;
 }
 
-void WritePng(const fs::path& path, const cv::Mat& image, int compression) {
-  std::vector<uchar> bytes;
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, compression};
-  SKELCAP_REQUIRE(cv::imencode(".png", image, bytes, params),
-                  path.string() << ": PNG encoding failed");
-  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+// Frames are written atomically (temporary name from io/atomic_file.h, then
+// rename) but, unlike WriteFileAtomic, without fsync: a capture is thousands
+// of regenerable files, and two fsyncs per file cost ~20 ms here, 4x the
+// whole render budget. An interrupted run still never leaves a partial PNG.
+void WritePng(const fs::path& path, const cv::Mat& image, int compression, int strategy) {
+  std::vector<uint8_t> bytes;
+  PngOptions png;
+  png.compression = compression;
+  png.strategy = strategy;
+  EncodePng(image, png, &bytes);
+  const fs::path tmp = AtomicTempPath(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      SKELCAP_THROW(path.string() << ": cannot write the file (temporary " << tmp.string() << ")");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    SKELCAP_THROW(path.string() << ": cannot rename " << tmp.string() << " over it: " << ec.message());
+  }
+}
+
+void CreateFolder(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  SKELCAP_REQUIRE(!ec, dir.string() << ": cannot create the folder: " << ec.message());
 }
 
 bool TouchesBorder(const cv::Mat1b& mask) {
@@ -88,6 +117,8 @@ void SynthOptions::Check() const {
   SKELCAP_REQUIRE(threads >= 0, "synth: threads = " << threads << " must be >= 0 (0 = all)");
   SKELCAP_REQUIRE(png_compression >= 0 && png_compression <= 9,
                   "synth: png_compression = " << png_compression << " outside [0, 9]");
+  SKELCAP_REQUIRE(png_strategy >= -1 && png_strategy <= 4,
+                  "synth: png_strategy = " << png_strategy << " outside [-1, 4]");
 }
 
 const char* SynthStatusName(SynthStatus status) {
@@ -137,6 +168,7 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
                                    const fs::path& out_dir) {
   options.Check();
   const auto t_start = Clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   SynthSummary summary;
   const int num_frames = body.NumFrames();
   SKELCAP_REQUIRE(num_frames > 0, "synth: the motion has no frames");
@@ -165,7 +197,12 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
   summary.frames = num_frames;
   summary.cameras = num_cams;
 
-  fs::create_directories(out_dir);
+  CreateFolder(out_dir);
+  for (const Camera& cam : cameras) {
+    if (options.write_masks) CreateFolder(out_dir / "mask" / cam.name);
+    if (options.write_images) CreateFolder(out_dir / "images" / cam.name);
+  }
+  if (options.write_background) CreateFolder(out_dir / "background");
   const std::vector<Camera> written =
       PerturbCalibration(cameras, options.calibration_noise, MixSeed(options.seed, 0xCA11B));
   WriteEasyMocap(out_dir, written);
@@ -181,11 +218,11 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
     if (options.write_background) {
       for (int c = 0; c < num_cams; ++c) {
         WritePng(out_dir / "background" / (cameras[c].name + ".png"), scene->Background(c),
-                 options.png_compression);
+                 options.png_compression, options.png_strategy);
       }
     }
   }
-  summary.setup_s = Seconds(t_start, Clock::now());
+  summary.setup_s = ThreadCpuSeconds() - cpu_start;
 
   JointTable truth;
   truth.rows.resize(num_frames);
@@ -194,7 +231,7 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
   tbb::parallel_for(tbb::blocked_range<int>(0, num_frames, 1), [&](const tbb::blocked_range<int>& range) {
     Worker& w = workers.local();
     for (int frame = range.begin(); frame != range.end(); ++frame) {
-      auto t0 = Clock::now();
+      double t0 = ThreadCpuSeconds();
       JointPositions joints;
       body.Pose(frame, &w.vertices, &joints);
       truth.rows[frame].frame = frame;
@@ -203,11 +240,11 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
       if (options.write_images) {
         VertexNormals(w.vertices, triangles, &w.normals);
       }
-      auto t1 = Clock::now();
-      w.partial.pose_s += Seconds(t0, t1);
+      double t1 = ThreadCpuSeconds();
+      w.partial.pose_s += t1 - t0;
       if (options.write_images) {
         shadow = scene->MakeShadow(w.vertices, triangles, &w.scene.shadow_coverage);
-        w.partial.shade_s += Seconds(t1, Clock::now());
+        w.partial.shade_s += ThreadCpuSeconds() - t1;
       }
       const double time_s = frame / fps;
       for (int c = 0; c < num_cams; ++c) {
@@ -221,18 +258,18 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
           w.partial.raster_s += timings.raster_s;
           w.partial.shade_s += timings.shade_s;
           exact = &w.scene.raster.mask;
-          const auto te = Clock::now();
+          const double te = ThreadCpuSeconds();
           WritePng(out_dir / "images" / cam.name / FrameName(frame), w.image,
-                   options.png_compression);
-          w.partial.encode_s += Seconds(te, Clock::now());
+                   options.png_compression, options.png_strategy);
+          w.partial.encode_s += ThreadCpuSeconds() - te;
           ++w.partial.images_written;
         } else if (options.write_masks) {
-          const auto tr = Clock::now();
+          const double tr = ThreadCpuSeconds();
           RasterOptions ro;
           ro.z_buffer = false;
           w.mask_only.Reset(cam.width, cam.height, false);
           RasterizeMesh(cam, w.vertices, triangles, ro, &w.mask_only, &w.raster_ws);
-          w.partial.raster_s += Seconds(tr, Clock::now());
+          w.partial.raster_s += ThreadCpuSeconds() - tr;
           exact = &w.mask_only.mask;
         }
         if (!options.write_masks) continue;
@@ -242,19 +279,19 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
         w.partial.masks_touching_border += TouchesBorder(*exact);
         const cv::Mat1b* out_mask = exact;
         if (options.silhouette_noise.Enabled()) {
-          const auto tn = Clock::now();
+          const double tn = ThreadCpuSeconds();
           exact->copyTo(w.mask);
           const SilhouetteNoiseSummary ns =
               AddSilhouetteNoise(options.silhouette_noise, cam, joints,
                                  MixSeed(options.seed ^ 0x6E015EULL, frame + 1, c + 1), &w.mask);
           w.partial.noise_pixels_changed += ns.pixels_added + ns.pixels_removed;
           out_mask = &w.mask;
-          w.partial.noise_s += Seconds(tn, Clock::now());
+          w.partial.noise_s += ThreadCpuSeconds() - tn;
         }
-        const auto te = Clock::now();
+        const double te = ThreadCpuSeconds();
         WritePng(out_dir / "mask" / cam.name / FrameName(frame), *out_mask,
-                 options.png_compression);
-        w.partial.encode_s += Seconds(te, Clock::now());
+                 options.png_compression, options.png_strategy);
+        w.partial.encode_s += ThreadCpuSeconds() - te;
         ++w.partial.masks_written;
       }
     }

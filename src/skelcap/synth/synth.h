@@ -63,6 +63,10 @@ struct SynthOptions {
   uint64_t seed = 1;        // master seed of every random choice
   int threads = 0;          // worker threads; 0 = all available; >= 0
   int png_compression = 1;  // zlib level of the PNGs, [0, 9] (1: fast, large)
+  // zlib strategy of the PNGs, [-1, 4]: 0 default, 1 filtered, 2 Huffman
+  // only, 3 RLE; -1 = Huffman only for images, RLE for masks (the fastest
+  // here, docs/results/render.md).
+  int png_strategy = -1;
 
   // Throws skelcap::Error naming the first option that is out of range.
   void Check() const;
@@ -89,8 +93,9 @@ struct SynthSummary {
   int64_t foreground_pixels = 0;  // total over the exact masks (before noise)
   int64_t noise_pixels_changed = 0;  // silhouette noise: pixels flipped
   CaptureVolume volume;           // the capture volume used for the rig
-  // Timings (seconds). Stage times are summed over threads (CPU time);
-  // total_s is the wall time of the whole call.
+  // Timings (seconds). Stage times are CPU time of the threads that did the
+  // work (thread CPU clock, summed over threads), so they stay meaningful on
+  // a loaded machine; total_s is the wall time of the whole call.
   double setup_s = 0.0;   // cameras, plates, volume sweep
   double pose_s = 0.0;    // posing (skinning) and normals
   double raster_s = 0.0;  // body rasterization
