@@ -19,6 +19,12 @@ void BackgroundModelOptions::Check() const {
   SKELCAP_REQUIRE(relative_spread >= 0.0 && relative_spread < 1.0,
                   "BackgroundModelOptions: relative_spread must be in [0, 1), got "
                       << relative_spread);
+  SKELCAP_REQUIRE(saturated_level > 0.0 && saturated_level <= 256.0,
+                  "BackgroundModelOptions: saturated_level must be in (0, 256], got "
+                      << saturated_level);
+  SKELCAP_REQUIRE(saturated_spread >= 0.0 && std::isfinite(saturated_spread),
+                  "BackgroundModelOptions: saturated_spread must be >= 0, got "
+                      << saturated_spread);
   SKELCAP_REQUIRE(max_frames >= 1,
                   "BackgroundModelOptions: max_frames must be >= 1, got " << max_frames);
 }
@@ -45,6 +51,8 @@ BackgroundModel BackgroundModel::FromMeanAndVariance(const cv::Mat& mean, const 
   const float min_var = static_cast<float>(options.min_spread * options.min_spread);
   const float max_var = static_cast<float>(options.max_spread * options.max_spread);
   const float rel2 = static_cast<float>(options.relative_spread * options.relative_spread);
+  const float sat_level = static_cast<float>(options.saturated_level);
+  const float sat_var = static_cast<float>(options.saturated_spread * options.saturated_spread);
   BackgroundModel model;
   model.frames_used_ = frames;
   for (cv::Mat& p : model.planes_) p.create(mean.size(), CV_32F);
@@ -56,12 +64,15 @@ BackgroundModel BackgroundModel::FromMeanAndVariance(const cv::Mat& mean, const 
     for (int c = 0; c < mean.cols; ++c) {
       // A mean of exactly zero has no colour direction; one level is below
       // any noise floor and keeps the distortion measures defined.
-      float mu2 = 0.0f;
+      float mu2 = 0.0f, mu_max = 0.0f;
       for (int k = 0; k < 3; ++k) {
         out[k][c] = std::max(m[c][k], 1.0f);
         mu2 += out[k][c] * out[k][c];
+        mu_max = std::max(mu_max, out[k][c]);
       }
-      out[3][c] = std::clamp(std::max(v[c], min_var) + rel2 * mu2, min_var, max_var);
+      float var = std::max(v[c], min_var) + rel2 * mu2;
+      if (mu_max >= sat_level) var = std::max(var, sat_var);
+      out[3][c] = std::clamp(var, min_var, max_var);
     }
   }
   return model;

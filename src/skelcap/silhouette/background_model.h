@@ -31,8 +31,14 @@ struct BackgroundModelOptions {
   // allowance for colour changes proportional to the intensity that a plate
   // does not show (white balance and exposure drift between the plate and the
   // sequence, compression of bright areas). 0.01 tolerates a 1% colour drift
-  // at every threshold unit.
-  double relative_spread = 0.01;
+  // at every threshold unit. Off by default: global drift is removed by the
+  // classifier's gain compensation (foreground.h).
+  double relative_spread = 0.0;
+  // Pixels whose mean reaches saturated_level (8-bit) in some channel have
+  // a spread of at least saturated_spread levels: clipping destroys their
+  // colour (lamps, windows), so small chromaticity changes mean nothing there.
+  double saturated_level = 245.0;
+  double saturated_spread = 10.0;
   // Ceiling on the spread, 8-bit levels (>= min_spread): pixels that flicker
   // a lot in the plate (monitors, moving leaves) would otherwise never be
   // foreground.

@@ -1,6 +1,7 @@
 #include "skelcap/silhouette/foreground.h"
 
 #include <cmath>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video.hpp>
@@ -39,6 +40,9 @@ void ForegroundOptions::Check() const {
   SKELCAP_REQUIRE(positive(brightness_threshold),
                   "ForegroundOptions: brightness_threshold must be > 0, got "
                       << brightness_threshold);
+  SKELCAP_REQUIRE(gain_sample_step >= 1 && gain_sample_step <= 64,
+                  "ForegroundOptions: gain_sample_step must be in [1, 64], got "
+                      << gain_sample_step);
   SKELCAP_REQUIRE(positive(mog2_var_threshold),
                   "ForegroundOptions: mog2_var_threshold must be > 0, got " << mog2_var_threshold);
   SKELCAP_REQUIRE(positive(knn_dist2_threshold),
@@ -66,10 +70,10 @@ __attribute__((target_clones("avx2", "default")))
 void HorprasertRow(const uint8_t* __restrict in, const float* __restrict mean_b,
                    const float* __restrict mean_g, const float* __restrict mean_r,
                    const float* __restrict variance, uint8_t* __restrict out, int width,
-                   float tc2, float tb2, float amin, float amax) {
+                   float tc2, float tb2, float amin, float amax, float gb, float gg, float gr) {
   for (int c = 0; c < width; ++c) {
     const float b = in[3 * c], g = in[3 * c + 1], r = in[3 * c + 2];
-    const float mb = mean_b[c], mg = mean_g[c], mr = mean_r[c];
+    const float mb = gb * mean_b[c], mg = gg * mean_g[c], mr = gr * mean_r[c];
     const float q = mb * mb + mg * mg + mr * mr;
     const float p = b * mb + g * mg + r * mr;
     const float i2 = b * b + g * g + r * r;
@@ -84,8 +88,42 @@ void HorprasertRow(const uint8_t* __restrict in, const float* __restrict mean_b,
 
 }  // namespace
 
+cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image_bgr, int step) {
+  SKELCAP_CHECK(image_bgr.type() == CV_8UC3 && image_bgr.size() == model.size() && step >= 1);
+  // Median of I_k / mu_k per channel over a pixel grid, by histogram (bins
+  // of 1/512, gains up to 4). Dark pixels (either side below 16 levels) carry
+  // little information and saturated ones are clipped: both are skipped.
+  constexpr int kBins = 2048;
+  constexpr float kScale = 512.0f;
+  std::vector<int> hist(3 * kBins, 0);
+  int n[3] = {0, 0, 0};
+  for (int r = step / 2; r < image_bgr.rows; r += step) {
+    const uint8_t* in = image_bgr.ptr<uint8_t>(r);
+    for (int k = 0; k < 3; ++k) {
+      const float* m = model.plane(k).ptr<float>(r);
+      int* h = hist.data() + k * kBins;
+      for (int c = step / 2; c < image_bgr.cols; c += step) {
+        const float v = in[3 * c + k];
+        if (v < 16.0f || m[c] < 16.0f || v > 250.0f) continue;
+        const int bin = static_cast<int>(v / m[c] * kScale + 0.5f);
+        if (bin >= kBins) continue;
+        ++h[bin];
+        ++n[k];
+      }
+    }
+  }
+  cv::Vec3f gains(1.0f, 1.0f, 1.0f);
+  for (int k = 0; k < 3; ++k) {
+    if (n[k] < 100) continue;  // too dark or too small to tell: no correction
+    int acc = 0, bin = 0;
+    while (bin < kBins && 2 * (acc + hist[k * kBins + bin]) < n[k]) acc += hist[k * kBins + bin++];
+    gains[k] = static_cast<float>(bin) / kScale;
+  }
+  return gains;
+}
+
 void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
-                        const ForegroundOptions& options, cv::Mat* mask) {
+                        const ForegroundOptions& options, cv::Mat* mask, cv::Vec3f gains) {
   SKELCAP_CHECK(image_bgr.type() == CV_8UC3 && image_bgr.size() == model.size());
   mask->create(image_bgr.size(), CV_8U);
   const float tc2 = static_cast<float>(options.chroma_threshold * options.chroma_threshold);
@@ -96,7 +134,7 @@ void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
     HorprasertRow(image_bgr.ptr<uint8_t>(r), model.plane(0).ptr<float>(r),
                   model.plane(1).ptr<float>(r), model.plane(2).ptr<float>(r),
                   model.plane(3).ptr<float>(r), mask->ptr<uint8_t>(r), image_bgr.cols, tc2, tb2,
-                  amin, amax);
+                  amin, amax, gains[0], gains[1], gains[2]);
   }
 }
 
@@ -132,7 +170,10 @@ ForegroundClassifier::ForegroundClassifier(const BackgroundModel& model,
 void ForegroundClassifier::Classify(const cv::Mat& image_bgr, cv::Mat* mask) {
   SKELCAP_CHECK(!model_.empty());
   if (!opencv_) {
-    ClassifyHorprasert(model_, image_bgr, options_, mask);
+    gains_ = options_.compensate_colour_gain
+                 ? EstimateColourGains(model_, image_bgr, options_.gain_sample_step)
+                 : cv::Vec3f(1.0f, 1.0f, 1.0f);
+    ClassifyHorprasert(model_, image_bgr, options_, mask, gains_);
     return;
   }
   // Frozen model: learning rate 0. Shadow (127) counts as background.

@@ -22,6 +22,13 @@
 // the second rule keeps near-black background pixels, whose alpha is noise,
 // from turning foreground.
 //
+// Global colour gain: before the test, the model mean of every channel k is
+// multiplied by the median over the image of I_k / mu_k (a robust estimate
+// while the person covers less than half of the image). This removes global
+// illumination changes and white-balance / exposure drift between the plate
+// and the sequence (a real studio's cameras are rarely locked), so that the
+// thresholds only have to absorb noise and local effects (shadows).
+//
 // Alternatives: OpenCV's MOG2 and KNN subtractors with shadow detection
 // (pixels they label "shadow" count as background), trained on the plate
 // frames and then frozen (learning rate 0), so all methods see the same data.
@@ -48,9 +55,10 @@ struct ForegroundOptions {
 
   // --- Horprasert (units: the pixel's noise spread s) ---
   // Chromaticity distortion above this many s is foreground (> 0). The CD of
-  // pure noise is Rayleigh-distributed with scale s: 5 s is exceeded by about
-  // 4 pixels per million; the remaining speckle is removed by the clean-up.
-  double chroma_threshold = 5.0;
+  // pure noise is Rayleigh-distributed with scale s: 4 s is exceeded by 3
+  // pixels in 10000 (isolated speckle, removed by the clean-up), 5 s by 4 in
+  // a million. Lower values find skin in front of a beige wall.
+  double chroma_threshold = 4.0;
   // Brightness distortion range that counts as background when the colour is
   // unchanged: cast shadows darken to about 0.5-0.8, global illumination drifts
   // by +-30%. Darker than brightness_min (dark clothes on a light wall) or
@@ -59,6 +67,10 @@ struct ForegroundOptions {
   double brightness_max = 1.6;
   // ... and the brightness change must also exceed this many s (> 0).
   double brightness_threshold = 5.0;
+  // Estimate and remove a global per-channel gain per frame (see above).
+  bool compensate_colour_gain = true;
+  // ... from every n-th pixel of every n-th row (in [1, 64]).
+  int gain_sample_step = 8;
 
   // --- OpenCV MOG2 / KNN ---
   // MOG2: squared Mahalanobis distance threshold (varThreshold, > 0).
@@ -91,17 +103,29 @@ class ForegroundClassifier {
   BackgroundModel& model() { return model_; }
   const BackgroundModel& model() const { return model_; }
   cv::Size size() const { return model_.size(); }
+  // Per-channel (B, G, R) gain applied to the model for the last frame (1
+  // without compensation or for MOG2/KNN).
+  cv::Vec3f last_gains() const { return gains_; }
 
  private:
   ForegroundOptions options_;
   BackgroundModel model_;
   cv::Ptr<cv::BackgroundSubtractor> opencv_;
   cv::Mat opencv_mask_;
+  cv::Vec3f gains_{1.0f, 1.0f, 1.0f};
 };
 
-// The Horprasert test alone, on one image: *mask (CV_8U) gets 255 where
-// foreground. `model` must be of the image's size.
+// Median per-channel ratio image / model mean over every step-th pixel of
+// every step-th row, skipping dark and saturated values; 1 for a channel with
+// fewer than 100 usable samples.
+cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image_bgr,
+                              int step = 8);
+
+// The Horprasert test alone, on one image, against the model mean scaled by
+// `gains` (B, G, R): *mask (CV_8U) gets 255 where foreground. `model` must be
+// of the image's size.
 void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
-                        const ForegroundOptions& options, cv::Mat* mask);
+                        const ForegroundOptions& options, cv::Mat* mask,
+                        cv::Vec3f gains = cv::Vec3f(1.0f, 1.0f, 1.0f));
 
 }  // namespace skelcap
