@@ -2,7 +2,9 @@
 // the medial-axis points of one frame (paper §3): silhouettes of every camera
 // (read from mask/ or computed), the exact visual hull, then the Voronoi
 // centres kept by the radius / bisector-angle pruning, written as a
-// skelcap_medial_points PLY (medial/medial_ply.h, docs/FORMATS.md).
+// skelcap_medial_points PLY (medial/medial_ply.h, docs/FORMATS.md). When the
+// capture has ground truth, prints the share of points within --truth-tolerance
+// of the true bones, per bone (medial/bone_distance.h).
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -12,6 +14,7 @@
 #include "skelcap/core/error.h"
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
+#include "skelcap/medial/bone_distance.h"
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/medial/medial_ply.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
@@ -25,7 +28,8 @@ struct MedialArgs {
   std::string out = "medial.ply";
   std::string hull_out;
   bool compute_silhouettes = false;
-  double min_angle_deg = 160.0;  // bound to the flag; copied into options in radians
+  double min_angle_deg = 160.0;
+  double truth_tolerance_m = 0.03;  // bound to the flag; copied into options in radians
   MedialOptions options;
   HullOptions hull;
 };
@@ -63,6 +67,14 @@ void Run(MedialArgs& a) {
   std::printf("%s\n", s.BriefReport().c_str());
   WriteMedialPly(a.out, medial);
   std::printf("wrote %s (%zu points)\n", a.out.c_str(), medial.size());
+  // With ground truth: how many points lie near the true bones.
+  if (capture.has_gt()) {
+    for (const auto& row : capture.GroundTruth().rows) {
+      if (row.frame != capture.FrameNumber(a.frame) || !row.joints) continue;
+      const BoneDistanceStats st = MedialDistanceToBones(medial, *row.joints, a.truth_tolerance_m);
+      std::printf("against gt/joints3d.csv (nearest model bone):\n%s", st.Report().c_str());
+    }
+  }
 }
 
 void Setup(CLI::App& app) {
@@ -90,6 +102,10 @@ void Setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
                   "Use the hull vertices as surface points")
+      ->capture_default_str();
+  cmd->add_option("--truth-tolerance", args->truth_tolerance_m,
+                  "With gt/joints3d.csv: report the points within this distance of the true "
+                  "bones (metres)")
       ->capture_default_str();
   cmd->callback([args] { Run(*args); });
 }
