@@ -67,7 +67,7 @@ const RetargetTable& CmuToMakeHumanTable();
 
 class Retargeter {
  public:
-  // `motion` and `rig` are copied what is needed; `rig` is the rest rig in
+  // Copies `motion` and `rig`; `rig` is the rest rig in
   // world axes (any scale: the trajectory scale adapts). Throws
   // skelcap::Error naming the joint or bone of the table that is missing.
   Retargeter(const BvhMotion& motion, const std::vector<MakeHumanBone>& rig,
