@@ -41,7 +41,10 @@ void BM_StandardCapture(benchmark::State& state) {
   state.counters["raster_s"] = s.raster_s;
   state.counters["shade_s"] = s.shade_s;
   state.counters["encode_write_s"] = s.encode_s;
-  state.counters["s_per_400_frames"] = (s.total_s - s.setup_s) / s.frames * 400 + s.setup_s;
+  // CPU seconds (thread CPU clock) of the whole capture scaled to 400
+  // frames: the one-core figure of the issue, unaffected by other load.
+  const double frame_cpu = s.pose_s + s.raster_s + s.shade_s + s.noise_s + s.encode_s;
+  state.counters["cpu_s_per_400_frames"] = frame_cpu / s.frames * 400 + s.setup_s;
 }
 BENCHMARK(BM_StandardCapture)->Arg(40)->Arg(400)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -207,6 +207,31 @@ TEST(SynthTest, OutputDoesNotDependOnThreadsAndNoiseIsSeeded) {
   EXPECT_EQ(truth[0].fx, MakeCameraRing(o.rig, sa.volume)[0].fx);
 }
 
+TEST(SynthTest, RigCanBeReadFromACalibration) {
+  const CapsuleWalker walker = SmallWalker(2);
+  SynthOptions o = SmallOptions();
+  o.write_images = false;
+  o.rig.k1 = -0.1;
+  const fs::path a = TmpDir("calib_a"), b = TmpDir("calib_b");
+  WriteSyntheticCapture(walker, o, a);
+  // A second capture filmed by the first one's (distorted) cameras.
+  SynthOptions o2 = SmallOptions();
+  o2.write_images = false;
+  o2.rig.num_cameras = 5;  // ignored: the calibration wins
+  o2.calibration = a;
+  const SynthSummary s = WriteSyntheticCapture(walker, o2, b);
+  EXPECT_EQ(s.cameras, 3);
+  const std::vector<Camera> ca = ReadCalibration(a), cb = ReadCalibration(b);
+  ASSERT_EQ(ca.size(), cb.size());
+  for (size_t i = 0; i < ca.size(); ++i) {
+    EXPECT_EQ(ca[i].name, cb[i].name);
+    EXPECT_EQ(ca[i].fx, cb[i].fx);
+    EXPECT_EQ(ca[i].dist, cb[i].dist);
+    EXPECT_EQ(ReadBytes(a / "mask" / ca[i].name / "000001.png"),
+              ReadBytes(b / "mask" / cb[i].name / "000001.png"));
+  }
+}
+
 TEST(SynthTest, RejectsBadOptions) {
   SynthOptions o;
   o.png_compression = 12;
