@@ -33,7 +33,7 @@ struct FitOptions {
   int lm_iterations_per_m_step = 1;  // LM linearizations per M-step (generalised EM); >= 1
   // Stop when the mean log-likelihood per point changes by less (nats); >= 0.
   double em_tolerance = 1e-3;
-  int nearest_segments = 3;       // segments kept per point in the M-step; 1..12
+  int nearest_segments = 2;       // segments kept per point in the M-step; 1..12
   double min_pair_weight = 1e-3;  // drop attachments with smaller w_ij; [0, 1)
   double sigma_scale = 1.0;       // multiplies every segment sigma; > 0
   // Deterministic annealing: the first EM rounds use sigmas multiplied by
