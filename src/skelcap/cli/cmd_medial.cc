@@ -59,8 +59,8 @@ void Run(MedialArgs& a) {
     WritePly(a.hull_out, hull.mesh);
     std::printf("wrote %s\n", a.hull_out.c_str());
   }
-  SKELCAP_REQUIRE(hull.ok(), a.capture << ": frame " << a.frame
-                                       << ": no usable visual hull (" << hull.message << ")");
+  SKELCAP_REQUIRE(hull.ok(), a.capture << ": frame " << a.frame << ": no usable visual hull ("
+                                       << hull.message << ")");
   MedialAxisExtractor extractor(a.options);
   MedialPoints medial;
   const MedialSummary s = extractor.Extract(hull.mesh, &medial);
@@ -80,7 +80,8 @@ void Run(MedialArgs& a) {
 void Setup(CLI::App& app) {
   auto args = std::make_shared<MedialArgs>();
   auto* cmd = app.add_subcommand(
-      "medial", "Medial-axis points of one frame: silhouettes -> visual hull -> pruned Voronoi centres");
+      "medial",
+      "Medial-axis points of one frame: silhouettes -> visual hull -> pruned Voronoi centres");
   cmd->add_option("capture", args->capture, "Capture folder (see docs/FORMATS.md)")
       ->required()
       ->check(CLI::ExistingDirectory);

@@ -9,8 +9,8 @@
 namespace skelcap {
 
 const std::array<const char*, kNumBones> kBoneNames = {
-    "spine",       "shoulders", "hips",        "head",      "l_upper_arm", "l_forearm",
-    "r_upper_arm", "r_forearm", "l_thigh",     "l_shin",    "r_thigh",     "r_shin"};
+    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
+    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
 
 const std::array<std::array<Joint, 2>, kNumBones> kBoneJoints = {{{kPelvis, kNeck},
                                                                   {kLShoulder, kRShoulder},
@@ -36,8 +36,8 @@ double SegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
 
 BoneDistanceStats MedialDistanceToBones(const MedialPoints& medial, const JointPositions& joints,
                                         double tolerance_m) {
-  SKELCAP_REQUIRE(tolerance_m > 0.0, "MedialDistanceToBones: tolerance_m = " << tolerance_m
-                                                                              << " must be > 0");
+  SKELCAP_REQUIRE(tolerance_m > 0.0,
+                  "MedialDistanceToBones: tolerance_m = " << tolerance_m << " must be > 0");
   BoneDistanceStats s;
   s.tolerance_m = tolerance_m;
   for (const Vec3& p : medial.points) {

@@ -25,9 +25,9 @@ extern const std::array<std::array<Joint, 2>, kNumBones> kBoneJoints;
 struct BoneDistanceStats {
   double tolerance_m = 0.03;
   int num_points = 0;
-  int num_within = 0;                     // points within tolerance of their bone
-  std::array<int, kNumBones> points{};    // points assigned to each bone
-  std::array<int, kNumBones> within{};    // ... of which within tolerance
+  int num_within = 0;                   // points within tolerance of their bone
+  std::array<int, kNumBones> points{};  // points assigned to each bone
+  std::array<int, kNumBones> within{};  // ... of which within tolerance
   double FractionWithin() const { return num_points ? double(num_within) / num_points : 0.0; }
   // Multi-line table: one line per bone, then the total.
   std::string Report() const;

@@ -43,7 +43,7 @@ TEST(BoneDistance, AssignsPointsToTheirNearestBoneAndCountsTolerance) {
   EXPECT_EQ(s.num_within, 3);
   EXPECT_EQ(s.points[0], 2);  // spine
   EXPECT_EQ(s.within[0], 1);
-  EXPECT_EQ(s.points[5], 1);  // l_forearm
+  EXPECT_EQ(s.points[5], 1);   // l_forearm
   EXPECT_EQ(s.within[11], 1);  // r_shin
   EXPECT_DOUBLE_EQ(s.FractionWithin(), 0.75);
   EXPECT_NE(s.Report().find("l_forearm"), std::string::npos);

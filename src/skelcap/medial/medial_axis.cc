@@ -111,8 +111,8 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
   auto& pts = delaunay_->points;
   pts.clear();
   for (const Vec3& p : surface_points) {
-    SKELCAP_REQUIRE(p.allFinite(), "medial: surface point " << (&p - surface_points.data())
-                                                            << " is not finite");
+    SKELCAP_REQUIRE(p.allFinite(),
+                    "medial: surface point " << (&p - surface_points.data()) << " is not finite");
     pts.emplace_back(p.x(), p.y(), p.z());
   }
   CGAL::spatial_sort(pts.begin(), pts.end(), K());
@@ -160,8 +160,8 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
     // Vectors from C to the four vertices.
     const Vec3 v[4] = {-rel, b - rel, cc - rel, d - rel};
     double min_dot = v[0].dot(v[1]);
-    min_dot = std::min({min_dot, v[0].dot(v[2]), v[0].dot(v[3]), v[1].dot(v[2]), v[1].dot(v[3]),
-                        v[2].dot(v[3])});
+    min_dot = std::min(
+        {min_dot, v[0].dot(v[2]), v[0].dot(v[3]), v[1].dot(v[2]), v[1].dot(v[3]), v[2].dot(v[3])});
     const double min_cos = min_dot / r2;
     if (!(min_cos < cos_min)) continue;
     ++s.num_after_angle;

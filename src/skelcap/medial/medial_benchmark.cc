@@ -4,8 +4,8 @@
 // Input: a body-like closed mesh, the 12 capsules of the stick figure
 // (test_shapes.h) shortened so that they are disjoint (then their union is a
 // closed mesh and the exact mesh inside test applies), tessellated at ~3.5 cm:
-// ~2000 vertices (jittered into general position), used as the surface points (resampling off), as the paper's
-// ~2000 hull vertices.
+// ~2000 vertices (jittered into general position), used as the surface points (resampling off), as
+// the paper's ~2000 hull vertices.
 //
 // Allocation check: a counting global operator new; each benchmark reports
 // allocs_per_frame (heap allocations per warm frame).
@@ -45,8 +45,8 @@ HullMesh BodyLikeMesh(double spacing) {
     const Vec3 dir = (c.b - c.a).normalized();
     const double len = (c.b - c.a).norm();
     const double cut = std::min(0.45 * len, c.radius_m + 0.01);
-    testing::AppendHull(testing::MakeCapsuleHull(c.a + cut * dir, c.b - cut * dir, c.radius_m, spacing),
-                        &body);
+    testing::AppendHull(
+        testing::MakeCapsuleHull(c.a + cut * dir, c.b - cut * dir, c.radius_m, spacing), &body);
   }
   // A tessellated capsule is maximally degenerate for Delaunay (every two
   // adjacent rings are cospherical), which sends CGAL to exact arithmetic on

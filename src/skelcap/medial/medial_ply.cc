@@ -74,8 +74,8 @@ MedialPoints ReadMedialPly(const std::filesystem::path& path) {
   float rec[5];
   for (long long i = 0; i < count; ++i) {
     in.read(reinterpret_cast<char*>(rec), sizeof(rec));
-    SKELCAP_REQUIRE(in.good(), path.string() << ": truncated after " << i << " of " << count
-                                             << " vertices");
+    SKELCAP_REQUIRE(in.good(), path.string()
+                                   << ": truncated after " << i << " of " << count << " vertices");
     out.points[i] = Vec3(rec[0], rec[1], rec[2]);
     out.radius_m[i] = rec[3];
     out.bisector_angle_rad[i] = rec[4];

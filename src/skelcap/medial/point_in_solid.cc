@@ -14,12 +14,14 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 int Orient2(double ax, double ay, double bx, double by, double px, double py) {
-  return static_cast<int>(K::Orientation_2()(K::Point_2(ax, ay), K::Point_2(bx, by), K::Point_2(px, py)));
+  return static_cast<int>(
+      K::Orientation_2()(K::Point_2(ax, ay), K::Point_2(bx, by), K::Point_2(px, py)));
 }
 
 int Orient3(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p) {
-  return static_cast<int>(K::Orientation_3()(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
-                                             K::Point_3(c.x(), c.y(), c.z()), K::Point_3(p.x(), p.y(), p.z())));
+  return static_cast<int>(
+      K::Orientation_3()(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
+                         K::Point_3(c.x(), c.y(), c.z()), K::Point_3(p.x(), p.y(), p.z())));
 }
 
 // orient2d(a, b, q') for q' = q + (eps, eps^2), eps -> 0+. Never 0 for a != b.
@@ -49,7 +51,7 @@ Vec3 MeshInsideTest::Permute(const Vec3& p) const {
 void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
   SKELCAP_REQUIRE(cells_per_triangle >= 0.1 && cells_per_triangle <= 16.0,
                   "MeshInsideTest::Build: cells_per_triangle = " << cells_per_triangle
-                                                                  << " must be in [0.1, 16]");
+                                                                 << " must be in [0.1, 16]");
   tris_.clear();
   nu_ = nv_ = 0;
   cell_start_.clear();
@@ -100,7 +102,8 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
   inv_du_ = nu_ / (su + 2 * mu);
   inv_dv_ = nv_ / (sv + 2 * mv);
 
-  auto cell_range = [&](double a, double b, double origin, double inv, int n, int* first, int* last) {
+  auto cell_range = [&](double a, double b, double origin, double inv, int n, int* first,
+                        int* last) {
     *first = std::clamp(static_cast<int>(std::floor((a - origin) * inv)) - 0, 0, n - 1);
     *last = std::clamp(static_cast<int>(std::floor((b - origin) * inv)), 0, n - 1);
     // Expand by one cell where a bound sits within rounding of a cell edge.
@@ -126,7 +129,8 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
     cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
     cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
     for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
+      for (int i = i0; i <= i1; ++i)
+        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
   }
 }
 

@@ -9,9 +9,9 @@
 namespace skelcap {
 
 void SurfaceSamplingOptions::Check() const {
-  SKELCAP_REQUIRE(std::isfinite(spacing_m) && (spacing_m == 0.0 || (spacing_m >= 1e-3 && spacing_m <= 1.0)),
-                  "SurfaceSamplingOptions.spacing_m = " << spacing_m
-                                                        << " must be 0 (off) or in [0.001, 1] m");
+  SKELCAP_REQUIRE(
+      std::isfinite(spacing_m) && (spacing_m == 0.0 || (spacing_m >= 1e-3 && spacing_m <= 1.0)),
+      "SurfaceSamplingOptions.spacing_m = " << spacing_m << " must be 0 (off) or in [0.001, 1] m");
   SKELCAP_REQUIRE(include_vertices || spacing_m > 0.0,
                   "SurfaceSamplingOptions: include_vertices is false and spacing_m is 0, so no "
                   "surface point would be produced");
@@ -53,7 +53,8 @@ void SurfaceSampler::Sample(const HullMesh& mesh, const SurfaceSamplingOptions& 
   options.Check();
   SKELCAP_CHECK(points != nullptr);
   points->clear();
-  if (options.include_vertices) points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
+  if (options.include_vertices)
+    points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
   const double h = options.spacing_m;
   if (h <= 0.0) return;
 

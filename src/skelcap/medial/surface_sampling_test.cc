@@ -80,8 +80,8 @@ TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   options.include_vertices = false;
   EXPECT_THROW(options.Check(), Error);
   HullMesh m = testing::MakeBoxHull(Vec3::Zero(), Vec3::Ones());
-  m.faces.push_back({0, 1});      // a 2-gon: skipped
-  m.faces.push_back({0, 0, 0});   // zero area: skipped
+  m.faces.push_back({0, 1});     // a 2-gon: skipped
+  m.faces.push_back({0, 0, 0});  // zero area: skipped
   SurfaceSampler sampler;
   std::vector<Vec3> pts;
   options = SurfaceSamplingOptions();

@@ -63,8 +63,8 @@ inline HullMesh MakeUvSphereHull(double radius, int rings, int segments,
   for (int s = 0; s < segments; ++s) {
     m.faces.push_back({0, ring_vertex(1, s + 1), ring_vertex(1, s)});
     for (int r = 1; r + 1 < rings; ++r)
-      m.faces.push_back(
-          {ring_vertex(r, s), ring_vertex(r, s + 1), ring_vertex(r + 1, s + 1), ring_vertex(r + 1, s)});
+      m.faces.push_back({ring_vertex(r, s), ring_vertex(r, s + 1), ring_vertex(r + 1, s + 1),
+                         ring_vertex(r + 1, s)});
     m.faces.push_back({ring_vertex(rings - 1, s), ring_vertex(rings - 1, s + 1), north});
   }
   return m;
@@ -117,7 +117,8 @@ inline HullMesh MakeCapsuleHull(const Vec3& a, const Vec3& b, double r, double s
   auto v = [&](int ring, int s) { return 1 + ring * segments + (s % segments); };
   for (int s = 0; s < segments; ++s) {
     m.faces.push_back({0, v(0, s + 1), v(0, s)});
-    for (int k = 0; k + 1 < nr; ++k) m.faces.push_back({v(k, s), v(k, s + 1), v(k + 1, s + 1), v(k + 1, s)});
+    for (int k = 0; k + 1 < nr; ++k)
+      m.faces.push_back({v(k, s), v(k, s + 1), v(k + 1, s + 1), v(k + 1, s)});
     m.faces.push_back({v(nr - 1, s), v(nr - 1, s + 1), top});
   }
   return m;
@@ -156,12 +157,12 @@ inline std::vector<Capsule> StickFigureCapsules() {
       rw(-0.30, -0.02, 0.90);
   const Vec3 lk(0.11, 0.12, 0.52), la(0.12, 0.05, 0.10), rk(-0.11, -0.10, 0.52),
       ra(-0.12, -0.30, 0.16);
-  return {{"spine", pelvis, neck, 0.13},       {"shoulders", ls, rs, 0.06},
-          {"hips", lh, rh, 0.09},              {"head", neck + Vec3(0, 0, 0.1), head, 0.1},
-          {"l_upper_arm", ls, le, 0.055},      {"l_forearm", le, lw, 0.05},
-          {"r_upper_arm", rs, re, 0.055},      {"r_forearm", re, rw, 0.05},
-          {"l_thigh", lh, lk, 0.085},          {"l_shin", lk, la, 0.065},
-          {"r_thigh", rh, rk, 0.085},          {"r_shin", rk, ra, 0.065}};
+  return {{"spine", pelvis, neck, 0.13},  {"shoulders", ls, rs, 0.06},
+          {"hips", lh, rh, 0.09},         {"head", neck + Vec3(0, 0, 0.1), head, 0.1},
+          {"l_upper_arm", ls, le, 0.055}, {"l_forearm", le, lw, 0.05},
+          {"r_upper_arm", rs, re, 0.055}, {"r_forearm", re, rw, 0.05},
+          {"l_thigh", lh, lk, 0.085},     {"l_shin", lk, la, 0.065},
+          {"r_thigh", rh, rk, 0.085},     {"r_shin", rk, ra, 0.065}};
 }
 
 }  // namespace skelcap::testing
