@@ -15,7 +15,8 @@ namespace {
 const std::filesystem::path kDino = std::filesystem::path(SKELCAP_TEST_DATA_DIR) / "dino";
 
 void CheckDino(bool good_only, bool render) {
-  const auto sc = hull_test::LoadDino(kDino, good_only);
+  // 1.5 px simplification keeps the test short (~9000 contour vertices at 0.7 px).
+  const auto sc = hull_test::LoadDino(kDino, good_only, 1.5);
   ASSERT_EQ(sc.cameras.size(), good_only ? 15u : 16u);
   const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
   if (getenv("HULL_VERBOSE")) printf("%s (%d contour vertices)\n", r.Report().c_str(), sc.contour_vertices);

@@ -17,11 +17,11 @@ void BM_HumanHull(benchmark::State& state) {
   std::vector<hull_test::HumanScene> frames;
   for (int f = 0; f < 40; f += 8) frames.push_back(hull_test::MakeHumanScene(f, tol));
   size_t i = 0;
-  double verts = 0, faces = 0, contour = 0, n = 0;
+  double verts = 0, faces = 0, contour = 0, n = 0, failed = 0;
   for (auto _ : state) {
     const auto& sc = frames[i++ % frames.size()];
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
-    if (!r.ok()) state.SkipWithError(r.Report().c_str());
+    failed += !r.ok();
     verts += r.mesh.vertices.size();
     faces += r.mesh.faces.size();
     contour += sc.contour_vertices;
@@ -31,6 +31,7 @@ void BM_HumanHull(benchmark::State& state) {
   state.counters["hull_vertices"] = verts / n;
   state.counters["hull_faces"] = faces / n;
   state.counters["contour_vertices"] = contour / n;
+  state.counters["failed_fraction"] = failed / n;
 }
 BENCHMARK(BM_HumanHull)->Arg(35)->Arg(70)->Arg(100)->Arg(150)->Arg(200)->Unit(benchmark::kMillisecond);
 

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/SVD>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -247,7 +248,6 @@ inline HumanScene LoadDino(const std::filesystem::path& dir, bool good_only,
   {
     std::ifstream g(dir / "dinoSR_good_silhouette_images.txt");
     std::string line;
-    std::getline(g, line);
     while (std::getline(g, line))
       if (!line.empty()) good.push_back(line.substr(0, line.find_first_of(" \r")));
   }
@@ -270,6 +270,9 @@ inline HumanScene LoadDino(const std::filesystem::path& dir, bool good_only,
     cam.width = 640;
     cam.height = 480;
     cam.SetK(K);
+    // The file's rotations are orthonormal to ~1e-6 only; project onto SO(3).
+    Eigen::JacobiSVD<Mat3> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    R = svd.matrixU() * svd.matrixV().transpose();
     cam.cam_from_world = Rigid3(R, t);
     const std::string stem = name.substr(0, name.size() - 4);
     cv::Mat m = cv::imread((dir / "masks" / (stem + "_t019.png")).string(), cv::IMREAD_GRAYSCALE);

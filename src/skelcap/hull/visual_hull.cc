@@ -103,21 +103,33 @@ struct CamData {
   int near_plane = -1;
 };
 
-// Edges of camera k binned by angle around the epipole of camera i.
+// Edges of camera k binned by angle around the epipole of camera i, over the
+// angular range the silhouette covers seen from the epipole (the whole circle
+// when a contour winds around it). CSR layout: bin b holds
+// items[start[b] .. start[b+1]).
 struct PolarBins {
   bool valid = false;
-  Vec2 e;  // epipole (finite)
+  Vec2 e;           // epipole (finite)
+  double a0 = 0;    // angle of the range start
+  double span = 0;  // range width, (0, 2 pi]
   int nbins = 0;
-  std::vector<std::vector<int>> bins;  // edge indices into CamData::edges
+  std::vector<int> start, items;
+  // Bin of an absolute angle, or -1 outside the range.
+  int Bin(double angle) const {
+    double r = angle - a0;
+    r -= 2 * M_PI * std::floor(r / (2 * M_PI));
+    if (r > span) return -1;
+    return std::min(nbins - 1, static_cast<int>(r / span * nbins));
+  }
 };
+
+double WrapPi(double a) {
+  a -= 2 * M_PI * std::floor((a + M_PI) / (2 * M_PI));
+  return a;
+}
 
 double AngleOf(const Vec2& v) { return std::atan2(v.y(), v.x()); }
 
-int BinOf(double angle, int nbins) {
-  double t = (angle + M_PI) / (2 * M_PI);
-  int b = static_cast<int>(std::floor(t * nbins));
-  return ((b % nbins) + nbins) % nbins;
-}
 
 // Removes duplicate points, collinear points and zero-width spikes (a point
 // within eps of the line through its neighbours); `orig` follows the points
@@ -280,6 +292,9 @@ class Builder {
   std::vector<CamData> cams_;
   std::vector<Plane> planes_;
   std::vector<PolarBins> polar_;  // [k * n + i]
+  std::vector<int> cand_;                 // scratch: candidate edges
+  std::vector<std::vector<int>> stamp_;   // per camera, per edge: last visit
+  int stamp_id_ = 0;
   Box3 box_;
   int box_plane0_ = -1;
   std::vector<bool> active_;  // per plane: may carry a face
@@ -462,24 +477,29 @@ int Builder::Classify(int k, int source_camera, const Vec3& x, int* edge_plane) 
     if (!pb->valid) pb = nullptr;
   }
   Vec2 dir;
-  const std::vector<int>* cand;
+  const int* cbeg;
+  const int* cend;
   if (pb) {
     dir = p - pb->e;
     if (dir.squaredNorm() == 0) return 0;
-    cand = &pb->bins[BinOf(AngleOf(dir), pb->nbins)];
+    const int b = pb->Bin(AngleOf(dir));
+    if (b < 0) return 0;  // no contour edge in that direction
+    cbeg = pb->items.data() + pb->start[b];
+    cend = pb->items.data() + pb->start[b + 1];
   } else {
     dir = Vec2(1, 0);
     int s = static_cast<int>(std::floor((p.y() - cd.slab_y0) / cd.slab_h));
     if (s < 0 || s >= static_cast<int>(cd.slabs.size())) return 0;
-    cand = &cd.slabs[s];
+    cbeg = cd.slabs[s].data();
+    cend = cbeg + cd.slabs[s].size();
   }
   dir.normalize();
   const double tol = opt_.on_edge_tolerance_px;
   bool inside = false;
   double best = tol;
   int on = -1;
-  for (int ei : *cand) {
-    const auto [c, e] = cd.edges[ei];
+  for (const int* it = cbeg; it != cend; ++it) {
+    const auto [c, e] = cd.edges[*it];
     const auto& pts = cd.contours[c];
     const Vec2& a = pts[e];
     const Vec2& b = pts[(e + 1) % pts.size()];
@@ -580,12 +600,13 @@ void Builder::BuildPlaneFace(int pid, PlaneFace* face) {
   const int src = pl.kind == PlaneKind::kCone ? pl.camera : -1;
   const double tol2 = std::max(tol_m_, 1e-13 * box_.Diagonal());
   std::vector<Vec3> W3(nw);
+  std::vector<int>& cand = cand_;
   for (int k = 0; k < nw; ++k) W3[k] = to3(W.v[k]);
   for (int k = 0; k < ncam; ++k) {
     if (k == src) continue;
     const CamData& cd = cams_[k];
     // Candidate edges: polar bins over W's angular range around the epipole.
-    std::vector<int> cand;
+    cand.clear();
     const PolarBins* pb = src >= 0 ? &polar_[k * ncam + src] : nullptr;
     bool all = true;
     if (pb && pb->valid) {
@@ -593,26 +614,39 @@ void Builder::BuildPlaneFace(int pid, PlaneFace* face) {
       bool okp = true;
       for (int j = 0; j < nw; ++j) {
         const Vec3 h = cd.P * W3[j].homogeneous();
-        if (!(h.z() > 0)) { okp = false; break; }
-        const Vec2 dv = Vec2(h.x() / h.z(), h.y() / h.z()) - pb->e;
-        const double ang = AngleOf(dv);
-        if (j == 0) { a0 = ang; continue; }
-        double dlt = ang - a0;
-        while (dlt > M_PI) dlt -= 2 * M_PI;
-        while (dlt < -M_PI) dlt += 2 * M_PI;
+        if (!(h.z() > 0)) {
+          okp = false;
+          break;
+        }
+        const double ang = AngleOf(Vec2(h.x() / h.z(), h.y() / h.z()) - pb->e);
+        if (j == 0) {
+          a0 = ang;
+          continue;
+        }
+        const double dlt = WrapPi(ang - a0);
         lo = std::min(lo, dlt), hi = std::max(hi, dlt);
       }
       if (okp && hi - lo < M_PI) {
         all = false;
-        const double w = 2 * M_PI / pb->nbins;
-        const int b0 = static_cast<int>(std::floor((a0 + lo + M_PI) / w)) - 1;
-        const int b1 = static_cast<int>(std::floor((a0 + hi + M_PI) / w)) + 1;
-        for (int b = b0; b <= b1 && b - b0 < pb->nbins; ++b) {
-          const auto& bin = pb->bins[((b % pb->nbins) + pb->nbins) % pb->nbins];
-          cand.insert(cand.end(), bin.begin(), bin.end());
+        // Range relative to the bins' start, padded by a bin.
+        const double w = pb->span / pb->nbins;
+        double r0 = a0 + lo - pb->a0;
+        r0 -= 2 * M_PI * std::floor(r0 / (2 * M_PI));
+        const double r1 = r0 + (hi - lo);
+        ++stamp_id_;
+        auto visit = [&](double from, double to) {
+          const int b0 = std::max(0, static_cast<int>(std::floor(from / w)) - 1);
+          const int b1 = std::min(pb->nbins - 1, static_cast<int>(std::floor(to / w)) + 1);
+          for (int bb = b0; bb <= b1; ++bb)
+            for (int it = pb->start[bb]; it < pb->start[bb + 1]; ++it) {
+              const int ei = pb->items[it];
+              if (stamp_[k][ei] != stamp_id_) stamp_[k][ei] = stamp_id_, cand.push_back(ei);
+            }
+        };
+        if (r0 <= pb->span + w || r1 >= 2 * M_PI) {
+          visit(r0, r1);
+          if (r1 >= 2 * M_PI) visit(0, r1 - 2 * M_PI);
         }
-        std::sort(cand.begin(), cand.end());
-        cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
       }
     }
     if (all) {
@@ -852,10 +886,12 @@ void Builder::Weld(std::vector<PlaneFace>& faces) {
   std::vector<int> parent(nv);
   std::iota(parent.begin(), parent.end(), 0);
   if (tol_m_ > 0) {
+    // Cells at least the tolerance, and few enough to index in 32 bits.
+    const double cell = std::max(tol_m_, box_.Diagonal() * 1e-8);
     auto cell_of = [&](const Vec3& x) {
-      return Eigen::Vector3i(static_cast<int>(std::floor((x.x() - box_.min.x()) / tol_m_)),
-                             static_cast<int>(std::floor((x.y() - box_.min.y()) / tol_m_)),
-                             static_cast<int>(std::floor((x.z() - box_.min.z()) / tol_m_)));
+      return Eigen::Vector3i(static_cast<int>(std::floor((x.x() - box_.min.x()) / cell)),
+                             static_cast<int>(std::floor((x.y() - box_.min.y()) / cell)),
+                             static_cast<int>(std::floor((x.z() - box_.min.z()) / cell)));
     };
     auto hash = [](int x, int y, int z) {
       return (static_cast<uint64_t>(static_cast<uint32_t>(x)) * 73856093u) ^
@@ -1070,9 +1106,33 @@ void Builder::Run() {
       if (std::abs(w) * 1e6 * scale < std::abs(eh.x()) + std::abs(eh.y())) continue;
       pb.valid = true;
       pb.e = Vec2(eh.x() / w, eh.y() / w);
-      pb.nbins = opt_.polar_bins;
-      pb.bins.assign(pb.nbins, {});
       const CamData& cd = cams_[k];
+      // Angular range of the silhouette around the epipole: unwrapped along
+      // every contour from a common reference.
+      const double ref = AngleOf(cd.contours[0][0] - pb.e);
+      double lo = 1e300, hi = -1e300;
+      bool winds = false;
+      for (const auto& c : cd.contours) {
+        double ang = WrapPi(AngleOf(c[0] - pb.e) - ref), total = 0;
+        for (size_t j = 0; j < c.size(); ++j) {
+          lo = std::min(lo, ang), hi = std::max(hi, ang);
+          const double d = WrapPi(AngleOf(c[(j + 1) % c.size()] - pb.e) - AngleOf(c[j] - pb.e));
+          ang += d;
+          total += d;
+        }
+        if (std::abs(total) > M_PI) winds = true;
+      }
+      const double pad = 1e-9;
+      if (winds || hi - lo + 2 * pad >= 2 * M_PI - 1e-6) {
+        pb.a0 = -M_PI;
+        pb.span = 2 * M_PI;
+      } else {
+        pb.a0 = ref + lo - pad;
+        pb.span = hi - lo + 2 * pad;
+      }
+      pb.nbins = std::clamp(static_cast<int>(cd.edges.size()), 16, opt_.polar_bins);
+      // Two passes (count, fill) over the edges' arcs.
+      std::vector<std::pair<int, int>> arcs(cd.edges.size());
       for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
         const auto& pts = cd.contours[cd.edges[ei].first];
         const Vec2 a = pts[cd.edges[ei].second] - pb.e;
@@ -1081,23 +1141,38 @@ void Builder::Run() {
         const Vec2 ab = b - a;
         const double dist = std::abs(Cross2(a, b)) / std::max(ab.norm(), 1e-300);
         if (dist <= 2 * opt_.on_edge_tolerance_px + 1e-12 * (la + lb) || la == 0 || lb == 0) {
-          for (auto& bin : pb.bins) bin.push_back(static_cast<int>(ei));  // through the epipole
+          arcs[ei] = {0, pb.nbins - 1};  // through the epipole: every bin
           continue;
         }
         // Angular arc (< pi) from a to b, widened by the on-edge tolerance.
-        double aa = AngleOf(a), d = AngleOf(b) - aa;
-        while (d > M_PI) d -= 2 * M_PI;
-        while (d < -M_PI) d += 2 * M_PI;
-        double lo = std::min(0.0, d), hi = std::max(0.0, d);
-        const double pad = 2 * opt_.on_edge_tolerance_px / std::min(la, lb) + 1e-12;
-        lo -= pad, hi += pad;
-        const double wbin = 2 * M_PI / pb.nbins;
-        const int b0 = static_cast<int>(std::floor((aa + lo + M_PI) / wbin));
-        const int b1 = static_cast<int>(std::floor((aa + hi + M_PI) / wbin));
-        for (int bb = b0; bb <= b1 && bb - b0 < pb.nbins; ++bb)
-          pb.bins[((bb % pb.nbins) + pb.nbins) % pb.nbins].push_back(static_cast<int>(ei));
+        double ra = AngleOf(a) - pb.a0;
+        ra -= 2 * M_PI * std::floor(ra / (2 * M_PI));
+        const double d = WrapPi(AngleOf(b) - AngleOf(a));
+        const double epad = 2 * opt_.on_edge_tolerance_px / std::min(la, lb) + 1e-12;
+        double r0 = ra + std::min(0.0, d) - epad, r1 = ra + std::max(0.0, d) + epad;
+        if (pb.span < 2 * M_PI && r0 > pb.span + 1) r0 -= 2 * M_PI, r1 -= 2 * M_PI;
+        const double wbin = pb.span / pb.nbins;
+        int b0 = static_cast<int>(std::floor(r0 / wbin)), b1 = static_cast<int>(std::floor(r1 / wbin));
+        if (pb.span < 2 * M_PI) {
+          b0 = std::clamp(b0, 0, pb.nbins - 1), b1 = std::clamp(b1, 0, pb.nbins - 1);
+        } else if (b1 - b0 >= pb.nbins) {
+          b0 = 0, b1 = pb.nbins - 1;
+        }
+        arcs[ei] = {b0, b1};
       }
+      pb.start.assign(pb.nbins + 1, 0);
+      auto for_bins = [&](const std::pair<int, int>& arc, auto&& f) {
+        for (int bb = arc.first; bb <= arc.second; ++bb) f(((bb % pb.nbins) + pb.nbins) % pb.nbins);
+      };
+      for (const auto& arc : arcs) for_bins(arc, [&](int bb) { ++pb.start[bb + 1]; });
+      for (int bb = 0; bb < pb.nbins; ++bb) pb.start[bb + 1] += pb.start[bb];
+      pb.items.resize(pb.start[pb.nbins]);
+      std::vector<int> fill(pb.start.begin(), pb.start.end() - 1);
+      for (size_t ei = 0; ei < arcs.size(); ++ei)
+        for_bins(arcs[ei], [&](int bb) { pb.items[fill[bb]++] = static_cast<int>(ei); });
     }
+  stamp_.resize(n);
+  for (int k = 0; k < n; ++k) stamp_[k].assign(cams_[k].edges.size(), 0);
   const auto t1 = Clock::now();
   res_->time_setup_s = Seconds(t0, t1);
 

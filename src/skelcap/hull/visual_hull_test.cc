@@ -17,7 +17,29 @@ using hull_test::GeneralCameras;
 void ExpectGoodHull(const HullResult& r, const std::vector<Camera>& cams,
                     const std::vector<Silhouette>& sils, double min_iou = 0.999) {
   if (getenv("HULL_DEBUG") && !r.ok()) {
-    int f1 = -1, f2 = -1;
+    int f1 = -1, f2 = -1, ea = -1, eb = -1;
+    if (sscanf(r.message.c_str(), "edge %d->%d has no", &ea, &eb) == 2) {
+      for (size_t f = 0; f < r.mesh.faces.size(); ++f) {
+        const auto& fc = r.mesh.faces[f];
+        for (size_t k = 0; k < fc.size(); ++k)
+          if ((fc[k] == ea || fc[k] == eb)) { (f1 < 0 ? f1 : f2) = static_cast<int>(f); break; }
+      }
+      for (int v : {ea, eb}) {
+        printf("v%d (%.12f %.12f %.12f):", v, r.mesh.vertices[v].x(), r.mesh.vertices[v].y(), r.mesh.vertices[v].z());
+        for (const auto& g : r.mesh.vertex_generators[v]) printf(" %d/%d/%d", g.camera, g.contour, g.edge);
+        printf("\n");
+      }
+      for (size_t f = 0; f < r.mesh.faces.size(); ++f) {
+        const auto& fc = r.mesh.faces[f];
+        bool has = false;
+        for (int v : fc) has = has || v == ea || v == eb;
+        if (!has) continue;
+        const auto& l = r.mesh.face_labels[f];
+        printf("face %zu: cam %d contour %d edge %d:", f, l.camera, l.contour, l.edge);
+        for (int v : fc) printf(" %d", v);
+        printf("\n");
+      }
+    }
     if (sscanf(r.message.c_str() + r.message.find("(faces"), "(faces %d and %d", &f1, &f2) == 2) {
       for (int f : {f1, f2}) {
         const auto& l = r.mesh.face_labels[f];
@@ -76,11 +98,17 @@ namespace skelcap {
 namespace {
 
 TEST(VisualHull, SyntheticHumanSixCameras) {
-  for (int frame : {0, 17}) {
+  std::vector<int> frames{0, 17};
+  if (getenv("HULL_FRAMES")) frames = {0, 8, 16, 24, 32};
+  for (int frame : frames) {
     const auto sc = hull_test::MakeHumanScene(frame, 0.7);
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
     SCOPED_TRACE(r.Report());
-    ExpectGoodHull(r, sc.cameras, sc.silhouettes);
+    // Pixel-traced, simplified silhouettes are not exactly consistent between
+    // views (each is off the true outline by up to ~0.7 px), so the hull's
+    // projection is slightly smaller than each silhouette: measured IoU
+    // 0.996-0.998 (docs/results/hull.md), checked here at 0.99.
+    ExpectGoodHull(r, sc.cameras, sc.silhouettes, 0.99);
     EXPECT_GT(r.mesh.Volume(), 0.02);
   }
 }

@@ -14,6 +14,7 @@ void ExpectSameVolume(const std::vector<Camera>& cams, const std::vector<Silhoue
                       double rel) {
   const HullResult r = ComputeVisualHull(cams, sils);
   ASSERT_TRUE(r.ok()) << r.Report();
+  if (getenv("HULL_VERBOSE")) printf("%s\n", r.Report().c_str());
   VoxelCarvingOptions vo;
   vo.box = r.box;
   vo.voxel_size_m = 0.005;
