@@ -68,8 +68,8 @@ void DrawOverlay(const Silhouette& s, cv::Mat* image) {
     pts.reserve(c.points.size());
     for (const Vec2& p : c.points)
       pts.emplace_back(cvRound(p.x() * (1 << kShift)), cvRound(p.y() * (1 << kShift)));
-    cv::polylines(*image, pts, true, c.is_hole ? cv::Scalar(255, 0, 255) : cv::Scalar(0, 255, 0),
-                  1, cv::LINE_AA, kShift);
+    cv::polylines(*image, pts, true, c.is_hole ? cv::Scalar(255, 0, 255) : cv::Scalar(0, 255, 0), 1,
+                  cv::LINE_AA, kShift);
   }
 }
 
@@ -85,9 +85,9 @@ void Run(SilhouettesArgs& a) {
   SKELCAP_REQUIRE(!a.overlays || capture.has_images(),
                   "--overlays needs colour frames (images/ or videos/)");
   CaptureSilhouettes silhouettes(&capture, o);
-  std::printf("silhouettes: %s\n", silhouettes.reads_masks() ? "read from mask/"
-                                                             : ForegroundMethodName(
-                                                                   o.silhouette.foreground.method));
+  std::printf("silhouettes: %s\n", silhouettes.reads_masks()
+                                       ? "read from mask/"
+                                       : ForegroundMethodName(o.silhouette.foreground.method));
   int first = 0, last = 0;
   ParseFrames(a.frames, capture.num_frames(), &first, &last);
   const fs::path out(a.out);
@@ -136,7 +136,7 @@ void Run(SilhouettesArgs& a) {
   for (int c = 0; c < capture.num_cameras(); ++c) {
     const CamStats& st = stats[c];
     const int n = st.ok + st.empty + st.full;
-    std::printf("camera %s: %d frames: %d ok, %d empty, %d full; %.2f ms/frame", 
+    std::printf("camera %s: %d frames: %d ok, %d empty, %d full; %.2f ms/frame",
                 capture.cameras()[c].name.c_str(), n, st.ok, st.empty, st.full,
                 n ? st.ms / n : 0.0);
     if (!silhouettes.reads_masks())

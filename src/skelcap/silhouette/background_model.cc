@@ -13,18 +13,17 @@ void BackgroundModelOptions::Check() const {
   SKELCAP_REQUIRE(min_spread > 0.0 && std::isfinite(min_spread),
                   "BackgroundModelOptions: min_spread must be > 0 levels, got " << min_spread);
   SKELCAP_REQUIRE(max_spread >= min_spread && std::isfinite(max_spread),
-                  "BackgroundModelOptions: max_spread must be >= min_spread (" << min_spread
-                                                                              << "), got "
-                                                                              << max_spread);
-  SKELCAP_REQUIRE(relative_spread >= 0.0 && relative_spread < 1.0,
-                  "BackgroundModelOptions: relative_spread must be in [0, 1), got "
-                      << relative_spread);
-  SKELCAP_REQUIRE(saturated_level > 0.0 && saturated_level <= 256.0,
-                  "BackgroundModelOptions: saturated_level must be in (0, 256], got "
-                      << saturated_level);
-  SKELCAP_REQUIRE(saturated_spread >= 0.0 && std::isfinite(saturated_spread),
-                  "BackgroundModelOptions: saturated_spread must be >= 0, got "
-                      << saturated_spread);
+                  "BackgroundModelOptions: max_spread must be >= min_spread ("
+                      << min_spread << "), got " << max_spread);
+  SKELCAP_REQUIRE(
+      relative_spread >= 0.0 && relative_spread < 1.0,
+      "BackgroundModelOptions: relative_spread must be in [0, 1), got " << relative_spread);
+  SKELCAP_REQUIRE(
+      saturated_level > 0.0 && saturated_level <= 256.0,
+      "BackgroundModelOptions: saturated_level must be in (0, 256], got " << saturated_level);
+  SKELCAP_REQUIRE(
+      saturated_spread >= 0.0 && std::isfinite(saturated_spread),
+      "BackgroundModelOptions: saturated_spread must be >= 0, got " << saturated_spread);
   SKELCAP_REQUIRE(max_frames >= 1,
                   "BackgroundModelOptions: max_frames must be >= 1, got " << max_frames);
 }

@@ -74,12 +74,12 @@ SilhouetteExtractor& CaptureSilhouettes::Extractor(int cam) {
                         "than half of them is background)");
     plates.clear();
   }
-  SKELCAP_REQUIRE(model.size() == cv::Size(capture_->cameras()[cam].width,
-                                           capture_->cameras()[cam].height),
-                  capture_->BackgroundPath(cam).string()
-                      << ": camera '" << name << "': the background is " << model.size().width
-                      << "x" << model.size().height << " pixels, the calibration "
-                      << capture_->cameras()[cam].width << "x" << capture_->cameras()[cam].height);
+  SKELCAP_REQUIRE(
+      model.size() == cv::Size(capture_->cameras()[cam].width, capture_->cameras()[cam].height),
+      capture_->BackgroundPath(cam).string()
+          << ": camera '" << name << "': the background is " << model.size().width << "x"
+          << model.size().height << " pixels, the calibration " << capture_->cameras()[cam].width
+          << "x" << capture_->cameras()[cam].height);
   extractors_[cam] =
       std::make_unique<SilhouetteExtractor>(model, plates, options_.silhouette, name);
   return *extractors_[cam];
@@ -97,8 +97,7 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
   if (reads_masks_) {
     SilhouetteFromMask(capture_->Mask(f, cam), options_.silhouette, result);
     result->message = "camera '" + name + "', frame " + std::to_string(frame_number) + ": " +
-                      result->message + " (" + capture_->MaskPath(f, cam).filename().string() +
-                      ")";
+                      result->message + " (" + capture_->MaskPath(f, cam).filename().string() + ")";
     return;
   }
   SilhouetteExtractor& extractor = Extractor(cam);

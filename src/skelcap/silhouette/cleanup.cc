@@ -14,12 +14,11 @@ void CleanupOptions::Check() const {
                   "CleanupOptions: open_radius_px must be in [0, 50], got " << open_radius_px);
   SKELCAP_REQUIRE(close_radius_px >= 0 && close_radius_px <= 50,
                   "CleanupOptions: close_radius_px must be in [0, 50], got " << close_radius_px);
-  SKELCAP_REQUIRE(min_component_fraction >= 0.0 && min_component_fraction < 1.0,
-                  "CleanupOptions: min_component_fraction must be in [0, 1), got "
-                      << min_component_fraction);
+  SKELCAP_REQUIRE(
+      min_component_fraction >= 0.0 && min_component_fraction < 1.0,
+      "CleanupOptions: min_component_fraction must be in [0, 1), got " << min_component_fraction);
   SKELCAP_REQUIRE(max_hole_fraction >= 0.0 && max_hole_fraction < 1.0,
-                  "CleanupOptions: max_hole_fraction must be in [0, 1), got "
-                      << max_hole_fraction);
+                  "CleanupOptions: max_hole_fraction must be in [0, 1), got " << max_hole_fraction);
 }
 
 namespace {
@@ -40,8 +39,8 @@ int64_t LargestOuterTwiceArea(const std::vector<CrackContour>& contours) {
 
 }  // namespace
 
-CleanupStats CleanupMask(const cv::Mat& raw, const CleanupOptions& options,
-                         CleanupWorkspace* ws, std::vector<CrackContour>* contours) {
+CleanupStats CleanupMask(const cv::Mat& raw, const CleanupOptions& options, CleanupWorkspace* ws,
+                         std::vector<CrackContour>* contours) {
   SKELCAP_CHECK(raw.type() == CV_8U && !raw.empty());
   CleanupStats stats;
   stats.raw_foreground_px = cv::countNonZero(raw);
@@ -62,8 +61,7 @@ CleanupStats CleanupMask(const cv::Mat& raw, const CleanupOptions& options,
     src = &ws->morph;
   }
   if (options.close_radius_px > 0) {
-    const cv::Mat& k =
-        Kernel(options.close_radius_px, &ws->kernel_close, &ws->kernel_close_radius);
+    const cv::Mat& k = Kernel(options.close_radius_px, &ws->kernel_close, &ws->kernel_close_radius);
     // BORDER_ISOLATED: the ROI must not see the zero padding around it.
     cv::morphologyEx(*src, mask, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1,
                      cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);

@@ -60,8 +60,7 @@ TEST(ContourTest, CrackContoursReproduceTheMaskExactly) {
     // Same components and holes as OpenCV (8-connected foreground).
     std::vector<std::vector<cv::Point>> cv_contours;
     std::vector<cv::Vec4i> hierarchy;
-    cv::findContours(mask.clone(), cv_contours, hierarchy, cv::RETR_CCOMP,
-                     cv::CHAIN_APPROX_SIMPLE);
+    cv::findContours(mask.clone(), cv_contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
     int cv_outer = 0, cv_holes = 0;
     for (const auto& h : hierarchy) (h[3] < 0 ? cv_outer : cv_holes)++;
     int outer = 0, holes = 0;

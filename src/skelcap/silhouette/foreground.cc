@@ -37,20 +37,20 @@ void ForegroundOptions::Check() const {
                   "ForegroundOptions: brightness_min must be in (0, 1), got " << brightness_min);
   SKELCAP_REQUIRE(brightness_max > 1.0 && std::isfinite(brightness_max),
                   "ForegroundOptions: brightness_max must be > 1, got " << brightness_max);
-  SKELCAP_REQUIRE(positive(brightness_threshold),
-                  "ForegroundOptions: brightness_threshold must be > 0, got "
-                      << brightness_threshold);
-  SKELCAP_REQUIRE(gain_sample_step >= 1 && gain_sample_step <= 64,
-                  "ForegroundOptions: gain_sample_step must be in [1, 64], got "
-                      << gain_sample_step);
+  SKELCAP_REQUIRE(
+      positive(brightness_threshold),
+      "ForegroundOptions: brightness_threshold must be > 0, got " << brightness_threshold);
+  SKELCAP_REQUIRE(
+      gain_sample_step >= 1 && gain_sample_step <= 64,
+      "ForegroundOptions: gain_sample_step must be in [1, 64], got " << gain_sample_step);
   SKELCAP_REQUIRE(positive(mog2_var_threshold),
                   "ForegroundOptions: mog2_var_threshold must be > 0, got " << mog2_var_threshold);
-  SKELCAP_REQUIRE(positive(knn_dist2_threshold),
-                  "ForegroundOptions: knn_dist2_threshold must be > 0, got "
-                      << knn_dist2_threshold);
-  SKELCAP_REQUIRE(shadow_threshold > 0.0 && shadow_threshold < 1.0,
-                  "ForegroundOptions: shadow_threshold must be in (0, 1), got "
-                      << shadow_threshold);
+  SKELCAP_REQUIRE(
+      positive(knn_dist2_threshold),
+      "ForegroundOptions: knn_dist2_threshold must be > 0, got " << knn_dist2_threshold);
+  SKELCAP_REQUIRE(
+      shadow_threshold > 0.0 && shadow_threshold < 1.0,
+      "ForegroundOptions: shadow_threshold must be in (0, 1), got " << shadow_threshold);
 }
 
 namespace {

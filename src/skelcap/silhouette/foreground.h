@@ -89,8 +89,8 @@ struct ForegroundOptions {
 class ForegroundClassifier {
  public:
   ForegroundClassifier() = default;
-  // Horprasert: uses a copy of `model` (updates do not reach the caller's). MOG2/KNN: trained on `plate_frames` (or, when
-  // empty, on model.MeanImage()). Throws skelcap::Error on bad options.
+  // Horprasert: uses a copy of `model` (updates do not reach the caller's). MOG2/KNN: trained on
+  // `plate_frames` (or, when empty, on model.MeanImage()). Throws skelcap::Error on bad options.
   ForegroundClassifier(const BackgroundModel& model, const std::vector<cv::Mat>& plate_frames,
                        const ForegroundOptions& options);
 
@@ -118,8 +118,7 @@ class ForegroundClassifier {
 // Median per-channel ratio image / model mean over every step-th pixel of
 // every step-th row, skipping dark and saturated values; 1 for a channel with
 // fewer than 100 usable samples.
-cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image_bgr,
-                              int step = 8);
+cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image_bgr, int step = 8);
 
 // The Horprasert test alone, on one image, against the model mean scaled by
 // `gains` (B, G, R): *mask (CV_8U) gets 255 where foreground. `model` must be

@@ -14,16 +14,16 @@ void SilhouetteOptions::Check() const {
   background.Check();
   foreground.Check();
   cleanup.Check();
-  SKELCAP_REQUIRE(simplify_tolerance_px >= 0.0 && std::isfinite(simplify_tolerance_px),
-                  "SilhouetteOptions: simplify_tolerance_px must be >= 0, got "
-                      << simplify_tolerance_px);
+  SKELCAP_REQUIRE(
+      simplify_tolerance_px >= 0.0 && std::isfinite(simplify_tolerance_px),
+      "SilhouetteOptions: simplify_tolerance_px must be >= 0, got " << simplify_tolerance_px);
   SKELCAP_REQUIRE(full_fraction > 0.0 && full_fraction <= 1.0,
                   "SilhouetteOptions: full_fraction must be in (0, 1], got " << full_fraction);
   SKELCAP_REQUIRE(update_rate >= 0.0 && update_rate < 1.0,
                   "SilhouetteOptions: update_rate must be in [0, 1), got " << update_rate);
-  SKELCAP_REQUIRE(update_margin_px >= 0 && update_margin_px <= 100,
-                  "SilhouetteOptions: update_margin_px must be in [0, 100], got "
-                      << update_margin_px);
+  SKELCAP_REQUIRE(
+      update_margin_px >= 0 && update_margin_px <= 100,
+      "SilhouetteOptions: update_margin_px must be in [0, 100], got " << update_margin_px);
 }
 
 const char* SilhouetteStatusName(SilhouetteStatus status) {
@@ -69,8 +69,8 @@ std::string Where(const std::string& camera, int frame) {
 
 // Simplified polygons, counters and status from the final crack contours.
 void Finish(const std::vector<CrackContour>& contours, cv::Size size,
-            const SilhouetteOptions& options, const std::string& where,
-            std::vector<int>* scratch, SilhouetteResult* result) {
+            const SilhouetteOptions& options, const std::string& where, std::vector<int>* scratch,
+            SilhouetteResult* result) {
   result->silhouette.contours.clear();
   result->vertices = 0;
   result->touches_border = false;
@@ -89,7 +89,8 @@ void Finish(const std::vector<CrackContour>& contours, cv::Size size,
     }
     Contour contour = c.ToContour();
     if (options.simplify_tolerance_px > 0.0)
-      contour.points = SimplifyClosedPolygon(contour.points, options.simplify_tolerance_px, scratch);
+      contour.points =
+          SimplifyClosedPolygon(contour.points, options.simplify_tolerance_px, scratch);
     result->vertices += static_cast<int>(contour.points.size());
     result->silhouette.contours.push_back(std::move(contour));
   }

@@ -61,14 +61,14 @@ struct SilhouetteResult {
   bool from_mask_file = false;  // true when read from a capture's mask/ instead of computed
 
   // Counters.
-  int64_t foreground_px = 0;   // cleaned mask pixel count
-  int raw_foreground_px = 0;   // classifier output pixel count
-  int components = 0;          // outer contours kept
-  int holes = 0;               // hole contours kept
-  int removed_components = 0;  // small components erased
-  int filled_holes = 0;        // small holes filled
-  int vertices = 0;            // total polygon vertices after simplification
-  bool touches_border = false; // some contour runs along the image border
+  int64_t foreground_px = 0;    // cleaned mask pixel count
+  int raw_foreground_px = 0;    // classifier output pixel count
+  int components = 0;           // outer contours kept
+  int holes = 0;                // hole contours kept
+  int removed_components = 0;   // small components erased
+  int filled_holes = 0;         // small holes filled
+  int vertices = 0;             // total polygon vertices after simplification
+  bool touches_border = false;  // some contour runs along the image border
 
   // Timings, milliseconds (wall clock of this thread).
   double classify_ms = 0.0;

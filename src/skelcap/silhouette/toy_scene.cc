@@ -91,8 +91,8 @@ ToyScene MakeToyScene(const ToySceneOptions& o) {
   cv::ellipse(shadow, P(0.3, 0.46), cv::Size(L(0.3), L(0.06)), -8, 0, 360, 255, cv::FILLED);
   scene.shadow = shadow & ~scene.mask;
 
-  const cv::Vec3f colours[5] = {{0, 0, 0}, {110, 140, 200}, {50, 70, 180}, {110, 60, 35},
-                                {25, 30, 40}};
+  const cv::Vec3f colours[5] = {
+      {0, 0, 0}, {110, 140, 200}, {50, 70, 180}, {110, 60, 35}, {25, 30, 40}};
   cv::Mat img(o.height, o.width, CV_32FC3);
   for (int r = 0; r < o.height; ++r) {
     const cv::Vec3b* b = bg.ptr<cv::Vec3b>(r);

@@ -19,11 +19,11 @@ struct ToySceneOptions {
   int width = 780;
   int height = 580;
   uint32_t seed = 1;
-  int plate_frames = 10;          // empty-scene frames with independent noise
-  double noise_sigma = 2.0;       // Gaussian sensor noise, 8-bit levels
-  double gain = 1.15;             // global brightness factor of the frame vs the plate
-  double shadow_factor = 0.6;     // brightness inside the cast shadow (1 = no shadow)
-  double figure_scale = 1.0;      // figure height / image height (about)
+  int plate_frames = 10;                // empty-scene frames with independent noise
+  double noise_sigma = 2.0;             // Gaussian sensor noise, 8-bit levels
+  double gain = 1.15;                   // global brightness factor of the frame vs the plate
+  double shadow_factor = 0.6;           // brightness inside the cast shadow (1 = no shadow)
+  double figure_scale = 1.0;            // figure height / image height (about)
   cv::Point2d figure_centre{0.5, 0.5};  // in image fractions
 };
 
