@@ -130,9 +130,8 @@ void Setup(CLI::App& app) {
   cmd->callback([args] {
     SynthOptions options = args->options;
     const std::filesystem::path data = DataDir();
-    options.actor.motion_bvh = args->motion.empty()
-                                   ? data / "motions" / "cmu" / "104_22.bvh"
-                                   : std::filesystem::path(args->motion);
+    options.actor.motion_bvh = args->motion.empty() ? data / "motions" / "cmu" / "104_22.bvh"
+                                                    : std::filesystem::path(args->motion);
     options.calibration = args->calibration;
     if (!args->segment_scale.empty()) {
       SKELCAP_REQUIRE(args->segment_scale.size() == 12,

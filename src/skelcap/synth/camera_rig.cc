@@ -60,9 +60,9 @@ void CaptureVolume::Check() const {
 void CameraRigOptions::Check() const {
   SKELCAP_REQUIRE(num_cameras >= 1 && num_cameras <= 64,
                   "camera rig: num_cameras = " << num_cameras << " is outside [1, 64]");
-  SKELCAP_REQUIRE(width >= 16 && width <= 16384 && height >= 16 && height <= 16384,
-                  "camera rig: image size " << width << "x" << height
-                                            << " is outside [16, 16384] pixels");
+  SKELCAP_REQUIRE(
+      width >= 16 && width <= 16384 && height >= 16 && height <= 16384,
+      "camera rig: image size " << width << "x" << height << " is outside [16, 16384] pixels");
   SKELCAP_REQUIRE(std::isfinite(min_height_m) && std::isfinite(max_height_m) &&
                       min_height_m >= 0.0 && min_height_m <= max_height_m,
                   "camera rig: heights [" << min_height_m << ", " << max_height_m
@@ -71,16 +71,16 @@ void CameraRigOptions::Check() const {
                   "camera rig: distance_m = " << distance_m << " must be >= 0 (0 = automatic)");
   SKELCAP_REQUIRE(std::isfinite(azimuth_offset_rad),
                   "camera rig: azimuth_offset_rad must be finite");
-  SKELCAP_REQUIRE(std::isfinite(margin_px) && margin_px >= 0.0 &&
-                      margin_px < std::min(width, height) / 4.0,
-                  "camera rig: margin_px = " << margin_px << " is outside [0, "
-                                             << std::min(width, height) / 4.0 << ")");
-  SKELCAP_REQUIRE(std::abs(k1) <= 1.0 && std::abs(k2) <= 1.0,
-                  "camera rig: distortion k1 = " << k1 << ", k2 = " << k2
-                                                 << " must be within [-1, 1]");
-  SKELCAP_REQUIRE(std::abs(p1) <= 0.05 && std::abs(p2) <= 0.05,
-                  "camera rig: distortion p1 = " << p1 << ", p2 = " << p2
-                                                 << " must be within [-0.05, 0.05]");
+  SKELCAP_REQUIRE(
+      std::isfinite(margin_px) && margin_px >= 0.0 && margin_px < std::min(width, height) / 4.0,
+      "camera rig: margin_px = " << margin_px << " is outside [0, " << std::min(width, height) / 4.0
+                                 << ")");
+  SKELCAP_REQUIRE(
+      std::abs(k1) <= 1.0 && std::abs(k2) <= 1.0,
+      "camera rig: distortion k1 = " << k1 << ", k2 = " << k2 << " must be within [-1, 1]");
+  SKELCAP_REQUIRE(
+      std::abs(p1) <= 0.05 && std::abs(p2) <= 0.05,
+      "camera rig: distortion p1 = " << p1 << ", p2 = " << p2 << " must be within [-0.05, 0.05]");
 }
 
 bool VolumeInsideImage(const Camera& camera, const CaptureVolume& volume, double margin_px) {
@@ -123,8 +123,7 @@ std::vector<Camera> MakeCameraRing(const CameraRigOptions& options, const Captur
                       target.y() + distance * std::sin(azimuth), z);
     const bool inside = (centre.array() >= volume.min_in_world.array()).all() &&
                         (centre.array() <= volume.max_in_world.array()).all();
-    SKELCAP_REQUIRE(!inside, "camera rig: camera " << cam.name << " at ("
-                                                   << centre.transpose()
+    SKELCAP_REQUIRE(!inside, "camera rig: camera " << cam.name << " at (" << centre.transpose()
                                                    << ") stands inside the capture volume; "
                                                       "increase distance_m");
 

@@ -38,9 +38,7 @@ class ActorSequence final : public MeshSequence {
   explicit ActorSequence(const SyntheticActor* actor) : actor_(actor) {}
   int NumFrames() const override { return actor_->NumFrames(); }
   double Fps() const override { return actor_->Fps(); }
-  const std::vector<std::array<int, 3>>& Triangles() const override {
-    return actor_->Triangles();
-  }
+  const std::vector<std::array<int, 3>>& Triangles() const override { return actor_->Triangles(); }
   const std::vector<BodyMaterial>& TriangleMaterials() const override {
     return actor_->TriangleMaterials();
   }

@@ -65,8 +65,10 @@ SilhouetteNoiseSummary AddSilhouetteNoise(const SilhouetteNoiseOptions& options,
     cv::distanceTransform(inverted, outside, cv::DIST_L2, cv::DIST_MASK_PRECISE);
     // Smooth random offset field: uniform values on a coarse grid, bicubic
     // upsampling.
-    const int gw = std::max(2, static_cast<int>(std::ceil(camera.width / options.jitter_scale_px)) + 1);
-    const int gh = std::max(2, static_cast<int>(std::ceil(camera.height / options.jitter_scale_px)) + 1);
+    const int gw =
+        std::max(2, static_cast<int>(std::ceil(camera.width / options.jitter_scale_px)) + 1);
+    const int gh =
+        std::max(2, static_cast<int>(std::ceil(camera.height / options.jitter_scale_px)) + 1);
     cv::Mat1f coarse(gh, gw);
     for (float& v : coarse) v = static_cast<float>((2.0 * unit(rng) - 1.0) * options.jitter_px);
     cv::Mat1f field;
@@ -106,9 +108,11 @@ SilhouetteNoiseSummary AddSilhouetteNoise(const SilhouetteNoiseOptions& options,
     for (int i = 0; i < n; ++i) {
       const double x = box.x - d + unit(rng) * (box.width + 2 * d);
       const double y = box.y - d + unit(rng) * (box.height + 2 * d);
-      const cv::Size axes(std::max(1, static_cast<int>(std::lround(radius(options.blob_radius_px)))),
-                          std::max(1, static_cast<int>(std::lround(radius(options.blob_radius_px)))));
-      cv::ellipse(*mask, cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))),
+      const cv::Size axes(
+          std::max(1, static_cast<int>(std::lround(radius(options.blob_radius_px)))),
+          std::max(1, static_cast<int>(std::lround(radius(options.blob_radius_px)))));
+      cv::ellipse(*mask,
+                  cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))),
                   axes, unit(rng) * 180.0, 0, 360, cv::Scalar(255), cv::FILLED, cv::LINE_8);
       ++summary.blobs;
     }
@@ -125,7 +129,8 @@ SilhouetteNoiseSummary AddSilhouetteNoise(const SilhouetteNoiseOptions& options,
       const Vec3 p = centre + options.shadow_radius_m * Vec3(std::cos(a), std::sin(a), 0.0);
       if (camera.Depth(p) <= 0.05) visible = false;
       const Vec2 px = camera.Project(p);
-      polygon.emplace_back(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
+      polygon.emplace_back(static_cast<int>(std::lround(px.x())),
+                           static_cast<int>(std::lround(px.y())));
     }
     if (visible) cv::fillPoly(*mask, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
   }
@@ -146,12 +151,12 @@ bool CalibrationNoiseOptions::Enabled() const {
 }
 
 void CalibrationNoiseOptions::Check() const {
-  SKELCAP_REQUIRE(rotation_sigma_rad >= 0.0 && rotation_sigma_rad <= 0.5,
-                  "calibration noise: rotation_sigma_rad = " << rotation_sigma_rad
-                                                             << " outside [0, 0.5]");
-  SKELCAP_REQUIRE(translation_sigma_m >= 0.0 && translation_sigma_m <= 1.0,
-                  "calibration noise: translation_sigma_m = " << translation_sigma_m
-                                                              << " outside [0, 1]");
+  SKELCAP_REQUIRE(
+      rotation_sigma_rad >= 0.0 && rotation_sigma_rad <= 0.5,
+      "calibration noise: rotation_sigma_rad = " << rotation_sigma_rad << " outside [0, 0.5]");
+  SKELCAP_REQUIRE(
+      translation_sigma_m >= 0.0 && translation_sigma_m <= 1.0,
+      "calibration noise: translation_sigma_m = " << translation_sigma_m << " outside [0, 1]");
   SKELCAP_REQUIRE(focal_sigma >= 0.0 && focal_sigma <= 0.2,
                   "calibration noise: focal_sigma = " << focal_sigma << " outside [0, 0.2]");
 }
@@ -169,7 +174,8 @@ std::vector<Camera> PerturbCalibration(const std::vector<Camera>& cameras,
     const Vec3 dc(normal(rng), normal(rng), normal(rng));
     const double df = normal(rng);
     const Vec3 centre = c.Centre() + options.translation_sigma_m * dc;
-    const Mat3 r = RotationFromRodrigues(options.rotation_sigma_rad * w) * c.cam_from_world.rotation;
+    const Mat3 r =
+        RotationFromRodrigues(options.rotation_sigma_rad * w) * c.cam_from_world.rotation;
     c.cam_from_world = Rigid3(r, -r * centre);
     const double scale = std::max(0.2, 1.0 + options.focal_sigma * df);
     c.fx *= scale;

@@ -40,13 +40,13 @@ void EncodePng(const cv::Mat& image, const PngOptions& options, std::vector<uint
   // between here and the end of the encoding.
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
-    SKELCAP_THROW("png: libpng failed to encode a " << image.cols << "x" << image.rows
-                                                    << " image");
+    SKELCAP_THROW("png: libpng failed to encode a " << image.cols << "x" << image.rows << " image");
   }
   png_set_write_fn(png, bytes, AppendBytes, NoFlush);
   const bool colour = image.channels() == 3;
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.cols), static_cast<png_uint_32>(image.rows),
-               8, colour ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.cols),
+               static_cast<png_uint_32>(image.rows), 8,
+               colour ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
   static constexpr int kFilterFlags[5] = {PNG_FILTER_NONE, PNG_FILTER_SUB, PNG_FILTER_UP,
                                           PNG_FILTER_AVG, PNG_FILTER_PAETH};

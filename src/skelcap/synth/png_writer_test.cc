@@ -10,9 +10,9 @@ namespace skelcap {
 namespace {
 
 cv::Mat Decode(const std::vector<uint8_t>& bytes) {
-  return cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1,
-                              const_cast<uint8_t*>(bytes.data())),
-                      cv::IMREAD_UNCHANGED);
+  return cv::imdecode(
+      cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<uint8_t*>(bytes.data())),
+      cv::IMREAD_UNCHANGED);
 }
 
 TEST(PngWriterTest, ColourAndGreyRoundTripThroughOpenCv) {

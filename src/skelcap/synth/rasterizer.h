@@ -73,18 +73,18 @@ struct RasterBuffers {
 };
 
 struct RasterSummary {
-  int64_t triangles = 0;           // triangles given
-  int64_t triangles_drawn = 0;     // covered at least one pixel centre
-  int64_t triangles_near = 0;      // skipped: a vertex closer than near_m
-  int64_t triangles_outside = 0;   // skipped: outside the guard band or not finite
-  int64_t fragments = 0;           // covered (pixel, triangle) pairs
-  int64_t foreground_pixels = 0;   // mask pixels set by this call
+  int64_t triangles = 0;          // triangles given
+  int64_t triangles_drawn = 0;    // covered at least one pixel centre
+  int64_t triangles_near = 0;     // skipped: a vertex closer than near_m
+  int64_t triangles_outside = 0;  // skipped: outside the guard band or not finite
+  int64_t fragments = 0;          // covered (pixel, triangle) pairs
+  int64_t foreground_pixels = 0;  // mask pixels set by this call
 };
 
 // Reusable per-thread scratch memory of RasterizeMesh (projected vertices).
 struct RasterWorkspace {
-  std::vector<Vec2> pixel;     // #V projected (distorted) pixels
-  std::vector<double> depth;   // #V camera depths, metres
+  std::vector<Vec2> pixel;    // #V projected (distorted) pixels
+  std::vector<double> depth;  // #V camera depths, metres
 };
 
 // Projects `vertices_in_world` (#V) with `camera` and draws `triangles` (#T

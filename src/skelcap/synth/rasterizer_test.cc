@@ -125,17 +125,16 @@ TEST(RasterizerTest, SharedEdgesCoverEachPixelOnce) {
   }
   cv::Mat1i count(h, w, 0);
   auto add = [&](const Vec2& a, const Vec2& b, const Vec2& c) {
-    EXPECT_TRUE(RasterizeTriangle(a, b, c, w, h, [&](int col, int row, double w0, double w1,
-                                                     double w2) {
-      ++count(row, col);
-      EXPECT_NEAR(w0 + w1 + w2, 1.0, 1e-12);
-      EXPECT_GE(std::min({w0, w1, w2}), -1e-12);
-    }));
+    EXPECT_TRUE(
+        RasterizeTriangle(a, b, c, w, h, [&](int col, int row, double w0, double w1, double w2) {
+          ++count(row, col);
+          EXPECT_NEAR(w0 + w1 + w2, 1.0, 1e-12);
+          EXPECT_GE(std::min({w0, w1, w2}), -1e-12);
+        }));
   };
   for (size_t j = 0; j + 1 < ys.size(); ++j) {
     for (size_t i = 0; i + 1 < xs.size(); ++i) {
-      const Vec2 &a = grid[j][i], &b = grid[j][i + 1], &c = grid[j + 1][i + 1],
-                 &d = grid[j + 1][i];
+      const Vec2 &a = grid[j][i], &b = grid[j][i + 1], &c = grid[j + 1][i + 1], &d = grid[j + 1][i];
       if ((i + j) % 2) {  // alternate diagonals and orientations
         add(a, b, c);
         add(d, c, a);
@@ -197,9 +196,10 @@ TEST(RasterizerTest, ZBufferKeepsTheNearestSurface) {
     RasterBuffers b;
     b.Reset(cam.width, cam.height);
     RasterizeMesh(cam, v, t, RasterOptions{}, &b);
-    const Vec2 both = cam.ProjectIdeal(Vec3(0.2, 0.0, 1.1));      // inside both
+    const Vec2 both = cam.ProjectIdeal(Vec3(0.2, 0.0, 1.1));       // inside both
     const Vec2 far_only = cam.ProjectIdeal(Vec3(-0.4, 1.0, 0.7));  // only the far one
-    const int r = static_cast<int>(std::lround(both.y())), c = static_cast<int>(std::lround(both.x()));
+    const int r = static_cast<int>(std::lround(both.y())),
+              c = static_cast<int>(std::lround(both.x()));
     EXPECT_TRUE(b.triangle(r, c) == near_first || b.triangle(r, c) == near_first + 1);
     // Depth of a point on the plane y = 0 seen through pixel (c, r).
     const Vec3 ray = cam.RayDirectionIdeal(Vec2(c, r));
@@ -249,9 +249,9 @@ TEST(RasterizerTest, DistortedSphereMatchesRayCasting) {
 
 TEST(RasterizerTest, SkipsNearDegenerateAndOutsideTriangles) {
   const Camera cam = IdealCamera(Vec3(0, -5, 1), Vec3(0, 0, 1), 500);
-  std::vector<Vec3> v = {{0, 0, 1}, {0.1, 0, 1}, {0, 0, 1.1},   // normal
+  std::vector<Vec3> v = {{0, 0, 1},  {0.1, 0, 1},    {0, 0, 1.1},     // normal
                          {0, -5, 1}, {0.1, -4.9, 1}, {0, -4.9, 1.1},  // through the camera
-                         {0, 0, 1}, {0.1, 0, 1}, {0.2, 0, 1}};  // degenerate (collinear)
+                         {0, 0, 1},  {0.1, 0, 1},    {0.2, 0, 1}};    // degenerate (collinear)
   std::vector<std::array<int, 3>> t = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
   RasterBuffers b;
   b.Reset(cam.width, cam.height);

@@ -12,7 +12,6 @@
 namespace skelcap {
 namespace {
 
-
 // Integer hash -> [0, 1): stable procedural texture, no tables.
 double Hash01(int64_t a, int64_t b, int64_t c) {
   uint64_t h = static_cast<uint64_t>(a) * 0x9E3779B97F4A7C15ULL ^
@@ -39,26 +38,26 @@ cv::Vec3b Saturate(const cv::Vec3f& c) {
 void SceneOptions::Check() const {
   SKELCAP_REQUIRE(std::isfinite(room_half_size_m) && room_half_size_m >= 0.0,
                   "scene: room_half_size_m = " << room_half_size_m << " must be >= 0 (0 = auto)");
-  SKELCAP_REQUIRE(room_height_m > 0.0, "scene: room_height_m = " << room_height_m << " must be > 0");
+  SKELCAP_REQUIRE(room_height_m > 0.0,
+                  "scene: room_height_m = " << room_height_m << " must be > 0");
   SKELCAP_REQUIRE(tile_size_m > 0.0, "scene: tile_size_m = " << tile_size_m << " must be > 0");
   SKELCAP_REQUIRE(light_direction.allFinite() && light_direction.z() > 0.0,
                   "scene: light_direction must point upwards (z > 0)");
-  SKELCAP_REQUIRE(ambient >= 0.0 && diffuse >= 0.0,
-                  "scene: ambient and diffuse must be >= 0");
+  SKELCAP_REQUIRE(ambient >= 0.0 && diffuse >= 0.0, "scene: ambient and diffuse must be >= 0");
   SKELCAP_REQUIRE(shadow_strength >= 0.0 && shadow_strength <= 1.0,
                   "scene: shadow_strength = " << shadow_strength << " outside [0, 1]");
   SKELCAP_REQUIRE(shadow_blur_m >= 0.0, "scene: shadow_blur_m must be >= 0");
   SKELCAP_REQUIRE(shadow_map_resolution_m > 0.0, "scene: shadow_map_resolution_m must be > 0");
-  SKELCAP_REQUIRE(illumination_amplitude >= 0.0 && illumination_amplitude < 0.5,
-                  "scene: illumination_amplitude = " << illumination_amplitude
-                                                     << " outside [0, 0.5)");
+  SKELCAP_REQUIRE(
+      illumination_amplitude >= 0.0 && illumination_amplitude < 0.5,
+      "scene: illumination_amplitude = " << illumination_amplitude << " outside [0, 0.5)");
   SKELCAP_REQUIRE(illumination_period_s > 0.0, "scene: illumination_period_s must be > 0");
   SKELCAP_REQUIRE(sensor_noise_sigma >= 0.0 && sensor_noise_sigma <= 50.0,
                   "scene: sensor_noise_sigma = " << sensor_noise_sigma << " outside [0, 50]");
 }
 
-void VertexNormals(const std::vector<Vec3>& vertices, const std::vector<std::array<int, 3>>& triangles,
-                   std::vector<Vec3>* normals) {
+void VertexNormals(const std::vector<Vec3>& vertices,
+                   const std::vector<std::array<int, 3>>& triangles, std::vector<Vec3>* normals) {
   normals->assign(vertices.size(), Vec3::Zero());
   for (const auto& t : triangles) {
     // The cross product's length is twice the area: area weighting for free.
@@ -148,9 +147,8 @@ SceneRenderer::SceneRenderer(const SceneOptions& options, const std::vector<Came
             const int64_t i = static_cast<int64_t>(std::floor(u)),
                           j = static_cast<int64_t>(std::floor(v));
             const double fu = (u - i) * tile, fv = (v - j) * tile;
-            const double speckle =
-                0.96 + 0.08 * Hash01(std::llround(std::floor(x / 0.02)),
-                                     std::llround(std::floor(y / 0.02)), 7);
+            const double speckle = 0.96 + 0.08 * Hash01(std::llround(std::floor(x / 0.02)),
+                                                        std::llround(std::floor(y / 0.02)), 7);
             if (fu < grout || fv < grout) {
               colour = ToBgr(options_.grout_rgb, speckle);
             } else {
@@ -159,8 +157,8 @@ SceneRenderer::SceneRenderer(const SceneOptions& options, const std::vector<Came
                              tile_var * speckle);
             }
           } else if (surface == 5) {
-            colour = ToBgr(options_.ceiling_rgb, 0.97 + 0.03 * Hash01(std::llround(x / 0.05),
-                                                                      std::llround(y / 0.05), 9));
+            colour = ToBgr(options_.ceiling_rgb,
+                           0.97 + 0.03 * Hash01(std::llround(x / 0.05), std::llround(y / 0.05), 9));
           } else {
             // Along-wall coordinate and height.
             const double s = (surface == 0 || surface == 2) ? y : x;
@@ -169,9 +167,9 @@ SceneRenderer::SceneRenderer(const SceneOptions& options, const std::vector<Came
             const int64_t k = static_cast<int64_t>(std::floor(s / panel));
             const double fs = s / panel - k;
             double shade = (k & 1) ? 0.92 : 1.0;
-            if (fs < 0.02) shade *= 0.7;                // panel seam
-            if (z > 0.95 && z < 1.0) shade *= 0.8;      // rail
-            if (z < 0.12) shade *= 0.45;                // skirting
+            if (fs < 0.02) shade *= 0.7;            // panel seam
+            if (z > 0.95 && z < 1.0) shade *= 0.8;  // rail
+            if (z < 0.12) shade *= 0.45;            // skirting
             shade *= 0.96 + 0.08 * Hash01(std::llround(std::floor(s / 0.02)),
                                           std::llround(std::floor(z / 0.02)), 11 + surface);
             colour = ToBgr(options_.wall_rgb[surface], 0.92 * shade);
@@ -221,10 +219,10 @@ FloorShadow SceneRenderer::MakeShadow(const std::vector<Vec3>& vertices_in_world
   shadow.origin_xy = lo - Vec2(margin, margin);
   const int cols = static_cast<int>(std::ceil((hi.x() - lo.x() + 2 * margin) / res)) + 1;
   const int rows = static_cast<int>(std::ceil((hi.y() - lo.y() + 2 * margin) / res)) + 1;
-  SKELCAP_REQUIRE(cols <= 8192 && rows <= 8192,
-                  "scene: the body's floor shadow spans " << cols * res << " x " << rows * res
-                                                          << " m; increase "
-                                                             "shadow_map_resolution_m");
+  SKELCAP_REQUIRE(cols <= 8192 && rows <= 8192, "scene: the body's floor shadow spans "
+                                                    << cols * res << " x " << rows * res
+                                                    << " m; increase "
+                                                       "shadow_map_resolution_m");
   coverage->create(rows, cols);
   coverage->setTo(0);
   for (Vec2& f : floor) f = (f - shadow.origin_xy) / res;
@@ -247,15 +245,15 @@ void SceneRenderer::RenderImage(int cam_index, const std::vector<Vec3>& vertices
                                 const std::vector<std::array<int, 3>>& triangles,
                                 const std::vector<BodyMaterial>& materials,
                                 const FloorShadow& shadow, double time_s,
-                                uint64_t noise_offset_seed, cv::Mat3b* image,
-                                SceneWorkspace* ws, RenderTimings* timings) const {
+                                uint64_t noise_offset_seed, cv::Mat3b* image, SceneWorkspace* ws,
+                                RenderTimings* timings) const {
   SKELCAP_CHECK(cam_index >= 0 && cam_index < NumCameras());
-  SKELCAP_REQUIRE(materials.size() == triangles.size(),
-                  "scene: " << materials.size() << " materials for " << triangles.size()
-                            << " triangles");
-  SKELCAP_REQUIRE(normals.size() == vertices_in_world.size(),
-                  "scene: " << normals.size() << " normals for " << vertices_in_world.size()
-                            << " vertices");
+  SKELCAP_REQUIRE(
+      materials.size() == triangles.size(),
+      "scene: " << materials.size() << " materials for " << triangles.size() << " triangles");
+  SKELCAP_REQUIRE(
+      normals.size() == vertices_in_world.size(),
+      "scene: " << normals.size() << " normals for " << vertices_in_world.size() << " vertices");
   const Camera& cam = cameras_[cam_index];
   const View& view = views_[cam_index];
   const double t0 = ThreadCpuSeconds();

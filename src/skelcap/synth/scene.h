@@ -56,7 +56,7 @@ struct SceneOptions {
   // Direction towards the (directional) light, world; normalized in use;
   // z > 0 (the light is above the floor).
   Vec3 light_direction = Vec3(0.25, -0.15, 1.0);
-  double ambient = 0.4;   // shading = ambient + diffuse * max(0, n . l); both >= 0
+  double ambient = 0.4;  // shading = ambient + diffuse * max(0, n . l); both >= 0
   double diffuse = 0.6;
 
   // Floor shadow: fraction of the floor's light removed under the body,
@@ -79,8 +79,8 @@ struct SceneOptions {
 };
 
 // Area-weighted vertex normals (#V, unit; zero for isolated vertices).
-void VertexNormals(const std::vector<Vec3>& vertices, const std::vector<std::array<int, 3>>& triangles,
-                   std::vector<Vec3>* normals);
+void VertexNormals(const std::vector<Vec3>& vertices,
+                   const std::vector<std::array<int, 3>>& triangles, std::vector<Vec3>* normals);
 
 // The body's shadow on the floor, as a top-down map: cell (col, row) is the
 // floor point origin_xy + resolution_m * (col, row); value = the factor

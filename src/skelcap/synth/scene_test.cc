@@ -67,8 +67,8 @@ TEST(SceneTest, ImagesAndMasksAgree) {
         const bool in_mask = r.masks[c](row, col) != 0;
         ASSERT_EQ(in_mask, r.triangle[c](row, col) >= 0);
         if (!in_mask) {
-          ASSERT_EQ(img(row, col), plate(row, col)) << "cam " << c << " (" << col << ", " << row
-                                                    << ")";
+          ASSERT_EQ(img(row, col), plate(row, col))
+              << "cam " << c << " (" << col << ", " << row << ")";
           continue;
         }
         ++fg;

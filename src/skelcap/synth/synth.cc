@@ -49,7 +49,8 @@ void WritePng(const fs::path& path, const cv::Mat& image, int compression, int s
   const fs::path tmp = AtomicTempPath(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
     out.close();
     if (!out) {
       std::error_code ec;
@@ -61,7 +62,8 @@ void WritePng(const fs::path& path, const cv::Mat& image, int compression, int s
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
-    SKELCAP_THROW(path.string() << ": cannot rename " << tmp.string() << " over it: " << ec.message());
+    SKELCAP_THROW(path.string() << ": cannot rename " << tmp.string()
+                                << " over it: " << ec.message());
   }
 }
 
@@ -97,7 +99,8 @@ void WriteBodyJson(const fs::path& path, const BodyDimensions& d, const MeshSequ
   j["version"] = kBodyJsonVersion;
   j["height_m"] = d.height_m;
   nlohmann::ordered_json seg;
-  for (size_t i = 0; i < kModelSegmentNames.size(); ++i) seg[kModelSegmentNames[i]] = d.segment_length_m[i];
+  for (size_t i = 0; i < kModelSegmentNames.size(); ++i)
+    seg[kModelSegmentNames[i]] = d.segment_length_m[i];
   j["segment_length_m"] = seg;
   j["frames"] = body.NumFrames();
   j["fps"] = body.Fps();
@@ -123,8 +126,10 @@ void SynthOptions::Check() const {
 
 const char* SynthStatusName(SynthStatus status) {
   switch (status) {
-    case SynthStatus::kNotRun: return "not run";
-    case SynthStatus::kSuccess: return "success";
+    case SynthStatus::kNotRun:
+      return "not run";
+    case SynthStatus::kSuccess:
+      return "success";
   }
   return "?";
 }
@@ -174,9 +179,9 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
   SKELCAP_REQUIRE(num_frames > 0, "synth: the motion has no frames");
   const auto& triangles = body.Triangles();
   const auto& materials = body.TriangleMaterials();
-  SKELCAP_REQUIRE(materials.size() == triangles.size(),
-                  "synth: the body has " << triangles.size() << " triangles but "
-                                         << materials.size() << " materials");
+  SKELCAP_REQUIRE(materials.size() == triangles.size(), "synth: the body has "
+                                                            << triangles.size() << " triangles but "
+                                                            << materials.size() << " materials");
 
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) {
@@ -184,8 +189,8 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
   }
 
   // Cameras and volume.
-  summary.volume = options.use_fixed_volume ? options.fixed_volume
-                                            : SweptVolume(body, options.volume_margin_m);
+  summary.volume =
+      options.use_fixed_volume ? options.fixed_volume : SweptVolume(body, options.volume_margin_m);
   std::vector<Camera> cameras;
   if (!options.calibration.empty()) {
     cameras = ReadCalibration(options.calibration);
@@ -212,9 +217,8 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
 
   std::unique_ptr<SceneRenderer> scene;
   if (options.write_images || options.write_background) {
-    scene = std::make_unique<SceneRenderer>(options.scene, cameras,
-                                            summary.volume.Centre().head<2>(),
-                                            MixSeed(options.seed, 0x5E45));
+    scene = std::make_unique<SceneRenderer>(
+        options.scene, cameras, summary.volume.Centre().head<2>(), MixSeed(options.seed, 0x5E45));
     if (options.write_background) {
       for (int c = 0; c < num_cams; ++c) {
         WritePng(out_dir / "background" / (cameras[c].name + ".png"), scene->Background(c),
@@ -228,74 +232,75 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
   truth.rows.resize(num_frames);
   tbb::enumerable_thread_specific<Worker> workers;
   const double fps = body.Fps();
-  tbb::parallel_for(tbb::blocked_range<int>(0, num_frames, 1), [&](const tbb::blocked_range<int>& range) {
-    Worker& w = workers.local();
-    for (int frame = range.begin(); frame != range.end(); ++frame) {
-      double t0 = ThreadCpuSeconds();
-      JointPositions joints;
-      body.Pose(frame, &w.vertices, &joints);
-      truth.rows[frame].frame = frame;
-      truth.rows[frame].joints = joints;
-      FloorShadow shadow;
-      if (options.write_images) {
-        VertexNormals(w.vertices, triangles, &w.normals);
-      }
-      double t1 = ThreadCpuSeconds();
-      w.partial.pose_s += t1 - t0;
-      if (options.write_images) {
-        shadow = scene->MakeShadow(w.vertices, triangles, &w.scene.shadow_coverage);
-        w.partial.shade_s += ThreadCpuSeconds() - t1;
-      }
-      const double time_s = frame / fps;
-      for (int c = 0; c < num_cams; ++c) {
-        const Camera& cam = cameras[c];
-        const cv::Mat1b* exact = nullptr;
-        if (options.write_images) {
-          RenderTimings timings;
-          scene->RenderImage(c, w.vertices, w.normals, triangles, materials, shadow, time_s,
-                             MixSeed(options.seed, frame + 1, c + 1), &w.image, &w.scene,
-                             &timings);
-          w.partial.raster_s += timings.raster_s;
-          w.partial.shade_s += timings.shade_s;
-          exact = &w.scene.raster.mask;
-          const double te = ThreadCpuSeconds();
-          WritePng(out_dir / "images" / cam.name / FrameName(frame), w.image,
-                   options.png_compression, options.png_strategy);
-          w.partial.encode_s += ThreadCpuSeconds() - te;
-          ++w.partial.images_written;
-        } else if (options.write_masks) {
-          const double tr = ThreadCpuSeconds();
-          RasterOptions ro;
-          ro.z_buffer = false;
-          w.mask_only.Reset(cam.width, cam.height, false);
-          RasterizeMesh(cam, w.vertices, triangles, ro, &w.mask_only, &w.raster_ws);
-          w.partial.raster_s += ThreadCpuSeconds() - tr;
-          exact = &w.mask_only.mask;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, num_frames, 1), [&](const tbb::blocked_range<int>& range) {
+        Worker& w = workers.local();
+        for (int frame = range.begin(); frame != range.end(); ++frame) {
+          double t0 = ThreadCpuSeconds();
+          JointPositions joints;
+          body.Pose(frame, &w.vertices, &joints);
+          truth.rows[frame].frame = frame;
+          truth.rows[frame].joints = joints;
+          FloorShadow shadow;
+          if (options.write_images) {
+            VertexNormals(w.vertices, triangles, &w.normals);
+          }
+          double t1 = ThreadCpuSeconds();
+          w.partial.pose_s += t1 - t0;
+          if (options.write_images) {
+            shadow = scene->MakeShadow(w.vertices, triangles, &w.scene.shadow_coverage);
+            w.partial.shade_s += ThreadCpuSeconds() - t1;
+          }
+          const double time_s = frame / fps;
+          for (int c = 0; c < num_cams; ++c) {
+            const Camera& cam = cameras[c];
+            const cv::Mat1b* exact = nullptr;
+            if (options.write_images) {
+              RenderTimings timings;
+              scene->RenderImage(c, w.vertices, w.normals, triangles, materials, shadow, time_s,
+                                 MixSeed(options.seed, frame + 1, c + 1), &w.image, &w.scene,
+                                 &timings);
+              w.partial.raster_s += timings.raster_s;
+              w.partial.shade_s += timings.shade_s;
+              exact = &w.scene.raster.mask;
+              const double te = ThreadCpuSeconds();
+              WritePng(out_dir / "images" / cam.name / FrameName(frame), w.image,
+                       options.png_compression, options.png_strategy);
+              w.partial.encode_s += ThreadCpuSeconds() - te;
+              ++w.partial.images_written;
+            } else if (options.write_masks) {
+              const double tr = ThreadCpuSeconds();
+              RasterOptions ro;
+              ro.z_buffer = false;
+              w.mask_only.Reset(cam.width, cam.height, false);
+              RasterizeMesh(cam, w.vertices, triangles, ro, &w.mask_only, &w.raster_ws);
+              w.partial.raster_s += ThreadCpuSeconds() - tr;
+              exact = &w.mask_only.mask;
+            }
+            if (!options.write_masks) continue;
+            const int fg = cv::countNonZero(*exact);
+            w.partial.foreground_pixels += fg;
+            w.partial.masks_empty += fg == 0;
+            w.partial.masks_touching_border += TouchesBorder(*exact);
+            const cv::Mat1b* out_mask = exact;
+            if (options.silhouette_noise.Enabled()) {
+              const double tn = ThreadCpuSeconds();
+              exact->copyTo(w.mask);
+              const SilhouetteNoiseSummary ns = AddSilhouetteNoise(
+                  options.silhouette_noise, cam, joints,
+                  MixSeed(options.seed ^ 0x6E015EULL, frame + 1, c + 1), &w.mask);
+              w.partial.noise_pixels_changed += ns.pixels_added + ns.pixels_removed;
+              out_mask = &w.mask;
+              w.partial.noise_s += ThreadCpuSeconds() - tn;
+            }
+            const double te = ThreadCpuSeconds();
+            WritePng(out_dir / "mask" / cam.name / FrameName(frame), *out_mask,
+                     options.png_compression, options.png_strategy);
+            w.partial.encode_s += ThreadCpuSeconds() - te;
+            ++w.partial.masks_written;
+          }
         }
-        if (!options.write_masks) continue;
-        const int fg = cv::countNonZero(*exact);
-        w.partial.foreground_pixels += fg;
-        w.partial.masks_empty += fg == 0;
-        w.partial.masks_touching_border += TouchesBorder(*exact);
-        const cv::Mat1b* out_mask = exact;
-        if (options.silhouette_noise.Enabled()) {
-          const double tn = ThreadCpuSeconds();
-          exact->copyTo(w.mask);
-          const SilhouetteNoiseSummary ns =
-              AddSilhouetteNoise(options.silhouette_noise, cam, joints,
-                                 MixSeed(options.seed ^ 0x6E015EULL, frame + 1, c + 1), &w.mask);
-          w.partial.noise_pixels_changed += ns.pixels_added + ns.pixels_removed;
-          out_mask = &w.mask;
-          w.partial.noise_s += ThreadCpuSeconds() - tn;
-        }
-        const double te = ThreadCpuSeconds();
-        WritePng(out_dir / "mask" / cam.name / FrameName(frame), *out_mask,
-                 options.png_compression, options.png_strategy);
-        w.partial.encode_s += ThreadCpuSeconds() - te;
-        ++w.partial.masks_written;
-      }
-    }
-  });
+      });
 
   for (const Worker& w : workers) {
     const SynthSummary& p = w.partial;

@@ -51,7 +51,7 @@ struct SynthOptions {
   CaptureVolume fixed_volume;
 
   SceneOptions scene;
-  SilhouetteNoiseOptions silhouette_noise;  // applied to the written masks
+  SilhouetteNoiseOptions silhouette_noise;    // applied to the written masks
   CalibrationNoiseOptions calibration_noise;  // applied to the written calibration
 
   // Which outputs to write. Calibration is always written.
@@ -90,9 +90,9 @@ struct SynthSummary {
   // the automatic ring), and masks where the body is not visible at all.
   int masks_touching_border = 0;
   int masks_empty = 0;
-  int64_t foreground_pixels = 0;  // total over the exact masks (before noise)
+  int64_t foreground_pixels = 0;     // total over the exact masks (before noise)
   int64_t noise_pixels_changed = 0;  // silhouette noise: pixels flipped
-  CaptureVolume volume;           // the capture volume used for the rig
+  CaptureVolume volume;              // the capture volume used for the rig
   // Timings (seconds). Stage times are CPU time of the threads that did the
   // work (thread CPU clock, summed over threads), so they stay meaningful on
   // a loaded machine; total_s is the wall time of the whole call.
@@ -114,7 +114,8 @@ SynthSummary WriteSyntheticCapture(const MeshSequence& body, const SynthOptions&
                                    const std::filesystem::path& out_dir);
 
 // Builds SyntheticActor(options.actor, data_dir) and writes its capture.
-SynthSummary WriteSyntheticCapture(const SynthOptions& options, const std::filesystem::path& data_dir,
+SynthSummary WriteSyntheticCapture(const SynthOptions& options,
+                                   const std::filesystem::path& data_dir,
                                    const std::filesystem::path& out_dir);
 
 // The capture volume swept by `body`: the bounding box of its vertices over

@@ -113,8 +113,15 @@ void BM_EncodePng(benchmark::State& state) {
 }
 // Args: level, colour, strategy, encoder (1 = cv::imencode, 0 = EncodePng).
 BENCHMARK(BM_EncodePng)
-    ->Args({1, 1, 0, 1})->Args({1, 1, 2, 1})->Args({1, 1, 3, 1})->Args({1, 0, 3, 1})
-    ->Args({1, 1, 0, 0})->Args({1, 1, 2, 0})->Args({1, 1, 3, 0})->Args({1, 0, 3, 0})->Args({1, 0, 2, 0})
+    ->Args({1, 1, 0, 1})
+    ->Args({1, 1, 2, 1})
+    ->Args({1, 1, 3, 1})
+    ->Args({1, 0, 3, 1})
+    ->Args({1, 1, 0, 0})
+    ->Args({1, 1, 2, 0})
+    ->Args({1, 1, 3, 0})
+    ->Args({1, 0, 3, 0})
+    ->Args({1, 0, 2, 0})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -64,7 +64,8 @@ TEST(SynthTest, WritesTheCaptureLayout) {
   EXPECT_TRUE(fs::exists(out / "extri.yml"));
   EXPECT_FALSE(fs::exists(out / "gt" / "calibration"));
   for (const std::string cam : {"cam00", "cam01", "cam02"}) {
-    const cv::Mat bg = cv::imread((out / "background" / (cam + ".png")).string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat bg =
+        cv::imread((out / "background" / (cam + ".png")).string(), cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(bg.empty()) << cam;
     EXPECT_EQ(bg.type(), CV_8UC3);
     for (int f = 0; f < 4; ++f) {
@@ -136,11 +137,13 @@ void ExpectJointsInsideMasks(const fs::path& out, const MeshSequence& body, int 
     char name[16];
     std::snprintf(name, sizeof(name), "%06d.png", f);
     for (const Camera& cam : cams) {
-      const cv::Mat1b m = cv::imread((out / "mask" / cam.name / name).string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat1b m =
+          cv::imread((out / "mask" / cam.name / name).string(), cv::IMREAD_GRAYSCALE);
       ASSERT_FALSE(m.empty());
       for (int k = 0; k < kNumJoints; ++k) {
         const Vec2 px = cam.Project(j[k]);
-        const int c = static_cast<int>(std::lround(px.x())), r = static_cast<int>(std::lround(px.y()));
+        const int c = static_cast<int>(std::lround(px.x())),
+                  r = static_cast<int>(std::lround(px.y()));
         ASSERT_TRUE(c >= 0 && r >= 0 && c < m.cols && r < m.rows);
         EXPECT_EQ(m(r, c), 255) << kJointNames[k] << " frame " << f << " " << cam.name;
       }

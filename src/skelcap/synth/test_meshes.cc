@@ -13,8 +13,8 @@ TestMesh MakeIcosphere(int level) {
   SKELCAP_REQUIRE(level >= 0 && level <= 7, "icosphere: level " << level << " outside [0, 7]");
   const double g = (1.0 + std::sqrt(5.0)) / 2.0;
   TestMesh m;
-  m.vertices = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
-                {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+  m.vertices = {{-1, g, 0},  {1, g, 0},  {-1, -g, 0}, {1, -g, 0}, {0, -1, g},  {0, 1, g},
+                {0, -1, -g}, {0, 1, -g}, {g, 0, -1},  {g, 0, 1},  {-g, 0, -1}, {-g, 0, 1}};
   for (Vec3& v : m.vertices) v.normalize();
   m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                  {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -68,7 +68,7 @@ void CapsuleWalkerOptions::Check() const {
 }
 
 namespace {
-constexpr int kToeL = kNumJoints;      // extra end points of the feet
+constexpr int kToeL = kNumJoints;  // extra end points of the feet
 constexpr int kToeR = kNumJoints + 1;
 constexpr int kHeadTop = kNumJoints + 2;
 constexpr int kHeadLow = kNumJoints + 3;
@@ -77,13 +77,13 @@ constexpr int kHeadLow = kNumJoints + 3;
 CapsuleWalker::CapsuleWalker(const CapsuleWalkerOptions& options) : options_(options) {
   options_.Check();
   using M = BodyMaterial;
-  capsules_ = {{kPelvis, kNeck, 0.14, M::kShirt},        {kNeck, kHead, 0.05, M::kSkin},
-               {kHeadLow, kHeadTop, 0.105, M::kSkin},    {kLShoulder, kRShoulder, 0.06, M::kShirt},
-               {kLHip, kRHip, 0.1, M::kTrousers},        {kLShoulder, kLElbow, 0.05, M::kShirt},
-               {kLElbow, kLWrist, 0.04, M::kSkin},       {kRShoulder, kRElbow, 0.05, M::kShirt},
-               {kRElbow, kRWrist, 0.04, M::kSkin},       {kLHip, kLKnee, 0.08, M::kTrousers},
-               {kLKnee, kLAnkle, 0.06, M::kTrousers},    {kRHip, kRKnee, 0.08, M::kTrousers},
-               {kRKnee, kRAnkle, 0.06, M::kTrousers},    {kLAnkle, kToeL, 0.045, M::kShoes},
+  capsules_ = {{kPelvis, kNeck, 0.14, M::kShirt},     {kNeck, kHead, 0.05, M::kSkin},
+               {kHeadLow, kHeadTop, 0.105, M::kSkin}, {kLShoulder, kRShoulder, 0.06, M::kShirt},
+               {kLHip, kRHip, 0.1, M::kTrousers},     {kLShoulder, kLElbow, 0.05, M::kShirt},
+               {kLElbow, kLWrist, 0.04, M::kSkin},    {kRShoulder, kRElbow, 0.05, M::kShirt},
+               {kRElbow, kRWrist, 0.04, M::kSkin},    {kLHip, kLKnee, 0.08, M::kTrousers},
+               {kLKnee, kLAnkle, 0.06, M::kTrousers}, {kRHip, kRKnee, 0.08, M::kTrousers},
+               {kRKnee, kRAnkle, 0.06, M::kTrousers}, {kLAnkle, kToeL, 0.045, M::kShoes},
                {kRAnkle, kToeR, 0.045, M::kShoes}};
   // Unit capsule: pole at end a, `rings` latitude rings around a (the last
   // one its equator), the same mirrored around b, pole at b.
@@ -166,9 +166,9 @@ JointPositions CapsuleWalker::Joints(int frame, Vec3* toe_l, Vec3* toe_r) const 
 
 void CapsuleWalker::Pose(int frame, std::vector<Vec3>* vertices_in_world,
                          JointPositions* joints) const {
-  SKELCAP_REQUIRE(frame >= 0 && frame < options_.num_frames,
-                  "capsule walker: frame " << frame << " outside [0, " << options_.num_frames
-                                           << ")");
+  SKELCAP_REQUIRE(frame >= 0 && frame < options_.num_frames, "capsule walker: frame "
+                                                                 << frame << " outside [0, "
+                                                                 << options_.num_frames << ")");
   Vec3 toe_l, toe_r;
   const JointPositions j = Joints(frame, &toe_l, &toe_r);
   const double k = options_.height_m / 1.75;
@@ -183,8 +183,9 @@ void CapsuleWalker::Pose(int frame, std::vector<Vec3>* vertices_in_world,
   for (const Capsule& c : capsules_) {
     const Vec3 a = point(c.joint_a), b = point(c.joint_b);
     const Vec3 axis = (b - a).normalized();
-    const Vec3 u = (std::abs(axis.z()) < 0.9 ? axis.cross(Vec3::UnitZ()) : axis.cross(Vec3::UnitX()))
-                       .normalized();
+    const Vec3 u =
+        (std::abs(axis.z()) < 0.9 ? axis.cross(Vec3::UnitZ()) : axis.cross(Vec3::UnitX()))
+            .normalized();
     const Vec3 w = axis.cross(u);
     const double r = c.radius_m * k;
     for (const TemplateVertex& tv : template_) {

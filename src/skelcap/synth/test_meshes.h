@@ -13,7 +13,7 @@
 namespace skelcap {
 
 struct TestMesh {
-  std::vector<Vec3> vertices;                // #V
+  std::vector<Vec3> vertices;                 // #V
   std::vector<std::array<int, 3>> triangles;  // #T, outward (right-hand) orientation
 };
 
@@ -24,13 +24,13 @@ TestMesh MakeIcosphere(int level);
 TestMesh MakeCube();
 
 struct CapsuleWalkerOptions {
-  int num_frames = 40;          // >= 1
-  double fps = 27.0;            // > 0
-  double height_m = 1.75;       // standing height (floor to crown); [1, 2.5]
-  double circle_radius_m = 1.2; // radius of the walked circle around the origin; >= 0
-  double speed_m_s = 1.0;       // walking speed along the circle; >= 0
-  int rings = 6;                // capsule tessellation: latitude rings per half; [2, 32]
-  int segments = 16;            // longitude segments; [3, 64]
+  int num_frames = 40;           // >= 1
+  double fps = 27.0;             // > 0
+  double height_m = 1.75;        // standing height (floor to crown); [1, 2.5]
+  double circle_radius_m = 1.2;  // radius of the walked circle around the origin; >= 0
+  double speed_m_s = 1.0;        // walking speed along the circle; >= 0
+  int rings = 6;                 // capsule tessellation: latitude rings per half; [2, 32]
+  int segments = 16;             // longitude segments; [3, 64]
   void Check() const;
 };
 
@@ -47,8 +47,7 @@ class CapsuleWalker final : public MeshSequence {
   double Fps() const override { return options_.fps; }
   const std::vector<std::array<int, 3>>& Triangles() const override { return triangles_; }
   const std::vector<BodyMaterial>& TriangleMaterials() const override { return materials_; }
-  void Pose(int frame, std::vector<Vec3>* vertices_in_world,
-            JointPositions* joints) const override;
+  void Pose(int frame, std::vector<Vec3>* vertices_in_world, JointPositions* joints) const override;
   BodyDimensions Dimensions() const override;
 
  private:
