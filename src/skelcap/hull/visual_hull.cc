@@ -1050,6 +1050,16 @@ void Builder::Weld(std::vector<PlaneFace>& faces) {
           for (int v : l) uv_of(v);
         TriangulateWithHoles(group, uv, &tris);
         for (const auto& t : tris) {
+          // A vertex the triangulation added (loops crossing after rounding)
+          // is not a hull vertex: report instead of emitting a broken face.
+          if (!uv.count(t[0]) || !uv.count(t[1]) || !uv.count(t[2])) {
+            if (problem.empty()) {
+              char buf[160];
+              std::snprintf(buf, sizeof(buf), "plane %d: the loops of a face cross", f.plane);
+              problem = buf;
+            }
+            continue;
+          }
           mesh.faces.push_back({emit_vertex(t[0]), emit_vertex(t[1]), emit_vertex(t[2])});
           mesh.face_labels.push_back(label);
         }
