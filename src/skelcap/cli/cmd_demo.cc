@@ -24,7 +24,7 @@ namespace {
 struct DemoOptions {
   std::string out = "skelcap-demo";  // everything the demo writes goes here
   int frames = -1;                   // frames of the walk; -1 = all (about 414)
-  bool images = true;                // also render colour images and plates
+  bool images = false;  // also render colour images and plates (about 4 MB per frame)
   int threads = 2;
 };
 
