@@ -17,6 +17,7 @@
 #include "skelcap/io/capture.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/medial/medial_ply.h"
+#include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/pipeline/export.h"
 
 namespace skelcap {
@@ -39,6 +40,9 @@ struct FrameWork {
   MedialSummary medial_summary;
   double hull_ms = 0.0;
   double medial_ms = 0.0;
+  bool medial_by_silhouettes = false;  // hull mesh failed: silhouette inside test
+  SurfaceSampler sampler;
+  std::vector<Vec3> surface_points;
 };
 
 void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& cameras, int f,
@@ -63,7 +67,18 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
   w->hull_ms = MsSince(t0);
   t0 = Clock::now();
   w->medial.clear();
-  if (w->hull.ok()) w->medial_summary = extractor->Extract(w->hull.mesh, &w->medial);
+  w->medial_by_silhouettes = false;
+  if (w->hull.ok()) {
+    w->medial_summary = extractor->Extract(w->hull.mesh, &w->medial);
+  } else if (w->hull.status == HullStatus::kFailed && !w->hull.mesh.vertices.empty()) {
+    // The mesh failed its closed/manifold check, so a ray-parity test on it
+    // cannot be trusted; its vertices are still exact surface points. Test
+    // the Voronoi centres against the silhouettes instead (paper §3).
+    w->medial_by_silhouettes = true;
+    w->sampler.Sample(w->hull.mesh, options.medial.sampling, &w->surface_points);
+    const SilhouetteInsideTest inside(cameras, w->silhouettes);
+    w->medial_summary = extractor->Extract(w->surface_points, inside, &w->medial);
+  }
   w->medial_ms = MsSince(t0);
 }
 
@@ -111,6 +126,7 @@ nlohmann::json FrameJson(const FrameRecord& r) {
                {"faces", r.hull_faces},
                {"parts", r.hull_parts}};
   j["medial_points"] = r.medial_points;
+  j["medial_inside_test"] = r.medial_by_silhouettes ? "silhouettes" : "mesh";
   j["empty_silhouettes"] = r.empty_silhouettes;
   j["times_ms"] = {{"silhouettes", r.times.silhouettes_ms},
                    {"hull", r.times.hull_ms},
@@ -153,6 +169,7 @@ nlohmann::json TrackSummary::ToJson() const {
   for (int s = 0; s < static_cast<int>(status_counts.size()); ++s)
     counts[FrameStatusName(static_cast<FrameStatus>(s))] = status_counts[s];
   j["status_counts"] = counts;
+  j["hull_failed_frames"] = hull_failed_frames;
   j["height_m"] = height_m;
   j["height_estimated"] = height_estimated;
   j["stage_times"] = {{"silhouettes", StatsJson(silhouettes)},
@@ -174,6 +191,13 @@ std::string TrackSummary::Report() const {
                 frames_with_pose, reinitialized_frames, lost_frames, height_m,
                 height_estimated ? " (estimated)" : "");
   s += buf;
+  if (hull_failed_frames > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "%d frames: the exact hull mesh failed its closed/manifold check; their medial "
+                  "points were tested against the silhouettes\n",
+                  hull_failed_frames);
+    s += buf;
+  }
   std::snprintf(buf, sizeof buf,
                 "per frame (median / p95 ms): silhouettes %.2f / %.2f, hull %.2f / %.2f, medial "
                 "%.2f / %.2f, fit %.2f / %.2f, total %.2f / %.2f\n",
@@ -221,7 +245,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     for (int f = options.first_frame; f < end && static_cast<int>(tops.size()) < options.height_frames; ++f) {
       ReadSilhouettes(&silhouettes, cameras, f, &w);
       const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
-      if (!hull.ok()) continue;
+      // A failed mesh still has exact vertices: its top is usable.
+      if (hull.mesh.vertices.empty()) continue;
       double top = -1e300;
       for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
       tops.push_back(top);
@@ -254,6 +279,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.hull_faces = static_cast<int>(w.hull.mesh.faces.size());
     rec.hull_parts = w.hull.num_parts;
     rec.medial_points = static_cast<int>(w.medial.size());
+    rec.medial_by_silhouettes = w.medial_by_silhouettes;
     rec.empty_silhouettes = w.empty_silhouettes;
     const auto t0 = Clock::now();
     rec.track = tracker.Step(w.medial.points);
@@ -263,7 +289,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.times.medial_ms = w.medial_ms;
     rec.times.total_ms = rec.times.silhouettes_ms + rec.times.hull_ms + rec.times.medial_ms + rec.times.fit_ms;
     char name[32];
-    if (options.save_hulls && w.hull.ok()) {
+    if (options.save_hulls && !w.hull.mesh.vertices.empty()) {
       NumberedName(name, sizeof name, "ply", rec.frame_number);
       WritePly(out_dir / "hulls" / name, w.hull.mesh);
     }
@@ -329,6 +355,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     if (s != FrameStatus::kTracked && !(s == FrameStatus::kInitialized && r.index == options.first_frame))
       summary.flagged_frames.push_back(r.frame_number);
     if (r.track.has_pose) ++summary.frames_with_pose;
+    if (r.hull_status == HullStatus::kFailed) ++summary.hull_failed_frames;
     t_sil.push_back(r.times.silhouettes_ms);
     t_hull.push_back(r.times.hull_ms);
     t_med.push_back(r.times.medial_ms);

@@ -16,7 +16,9 @@
 //                  cost, log-likelihood, per-stage timings
 //   report.json    frames, statuses, lost/re-initialized frames, per-stage
 //                  time (median, p95), end-to-end fps
-//   hulls/NNNNNN.ply, medial/NNNNNN.ply   with save_hulls / save_medial
+//   hulls/NNNNNN.ply, medial/NNNNNN.ply   with save_hulls / save_medial (a
+//                  hull that failed its closed/manifold check is written too,
+//                  for inspection; poses.jsonl says which)
 #pragma once
 
 #include <array>
@@ -74,6 +76,9 @@ struct FrameRecord {
   int hull_faces = 0;
   int hull_parts = 0;
   int medial_points = 0;
+  // The hull mesh failed its check (kFailed): the medial points were taken
+  // from its vertices and tested against the silhouettes instead of the mesh.
+  bool medial_by_silhouettes = false;
   int empty_silhouettes = 0;  // cameras whose silhouette was empty
   StageTimes times;
   TrackResult track;
@@ -91,6 +96,7 @@ struct TrackSummary {
   int frames_with_pose = 0;
   int lost_frames = 0;            // kSuspect + kNoPoints
   int reinitialized_frames = 0;   // kReinitialized + kLimbRecovered
+  int hull_failed_frames = 0;     // hull kFailed (medial points by the silhouette test)
   std::vector<int> flagged_frames;  // frame numbers not kTracked / kInitialized
   double height_m = 0.0;
   bool height_estimated = false;
