@@ -72,9 +72,8 @@ enum Segment : int {
   kRShin,
 };
 
-inline constexpr std::array<const char*, kNumSegments> kSegmentNames = {
-    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
-    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
+static_assert(kNumSegments == kNumModelSegments);
+inline constexpr const auto& kSegmentNames = kModelSegmentNames;  // core/joints.h
 
 // Names of the two-DOF joints in parameter order; joint k drives segment
 // kJointSegment[k].

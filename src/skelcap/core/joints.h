@@ -40,6 +40,31 @@ inline constexpr std::array<const char*, kNumJoints> kJointNames = {
 
 using JointPositions = std::array<Vec3, kNumJoints>;
 
+// The 12 segments of the skeletal model (paper §2; body/skeleton_model.h) and
+// the two table joints each spans: spine (pelvis-neck), shoulders
+// (l_shoulder-r_shoulder), hips (l_hip-r_hip), head (neck-head centre), upper
+// arms (shoulder-elbow), forearms (elbow-wrist), thighs (hip-knee), shins
+// (knee-ankle). Truth segment lengths (gt/body.json) and bone distances are
+// measured between these joints.
+inline constexpr int kNumModelSegments = 12;
+inline constexpr std::array<const char*, kNumModelSegments> kModelSegmentNames = {
+    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
+    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
+inline constexpr std::array<std::array<Joint, 2>, kNumModelSegments> kModelSegmentJoints = {{
+    {kPelvis, kNeck},
+    {kLShoulder, kRShoulder},
+    {kLHip, kRHip},
+    {kNeck, kHead},
+    {kLShoulder, kLElbow},
+    {kLElbow, kLWrist},
+    {kRShoulder, kRElbow},
+    {kRElbow, kRWrist},
+    {kLHip, kLKnee},
+    {kLKnee, kLAnkle},
+    {kRHip, kRKnee},
+    {kRKnee, kRAnkle},
+}};
+
 // One row per frame; a frame without an estimate has joints == nullopt
 // (written as empty fields).
 struct JointTable {

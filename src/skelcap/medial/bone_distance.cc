@@ -8,22 +8,6 @@
 
 namespace skelcap {
 
-const std::array<const char*, kNumBones> kBoneNames = {
-    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
-    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
-
-const std::array<std::array<Joint, 2>, kNumBones> kBoneJoints = {{{kPelvis, kNeck},
-                                                                  {kLShoulder, kRShoulder},
-                                                                  {kLHip, kRHip},
-                                                                  {kNeck, kHead},
-                                                                  {kLShoulder, kLElbow},
-                                                                  {kLElbow, kLWrist},
-                                                                  {kRShoulder, kRElbow},
-                                                                  {kRElbow, kRWrist},
-                                                                  {kLHip, kLKnee},
-                                                                  {kLKnee, kLAnkle},
-                                                                  {kRHip, kRKnee},
-                                                                  {kRKnee, kRAnkle}}};
 
 namespace {
 double SegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {

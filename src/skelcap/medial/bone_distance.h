@@ -16,11 +16,10 @@
 
 namespace skelcap {
 
-inline constexpr int kNumBones = 12;
-// Bone names, in the order of skelcap's model segments.
-extern const std::array<const char*, kNumBones> kBoneNames;
-// The two joints of each bone.
-extern const std::array<std::array<Joint, 2>, kNumBones> kBoneJoints;
+// The bones are the model segments (core/joints.h).
+inline constexpr int kNumBones = kNumModelSegments;
+inline constexpr const auto& kBoneNames = kModelSegmentNames;
+inline constexpr const auto& kBoneJoints = kModelSegmentJoints;
 
 struct BoneDistanceStats {
   double tolerance_m = 0.03;

@@ -353,19 +353,8 @@ BodyDimensions SyntheticActor::Dimensions() const {
   }
   BodyDimensions d;
   d.height_m = zmax - zmin;
-  const std::array<std::pair<Joint, Joint>, 12> seg = {{{kPelvis, kNeck},
-                                                        {kLShoulder, kRShoulder},
-                                                        {kLHip, kRHip},
-                                                        {kNeck, kHead},
-                                                        {kLShoulder, kLElbow},
-                                                        {kLElbow, kLWrist},
-                                                        {kRShoulder, kRElbow},
-                                                        {kRElbow, kRWrist},
-                                                        {kLHip, kLKnee},
-                                                        {kLKnee, kLAnkle},
-                                                        {kRHip, kRKnee},
-                                                        {kRKnee, kRAnkle}}};
-  for (int i = 0; i < 12; ++i) d.segment_length_m[i] = (j[seg[i].first] - j[seg[i].second]).norm();
+  for (int i = 0; i < kNumModelSegments; ++i)
+    d.segment_length_m[i] = (j[kModelSegmentJoints[i][0]] - j[kModelSegmentJoints[i][1]]).norm();
   return d;
 }
 

@@ -46,13 +46,8 @@ namespace skelcap {
 // Material of a body triangle, for the renderer's clothing colours.
 enum class BodyMaterial : uint8_t { kSkin = 0, kHair, kShirt, kTrousers, kShoes, kNumMaterials };
 
-// The 12 segments of the skeletal model (paper §2), as measured on the rig:
-// spine (pelvis-neck), shoulders (l_shoulder-r_shoulder), hips (l_hip-r_hip),
-// head (neck-head centre), upper arms (shoulder-elbow), forearms
-// (elbow-wrist), thighs (hip-knee), shins (knee-ankle).
-inline constexpr std::array<const char*, 12> kModelSegmentNames = {
-    "spine",       "shoulders", "hips",    "head",   "l_upper_arm", "l_forearm",
-    "r_upper_arm", "r_forearm", "l_thigh", "l_shin", "r_thigh",     "r_shin"};
+// The 12 model segments measured on the rig are core/joints.h's
+// kModelSegmentNames / kModelSegmentJoints.
 
 // Measured on the final rest rig (after segment scaling and height scaling).
 struct BodyDimensions {

@@ -201,19 +201,8 @@ BodyDimensions CapsuleWalker::Dimensions() const {
   const JointPositions j = Joints(0, &tl, &tr);
   BodyDimensions d;
   d.height_m = options_.height_m;
-  const std::array<std::pair<int, int>, 12> seg = {{{kPelvis, kNeck},
-                                                    {kLShoulder, kRShoulder},
-                                                    {kLHip, kRHip},
-                                                    {kNeck, kHead},
-                                                    {kLShoulder, kLElbow},
-                                                    {kLElbow, kLWrist},
-                                                    {kRShoulder, kRElbow},
-                                                    {kRElbow, kRWrist},
-                                                    {kLHip, kLKnee},
-                                                    {kLKnee, kLAnkle},
-                                                    {kRHip, kRKnee},
-                                                    {kRKnee, kRAnkle}}};
-  for (int i = 0; i < 12; ++i) d.segment_length_m[i] = (j[seg[i].first] - j[seg[i].second]).norm();
+  for (int i = 0; i < kNumModelSegments; ++i)
+    d.segment_length_m[i] = (j[kModelSegmentJoints[i][0]] - j[kModelSegmentJoints[i][1]]).norm();
   return d;
 }
 
