@@ -31,7 +31,10 @@ namespace skelcap {
 // the heading: the joint limits (knees bend backwards, elbows forwards) make
 // a mirrored body less likely once any knee or elbow is bent.
 struct InitOptions {
-  int num_headings = 8;         // headings tried, evenly spaced; >= 1
+  // Headings tried, evenly spaced; >= 1. 16 rather than 8: on the synthetic
+  // walk 8 headings picked the mirrored body (MPJPE 238 mm on 12 frames),
+  // 16 did not (132 mm); docs/RESULTS.md.
+  int num_headings = 16;
   bool try_arms_raised = true;  // also start with the arms raised sideways
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0

@@ -59,7 +59,7 @@ TEST(TrackerTest, InitializationFindsHeadingAndSidesFromEveryDirection) {
     const Pose truth = SyntheticWalkPose(model, walk, 4);  // mid-stride: knees bent
     const InitResult init = InitializePose(
         model, SampleMedialPoints(model, truth, PointSamplingOptions(), &rng), InitOptions());
-    EXPECT_EQ(init.num_candidates, 16);
+    EXPECT_EQ(init.num_candidates, 2 * InitOptions().num_headings);
     Kinematics kin;
     model.Forward(init.pose, &kin);
     EXPECT_LT(MaxJointError(model.Joints(kin), TruthJoints(model, truth)), 0.06)
