@@ -10,3 +10,11 @@ endforeach()
 target_link_libraries(skelcap PRIVATE skelcap_build_flags ${SKELCAP_CLI_LIBS} CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(skelcap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+if(SKELCAP_BUILD_TESTS)
+  # `skelcap bench --smoke`: the experiment machinery (cmd_bench.cc) end to end on a few frames:
+  # synth captures, track runs, evaluation, tables; fails when any run or evaluation fails.
+  add_test(NAME cli/bench_smoke_test
+           COMMAND skelcap bench --smoke --fresh --jobs 1 --cache ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke
+                   --out ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke/experiments.md)
+  set_tests_properties(cli/bench_smoke_test PROPERTIES TIMEOUT 300)
+endif()

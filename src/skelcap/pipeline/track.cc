@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "skelcap/body/model_perturbation.h"
 #include "skelcap/core/error.h"
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/capture.h"
@@ -154,6 +155,9 @@ void TrackOptions::Check() const {
   SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,
                   "track: number of frames must be -1 (all) or >= 1, got " << num_frames);
   SKELCAP_REQUIRE(threads >= 1, "track: threads must be >= 1, got " << threads);
+  SKELCAP_REQUIRE(segment_length_error >= 0.0 && segment_length_error <= 0.9,
+                  "track: segment_length_error must be in [0, 0.9], got " << segment_length_error);
+  SKELCAP_REQUIRE(segment_length_seed >= 0, "track: segment_length_seed must be >= 0, got " << segment_length_seed);
 }
 
 nlohmann::json TrackSummary::ToJson() const {
@@ -262,8 +266,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
                                          << " m is implausible (the hull top); give the height (--height)");
   }
   summary.height_m = height;
-  const ModelSpec spec =
-      options.model_file.empty() ? ModelSpec::Default() : ModelSpec::FromTomlFile(options.model_file);
+  const ModelSpec spec = PerturbSegmentLengths(
+      options.model_file.empty() ? ModelSpec::Default() : ModelSpec::FromTomlFile(options.model_file),
+      options.segment_length_error, static_cast<uint64_t>(options.segment_length_seed));
   const BodyModel model(spec, height);
   Tracker tracker(model, options.tracker);
 

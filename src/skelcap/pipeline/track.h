@@ -55,6 +55,12 @@ struct TrackOptions {
   int threads = 1;
   bool save_hulls = false;   // hulls/NNNNNN.ply
   bool save_medial = false;  // medial/NNNNNN.ply
+  // Model-size error experiment (paper §5.2, `skelcap bench`): every segment
+  // length of the model is made too long or too short by this fraction,
+  // [0, 0.9]; 0 = off. Signs per segment from segment_length_seed (>= 0);
+  // body/model_perturbation.h.
+  double segment_length_error = 0.0;
+  int segment_length_seed = 1;
   void Check() const;
 };
 

@@ -154,6 +154,9 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");
   b.Bool("track", "save_hulls", &o->save_hulls, "write hulls/NNNNNN.ply");
   b.Bool("track", "save_medial", &o->save_medial, "write medial/NNNNNN.ply");
+  b.Double("track", "segment_length_error", &o->segment_length_error,
+           "model-size error experiment: every segment this fraction too long or short, [0, 0.9]; 0 = off");
+  b.Int("track", "segment_length_seed", &o->segment_length_seed, "seed of the segment_length_error signs");
   // [silhouettes]
   CaptureSilhouetteOptions& s = o->silhouettes;
   b.Bool("silhouettes", "use_masks", &s.use_masks, "read mask/ when the capture has it");

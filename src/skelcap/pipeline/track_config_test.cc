@@ -40,6 +40,19 @@ TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
   EXPECT_EQ(o.threads, TrackOptions{}.threads);
 }
 
+TEST(TrackConfigTest, SegmentLengthErrorKnobIsReadAndChecked) {
+  TrackOptions o;
+  LoadTrackConfigString("[track]\nsegment_length_error = 0.3\nsegment_length_seed = 4\n", "cfg", &o);
+  EXPECT_EQ(o.segment_length_error, 0.3);
+  EXPECT_EQ(o.segment_length_seed, 4);
+  EXPECT_NO_THROW(o.Check());
+  o.segment_length_error = 0.95;
+  EXPECT_THROW(o.Check(), Error);
+  o.segment_length_error = 0.1;
+  o.segment_length_seed = -1;
+  EXPECT_THROW(o.Check(), Error);
+}
+
 std::string ErrorOf(const std::string& text) {
   TrackOptions o;
   try {
