@@ -13,6 +13,7 @@ option(SKELCAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SKELCAP_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(SKELCAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SKELCAP_WERROR "Treat warnings as errors" OFF)
+option(SKELCAP_FUZZ "Build the libFuzzer programs of fuzz/ (clang; scripts/fuzz.sh)" OFF)
 
 include(cmake/SkelcapHelpers.cmake)
 
@@ -45,3 +46,4 @@ foreach(stage IN LISTS SKELCAP_STAGES)
   endif()
 endforeach()
 add_subdirectory(src/skelcap/cli)
+add_subdirectory(fuzz)  # parser fuzz targets; their replay tests (fuzz/README.md)

@@ -21,6 +21,7 @@ struct TrackArgs {
   bool print_config = false;
   std::string frames;  // "a:b"
   bool quiet = false;
+  bool resume = false;
   TrackOptions defaults;  // bound to the flag table for the help text only
   std::map<std::string, std::string> flag_values;  // key -> text given on the command line
 };
@@ -78,6 +79,9 @@ void Setup(CLI::App& app) {
                 "Print the effective configuration with every default and exit");
   cmd->add_option("--frames", args->frames, "Frame index range a:b (b exclusive)");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress output");
+  cmd->add_flag("--resume", args->resume,
+                "Continue the interrupted run whose checkpoint.json is in --out (same capture and "
+                "options; only --threads may change)");
   for (const ConfigEntry& e : TrackConfigEntries(&args->defaults)) {
     const std::string key = e.Key();
     std::string help = e.help;
@@ -111,6 +115,7 @@ void Setup(CLI::App& app) {
       for (ConfigEntry& e : entries)
         if (e.Key() == key) e.set(value);
     if (!args->frames.empty()) ApplyFrameRange(args->frames, &options);
+    options.resume = args->resume;
     if (args->print_config) {
       options.Check();
       std::printf("%s", TrackConfigToml(options).c_str());
@@ -122,6 +127,7 @@ void Setup(CLI::App& app) {
     const TrackSummary s = TrackCapture(args->capture, args->out, options,
                                         [&](int d, int t, const FrameRecord& r) { progress(d, t, r); });
     for (const std::string& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (s.resumed_from >= 0) std::printf("resumed at frame index %d\n", s.resumed_from);
     std::printf("%s", s.Report().c_str());
     std::printf("outputs in %s: joints3d.csv motion.bvh motion.trc poses.jsonl report.json\n",
                 args->out.c_str());

@@ -245,6 +245,40 @@ void Tracker::Reset() {
   recent_ll_.clear();
 }
 
+TrackerState Tracker::state() const {
+  TrackerState st;
+  st.frame = frame_;
+  st.initialized = initialized_;
+  st.last = last_;
+  st.before_last = before_last_;
+  st.have_before_last = have_before_last_;
+  st.last_good = last_good_;
+  st.frames_since_pose = frames_since_pose_;
+  st.last_joints = last_joints_;
+  st.recent_log_likelihoods = recent_ll_;
+  std::ostringstream os;
+  os << rng_;
+  st.rng = os.str();
+  return st;
+}
+
+void Tracker::Restore(const TrackerState& st) {
+  std::istringstream is(st.rng);
+  std::mt19937 rng;
+  is >> rng;
+  SKELCAP_REQUIRE(!is.fail(), "tracker state: the random generator state is not valid");
+  rng_ = rng;
+  frame_ = st.frame;
+  initialized_ = st.initialized;
+  last_ = st.last;
+  before_last_ = st.before_last;
+  have_before_last_ = st.have_before_last;
+  last_good_ = st.last_good;
+  frames_since_pose_ = st.frames_since_pose;
+  last_joints_ = st.last_joints;
+  recent_ll_ = st.recent_log_likelihoods;
+}
+
 Pose Tracker::Predict() {
   if (options_.prediction == Prediction::kConstantVelocity && have_before_last_) {
     Pose p = last_;

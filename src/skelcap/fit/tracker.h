@@ -122,6 +122,22 @@ struct TrackResult {
   std::string BriefReport() const;
 };
 
+// What the tracker remembers between frames, for checkpoints (`skelcap track
+// --resume`, pipeline/track.h): restoring it into a Tracker built with the
+// same model and options makes the following Step() calls give exactly the
+// results an uninterrupted tracker would give.
+struct TrackerState {
+  int frame = 0;  // Step() calls so far
+  bool initialized = false;
+  Pose last, before_last;
+  bool have_before_last = false;
+  bool last_good = false;
+  int frames_since_pose = 1;
+  JointPositions last_joints{};
+  std::vector<double> recent_log_likelihoods;  // the running-median window, oldest first
+  std::string rng;                             // std::mt19937 state (operator<< text)
+};
+
 class Tracker {
  public:
   // Copies the model. Throws skelcap::Error on invalid options.
@@ -131,6 +147,9 @@ class Tracker {
   // Forgets the track; the next Step initializes.
   void Reset();
   const BodyModel& model() const { return model_; }
+  // Checkpoints (TrackerState).
+  TrackerState state() const;
+  void Restore(const TrackerState& state);  // throws skelcap::Error on a bad rng text
 
  private:
   Pose Predict();

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -111,8 +112,30 @@ void CheckSize(const Camera& cam, const cv::Size& size, const std::string& frame
 
 std::string FrameText(int number) { return ", frame " + std::to_string(number); }
 
+// A JPEG ends with the end-of-image marker FF D9 (entropy-coded data never
+// holds FF D9: FF is stuffed as FF 00). libjpeg decodes a truncated file with
+// a warning and grey rows, so the marker is checked here; a few bytes of
+// padding after it are allowed.
+bool JpegLooksTruncated(const fs::path& file) {
+  if (!HasExt(file, std::begin(kImageExts) + 1, std::end(kImageExts))) return false;
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
+  if (!in.good()) return false;  // imread reports it
+  const std::streamoff size = in.tellg();
+  const std::streamoff tail = std::min<std::streamoff>(size, 64);
+  std::string bytes(static_cast<size_t>(tail), '\0');
+  in.seekg(size - tail);
+  in.read(bytes.data(), tail);
+  for (size_t i = 0; i + 1 < bytes.size(); ++i)
+    if (static_cast<unsigned char>(bytes[i]) == 0xFF && static_cast<unsigned char>(bytes[i + 1]) == 0xD9)
+      return false;
+  return true;
+}
+
 cv::Mat ReadImageFile(const fs::path& file, int flags, const Camera& cam,
                       const std::string& frame) {
+  SKELCAP_REQUIRE(!JpegLooksTruncated(file), file.string() << ": camera '" << cam.name << "'" << frame
+                                                           << ": cannot read the image: the JPEG is "
+                                                              "truncated (no end-of-image marker)");
   cv::Mat m = cv::imread(file.string(), flags);
   SKELCAP_REQUIRE(!m.empty(), file.string() << ": camera '" << cam.name << "'" << frame
                                             << ": cannot read the image");
@@ -150,7 +173,10 @@ const char* FrameSourceName(FrameSource source) {
   return "?";
 }
 
-void CaptureOptions::Check() const {}
+void CaptureOptions::Check() const {
+  SKELCAP_REQUIRE(min_camera_distance_m >= 0.0 && std::isfinite(min_camera_distance_m),
+                  "CaptureOptions.min_camera_distance_m must be >= 0, got " << min_camera_distance_m);
+}
 
 std::string CaptureSummary::Report() const {
   std::ostringstream s;
@@ -231,6 +257,15 @@ Capture Capture::Open(const fs::path& dir, const CaptureOptions& options) {
   }
   sum.calibration = calib.format;
   const size_t nc = s->cameras.size();
+  for (size_t a = 0; a < nc; ++a)
+    for (size_t b = a + 1; b < nc; ++b) {
+      const double d = (s->cameras[a].Centre() - s->cameras[b].Centre()).norm();
+      SKELCAP_REQUIRE(!(d < options.min_camera_distance_m),
+                      dir.string() << ": cameras '" << s->cameras[a].name << "' and '" << s->cameras[b].name
+                                   << "' have their centres " << d << " m apart (< "
+                                   << options.min_camera_distance_m
+                                   << " m): a duplicated calibration? (CaptureOptions.min_camera_distance_m)");
+    }
   sum.num_cameras = static_cast<int>(nc);
   s->files.resize(nc);
   std::vector<std::string> names;

@@ -17,6 +17,11 @@
 // masks alone define the frames. The `frame` column of gt/joints3d.csv holds
 // frame numbers.
 //
+// Truncated files. An image that cannot be decoded is an error naming the
+// camera, frame and file; a JPEG whose end-of-image marker is missing (a
+// file cut short, which the decoder would silently fill with grey) is one
+// too.
+//
 // Sizes. Every image, mask, video and background must have the calibration's
 // image size; a mismatch throws a skelcap::Error naming the camera, the frame
 // and the file (videos are checked at Open(), the first image of each camera
@@ -57,8 +62,12 @@ struct CaptureOptions {
   // Check the size of every image and mask at Open() (reads them all);
   // false checks the first of each camera at Open() and the others on read.
   bool check_all_sizes = false;
+  // Two cameras whose centres are closer than this (metres) are an error at
+  // Open(): a duplicated or mis-pasted calibration (the visual hull gains
+  // nothing from a second view from the same point). >= 0; 0 disables.
+  double min_camera_distance_m = 0.01;
 
-  // Nothing to check today; kept so that every entry point calls Check().
+  // Throws skelcap::Error naming the bad field.
   void Check() const;
 };
 

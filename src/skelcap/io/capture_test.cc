@@ -347,3 +347,77 @@ TEST(Capture, ExtraFoldersAreNotedNotFatal) {
 
 }  // namespace
 }  // namespace skelcap
+
+namespace skelcap {
+namespace {
+
+// Bad-input table (docs/ROBUSTNESS.md): files cut short or overwritten.
+TEST(CaptureBadInput, TruncatedJpegAndPngAreErrorsNamingCameraFrameFile) {
+  const fs::path dir = ImageCapture("truncated", {0, 1});
+  // A JPEG cut in half decodes "successfully" with grey rows in libjpeg:
+  // the missing end-of-image marker is caught.
+  cv::Mat big(240, 320, CV_8UC3);
+  cv::randu(big, 0, 255);
+  const fs::path jpg = dir / "truncated.jpg";
+  ASSERT_TRUE(cv::imwrite(jpg.string(), big));
+  const auto jpg_size = fs::file_size(jpg);
+  fs::resize_file(jpg, jpg_size / 2);
+  ASSERT_FALSE(cv::imread(jpg.string()).empty()) << "libjpeg no longer fills truncated files";
+  fs::remove(dir / "images" / "c1" / "000001.png");
+  cv::Mat small = Pattern(1, 1);
+  ASSERT_TRUE(cv::imwrite((dir / "images" / "c1" / "000001.jpg").string(), small));
+  {
+    Capture cap = Capture::Open(dir);
+    EXPECT_FALSE(cap.Image(1, 1).empty());  // the whole JPEG reads
+  }
+  const fs::path cut = dir / "images" / "c1" / "000001.jpg";
+  fs::resize_file(cut, fs::file_size(cut) - 2);
+  Capture cap = Capture::Open(dir);
+  std::string m = ErrorOf([&] { cap.Image(1, 1); });
+  EXPECT_TRUE(Contains(m, cut.string())) << m;
+  EXPECT_TRUE(Contains(m, "camera 'c1', frame 1: cannot read the image: the JPEG is truncated")) << m;
+  // A PNG mask cut short.
+  const fs::path mask = dir / "mask" / "c0" / "000001.png";
+  fs::resize_file(mask, fs::file_size(mask) / 2);
+  m = ErrorOf([&] { cap.Mask(1, 0); });
+  EXPECT_TRUE(Contains(m, mask.string())) << m;
+  EXPECT_TRUE(Contains(m, "camera 'c0', frame 1: cannot read the image")) << m;
+}
+
+TEST(CaptureBadInput, CorruptOrTruncatedVideo) {
+  fs::path dir = VideoCapture("corrupt_video", 6, 6);
+  {
+    std::ofstream out(dir / "videos" / "c1.avi", std::ios::binary | std::ios::trunc);
+    out << std::string(4096, 'x');
+  }
+  std::string m = ErrorOf([&] { Capture::Open(dir); });
+  EXPECT_TRUE(Contains(m, "c1.avi")) << m;
+  EXPECT_TRUE(Contains(m, "camera 'c1': cannot open the video")) << m;
+
+  dir = VideoCapture("truncated_video", 6, 6);
+  const fs::path v = dir / "videos" / "c0.avi";
+  fs::resize_file(v, fs::file_size(v) / 2);
+  m = ErrorOf([&] { Capture::Open(dir); });
+  EXPECT_TRUE(Contains(m, "c0.avi")) << m;
+  EXPECT_TRUE(Contains(m, "differ in length") || Contains(m, "cannot open the video")) << m;
+}
+
+TEST(CaptureBadInput, TwoCamerasAtTheSamePlace) {
+  const fs::path dir = TmpDir("same_centre");
+  std::vector<Camera> cams = TwoCameras();
+  cams[1].cam_from_world = cams[0].cam_from_world;
+  // Same centre, another orientation: still one viewpoint.
+  cams[1].cam_from_world.rotation = Eigen::AngleAxisd(0.3, Vec3::UnitY()).toRotationMatrix();
+  cams[1].cam_from_world.translation = cams[1].cam_from_world.rotation * cams[0].Centre() * -1.0;
+  WriteEasyMocap(dir, cams);
+  const std::string m = ErrorOf([&] { Capture::Open(dir); });
+  EXPECT_TRUE(Contains(m, "cameras 'c0' and 'c1' have their centres")) << m;
+  CaptureOptions o;
+  o.min_camera_distance_m = 0.0;
+  EXPECT_EQ(Capture::Open(dir, o).num_cameras(), 2);
+  o.min_camera_distance_m = -1.0;
+  EXPECT_TRUE(Contains(ErrorOf([&] { Capture::Open(dir, o); }), "min_camera_distance_m"));
+}
+
+}  // namespace
+}  // namespace skelcap

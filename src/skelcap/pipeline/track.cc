@@ -4,13 +4,19 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 
 #include "skelcap/body/model_perturbation.h"
 #include "skelcap/core/error.h"
@@ -20,6 +26,7 @@
 #include "skelcap/medial/medial_ply.h"
 #include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/pipeline/export.h"
+#include "skelcap/pipeline/track_config.h"
 
 namespace skelcap {
 namespace {
@@ -35,6 +42,8 @@ struct FrameWork {
   int index = 0;
   std::vector<Silhouette> silhouettes;  // ideal pixels
   int empty_silhouettes = 0;
+  int full_silhouettes = 0;
+  int border_silhouettes = 0;
   double silhouettes_ms = 0.0;
   HullResult hull;
   MedialPoints medial;
@@ -52,10 +61,14 @@ void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& came
   w->index = f;
   w->silhouettes.resize(cameras.size());
   w->empty_silhouettes = 0;
+  w->full_silhouettes = 0;
+  w->border_silhouettes = 0;
   SilhouetteResult r;
   for (size_t c = 0; c < cameras.size(); ++c) {
     source->Get(f, static_cast<int>(c), &r);
     if (r.empty()) ++w->empty_silhouettes;
+    if (r.full()) ++w->full_silhouettes;
+    if (r.touches_border && !r.full()) ++w->border_silhouettes;
     w->silhouettes[c] = UndistortSilhouette(r.silhouette, cameras[c]);
   }
   w->silhouettes_ms = MsSince(t0);
@@ -81,6 +94,58 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
     w->medial_summary = extractor->Extract(w->surface_points, inside, &w->medial);
   }
   w->medial_ms = MsSince(t0);
+}
+
+// Groups of points far apart on the floor plane: the occupied cells of a
+// cell_m grid over (x, y), 8-connected; a group counts when it holds at
+// least min_fraction of the points. One person gives one group (a thin limb
+// cut off by a gap holds few points); two people apart give two.
+int CountPointGroups(const std::vector<Vec3>& points, double cell_m, double min_fraction) {
+  if (points.empty()) return 0;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const Vec3& p : points) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) continue;
+    x0 = std::min(x0, p.x());
+    y0 = std::min(y0, p.y());
+    x1 = std::max(x1, p.x());
+    y1 = std::max(y1, p.y());
+  }
+  if (x0 > x1) return 0;
+  const int nx = std::min(2000, static_cast<int>((x1 - x0) / cell_m) + 1);
+  const int ny = std::min(2000, static_cast<int>((y1 - y0) / cell_m) + 1);
+  std::vector<int> count(static_cast<size_t>(nx) * ny, 0);
+  for (const Vec3& p : points) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) continue;
+    const int i = std::min(nx - 1, static_cast<int>((p.x() - x0) / cell_m));
+    const int j = std::min(ny - 1, static_cast<int>((p.y() - y0) / cell_m));
+    ++count[static_cast<size_t>(j) * nx + i];
+  }
+  std::vector<int> label(count.size(), -1);
+  std::vector<int> stack;
+  int groups = 0;
+  for (size_t start = 0; start < count.size(); ++start) {
+    if (count[start] == 0 || label[start] >= 0) continue;
+    long long in_group = 0;
+    stack.assign(1, static_cast<int>(start));
+    label[start] = 0;
+    while (!stack.empty()) {
+      const int c = stack.back();
+      stack.pop_back();
+      in_group += count[static_cast<size_t>(c)];
+      const int ci = c % nx, cj = c / nx;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const int i = ci + di, j = cj + dj;
+          if (i < 0 || j < 0 || i >= nx || j >= ny) continue;
+          const size_t k = static_cast<size_t>(j) * nx + i;
+          if (count[k] == 0 || label[k] >= 0) continue;
+          label[k] = 0;
+          stack.push_back(static_cast<int>(k));
+        }
+    }
+    if (static_cast<double>(in_group) >= min_fraction * static_cast<double>(points.size())) ++groups;
+  }
+  return groups;
 }
 
 TimeStats Stats(std::vector<double> v) {
@@ -123,12 +188,16 @@ nlohmann::json FrameJson(const FrameRecord& r) {
               {"cost", r.track.fit.final_cost},
               {"log_likelihood", r.track.fit.log_likelihood}};
   j["hull"] = {{"status", HullStatusName(r.hull_status)},
+               {"message", r.hull_message},
                {"vertices", r.hull_vertices},
                {"faces", r.hull_faces},
                {"parts", r.hull_parts}};
   j["medial_points"] = r.medial_points;
+  j["point_groups"] = r.point_groups;
   j["medial_inside_test"] = r.medial_by_silhouettes ? "silhouettes" : "mesh";
   j["empty_silhouettes"] = r.empty_silhouettes;
+  j["full_silhouettes"] = r.full_silhouettes;
+  j["border_silhouettes"] = r.border_silhouettes;
   j["times_ms"] = {{"silhouettes", r.times.silhouettes_ms},
                    {"hull", r.times.hull_ms},
                    {"medial", r.times.medial_ms},
@@ -139,6 +208,220 @@ nlohmann::json FrameJson(const FrameRecord& r) {
 
 void NumberedName(char* buf, size_t n, const char* ext, int frame) {
   std::snprintf(buf, n, "%06d.%s", frame, ext);
+}
+
+// ---- Checkpoints (see track.h) -------------------------------------------
+
+constexpr const char* kCheckpointFormat = "skelcap-track-checkpoint";
+constexpr int kCheckpointVersion = 1;
+constexpr const char* kCheckpointName = "checkpoint.json";
+constexpr const char* kJournalName = ".poses.jsonl.partial";
+
+// Doubles go through nlohmann::json, which prints the shortest text that
+// reads back to the same double: the state round-trips exactly.
+nlohmann::json PoseJson(const Pose& p) {
+  const Mat3& r = p.world_from_body.rotation;
+  const Vec3& t = p.world_from_body.translation;
+  std::vector<double> rot(r.data(), r.data() + 9);
+  return {{"rotation", rot},
+          {"translation", {t.x(), t.y(), t.z()}},
+          {"angles", std::vector<double>(p.angles.data(), p.angles.data() + kNumJointAngles)}};
+}
+
+double JsonDouble(const nlohmann::json& j) {
+  // nlohmann writes NaN and infinities as null.
+  return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
+}
+
+template <typename Vec>
+void ReadVector(const nlohmann::json& j, Vec* out, size_t n, const char* what) {
+  SKELCAP_REQUIRE(j.is_array() && j.size() == n, what << ": expected " << n << " numbers");
+  for (size_t i = 0; i < n; ++i) (*out)[static_cast<Eigen::Index>(i)] = JsonDouble(j[i]);
+}
+
+Pose PoseFromJson(const nlohmann::json& j) {
+  Pose p;
+  const auto& rot = j.at("rotation");
+  SKELCAP_REQUIRE(rot.is_array() && rot.size() == 9, "pose rotation: expected 9 numbers");
+  for (int i = 0; i < 9; ++i) p.world_from_body.rotation.data()[i] = JsonDouble(rot[i]);
+  ReadVector(j.at("translation"), &p.world_from_body.translation, 3, "pose translation");
+  ReadVector(j.at("angles"), &p.angles, kNumJointAngles, "pose angles");
+  return p;
+}
+
+nlohmann::json JointsJson(const JointPositions& joints) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const Vec3& p : joints) j.push_back({p.x(), p.y(), p.z()});
+  return j;
+}
+
+JointPositions JointsFromJson(const nlohmann::json& j) {
+  SKELCAP_REQUIRE(j.is_array() && j.size() == static_cast<size_t>(kNumJoints),
+                  "joints: expected " << kNumJoints << " points");
+  JointPositions out{};
+  for (int k = 0; k < kNumJoints; ++k) ReadVector(j[k], &out[k], 3, "joint");
+  return out;
+}
+
+nlohmann::json StateJson(const TrackerState& st) {
+  return {{"frame", st.frame},
+          {"initialized", st.initialized},
+          {"last", PoseJson(st.last)},
+          {"before_last", PoseJson(st.before_last)},
+          {"have_before_last", st.have_before_last},
+          {"last_good", st.last_good},
+          {"frames_since_pose", st.frames_since_pose},
+          {"last_joints", JointsJson(st.last_joints)},
+          {"recent_log_likelihoods", st.recent_log_likelihoods},
+          {"rng", st.rng}};
+}
+
+TrackerState StateFromJson(const nlohmann::json& j) {
+  TrackerState st;
+  st.frame = j.at("frame").get<int>();
+  st.initialized = j.at("initialized").get<bool>();
+  st.last = PoseFromJson(j.at("last"));
+  st.before_last = PoseFromJson(j.at("before_last"));
+  st.have_before_last = j.at("have_before_last").get<bool>();
+  st.last_good = j.at("last_good").get<bool>();
+  st.frames_since_pose = j.at("frames_since_pose").get<int>();
+  st.last_joints = JointsFromJson(j.at("last_joints"));
+  for (const auto& v : j.at("recent_log_likelihoods")) st.recent_log_likelihoods.push_back(JsonDouble(v));
+  st.rng = j.at("rng").get<std::string>();
+  return st;
+}
+
+// The options that decide the results, as TOML text: all but the thread
+// count and the checkpoint/resume controls.
+std::string OptionsFingerprint(TrackOptions o) {
+  o.threads = 1;
+  o.checkpoint_every = 1;
+  o.resume = false;
+  o.stop_after_frames = -1;
+  std::string out;
+  std::istringstream in(TrackConfigToml(o));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') out += line + "\n";
+  return out;
+}
+
+// The first line that differs between two fingerprints ("" when equal).
+std::string FirstDifference(const std::string& was, const std::string& now) {
+  std::istringstream a(was), b(now);
+  std::string la, lb, section;
+  while (true) {
+    const bool ga = static_cast<bool>(std::getline(a, la));
+    const bool gb = static_cast<bool>(std::getline(b, lb));
+    if (!ga && !gb) return "";
+    if (ga && !la.empty() && la[0] == '[') section = la;
+    if (!ga || !gb || la != lb)
+      return section + " '" + (ga ? la : "(nothing)") + "' was given, now '" + (gb ? lb : "(nothing)") + "'";
+  }
+}
+
+template <typename Enum>
+Enum EnumFromName(const std::string& name, const char* (*to_name)(Enum), int count, const char* what) {
+  for (int i = 0; i < count; ++i)
+    if (name == to_name(static_cast<Enum>(i))) return static_cast<Enum>(i);
+  SKELCAP_THROW(what << " '" << name << "' is unknown");
+}
+
+// A poses.jsonl line back into a FrameRecord (the fields it holds).
+FrameRecord RecordFromJson(const nlohmann::json& j) {
+  FrameRecord r;
+  r.frame_number = j.at("frame").get<int>();
+  r.index = j.at("index").get<int>();
+  r.track.frame = r.index;
+  r.track.status = EnumFromName<FrameStatus>(j.at("status").get<std::string>(), FrameStatusName, 7, "status");
+  r.track.message = j.at("message").get<std::string>();
+  r.track.has_pose = j.at("has_pose").get<bool>();
+  if (r.track.has_pose) {
+    ReadVector(j.at("params"), &r.track.params, kNumPoseParams, "params");
+    const auto& joints = j.at("joints");
+    for (int k = 0; k < kNumJoints; ++k) ReadVector(joints.at(kJointNames[k]), &r.track.joints[k], 3, "joint");
+  }
+  const auto& fit = j.at("fit");
+  r.track.fit.status =
+      EnumFromName<FitSummary::Status>(fit.at("status").get<std::string>(), FitStatusName, 5, "fit status");
+  r.track.fit.num_points = fit.at("points").get<int>();
+  r.track.fit.em_iterations = fit.at("em_iterations").get<int>();
+  r.track.fit.lm_iterations = fit.at("lm_iterations").get<int>();
+  r.track.fit.final_cost = JsonDouble(fit.at("cost"));
+  r.track.fit.log_likelihood = JsonDouble(fit.at("log_likelihood"));
+  const auto& hull = j.at("hull");
+  r.hull_status = EnumFromName<HullStatus>(hull.at("status").get<std::string>(), HullStatusName, 5, "hull status");
+  r.hull_message = hull.at("message").get<std::string>();
+  r.hull_vertices = hull.at("vertices").get<int>();
+  r.hull_faces = hull.at("faces").get<int>();
+  r.hull_parts = hull.at("parts").get<int>();
+  r.medial_points = j.at("medial_points").get<int>();
+  r.point_groups = j.at("point_groups").get<int>();
+  r.medial_by_silhouettes = j.at("medial_inside_test").get<std::string>() == "silhouettes";
+  r.empty_silhouettes = j.at("empty_silhouettes").get<int>();
+  r.full_silhouettes = j.at("full_silhouettes").get<int>();
+  r.border_silhouettes = j.at("border_silhouettes").get<int>();
+  const auto& t = j.at("times_ms");
+  r.times.silhouettes_ms = JsonDouble(t.at("silhouettes"));
+  r.times.hull_ms = JsonDouble(t.at("hull"));
+  r.times.medial_ms = JsonDouble(t.at("medial"));
+  r.times.fit_ms = JsonDouble(t.at("fit"));
+  r.times.total_ms = JsonDouble(t.at("total"));
+  return r;
+}
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  SKELCAP_REQUIRE(in.good(), p.string() << ": cannot read the file");
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The journal: poses.jsonl lines appended and flushed frame by frame.
+class Journal {
+ public:
+  Journal(const std::filesystem::path& path, bool append) : path_(path) {
+    f_ = std::fopen(path.string().c_str(), append ? "ab" : "wb");
+    SKELCAP_REQUIRE(f_ != nullptr, path.string() << ": cannot open the journal for writing");
+    std::fseek(f_, 0, SEEK_END);
+    bytes_ = std::ftell(f_);
+  }
+  ~Journal() {
+    if (f_) std::fclose(f_);
+  }
+  Journal(const Journal&) = delete;
+  Journal& operator=(const Journal&) = delete;
+  void Append(const std::string& line) {
+    SKELCAP_REQUIRE(std::fwrite(line.data(), 1, line.size(), f_) == line.size() && std::fflush(f_) == 0,
+                    path_.string() << ": cannot write the journal (disk full?)");
+    bytes_ += static_cast<long>(line.size());
+  }
+  // Makes everything appended so far durable.
+  void Sync() {
+    SKELCAP_REQUIRE(std::fflush(f_) == 0 && ::fsync(fileno(f_)) == 0,
+                    path_.string() << ": cannot sync the journal");
+  }
+  void Close() {
+    Sync();
+    SKELCAP_REQUIRE(std::fclose(f_) == 0, path_.string() << ": cannot close the journal");
+    f_ = nullptr;
+  }
+  long bytes() const { return bytes_; }
+
+ private:
+  std::filesystem::path path_;
+  std::FILE* f_ = nullptr;
+  long bytes_ = 0;
+};
+
+// A rename made durable (fsync of the folder).
+void DurableRename(const std::filesystem::path& from, const std::filesystem::path& to) {
+  std::error_code ec;
+  std::filesystem::rename(from, to, ec);
+  SKELCAP_REQUIRE(!ec, to.string() << ": cannot rename " << from.string() << ": " << ec.message());
+  const int fd = ::open(to.parent_path().empty() ? "." : to.parent_path().c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
 }
 
 }  // namespace
@@ -174,6 +457,7 @@ nlohmann::json TrackSummary::ToJson() const {
     counts[FrameStatusName(static_cast<FrameStatus>(s))] = status_counts[s];
   j["status_counts"] = counts;
   j["hull_failed_frames"] = hull_failed_frames;
+  j["input_flagged_frames"] = input_flagged_frames;
   j["height_m"] = height_m;
   j["height_estimated"] = height_estimated;
   j["stage_times"] = {{"silhouettes", StatsJson(silhouettes)},
@@ -184,6 +468,7 @@ nlohmann::json TrackSummary::ToJson() const {
   j["wall_s"] = wall_s;
   j["fps"] = fps;
   j["warnings"] = warnings;
+  j["resumed_from"] = resumed_from;
   return j;
 }
 
@@ -217,6 +502,7 @@ std::string TrackSummary::Report() const {
 TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
                           const std::filesystem::path& out_dir, const TrackOptions& options,
                           const TrackProgress& progress) {
+  namespace fs = std::filesystem;
   options.Check();
   const auto wall0 = Clock::now();
   Capture capture = Capture::Open(capture_dir);
@@ -232,38 +518,114 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   const int n = end - options.first_frame;
 
   std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  SKELCAP_REQUIRE(!ec && std::filesystem::is_directory(out_dir),
+  fs::create_directories(out_dir, ec);
+  SKELCAP_REQUIRE(!ec && fs::is_directory(out_dir),
                   out_dir.string() << ": cannot create the output folder: " << ec.message());
-  if (options.save_hulls) std::filesystem::create_directories(out_dir / "hulls");
-  if (options.save_medial) std::filesystem::create_directories(out_dir / "medial");
+  if (options.save_hulls) fs::create_directories(out_dir / "hulls");
+  if (options.save_medial) fs::create_directories(out_dir / "medial");
+  const fs::path checkpoint_path = out_dir / kCheckpointName;
+  const fs::path journal_path = out_dir / kJournalName;
+  const std::string fingerprint = OptionsFingerprint(options);
+  const std::string capture_text = fs::absolute(capture_dir).lexically_normal().string();
 
   CaptureSilhouettes silhouettes(&capture, options.silhouettes);
   TrackSummary summary;
+  std::vector<FrameRecord> records;
+  records.reserve(n);
 
-  // Body height: given, or the median top of the first frames' hulls.
+  // A resumed run: the checkpoint, the journal cut back to it.
+  std::optional<TrackerState> restored;
+  int start = options.first_frame;
+  int height_reads = 0;  // silhouette reads of the height estimate (replayed on resume)
   double height = options.height_m;
-  if (height == 0.0) {
-    std::vector<double> tops;
-    FrameWork w;
-    for (int f = options.first_frame; f < end && static_cast<int>(tops.size()) < options.height_frames; ++f) {
-      ReadSilhouettes(&silhouettes, cameras, f, &w);
-      const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
-      // A failed mesh still has exact vertices: its top is usable.
-      if (hull.mesh.vertices.empty()) continue;
-      double top = -1e300;
-      for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
-      tops.push_back(top);
+  if (options.resume) {
+    SKELCAP_REQUIRE(fs::is_regular_file(checkpoint_path),
+                    checkpoint_path.string() << ": no checkpoint to resume from"
+                                             << (fs::exists(out_dir / "report.json")
+                                                     ? " (report.json exists: the run finished)"
+                                                     : ""));
+    nlohmann::json ck;
+    try {
+      ck = nlohmann::json::parse(Slurp(checkpoint_path));
+    } catch (const nlohmann::json::exception& e) {
+      SKELCAP_THROW(checkpoint_path.string() << ": not a valid checkpoint: " << e.what());
     }
-    SKELCAP_REQUIRE(!tops.empty(), capture_dir.string()
-                                       << ": cannot estimate the body height: no visual hull in the first "
-                                       << options.height_frames << " frames; give the height (--height)");
-    std::sort(tops.begin(), tops.end());
-    height = tops[tops.size() / 2];
-    summary.height_estimated = true;
-    SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
-                    capture_dir.string() << ": the estimated body height " << height
-                                         << " m is implausible (the hull top); give the height (--height)");
+    try {
+      SKELCAP_REQUIRE(ck.is_object() && ck.value("format", "") == kCheckpointFormat &&
+                          ck.value("version", 0) == kCheckpointVersion,
+                      checkpoint_path.string() << ": not a " << kCheckpointFormat << " v" << kCheckpointVersion
+                                               << " file");
+      SKELCAP_REQUIRE(ck.at("capture").get<std::string>() == capture_text,
+                      checkpoint_path.string() << ": the interrupted run tracked the capture "
+                                               << ck.at("capture").get<std::string>() << ", not "
+                                               << capture_text);
+      const std::string diff = FirstDifference(ck.at("options").get<std::string>(), fingerprint);
+      SKELCAP_REQUIRE(diff.empty(), checkpoint_path.string()
+                                        << ": the interrupted run had other options: " << diff
+                                        << " (resume with the same options; only threads may change)");
+      SKELCAP_REQUIRE(ck.at("end").get<int>() == end && ck.at("first_frame").get<int>() == options.first_frame,
+                      checkpoint_path.string() << ": the interrupted run tracked other frames");
+      start = ck.at("next").get<int>();
+      SKELCAP_REQUIRE(start >= options.first_frame && start <= end,
+                      checkpoint_path.string() << ": next frame " << start << " outside the run");
+      height = ck.at("height_m").get<double>();
+      summary.height_estimated = ck.at("height_estimated").get<bool>();
+      height_reads = ck.at("height_reads").get<int>();
+      restored = StateFromJson(ck.at("tracker"));
+      const long bytes = ck.at("journal_bytes").get<long>();
+      // Killed after the journal became poses.jsonl: take it back.
+      if (!fs::exists(journal_path) && fs::exists(out_dir / "poses.jsonl"))
+        fs::rename(out_dir / "poses.jsonl", journal_path);
+      SKELCAP_REQUIRE(fs::is_regular_file(journal_path) && static_cast<long>(fs::file_size(journal_path)) >= bytes,
+                      journal_path.string() << ": the journal is missing or shorter than the checkpoint's "
+                                            << bytes << " bytes");
+      fs::resize_file(journal_path, static_cast<uintmax_t>(bytes));
+    } catch (const nlohmann::json::exception& e) {
+      SKELCAP_THROW(checkpoint_path.string() << ": not a valid checkpoint: " << e.what());
+    }
+    std::istringstream journal(Slurp(journal_path));
+    int line_no = 0;
+    for (std::string line; std::getline(journal, line);) {
+      ++line_no;
+      try {
+        records.push_back(RecordFromJson(nlohmann::json::parse(line)));
+      } catch (const std::exception& e) {
+        SKELCAP_THROW(journal_path.string() << ": line " << line_no << ": " << e.what());
+      }
+    }
+    SKELCAP_REQUIRE(static_cast<int>(records.size()) == start - options.first_frame,
+                    journal_path.string() << ": " << records.size() << " frames, the checkpoint says "
+                                          << start - options.first_frame);
+    summary.resumed_from = start;
+  } else {
+    if (fs::exists(checkpoint_path))
+      summary.warnings.push_back("discarded the checkpoint of an interrupted run in " + out_dir.string() +
+                                 " (track --resume continues such a run)");
+    fs::remove(checkpoint_path, ec);
+    // Body height: given, or the median top of the first frames' hulls.
+    if (height == 0.0) {
+      std::vector<double> tops;
+      FrameWork w;
+      for (int f = options.first_frame; f < end && static_cast<int>(tops.size()) < options.height_frames; ++f) {
+        ReadSilhouettes(&silhouettes, cameras, f, &w);
+        ++height_reads;
+        const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
+        // A failed mesh still has exact vertices: its top is usable.
+        if (hull.mesh.vertices.empty()) continue;
+        double top = -1e300;
+        for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
+        tops.push_back(top);
+      }
+      SKELCAP_REQUIRE(!tops.empty(), capture_dir.string()
+                                         << ": cannot estimate the body height: no visual hull in the first "
+                                         << options.height_frames << " frames; give the height (--height)");
+      std::sort(tops.begin(), tops.end());
+      height = tops[tops.size() / 2];
+      summary.height_estimated = true;
+      SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
+                      capture_dir.string() << ": the estimated body height " << height
+                                           << " m is implausible (the hull top); give the height (--height)");
+    }
   }
   summary.height_m = height;
   const ModelSpec spec = PerturbSegmentLengths(
@@ -271,9 +633,40 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       options.segment_length_error, static_cast<uint64_t>(options.segment_length_seed));
   const BodyModel model(spec, height);
   Tracker tracker(model, options.tracker);
+  if (restored) {
+    tracker.Restore(*restored);
+    // Computed silhouettes adapt their background frame after frame: replay
+    // the reads of the interrupted run so that the model is the same.
+    if (!silhouettes.reads_masks()) {
+      FrameWork w;
+      for (int f = options.first_frame; f < options.first_frame + height_reads; ++f)
+        ReadSilhouettes(&silhouettes, cameras, f, &w);
+      for (int f = options.first_frame; f < start; ++f) ReadSilhouettes(&silhouettes, cameras, f, &w);
+    }
+  }
 
-  std::vector<FrameRecord> records;
-  records.reserve(n);
+  Journal journal(journal_path, options.resume);
+  auto write_checkpoint = [&](int next) {
+    journal.Sync();
+    nlohmann::json ck;
+    ck["format"] = kCheckpointFormat;
+    ck["version"] = kCheckpointVersion;
+    ck["capture"] = capture_text;
+    ck["first_frame"] = options.first_frame;
+    ck["end"] = end;
+    ck["next"] = next;
+    ck["height_m"] = height;
+    ck["height_estimated"] = summary.height_estimated;
+    ck["height_reads"] = height_reads;
+    ck["journal_bytes"] = journal.bytes();
+    ck["tracker"] = StateJson(tracker.state());
+    ck["options"] = fingerprint;
+    WriteFileAtomic(checkpoint_path, ck.dump(1) + "\n");
+  };
+  if (!options.resume) write_checkpoint(start);
+
+  const int stop = options.stop_after_frames < 0 ? end : std::min(end, start + options.stop_after_frames);
+  int since_checkpoint = 0;
   auto fit_frame = [&](FrameWork& w) {
     FrameRecord rec;
     rec.index = w.index;
@@ -284,8 +677,11 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.hull_faces = static_cast<int>(w.hull.mesh.faces.size());
     rec.hull_parts = w.hull.num_parts;
     rec.medial_points = static_cast<int>(w.medial.size());
+    rec.point_groups = CountPointGroups(w.medial.points, options.group_cell_m, options.group_min_fraction);
     rec.medial_by_silhouettes = w.medial_by_silhouettes;
     rec.empty_silhouettes = w.empty_silhouettes;
+    rec.full_silhouettes = w.full_silhouettes;
+    rec.border_silhouettes = w.border_silhouettes;
     const auto t0 = Clock::now();
     rec.track = tracker.Step(w.medial.points);
     rec.times.fit_ms = MsSince(t0);
@@ -302,6 +698,11 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       NumberedName(name, sizeof name, "ply", rec.frame_number);
       WriteMedialPly(out_dir / "medial" / name, w.medial);
     }
+    journal.Append(FrameJson(rec).dump() + "\n");
+    if (++since_checkpoint == options.checkpoint_every || w.index + 1 == stop) {
+      write_checkpoint(w.index + 1);
+      since_checkpoint = 0;
+    }
     records.push_back(std::move(rec));
     if (progress) progress(static_cast<int>(records.size()), n, records.back());
   };
@@ -309,22 +710,22 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   if (options.threads == 1) {
     MedialAxisExtractor extractor(options.medial);
     FrameWork w;
-    for (int f = options.first_frame; f < end; ++f) {
+    for (int f = start; f < stop; ++f) {
       ReadSilhouettes(&silhouettes, cameras, f, &w);
       ComputeGeometry(cameras, options, &extractor, &w);
       fit_frame(w);
     }
-  } else {
+  } else if (start < stop) {
     tbb::enumerable_thread_specific<std::unique_ptr<MedialAxisExtractor>> extractors;
     tbb::task_arena arena(options.threads);
-    int next = options.first_frame;
+    int next = start;
     arena.execute([&] {
       tbb::parallel_pipeline(
           static_cast<size_t>(2 * options.threads),
           tbb::make_filter<void, std::shared_ptr<FrameWork>>(
               tbb::filter_mode::serial_in_order,
               [&](tbb::flow_control& fc) -> std::shared_ptr<FrameWork> {
-                if (next >= end) {
+                if (next >= stop) {
                   fc.stop();
                   return nullptr;
                 }
@@ -348,9 +749,6 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
 
   // Summary.
   std::vector<double> t_sil, t_hull, t_med, t_fit, t_total;
-  JointTable joints;
-  std::vector<std::optional<Pose>> poses;
-  std::string jsonl;
   for (const FrameRecord& r : records) {
     ++summary.frames;
     ++summary.status_counts[static_cast<int>(r.track.status)];
@@ -361,37 +759,55 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       summary.flagged_frames.push_back(r.frame_number);
     if (r.track.has_pose) ++summary.frames_with_pose;
     if (r.hull_status == HullStatus::kFailed) ++summary.hull_failed_frames;
+    if (r.empty_silhouettes > 0 || r.full_silhouettes > 0 || r.border_silhouettes > 0 ||
+        r.point_groups > 1)
+      summary.input_flagged_frames.push_back(r.frame_number);
     t_sil.push_back(r.times.silhouettes_ms);
     t_hull.push_back(r.times.hull_ms);
     t_med.push_back(r.times.medial_ms);
     t_fit.push_back(r.times.fit_ms);
     t_total.push_back(r.times.total_ms);
-    JointTable::Row row;
-    row.frame = r.frame_number;
-    if (r.track.has_pose) row.joints = r.track.joints;
-    joints.rows.push_back(row);
-    poses.push_back(r.track.has_pose ? std::optional<Pose>(Pose::FromParams(r.track.params)) : std::nullopt);
-    jsonl += FrameJson(r).dump();
-    jsonl += '\n';
   }
   summary.silhouettes = Stats(t_sil);
   summary.hull = Stats(t_hull);
   summary.medial = Stats(t_med);
   summary.fit = Stats(t_fit);
   summary.total = Stats(t_total);
-  summary.warnings = silhouettes.warnings();
+  for (const std::string& w : silhouettes.warnings()) summary.warnings.push_back(w);
+  summary.complete = stop == end;
+  if (!summary.complete) {
+    summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+    summary.records = std::move(records);
+    return summary;
+  }
 
+  // Final outputs, each atomic; poses.jsonl is the journal renamed. The
+  // checkpoint goes last: a kill before that leaves a resumable run.
+  JointTable joints;
+  std::vector<std::optional<Pose>> poses;
+  joints.rows.reserve(records.size());
+  poses.reserve(records.size());
+  for (const FrameRecord& r : records) {
+    JointTable::Row row;
+    row.frame = r.frame_number;
+    if (r.track.has_pose) row.joints = r.track.joints;
+    joints.rows.push_back(row);
+    poses.push_back(r.track.has_pose ? std::optional<Pose>(Pose::FromParams(r.track.params)) : std::nullopt);
+  }
   WriteJointTable(out_dir / "joints3d.csv", joints);
-  WriteFileAtomic(out_dir / "poses.jsonl", jsonl);
   WriteTrc(out_dir / "motion.trc", joints, options.tracker.fps);
   if (summary.frames_with_pose > 0) {
     WriteFileAtomic(out_dir / "motion.bvh", FormatBvh(MotionFromPoses(model, poses, options.tracker.fps)));
   } else {
+    fs::remove(out_dir / "motion.bvh", ec);
     summary.warnings.push_back("no frame has a pose: motion.bvh was not written");
   }
+  journal.Close();
+  DurableRename(journal_path, out_dir / "poses.jsonl");
   summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   summary.fps = summary.wall_s > 0 ? summary.frames / summary.wall_s : 0.0;
   WriteFileAtomic(out_dir / "report.json", summary.ToJson().dump(2) + "\n");
+  fs::remove(checkpoint_path, ec);
   summary.records = std::move(records);
   return summary;
 }

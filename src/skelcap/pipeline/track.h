@@ -19,6 +19,20 @@
 //   hulls/NNNNNN.ply, medial/NNNNNN.ply   with save_hulls / save_medial (a
 //                  hull that failed its closed/manifold check is written too,
 //                  for inspection; poses.jsonl says which)
+//
+// Nothing lost (docs/ROBUSTNESS.md). While the run goes, every frame's
+// poses.jsonl line is appended to the journal `.poses.jsonl.partial` (flushed
+// per frame), and every checkpoint_every frames the journal is synced and
+// `checkpoint.json` (format "skelcap-track-checkpoint" v1: the options, the
+// frame range, the next frame, the height, the journal length and the
+// tracker's state, fit/tracker.h TrackerState) is replaced atomically. At the
+// end the journal becomes poses.jsonl (rename), the other outputs are
+// written atomically from it, and the checkpoint is removed. A run killed at
+// any moment leaves the journal and a checkpoint; `resume` continues from the
+// checkpoint (the journal is cut back to the checkpointed length, the frames
+// after it are tracked again) and ends with the same joints3d.csv,
+// motion.bvh, motion.trc and poses.jsonl as an uninterrupted run (poses.jsonl
+// up to the "times_ms" of each line; report.json differs in its timings).
 #pragma once
 
 #include <array>
@@ -61,6 +75,22 @@ struct TrackOptions {
   // body/model_perturbation.h.
   double segment_length_error = 0.0;
   int segment_length_seed = 1;
+  // Several-bodies check (FrameRecord::point_groups): grid cell on the floor
+  // plane in metres, (0, 1]; a group counts with at least this fraction of
+  // the medial points, (0, 0.5].
+  double group_cell_m = 0.15;
+  double group_min_fraction = 0.15;
+  // Frames between two checkpoints (checkpoint.json); >= 1. A resumed run
+  // re-tracks at most checkpoint_every - 1 frames.
+  int checkpoint_every = 1;
+  // Continue the interrupted run whose checkpoint is in the output folder.
+  // The options (but threads) and the capture must be those of the
+  // interrupted run: a difference is an error naming the option.
+  bool resume = false;
+  // For tests: stop after this many frames of this call as if the process
+  // had been killed (journal and checkpoint written, no final outputs);
+  // -1 = run to the end.
+  int stop_after_frames = -1;
   void Check() const;
 };
 
@@ -82,10 +112,19 @@ struct FrameRecord {
   int hull_faces = 0;
   int hull_parts = 0;
   int medial_points = 0;
+  // Groups of medial points apart on the floor plane, each holding at least
+  // group_min_fraction of them (TrackOptions): 1 for one person, 2 or more
+  // when several people (or a large phantom) are in the volume.
+  int point_groups = 0;
   // The hull mesh failed its check (kFailed): the medial points were taken
   // from its vertices and tested against the silhouettes instead of the mesh.
   bool medial_by_silhouettes = false;
   int empty_silhouettes = 0;  // cameras whose silhouette was empty
+  // Cameras whose silhouette covers the whole image (a wrong or missing
+  // background, a lens cap off... ) or touches the image border (the person
+  // partly outside the view: the hull is cut by that view's frustum).
+  int full_silhouettes = 0;
+  int border_silhouettes = 0;
   StageTimes times;
   TrackResult track;
 };
@@ -104,13 +143,24 @@ struct TrackSummary {
   int reinitialized_frames = 0;   // kReinitialized + kLimbRecovered
   int hull_failed_frames = 0;     // hull kFailed (medial points by the silhouette test)
   std::vector<int> flagged_frames;  // frame numbers not kTracked / kInitialized
+  // Frame numbers where the input looks wrong (FrameRecord): some camera's
+  // silhouette was empty, full or touched the image border, or the medial
+  // points form several groups (point_groups > 1: two people?).
+  std::vector<int> input_flagged_frames;
   double height_m = 0.0;
   bool height_estimated = false;
   TimeStats silhouettes, hull, medial, fit, total;
   double wall_s = 0.0;       // the whole run, including reading and writing
   double fps = 0.0;          // frames / wall_s
   std::vector<std::string> warnings;
-  std::vector<FrameRecord> records;  // every frame, in order
+  // False when the run stopped early (stop_after_frames): only the journal
+  // and the checkpoint were written.
+  bool complete = false;
+  int resumed_from = -1;  // frame index a resumed run continued from; -1 = not resumed
+  // Every frame, in order. Frames tracked before a resume are read back from
+  // the journal: their segment_start/segment_end and fit counters that
+  // poses.jsonl does not hold are left at their defaults.
+  std::vector<FrameRecord> records;
 
   nlohmann::json ToJson() const;  // report.json (format "skelcap-track-report", version 1)
   std::string Report() const;     // a few lines for the terminal

@@ -154,6 +154,12 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");
   b.Bool("track", "save_hulls", &o->save_hulls, "write hulls/NNNNNN.ply");
   b.Bool("track", "save_medial", &o->save_medial, "write medial/NNNNNN.ply");
+  b.Double("track", "group_cell_m", &o->group_cell_m,
+           "several-bodies check: floor grid cell (m) grouping the medial points");
+  b.Double("track", "group_min_fraction", &o->group_min_fraction,
+           "several-bodies check: fraction of the points a group must hold");
+  b.Int("track", "checkpoint_every", &o->checkpoint_every,
+        "frames between two checkpoints (checkpoint.json, for --resume); >= 1");
   b.Double("track", "segment_length_error", &o->segment_length_error,
            "model-size error experiment: every segment this fraction too long or short, [0, 0.9]; 0 = off");
   b.Int("track", "segment_length_seed", &o->segment_length_seed, "seed of the segment_length_error signs");
@@ -251,6 +257,13 @@ void LoadTrackConfigString(const std::string& text, const std::string& source, T
         SKELCAP_THROW(source << ": " << e.what());
       }
     }
+  }
+  // An out-of-range value is named with the file here rather than later
+  // without it.
+  try {
+    options->Check();
+  } catch (const Error& e) {
+    SKELCAP_THROW(source << ": " << e.what());
   }
 }
 

@@ -30,7 +30,7 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* options);
 
 // Applies a TOML config file. Throws skelcap::Error naming the file and the
 // key for an unknown section or key, a value of the wrong type, or a value the
-// option rejects; options.Check() is the caller's (TrackCapture calls it).
+// option rejects; then runs options->Check() and names the file if it fails.
 void LoadTrackConfig(const std::filesystem::path& file, TrackOptions* options);
 // Same, from text; `source` names it in errors.
 void LoadTrackConfigString(const std::string& text, const std::string& source,

@@ -1,0 +1,249 @@
+// Nothing lost (issue 10): an interrupted `track` resumed from its checkpoint
+// ends with the same files as an uninterrupted run, whether it was stopped
+// by the test option or killed with SIGKILL at an arbitrary moment.
+//
+// This binary has its own main(): with SKELCAP_TRACK_VICTIM_OUT set it is
+// the victim of the SIGKILL test (it tracks into that folder until killed),
+// otherwise it runs the tests.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "skelcap/core/error.h"
+#include "skelcap/pipeline/track.h"
+#include "skelcap/synth/synth.h"
+
+namespace skelcap {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kFrames = 10;
+
+fs::path Root() { return fs::path(SKELCAP_TEST_TMP_DIR) / "track_resume_test"; }
+fs::path CaptureDir() { return Root() / "capture"; }
+
+// The options of every run here: given height (no estimate), 4 small views.
+TrackOptions Options() {
+  TrackOptions o;
+  o.height_m = 1.75;
+  o.num_frames = kFrames;
+  o.save_hulls = true;
+  o.save_medial = true;
+  return o;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// poses.jsonl without the per-frame timings (the only field allowed to differ).
+std::string PosesWithoutTimes(const fs::path& p) {
+  std::ifstream in(p);
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    auto j = nlohmann::json::parse(line);
+    j.erase("times_ms");
+    out += j.dump() + "\n";
+  }
+  return out;
+}
+
+void ExpectSameOutputs(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"joints3d.csv", "motion.bvh", "motion.trc"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << a / f;
+    ASSERT_TRUE(fs::exists(b / f)) << b / f;
+    EXPECT_EQ(Slurp(a / f), Slurp(b / f)) << f;
+  }
+  const std::string pa = PosesWithoutTimes(a / "poses.jsonl");
+  EXPECT_EQ(std::count(pa.begin(), pa.end(), '\n'), kFrames);
+  EXPECT_EQ(pa, PosesWithoutTimes(b / "poses.jsonl"));
+  char name[32];
+  for (int f = 0; f < kFrames; ++f) {
+    std::snprintf(name, sizeof name, "%06d.ply", f);
+    EXPECT_EQ(Slurp(a / "medial" / name), Slurp(b / "medial" / name)) << name;
+  }
+  EXPECT_FALSE(fs::exists(b / "checkpoint.json"));
+  EXPECT_FALSE(fs::exists(b / ".poses.jsonl.partial"));
+}
+
+class TrackResumeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::remove_all(Root());
+    SynthOptions o;
+    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
+    o.actor.first_frame = 40;
+    o.actor.num_frames = kFrames;
+    o.rig.num_cameras = 4;
+    o.rig.width = 390;
+    o.rig.height = 290;
+    o.write_images = false;
+    o.write_background = false;
+    o.threads = 1;
+    WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, CaptureDir());
+    const TrackSummary s = TrackCapture(CaptureDir(), Root() / "full", Options());
+    ASSERT_TRUE(s.complete);
+    ASSERT_EQ(s.frames, kFrames);
+  }
+};
+
+TEST_F(TrackResumeTest, StoppedRunLeavesJournalAndCheckpointOnly) {
+  TrackOptions o = Options();
+  o.stop_after_frames = 3;
+  const fs::path out = Root() / "stopped";
+  const TrackSummary s = TrackCapture(CaptureDir(), out, o);
+  EXPECT_FALSE(s.complete);
+  EXPECT_EQ(s.frames, 3);
+  EXPECT_TRUE(fs::exists(out / "checkpoint.json"));
+  EXPECT_TRUE(fs::exists(out / ".poses.jsonl.partial"));
+  for (const char* f : {"joints3d.csv", "motion.bvh", "motion.trc", "poses.jsonl", "report.json"})
+    EXPECT_FALSE(fs::exists(out / f)) << f;
+  const auto ck = nlohmann::json::parse(Slurp(out / "checkpoint.json"));
+  EXPECT_EQ(ck["format"], "skelcap-track-checkpoint");
+  EXPECT_EQ(ck["next"], 3);
+}
+
+TEST_F(TrackResumeTest, ResumedTwiceGivesTheSameFiles) {
+  const fs::path out = Root() / "twice";
+  TrackOptions o = Options();
+  o.stop_after_frames = 3;
+  TrackCapture(CaptureDir(), out, o);
+  o.resume = true;
+  o.threads = 2;  // the thread count may change
+  const TrackSummary s2 = TrackCapture(CaptureDir(), out, o);
+  EXPECT_EQ(s2.resumed_from, 3);
+  EXPECT_FALSE(s2.complete);
+  o.stop_after_frames = -1;
+  o.threads = 1;
+  const TrackSummary s3 = TrackCapture(CaptureDir(), out, o);
+  EXPECT_TRUE(s3.complete);
+  EXPECT_EQ(s3.resumed_from, 6);
+  EXPECT_EQ(s3.frames, kFrames);
+  ExpectSameOutputs(Root() / "full", out);
+  const auto report = nlohmann::json::parse(Slurp(out / "report.json"));
+  EXPECT_EQ(report["resumed_from"], 6);
+  EXPECT_EQ(report["frames"], kFrames);
+}
+
+TEST_F(TrackResumeTest, CheckpointEveryThreeFramesRetracksTheRest) {
+  const fs::path out = Root() / "every3";
+  TrackOptions o = Options();
+  o.checkpoint_every = 3;
+  o.stop_after_frames = 5;  // checkpoints at 3 and at the stop (5)
+  TrackCapture(CaptureDir(), out, o);
+  o.stop_after_frames = -1;
+  o.resume = true;
+  const TrackSummary s = TrackCapture(CaptureDir(), out, o);
+  EXPECT_EQ(s.resumed_from, 5);
+  ExpectSameOutputs(Root() / "full", out);
+}
+
+TEST_F(TrackResumeTest, ResumeRefusesOtherOptionsOrNoCheckpoint) {
+  const fs::path out = Root() / "other";
+  TrackOptions o = Options();
+  o.stop_after_frames = 2;
+  TrackCapture(CaptureDir(), out, o);
+  o.resume = true;
+  o.tracker.fit.max_em_iterations += 1;
+  try {
+    TrackCapture(CaptureDir(), out, o);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("checkpoint.json"), std::string::npos) << m;
+    EXPECT_NE(m.find("max_em_iterations"), std::string::npos) << m;
+  }
+  // A finished run has nothing to resume.
+  try {
+    TrackCapture(CaptureDir(), Root() / "full", o);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no checkpoint"), std::string::npos) << e.what();
+  }
+  // A journal cut shorter than its checkpoint (a damaged folder) is named.
+  o = Options();
+  o.resume = true;
+  fs::resize_file(out / ".poses.jsonl.partial", 10);
+  try {
+    TrackCapture(CaptureDir(), out, o);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(".poses.jsonl.partial"), std::string::npos) << e.what();
+  }
+}
+
+// A real kill: a child process tracks into `out`; it is sent SIGKILL as soon
+// as its checkpoint passes frame 4, wherever it is then (inside a fit, in
+// the middle of a journal line or of a checkpoint write).
+TEST_F(TrackResumeTest, SigkillAtAnArbitraryMomentThenResume) {
+  const fs::path out = Root() / "killed";
+  fs::remove_all(out);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    setenv("SKELCAP_TRACK_VICTIM_OUT", out.c_str(), 1);
+    setenv("SKELCAP_TRACK_VICTIM_CAPTURE", CaptureDir().c_str(), 1);
+    execl("/proc/self/exe", "track_resume_victim", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  bool killed = false;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) break;  // finished (too fast) or failed
+    std::ifstream in(out / "checkpoint.json");
+    if (in.good()) {
+      try {
+        const auto ck = nlohmann::json::parse(in);
+        if (ck["next"].get<int>() >= 4) {
+          kill(pid, SIGKILL);
+          waitpid(pid, &status, 0);
+          killed = true;
+          break;
+        }
+      } catch (const nlohmann::json::exception&) {
+        // Cannot happen with atomic writes; the assertion below would catch a
+        // torn checkpoint on resume anyway.
+        ADD_FAILURE() << "torn checkpoint";
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(killed) << "the child ended before it could be killed (status " << status << ")";
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_FALSE(fs::exists(out / "joints3d.csv"));
+  TrackOptions o = Options();
+  o.resume = true;
+  const TrackSummary s = TrackCapture(CaptureDir(), out, o);
+  EXPECT_GE(s.resumed_from, 4);
+  EXPECT_LT(s.resumed_from, kFrames);
+  ExpectSameOutputs(Root() / "full", out);
+}
+
+}  // namespace
+}  // namespace skelcap
+
+int main(int argc, char** argv) {
+  if (const char* out = std::getenv("SKELCAP_TRACK_VICTIM_OUT")) {
+    try {
+      skelcap::TrackCapture(std::getenv("SKELCAP_TRACK_VICTIM_CAPTURE"), out, skelcap::Options());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "victim: %s\n", e.what());
+      return 2;
+    }
+    return 0;
+  }
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
