@@ -99,11 +99,8 @@ void Setup(CLI::App& app) {
                 "Compute silhouettes from the images even when mask/ exists");
   cmd->add_option("--near-m", args->hull.near_plane_m, "Near plane distance (m)")
       ->capture_default_str();
-  cmd->add_option("--merge-tolerance", args->hull.merge_tolerance,
-                  "Vertex merge tolerance (fraction of the box diagonal)")
-      ->capture_default_str();
   cmd->add_option("--on-edge-px", args->hull.on_edge_tolerance_px,
-                  "On-edge tolerance of the inside tests (pixels)")
+                  "Inside tests closer than this to a contour edge are decided exactly (pixels)")
       ->capture_default_str();
   cmd->add_option("--polar-bins", args->hull.polar_bins, "Polar bins per camera pair")
       ->capture_default_str();

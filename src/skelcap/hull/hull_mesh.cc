@@ -1,5 +1,6 @@
 #include "skelcap/hull/hull_mesh.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -101,8 +102,37 @@ std::vector<std::array<int, 3>> HullMesh::Triangles() const {
   size_t n = 0;
   for (const auto& f : faces) n += f.size() >= 3 ? f.size() - 2 : 0;
   tris.reserve(n);
-  for (const auto& f : faces) {
-    if (f.size() < 3) continue;
+  std::vector<int> g;
+  for (const auto& f0 : faces) {
+    if (f0.size() < 3) continue;
+    // Vertices that coincide with the previous one (distinct hull vertices
+    // of nearly coincident planes, ~1e-15 m apart) only add zero-area
+    // triangles and confuse the convexity and ear tests: skip them.
+    double extent = 0;
+    for (int v : f0) extent = std::max(extent, (vertices[v] - vertices[f0[0]]).norm());
+    const double eps = 1e-9 * extent;
+    g.clear();
+    for (int v : f0)
+      if (g.empty() || (vertices[v] - vertices[g.back()]).norm() > eps) g.push_back(v);
+    while (g.size() > 1 && (vertices[g.back()] - vertices[g.front()]).norm() <= eps) g.pop_back();
+    // Collinear vertices, straight through or turning back (zero-width
+    // spikes of sliver faces), do not change the face's area: drop them too.
+    for (bool changed = true; changed && g.size() >= 3;) {
+      changed = false;
+      for (size_t k = 0; k < g.size() && g.size() >= 3; ++k) {
+        const Vec3& a = vertices[g[(k + g.size() - 1) % g.size()]];
+        const Vec3& b = vertices[g[k]];
+        const Vec3& c = vertices[g[(k + 1) % g.size()]];
+        const Vec3 u = b - a, w = c - b;
+        if (u.cross(w).norm() <= 1e-9 * u.norm() * w.norm() || w.norm() <= eps) {
+          g.erase(g.begin() + static_cast<long>(k));
+          changed = true;
+          break;
+        }
+      }
+    }
+    if (g.size() < 3) continue;
+    const std::vector<int>& f = g;
     // Convex faces (the common case) are fanned; others are ear-clipped.
     Vec3 nrm = Vec3::Zero();
     for (size_t k = 0; k < f.size(); ++k)
@@ -112,7 +142,8 @@ std::vector<std::array<int, 3>> HullMesh::Triangles() const {
       const Vec3& a = vertices[f[k]];
       const Vec3& b = vertices[f[(k + 1) % f.size()]];
       const Vec3& c = vertices[f[(k + 2) % f.size()]];
-      convex = (b - a).cross(c - b).dot(nrm) >= 0;
+      const Vec3 t = (b - a).cross(c - b);
+      convex = t.dot(nrm) >= -1e-9 * t.norm() * nrm.norm();
     }
     if (convex) {
       for (size_t k = 1; k + 1 < f.size(); ++k) tris.push_back({f[0], f[k], f[k + 1]});

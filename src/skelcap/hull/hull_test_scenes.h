@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 
@@ -25,6 +26,10 @@
 #include "skelcap/core/types.h"
 #include "skelcap/hull/hull_mesh.h"
 #include "skelcap/silhouette/contour.h"
+#include "skelcap/silhouette/silhouette_extractor.h"
+#include "skelcap/synth/actor.h"
+#include "skelcap/synth/mesh_sequence.h"
+#include "skelcap/synth/synth.h"
 #include "skelcap/synth/camera_rig.h"
 #include "skelcap/synth/rasterizer.h"
 #include "skelcap/synth/test_meshes.h"
@@ -236,6 +241,50 @@ inline HumanScene MakeHumanScene(int frame, double tolerance_px, int num_cameras
   }
   return sc;
 }
+
+// The standard synthetic walk (what `skelcap synth` writes by default): the
+// MakeHuman body moved by data/motions/cmu/104_22.bvh (414 frames), the
+// default 6-camera 780x580 ring around the swept volume, exact masks
+// (pixel centre inside the projected body) turned into silhouettes by the
+// silhouette stage (crack contours, Douglas-Peucker at tolerance_px), as
+// `skelcap hull` reads them from the capture's mask/ folder.
+class WalkScenes {
+ public:
+  explicit WalkScenes(const std::filesystem::path& data_dir) {
+    ActorOptions ao;
+    ao.motion_bvh = data_dir / "motions" / "cmu" / "104_22.bvh";
+    actor_ = std::make_unique<SyntheticActor>(ao, data_dir);
+    const ActorSequence seq(actor_.get());
+    cameras_ = MakeCameraRing(CameraRigOptions{}, SweptVolume(seq, SynthOptions{}.volume_margin_m));
+  }
+  int NumFrames() const { return actor_->NumFrames(); }
+  const std::vector<Camera>& cameras() const { return cameras_; }
+  HumanScene Frame(int frame, double tolerance_px = 0.7) const {
+    HumanScene sc;
+    sc.cameras = cameras_;
+    std::vector<Vec3> verts;
+    actor_->Pose(frame, &verts, nullptr);
+    RasterOptions ro;
+    ro.z_buffer = false;
+    SilhouetteOptions so;
+    so.simplify_tolerance_px = tolerance_px;
+    for (const Camera& cam : cameras_) {
+      RasterBuffers buf;
+      buf.Reset(cam.width, cam.height, false);
+      RasterizeMesh(cam, verts, actor_->Triangles(), ro, &buf);
+      SilhouetteResult sr;
+      SilhouetteFromMask(buf.mask, so, &sr);
+      for (const Contour& c : sr.silhouette.contours)
+        sc.contour_vertices += static_cast<int>(c.points.size());
+      sc.silhouettes.push_back(std::move(sr.silhouette));
+    }
+    return sc;
+  }
+
+ private:
+  std::unique_ptr<SyntheticActor> actor_;
+  std::vector<Camera> cameras_;
+};
 
 // The Middlebury dino (data/dino, see its README): cameras from
 // dinoSR_par.txt and silhouettes by the data set's recipe (threshold 0.19 --

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <map>
+#include <unordered_set>
 #include <numeric>
 #include <unordered_map>
 
@@ -15,6 +16,7 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include "skelcap/core/error.h"
+#include "skelcap/hull/plane_predicates.h"
 
 namespace skelcap {
 
@@ -35,11 +37,9 @@ void HullOptions::Check() const {
   SKELCAP_REQUIRE(contour_epsilon_px >= 0 && contour_epsilon_px < 1,
                   "HullOptions.contour_epsilon_px = " << contour_epsilon_px
                                                       << " must be in [0, 1)");
-  SKELCAP_REQUIRE(on_edge_tolerance_px >= 0 && on_edge_tolerance_px <= 1e-2,
+  SKELCAP_REQUIRE(on_edge_tolerance_px >= 1e-11 && on_edge_tolerance_px <= 1e-2,
                   "HullOptions.on_edge_tolerance_px = " << on_edge_tolerance_px
-                                                        << " must be in [0, 1e-2]");
-  SKELCAP_REQUIRE(merge_tolerance >= 0 && merge_tolerance <= 1e-3,
-                  "HullOptions.merge_tolerance = " << merge_tolerance << " must be in [0, 1e-3]");
+                                                        << " must be in [1e-11, 1e-2]");
   SKELCAP_REQUIRE(polar_bins >= 1 && polar_bins <= (1 << 16),
                   "HullOptions.polar_bins = " << polar_bins << " must be in [1, 65536]");
   if (!bounding_box.IsEmpty()) {
@@ -53,9 +53,9 @@ std::string HullResult::Report() const {
   char buf[512];
   std::snprintf(buf, sizeof(buf),
                 "hull: %s, %zu vertices, %zu faces, %d part(s), volume %.6g m^3, %d cone faces, "
-                "%d merged, %d coincident; %.3f ms (setup %.3f, faces %.3f, weld %.3f)%s%s",
+                "%d symbolic; %.3f ms (setup %.3f, faces %.3f, weld %.3f)%s%s",
                 HullStatusName(status), mesh.vertices.size(), mesh.faces.size(), num_parts,
-                mesh.Volume(), num_cone_faces, num_merged_vertices, num_coincident_pieces,
+                mesh.Volume(), num_cone_faces, num_coincident_pieces,
                 time_total_s * 1e3, time_setup_s * 1e3, time_faces_s * 1e3, time_weld_s * 1e3,
                 message.empty() ? "" : ": ", message.c_str());
   return buf;
@@ -72,19 +72,26 @@ double Cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x
 
 enum class PlaneKind : uint8_t { kCone, kBox, kNear };
 
-// A plane n.X + d = 0 with n the unit outward normal of the solid it bounds.
+// A plane n.X + d = 0 with n the unit outward normal of the solid it bounds,
+// stored once as c = (n, d): every predicate reads these numbers.
 struct Plane {
-  Vec3 n = Vec3::Zero();
-  double d = 0;
+  Vec4 c = Vec4::Zero();
   PlaneKind kind = PlaneKind::kCone;
   int camera = -1, contour = -1, edge = -1;
-  // Cone faces: the neighbouring cone faces of the same contour (the planes of
-  // the wedge's side rays at p and q).
+  // Cone faces: the neighbouring cone faces of the same contour (their
+  // planes contain the viewing rays through p and q) and whether the contour
+  // is convex at p and at q. The wedge of the face is the part of the plane
+  // inside prev's solid if convex at p (outside if reflex), and likewise for
+  // next at q.
   int prev = -1, next = -1;
-  Vec3 dir_p = Vec3::Zero(), dir_q = Vec3::Zero();  // cone faces: unit ray directions through p and q
-  double Eval(const Vec3& x) const { return n.dot(x) + d; }
+  bool convex_p = true, convex_q = true;
+  int edge_index = -1;  // index into CamData::edges
+  Vec3 dir_p = Vec3::Zero(), dir_q = Vec3::Zero();  // unit ray directions through p and q
+  Vec3 n() const { return c.head<3>(); }
+  double Eval(const Vec3& x) const { return c.head<3>().dot(x) + c[3]; }
+  // The camera whose cone this plane bounds (-1 for box and near planes).
+  int ConeCamera() const { return kind == PlaneKind::kCone ? camera : -1; }
 };
-
 struct CamData {
   Mat34 P;
   Vec3 centre;
@@ -167,7 +174,7 @@ bool CleanContour(std::vector<Vec2>* pts, std::vector<int>* orig, double eps) {
 // Crack contours may touch at a pixel corner (two contours, or one contour
 // passing twice through a corner). Touching cones would make the hull
 // non-manifold along the common viewing ray, so every copy of a repeated
-// point is moved inwards by kSeparationPx along its angle bisector: the
+// point is moved by kSeparationPx along its angle bisector (see below): the
 // silhouettes change by ~1e-7 px^2 and the cones no longer touch.
 constexpr double kSeparationPx = 1e-7;
 void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double eps) {
@@ -185,9 +192,13 @@ void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double e
       if (count[key(c[i])] < 2) continue;
       const Vec2 a = (c[i] - c[(i + n - 1) % n]).normalized();
       const Vec2 b = (c[(i + 1) % n] - c[i]).normalized();
-      // Inside is on the left, (-dy, dx), of every edge.
+      // Inside is on the left, (-dy, dx), of every edge. A convex copy moves
+      // into its region, a reflex one out of it: either way into the quarter
+      // it owns, so that two copies (two pixels or two holes touching at a
+      // corner) move apart instead of overlapping.
       Vec2 dir = Vec2(-a.y(), a.x()) + Vec2(-b.y(), b.x());
       if (dir.norm() < 1e-6) dir = Vec2(-a.y(), a.x());
+      if (Cross2(a, b) < 0) dir = -dir;
       moved[i] = c[i] + kSeparationPx * dir.normalized();
     }
     c.swap(moved);
@@ -234,17 +245,6 @@ void ClipConvex(const HalfPlane2& hp, Poly2* poly) {
   *poly = std::move(out);
 }
 
-// A boundary piece on the current plane: a segment of another plane's trace,
-// directed so that the solid of that plane is on its left.
-struct Piece {
-  Vec2 a, b;
-  int plane;           // plane id of the piece
-  int camera;          // camera of the plane (-1: box), to skip its own test
-  int key_a, key_b;    // the third plane at each end
-  Vec2 grad;           // outward gradient of the plane's trace in 2D
-  std::vector<std::pair<double, int>> splits;  // (t, third plane)
-};
-
 uint64_t PackKey(int a, int b, int c) {
   int s[3] = {a, b, c};
   std::sort(s, s + 3);
@@ -257,14 +257,25 @@ void UnpackKey(uint64_t key, int out[3]) {
   out[2] = static_cast<int>(key & ((1u << 21) - 1));
 }
 
+
+// One end of an edge a face receives: the vertex label.
 struct FaceEdge {
-  uint64_t a, b;  // vertex keys
+  uint64_t a, b;  // vertex keys (PackKey of the three planes), a -> b
 };
-struct PlaneFace {
+
+// A half-space constraint of a face's region W: inside (n.X + d < 0) or
+// outside the plane.
+struct Constraint {
   int plane;
-  Vec3 origin, ax, ay;  // 2D basis
-  std::vector<FaceEdge> edges;
-  std::vector<std::pair<uint64_t, Vec2>> points;  // 2D positions of keys
+  bool inside;
+};
+
+// A crossing of the current line with a cone plane of another camera.
+struct Crossing {
+  int plane;
+  int camera;
+  bool exit;  // leaving the cone when moving along u = nA x nB
+  int s3;     // sign det3(nA, nB, n_plane)
 };
 
 class Builder {
@@ -278,11 +289,45 @@ class Builder {
  private:
   bool Setup();
   bool ComputeBox();
-  void BuildPlaneFace(int pid, PlaneFace* face);
-  // Inside test of world point x against camera k: 1 inside, 0 outside,
-  // 2 on the edge (*edge_plane receives its plane id).
-  int Classify(int k, int source_camera, const Vec3& x, int* edge_plane) const;
-  void Weld(std::vector<PlaneFace>& faces);
+  void BuildBins();
+  // Candidate contour edges of every other camera for face `pid` (edges whose
+  // wedge may meet the face's region W), into cand_[camera].
+  void FaceCandidates(int pid);
+  // The kept edges of the line a n b (a < b), emitted to both faces.
+  void ProcessLine(int a, int b);
+  // Exact inside test of the vertex (a, b, c) against camera j's cone; x is
+  // its position. Returns 1 inside, 0 outside, -1 undecidable (*problem set).
+  int VertexInCone(int j, int a, int b, int c, const Vec3& x, int src);
+  void Assemble();
+
+  // Predicates (plane_predicates.h), all on the stored coefficients.
+  int S3(int a, int b, int c) const {
+    return SignDet3(planes_[a].c.head<3>(), planes_[b].c.head<3>(), planes_[c].c.head<3>());
+  }
+  int S4(int a, int b, int c, int d) {
+    bool perturbed = false;
+    const int s = SignDet4Perturbed({&planes_[a].c, &planes_[b].c, &planes_[c].c, &planes_[d].c},
+                                    {a, b, c, d}, &perturbed);
+    res_->num_coincident_pieces += perturbed;
+    SKELCAP_CHECK(s != 0);
+    return s;
+  }
+  // Side of vertex (a, b, x) w.r.t. plane y: -1 inside (n.X + d < 0), +1 outside.
+  int Side(int a, int b, int x, int sx, int y) { return S4(a, b, x, y) * sx; }
+  // Order of the vertices (a,b,x), (a,b,y) along u = na x nb: sign(t_x - t_y).
+  int Order(int a, int b, int x, int sx, int y, int sy) { return S4(a, b, x, y) * sx * sy; }
+  // Does face f's region lie on the inside of plane g along the line f n g?
+  bool InsideSide(int f, int g) const {
+    const Plane& p = planes_[f];
+    if (p.kind != PlaneKind::kCone) return true;
+    if (g == p.prev) return p.convex_p;
+    if (g == p.next) return p.convex_q;
+    return true;
+  }
+  Vec3 VertexPosition(uint64_t key);
+  void Problem(const std::string& what) {
+    if (problem_.empty()) problem_ = what;
+  }
 
   const std::vector<Camera>& cameras_;
   const std::vector<Silhouette>& sils_;
@@ -292,13 +337,24 @@ class Builder {
   std::vector<CamData> cams_;
   std::vector<Plane> planes_;
   std::vector<PolarBins> polar_;  // [k * n + i]
-  std::vector<int> cand_;                 // scratch: candidate edges
-  std::vector<std::vector<int>> stamp_;   // per camera, per edge: last visit
+  std::vector<std::vector<int>> cand_;   // per camera: candidate edges of the current face
+  std::vector<bool> cand_all_;           // per camera: cand_ is every edge
+  std::vector<std::vector<int>> stamp_;  // per camera, per edge: last visit
   int stamp_id_ = 0;
   Box3 box_;
   int box_plane0_ = -1;
   std::vector<bool> active_;  // per plane: may carry a face
-  double tol_m_ = 0;
+  std::vector<int> shared_;   // box and near planes (constraints of every W)
+  std::unordered_set<uint64_t> done_lines_;
+  std::vector<std::vector<FaceEdge>> face_edges_;  // per plane
+  std::unordered_map<uint64_t, Vec3> vertex_pos_;
+  std::string problem_;
+  // Scratch of ProcessLine.
+  std::vector<Constraint> cons_;
+  std::vector<Crossing> cross_;
+  std::vector<int> status_;
+  std::vector<Constraint> par_;
+  std::vector<Vec3> w3_;
 };
 
 bool Builder::Setup() {
@@ -341,13 +397,23 @@ bool Builder::Setup() {
         pl.edge = cd.orig_index[c][e];
         pl.dir_p = cameras_[k].RayDirectionIdeal(pts[e]);
         pl.dir_q = cameras_[k].RayDirectionIdeal(pts[(e + 1) % m]);
-        // d(p) x d(q) points into the silhouette side (contour inside on the left).
-        pl.n = pl.dir_q.cross(pl.dir_p).normalized();
-        pl.d = -pl.n.dot(cd.centre);
+        // d(q) x d(p) points out of the silhouette side (contour inside on the left).
+        const Vec3 nrm = pl.dir_q.cross(pl.dir_p).normalized();
+        pl.c << nrm, -nrm.dot(cd.centre);
         pl.prev = base + (e + m - 1) % m;
         pl.next = base + (e + 1) % m;
+        pl.edge_index = static_cast<int>(cd.edges.size());
         planes_.push_back(pl);
         cd.edges.push_back({static_cast<int>(c), e});
+      }
+      // Convexity at p: the ray through q lies inside the previous face's solid.
+      for (int e = 0; e < m; ++e) {
+        Plane& pl = planes_[base + e];
+        pl.convex_p = planes_[pl.prev].n().dot(pl.dir_q) < 0;
+      }
+      for (int e = 0; e < m; ++e) {
+        Plane& pl = planes_[base + e];
+        pl.convex_q = planes_[pl.next].convex_p;
       }
     }
   }
@@ -357,8 +423,7 @@ bool Builder::Setup() {
     Plane pl;
     pl.kind = PlaneKind::kNear;
     pl.camera = k;
-    pl.n = -cams_[k].axis;
-    pl.d = cams_[k].axis.dot(cams_[k].centre) + opt_.near_plane_m;
+    pl.c << -cams_[k].axis, cams_[k].axis.dot(cams_[k].centre) + opt_.near_plane_m;
     cams_[k].near_plane = static_cast<int>(planes_.size());
     planes_.push_back(pl);
   }
@@ -366,6 +431,321 @@ bool Builder::Setup() {
                   "the silhouettes have " << planes_.size()
                                           << " contour edges; simplify the contours");
   return true;
+}
+
+void Builder::FaceCandidates(int pid) {
+  const Plane& pl = planes_[pid];
+  const int ncam = static_cast<int>(cams_.size());
+  const int src = pl.ConeCamera();
+  for (int k = 0; k < ncam; ++k) {
+    cand_[k].clear();
+    cand_all_[k] = true;
+  }
+  if (src < 0) return;  // box and near faces: every edge (rare: user box sides, near cuts)
+  // W: a big square in the face's 2D frame clipped to the wedge, the box and
+  // every near half-space; its image in camera k bounds the angular sector
+  // (around the epipole of src) where k's edges can meet the face.
+  const Vec3 centre = 0.5 * (box_.min + box_.max);
+  const Vec3 n = pl.n();
+  const Vec3 O = centre - pl.Eval(centre) * n;
+  const Vec3 t = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 A = (t - t.dot(n) * n).normalized();
+  const Vec3 B = n.cross(A);
+  auto trace = [&](const Plane& q, int id) -> HalfPlane2 {
+    return {Vec2(q.n().dot(A), q.n().dot(B)), q.n().dot(O) + q.c[3], id};
+  };
+  const double R = 2 * box_.Diagonal() + (O - centre).norm();
+  Poly2 W;
+  W.v = {Vec2(-R, -R), Vec2(R, -R), Vec2(R, R), Vec2(-R, R)};
+  W.label = {-1, -1, -1, -1};
+  {
+    const Vec3& C = cams_[src].centre;
+    const Vec2 c2((C - O).dot(A), (C - O).dot(B));
+    const Vec2 dp(pl.dir_p.dot(A), pl.dir_p.dot(B)), dq(pl.dir_q.dot(A), pl.dir_q.dot(B));
+    Vec2 gp(-dp.y(), dp.x());
+    if (gp.dot(dq) > 0) gp = -gp;
+    ClipConvex({gp, -gp.dot(c2), pl.prev}, &W);
+    Vec2 gq(-dq.y(), dq.x());
+    if (gq.dot(dp) > 0) gq = -gq;
+    ClipConvex({gq, -gq.dot(c2), pl.next}, &W);
+  }
+  for (int q : shared_) {
+    if (W.v.empty()) break;
+    const HalfPlane2 hp = trace(planes_[q], q);
+    if (hp.g.norm() < 1e-12) {
+      if (hp.h > 0) W.v.clear();
+      continue;
+    }
+    // Slightly enlarged (1e-9 of the box) so that the sector stays conservative.
+    ClipConvex({hp.g, hp.h - 1e-9 * box_.Diagonal() * hp.g.norm(), q}, &W);
+  }
+  if (W.v.empty()) {
+    // The wedge misses the box (up to rounding): no edge on this face is
+    // found from here; a neighbour that meets it still emits its edges.
+    for (int k = 0; k < ncam; ++k) cand_all_[k] = false;
+    return;
+  }
+  const int nw = static_cast<int>(W.v.size());
+  std::vector<Vec3>& W3 = w3_;
+  W3.resize(nw);
+  for (int k = 0; k < nw; ++k) W3[k] = O + W.v[k].x() * A + W.v[k].y() * B;
+  for (int k = 0; k < ncam; ++k) {
+    if (k == src) continue;
+    const CamData& cd = cams_[k];
+    const PolarBins* pb = &polar_[k * ncam + src];
+    if (!pb->valid) continue;
+    double lo = 0, hi = 0, a0 = 0;
+    bool okp = true;
+    for (int j = 0; j < nw; ++j) {
+      const Vec3 h = cd.P * W3[j].homogeneous();
+      if (!(h.z() > 0)) {
+        okp = false;
+        break;
+      }
+      const double ang = AngleOf(Vec2(h.x() / h.z(), h.y() / h.z()) - pb->e);
+      if (j == 0) {
+        a0 = ang;
+        continue;
+      }
+      const double dlt = WrapPi(ang - a0);
+      lo = std::min(lo, dlt), hi = std::max(hi, dlt);
+    }
+    if (!okp || hi - lo >= M_PI - 1e-3) continue;
+    cand_all_[k] = false;
+    // Range relative to the bins' start, padded by a bin.
+    const double w = pb->span / pb->nbins;
+    double r0 = a0 + lo - pb->a0;
+    r0 -= 2 * M_PI * std::floor(r0 / (2 * M_PI));
+    const double r1 = r0 + (hi - lo);
+    ++stamp_id_;
+    auto visit = [&](double from, double to) {
+      const int b0 = std::max(0, static_cast<int>(std::floor(from / w)) - 1);
+      const int b1 = std::min(pb->nbins - 1, static_cast<int>(std::floor(to / w)) + 1);
+      for (int bb = b0; bb <= b1; ++bb)
+        for (int it = pb->start[bb]; it < pb->start[bb + 1]; ++it) {
+          const int ei = pb->items[it];
+          if (stamp_[k][ei] != stamp_id_) stamp_[k][ei] = stamp_id_, cand_[k].push_back(ei);
+        }
+    };
+    if (r0 <= pb->span + w || r1 >= 2 * M_PI) {
+      visit(r0, r1);
+      if (r1 >= 2 * M_PI) visit(0, r1 - 2 * M_PI);
+    }
+  }
+}
+
+int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
+  const CamData& cd = cams_[j];
+  const Vec3 h = cd.P * x.homogeneous();
+  if (!(h.z() > 0)) return 0;
+  const Vec2 p(h.x() / h.z(), h.y() / h.z());
+  const PolarBins* pb = nullptr;
+  if (src >= 0) {
+    pb = &polar_[j * cams_.size() + src];
+    if (!pb->valid) pb = nullptr;
+  }
+  Vec2 dir;
+  const int* cbeg;
+  const int* cend;
+  if (pb) {
+    dir = p - pb->e;
+    if (dir.squaredNorm() == 0) pb = nullptr;
+  }
+  if (pb) {
+    const int bin = pb->Bin(AngleOf(dir));
+    if (bin < 0) return 0;  // no contour edge in that direction
+    cbeg = pb->items.data() + pb->start[bin];
+    cend = pb->items.data() + pb->start[bin + 1];
+  } else {
+    dir = Vec2(1, 0);
+    const int s = static_cast<int>(std::floor((p.y() - cd.slab_y0) / cd.slab_h));
+    if (s < 0 || s >= static_cast<int>(cd.slabs.size())) return 0;
+    cbeg = cd.slabs[s].data();
+    cend = cbeg + cd.slabs[s].size();
+  }
+  dir.normalize();
+  // Even-odd count along the ray p + s dir, s > 0. The answer is exact when p
+  // is farther than the tolerance from every edge (p is within ~1e-12 px of
+  // the true projection); else the planes of the edges near p decide.
+  const double tol = opt_.on_edge_tolerance_px;
+  bool inside = false;
+  int near[3], num_near = 0;
+  for (const int* it = cbeg; it != cend; ++it) {
+    const auto [ci, e] = cd.edges[*it];
+    const auto& pts = cd.contours[ci];
+    const Vec2& pa = pts[e];
+    const Vec2& pbb = pts[(e + 1) % pts.size()];
+    const Vec2 ab = pbb - pa;
+    const double l2 = ab.squaredNorm();
+    const double t = std::clamp((p - pa).dot(ab) / l2, 0.0, 1.0);
+    if ((pa + t * ab - p).norm() <= tol) {
+      if (num_near < 3) near[num_near] = cd.first_plane[ci] + e;
+      ++num_near;
+    }
+    const double sa = Cross2(dir, pa - p), sb = Cross2(dir, pbb - p);
+    if ((sa > 0) != (sb > 0)) {
+      const Vec2 y = pa + (sa / (sa - sb)) * ab;
+      if ((y - p).dot(dir) > 0) inside = !inside;
+    }
+  }
+  if (num_near == 0) return inside ? 1 : 0;
+  const int sc = S3(a, b, c);
+  auto in = [&](int q) { return Side(a, b, c, sc, q) < 0; };
+  char buf[200];
+  if (num_near == 1) {
+    const Plane& q = planes_[near[0]];
+    const auto& pts = cd.contours[cd.edges[q.edge_index].first];
+    const int e = cd.edges[q.edge_index].second;
+    if ((pts[e] - p).norm() > tol && (pts[(e + 1) % pts.size()] - p).norm() > tol)
+      return in(near[0]) ? 1 : 0;
+  } else if (num_near == 2) {
+    int first = -1;
+    if (planes_[near[0]].next == near[1]) first = 0;
+    if (planes_[near[1]].next == near[0]) first = 1;
+    if (first >= 0) {
+      const bool convex = planes_[near[first]].convex_q;
+      const bool i0 = in(near[0]), i1 = in(near[1]);
+      return (convex ? (i0 && i1) : (i0 || i1)) ? 1 : 0;
+    }
+  }
+  std::snprintf(buf, sizeof(buf),
+                "camera %d: a hull vertex projects within %g px of %d contour edges that are "
+                "not one edge or two neighbours",
+                j, tol, num_near);
+  Problem(buf);
+  return -1;
+}
+
+void Builder::ProcessLine(int a, int b) {
+  if (NormalsParallel(planes_[a].c, planes_[b].c)) return;
+  cons_.clear();
+  auto add = [&](int plane, bool inside) -> bool {
+    for (const Constraint& c : cons_)
+      if (c.plane == plane) return c.inside == inside;
+    cons_.push_back({plane, inside});
+    return true;
+  };
+  auto add_wedge = [&](int f, int other) -> bool {
+    const Plane& p = planes_[f];
+    if (p.kind != PlaneKind::kCone) return true;
+    if (p.prev != other && !add(p.prev, p.convex_p)) return false;
+    if (p.next != other && !add(p.next, p.convex_q)) return false;
+    return true;
+  };
+  if (!add_wedge(a, b) || !add_wedge(b, a)) return;
+  for (int s : shared_)
+    if (s != a && s != b && !add(s, true)) return;
+  // The interval of the line inside W_a and W_b: [vertex (a,b,lo), vertex (a,b,hi)].
+  int lo = -1, hi = -1, slo = 0, shi = 0;
+  par_.clear();
+  for (const Constraint& c : cons_) {
+    const int s = S3(a, b, c.plane);
+    if (s == 0) {
+      par_.push_back(c);
+      continue;
+    }
+    // Along u, n_c.X + d_c grows when s > 0: inside means below the vertex.
+    if (c.inside == (s > 0)) {
+      if (hi < 0 || Order(a, b, c.plane, s, hi, shi) < 0) hi = c.plane, shi = s;
+    } else {
+      if (lo < 0 || Order(a, b, c.plane, s, lo, slo) > 0) lo = c.plane, slo = s;
+    }
+  }
+  SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
+  if (Order(a, b, lo, slo, hi, shi) >= 0) return;
+  for (const Constraint& c : par_)
+    if ((Side(a, b, lo, slo, c.plane) < 0) != c.inside) return;
+
+  // Crossings with the other cameras' cone faces inside the interval, and
+  // the inside status of every other camera at the interval's start.
+  const int ncam = static_cast<int>(cams_.size());
+  const int ca = planes_[a].ConeCamera(), cb = planes_[b].ConeCamera();
+  const int src = ca >= 0 ? ca : cb;
+  const Vec3 xlo = IntersectPlanes(planes_[a].c, planes_[b].c, planes_[lo].c);
+  const Vec3 xhi = IntersectPlanes(planes_[a].c, planes_[b].c, planes_[hi].c);
+  cross_.clear();
+  status_.assign(ncam, 1);
+  int outside = 0;
+  const double margin = 1e-6;  // px: candidates farther than this cannot cross
+  for (int j = 0; j < ncam; ++j) {
+    if (j == ca || j == cb) continue;
+    const CamData& cd = cams_[j];
+    const Vec3 h0 = cd.P * xlo.homogeneous(), h1 = cd.P * xhi.homogeneous();
+    const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
+    const Vec2 d01 = p1 - p0;
+    const double l01 = d01.norm();
+    auto test = [&](int ei) {
+      const auto [ci, e] = cd.edges[ei];
+      const auto& pts = cd.contours[ci];
+      const Vec2& ea = pts[e];
+      const Vec2& eb = pts[(e + 1) % pts.size()];
+      const Vec2 de = eb - ea;
+      const double le = de.norm();
+      const double s0 = Cross2(de, p0 - ea) / le, s1 = Cross2(de, p1 - ea) / le;
+      if ((s0 > margin && s1 > margin) || (s0 < -margin && s1 < -margin)) return;
+      if (l01 > margin) {
+        const double r0 = Cross2(d01, ea - p0) / l01, r1 = Cross2(d01, eb - p0) / l01;
+        if ((r0 > margin && r1 > margin) || (r0 < -margin && r1 < -margin)) return;
+        // Beyond the ends of the segment.
+        const double u0 = d01.dot(ea - p0) / l01, u1 = d01.dot(eb - p0) / l01;
+        if ((u0 < -margin && u1 < -margin) || (u0 > l01 + margin && u1 > l01 + margin)) return;
+      }
+      const int q = cd.first_plane[ci] + e;
+      const int sq = S3(a, b, q);
+      if (sq == 0) return;  // parallel to the line: no crossing
+      if (Order(a, b, lo, slo, q, sq) >= 0 || Order(a, b, q, sq, hi, shi) >= 0) return;
+      const Plane& Q = planes_[q];
+      if ((Side(a, b, q, sq, Q.prev) < 0) != Q.convex_p) return;
+      if ((Side(a, b, q, sq, Q.next) < 0) != Q.convex_q) return;
+      cross_.push_back({q, j, sq > 0, sq});
+    };
+    if (cand_all_[j]) {
+      for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) test(ei);
+    } else {
+      for (int ei : cand_[j]) test(ei);
+    }
+    const int st = VertexInCone(j, a, b, lo, xlo, src);
+    if (st < 0) return;
+    status_[j] = st;
+    outside += st == 0;
+  }
+  std::sort(cross_.begin(), cross_.end(), [&](const Crossing& x, const Crossing& y) {
+    return Order(a, b, x.plane, x.s3, y.plane, y.s3) < 0;
+  });
+  const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
+  auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
+    const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
+    face_edges_[a].push_back(in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx});
+    face_edges_[b].push_back(in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky});
+  };
+  int from = lo;
+  for (const Crossing& c : cross_) {
+    if (outside == 0) emit(from, c.plane);
+    int& st = status_[c.camera];
+    if (st == (c.exit ? 0 : 1)) {
+      char buf[200];
+      std::snprintf(buf, sizeof(buf),
+                    "planes %d/%d: crossing camera %d's cone at plane %d disagrees with its "
+                    "inside test",
+                    a, b, c.camera, c.plane);
+      Problem(buf);
+      return;
+    }
+    st = c.exit ? 0 : 1;
+    outside += c.exit ? 1 : -1;
+    from = c.plane;
+  }
+  if (outside == 0) emit(from, hi);
+}
+
+Vec3 Builder::VertexPosition(uint64_t key) {
+  auto it = vertex_pos_.find(key);
+  if (it != vertex_pos_.end()) return it->second;
+  int id[3];
+  UnpackKey(key, id);
+  const Vec3 x = IntersectPlanes(planes_[id[0]].c, planes_[id[1]].c, planes_[id[2]].c);
+  vertex_pos_.emplace(key, x);
+  return x;
 }
 
 // Vertices of the convex polytope {x : A x + b <= 0} by brute force over plane
@@ -421,7 +801,7 @@ bool Builder::ComputeBox() {
       hs.push_back(Vec4(nrm.x(), nrm.y(), nrm.z(), -nrm.dot(cams_[k].centre)));
     }
     const Plane& np = planes_[cams_[k].near_plane];
-    hs.push_back(Vec4(np.n.x(), np.n.y(), np.n.z(), np.d));
+    hs.push_back(np.c);
   }
   const std::vector<Vec3> verts = PolytopeVertices(hs, 1e-9 * span);
   if (verts.empty()) return false;
@@ -448,9 +828,9 @@ bool Builder::ComputeBox() {
       Plane pl;
       pl.kind = PlaneKind::kBox;
       pl.edge = 2 * a + s;
-      pl.n = Vec3::Zero();
-      pl.n[a] = s == 0 ? -1 : 1;
-      pl.d = s == 0 ? box_.min[a] : -box_.max[a];
+      pl.c = Vec4::Zero();
+      pl.c[a] = s == 0 ? -1 : 1;
+      pl.c[3] = s == 0 ? box_.min[a] : -box_.max[a];
       planes_.push_back(pl);
     }
   res_->box = box_;
@@ -462,339 +842,9 @@ bool Builder::ComputeBox() {
     for (const Vec3& v : verts) min_depth = std::min(min_depth, cams_[k].axis.dot(v - cams_[k].centre));
     active_[cams_[k].near_plane] = min_depth <= opt_.near_plane_m * (1 + 1e-6) + 1e-9 * span;
   }
-  tol_m_ = opt_.merge_tolerance * box_.Diagonal();
   return true;
 }
 
-int Builder::Classify(int k, int source_camera, const Vec3& x, int* edge_plane) const {
-  const CamData& cd = cams_[k];
-  const Vec3 h = cd.P * x.homogeneous();
-  if (!(h.z() > 0)) return 0;
-  const Vec2 p(h.x() / h.z(), h.y() / h.z());
-  const PolarBins* pb = nullptr;
-  if (source_camera >= 0) {
-    pb = &polar_[k * cams_.size() + source_camera];
-    if (!pb->valid) pb = nullptr;
-  }
-  Vec2 dir;
-  const int* cbeg;
-  const int* cend;
-  if (pb) {
-    dir = p - pb->e;
-    if (dir.squaredNorm() == 0) return 0;
-    const int b = pb->Bin(AngleOf(dir));
-    if (b < 0) return 0;  // no contour edge in that direction
-    cbeg = pb->items.data() + pb->start[b];
-    cend = pb->items.data() + pb->start[b + 1];
-  } else {
-    dir = Vec2(1, 0);
-    int s = static_cast<int>(std::floor((p.y() - cd.slab_y0) / cd.slab_h));
-    if (s < 0 || s >= static_cast<int>(cd.slabs.size())) return 0;
-    cbeg = cd.slabs[s].data();
-    cend = cbeg + cd.slabs[s].size();
-  }
-  dir.normalize();
-  const double tol = opt_.on_edge_tolerance_px;
-  bool inside = false;
-  double best = tol;
-  int on = -1;
-  for (const int* it = cbeg; it != cend; ++it) {
-    const auto [c, e] = cd.edges[*it];
-    const auto& pts = cd.contours[c];
-    const Vec2& a = pts[e];
-    const Vec2& b = pts[(e + 1) % pts.size()];
-    // Distance to the segment, for the on-edge rule.
-    const Vec2 ab = b - a;
-    const double l2 = ab.squaredNorm();
-    const double t = std::clamp((p - a).dot(ab) / l2, 0.0, 1.0);
-    const double dist = (a + t * ab - p).norm();
-    if (dist <= best) best = dist, on = cd.first_plane[c] + e;
-    const double sa = Cross2(dir, a - p), sb = Cross2(dir, b - p);
-    if ((sa > 0) != (sb > 0)) {
-      const Vec2 y = a + (sa / (sa - sb)) * ab;
-      if ((y - p).dot(dir) > 0) inside = !inside;
-    }
-  }
-  if (on >= 0) {
-    *edge_plane = on;
-    return 2;
-  }
-  return inside ? 1 : 0;
-}
-
-void Builder::BuildPlaneFace(int pid, PlaneFace* face) {
-  const Plane& pl = planes_[pid];
-  const int ncam = static_cast<int>(cams_.size());
-  face->plane = pid;
-  // Basis with ax x ay = n, origin at the box centre's projection.
-  const Vec3 centre = 0.5 * (box_.min + box_.max);
-  const Vec3 n = pl.n;
-  face->origin = centre - pl.Eval(centre) * n;
-  Vec3 t = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
-  face->ax = (t - t.dot(n) * n).normalized();
-  face->ay = n.cross(face->ax);
-  const Vec3 O = face->origin, A = face->ax, B = face->ay;
-  auto to3 = [&](const Vec2& q) -> Vec3 { return O + q.x() * A + q.y() * B; };
-  auto trace = [&](const Plane& q) -> HalfPlane2 {
-    return {Vec2(q.n.dot(A), q.n.dot(B)), q.n.dot(O) + q.d, -1};
-  };
-
-  // W: a big square clipped to the wedge, the box and every near half-space.
-  const double R = 2 * box_.Diagonal() + (face->origin - centre).norm();
-  Poly2 W;
-  W.v = {Vec2(-R, -R), Vec2(R, -R), Vec2(R, R), Vec2(-R, R)};
-  W.label = {-1, -1, -1, -1};
-  if (pl.kind == PlaneKind::kCone) {
-    const Vec3& C = cams_[pl.camera].centre;
-    const Vec2 c2((C - O).dot(A), (C - O).dot(B));
-    const Vec2 dp(pl.dir_p.dot(A), pl.dir_p.dot(B)), dq(pl.dir_q.dot(A), pl.dir_q.dot(B));
-    // Side at p: the inside contains dq; g.x + h <= 0.
-    Vec2 gp(-dp.y(), dp.x());
-    if (gp.dot(dq) > 0) gp = -gp;
-    ClipConvex({gp, -gp.dot(c2), pl.prev}, &W);
-    Vec2 gq(-dq.y(), dq.x());
-    if (gq.dot(dp) > 0) gq = -gq;
-    ClipConvex({gq, -gq.dot(c2), pl.next}, &W);
-  }
-  for (int b = 0; b < 6 && !W.v.empty(); ++b) {
-    const int q = box_plane0_ + b;
-    if (q == pid) continue;
-    HalfPlane2 hp = trace(planes_[q]);
-    hp.plane = q;
-    if (hp.g.norm() < 1e-12) {
-      if (hp.h > 0) W.v.clear();
-      continue;
-    }
-    ClipConvex(hp, &W);
-  }
-  for (int k = 0; k < ncam && !W.v.empty(); ++k) {
-    const int q = cams_[k].near_plane;
-    if (q == pid) continue;
-    HalfPlane2 hp = trace(planes_[q]);
-    hp.plane = q;
-    if (hp.g.norm() < 1e-12) {
-      if (hp.h > 0) W.v.clear();
-      continue;
-    }
-    ClipConvex(hp, &W);
-  }
-  if (W.v.empty()) return;
-  for (int l : W.label) SKELCAP_CHECK(l >= 0);
-
-  // Pieces: W's edges, then the traces of the other cameras' cone faces.
-  std::vector<Piece> pieces;
-  const int nw = static_cast<int>(W.v.size());
-  for (int k = 0; k < nw; ++k) {
-    Piece pc;
-    pc.a = W.v[k];
-    pc.b = W.v[(k + 1) % nw];
-    pc.plane = W.label[k];
-    // A side ray of this cone face belongs to camera src (skipped anyway); a
-    // box or near-plane edge must still be tested against every camera.
-    pc.camera = planes_[pc.plane].kind == PlaneKind::kCone ? planes_[pc.plane].camera : -1;
-    pc.key_a = W.label[(k + nw - 1) % nw];
-    pc.key_b = W.label[(k + 1) % nw];
-    pc.grad = trace(planes_[pc.plane]).g;
-    pieces.push_back(pc);
-  }
-  const int src = pl.kind == PlaneKind::kCone ? pl.camera : -1;
-  const double tol2 = std::max(tol_m_, 1e-13 * box_.Diagonal());
-  std::vector<Vec3> W3(nw);
-  std::vector<int>& cand = cand_;
-  for (int k = 0; k < nw; ++k) W3[k] = to3(W.v[k]);
-  for (int k = 0; k < ncam; ++k) {
-    if (k == src) continue;
-    const CamData& cd = cams_[k];
-    // Candidate edges: polar bins over W's angular range around the epipole.
-    cand.clear();
-    const PolarBins* pb = src >= 0 ? &polar_[k * ncam + src] : nullptr;
-    bool all = true;
-    if (pb && pb->valid) {
-      double lo = 0, hi = 0, a0 = 0;
-      bool okp = true;
-      for (int j = 0; j < nw; ++j) {
-        const Vec3 h = cd.P * W3[j].homogeneous();
-        if (!(h.z() > 0)) {
-          okp = false;
-          break;
-        }
-        const double ang = AngleOf(Vec2(h.x() / h.z(), h.y() / h.z()) - pb->e);
-        if (j == 0) {
-          a0 = ang;
-          continue;
-        }
-        const double dlt = WrapPi(ang - a0);
-        lo = std::min(lo, dlt), hi = std::max(hi, dlt);
-      }
-      if (okp && hi - lo < M_PI) {
-        all = false;
-        // Range relative to the bins' start, padded by a bin.
-        const double w = pb->span / pb->nbins;
-        double r0 = a0 + lo - pb->a0;
-        r0 -= 2 * M_PI * std::floor(r0 / (2 * M_PI));
-        const double r1 = r0 + (hi - lo);
-        ++stamp_id_;
-        auto visit = [&](double from, double to) {
-          const int b0 = std::max(0, static_cast<int>(std::floor(from / w)) - 1);
-          const int b1 = std::min(pb->nbins - 1, static_cast<int>(std::floor(to / w)) + 1);
-          for (int bb = b0; bb <= b1; ++bb)
-            for (int it = pb->start[bb]; it < pb->start[bb + 1]; ++it) {
-              const int ei = pb->items[it];
-              if (stamp_[k][ei] != stamp_id_) stamp_[k][ei] = stamp_id_, cand.push_back(ei);
-            }
-        };
-        if (r0 <= pb->span + w || r1 >= 2 * M_PI) {
-          visit(r0, r1);
-          if (r1 >= 2 * M_PI) visit(0, r1 - 2 * M_PI);
-        }
-      }
-    }
-    if (all) {
-      cand.resize(cd.edges.size());
-      std::iota(cand.begin(), cand.end(), 0);
-    }
-    for (int ei : cand) {
-      const int q = cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second;
-      const Plane& qp = planes_[q];
-      const HalfPlane2 tr = trace(qp);
-      const double gn = tr.g.norm();
-      if (gn < 1e-12) continue;  // coplanar: settled by the on-edge rule
-      // The trace line, directed with the cone's inside on the left.
-      const Vec2 dir = Vec2(-tr.g.y(), tr.g.x()) / gn;
-      const Vec2 p0 = -tr.h * tr.g / (gn * gn);
-      // Clip to the wedge of (k, q): m.(X - C_k) >= 0 for the two side rays.
-      double t0 = -1e300, t1 = 1e300;
-      int k0 = -1, k1 = -1;
-      auto clip = [&](double f0, double f1, int label) -> bool {
-        // f(t) = f0 + f1 t <= 0 is inside.
-        if (std::abs(f1) < 1e-300) return f0 <= 0;
-        const double tc = -f0 / f1;
-        if (f1 > 0) {
-          if (tc < t1) t1 = tc, k1 = label;
-        } else {
-          if (tc > t0) t0 = tc, k0 = label;
-        }
-        return t0 < t1;
-      };
-      const Vec3 P0 = to3(p0), D = dir.x() * A + dir.y() * B;
-      const Vec3& Ck = cd.centre;
-      Vec3 mp = qp.n.cross(qp.dir_p);
-      if (mp.dot(qp.dir_q) < 0) mp = -mp;
-      Vec3 mq = qp.n.cross(qp.dir_q);
-      if (mq.dot(qp.dir_p) < 0) mq = -mq;
-      bool alive = clip(-mp.dot(P0 - Ck), -mp.dot(D), qp.prev) &&
-                   clip(-mq.dot(P0 - Ck), -mq.dot(D), qp.next);
-      for (int j = 0; j < nw && alive; ++j) {
-        const Vec2 ej = W.v[(j + 1) % nw] - W.v[j];
-        // Outward unit normal of the CCW edge j.
-        const Vec2 go = Vec2(ej.y(), -ej.x()) / ej.norm();
-        const double f0 = go.dot(p0 - W.v[j]), f1 = go.dot(dir);
-        if (std::abs(f1) <= 1e-12 && std::abs(f0) <= tol2) {
-          // The trace runs along W's edge j: the same symbolic rule as for
-          // coincident pieces decides which of the two carries the boundary.
-          ++res_->num_coincident_pieces;
-          alive = dir.dot(ej) > 0 && q > W.label[j];
-          continue;
-        }
-        alive = clip(f0, f1, W.label[j]);
-      }
-      if (!alive || t1 - t0 <= 0) continue;
-      SKELCAP_CHECK(k0 >= 0 && k1 >= 0);
-      Piece pc;
-      pc.a = p0 + t0 * dir;
-      pc.b = p0 + t1 * dir;
-      pc.plane = q;
-      pc.camera = k;
-      pc.key_a = k0;
-      pc.key_b = k1;
-      pc.grad = tr.g;
-      pieces.push_back(pc);
-    }
-  }
-  // Split every pair of pieces where they meet, end points included (several
-  // planes through one point are common: a vertex of a polyhedron seen by
-  // several cameras). Collinear overlapping pieces split each other at their
-  // end points.
-  auto add_split = [&](Piece& P, double t, int key) {
-    const double len = (P.b - P.a).norm();
-    if (t * len <= tol2 || (1 - t) * len <= tol2) return;
-    P.splits.push_back({t, key});
-  };
-  for (size_t i = 0; i < pieces.size(); ++i)
-    for (size_t j = std::max<size_t>(i + 1, nw); j < pieces.size(); ++j) {
-      Piece& P = pieces[i];
-      Piece& Q = pieces[j];
-      if (P.camera == Q.camera && P.camera >= 0 && i >= static_cast<size_t>(nw)) continue;
-      const Vec2 r = P.b - P.a, sv = Q.b - Q.a;
-      const double lr = r.norm(), ls = sv.norm();
-      if (lr == 0 || ls == 0) continue;
-      const double den = Cross2(r, sv);
-      const Vec2 qp = Q.a - P.a;
-      if (std::abs(den) <= 1e-12 * lr * ls) {
-        if (std::abs(Cross2(r, qp)) / lr > tol2) continue;  // parallel, apart
-        add_split(P, qp.dot(r) / (lr * lr), Q.key_a);
-        add_split(P, (Q.b - P.a).dot(r) / (lr * lr), Q.key_b);
-        add_split(Q, (P.a - Q.a).dot(sv) / (ls * ls), P.key_a);
-        add_split(Q, (P.b - Q.a).dot(sv) / (ls * ls), P.key_b);
-        continue;
-      }
-      const double tp = Cross2(qp, sv) / den, tq = Cross2(qp, r) / den;
-      const double ep = tol2 / lr, eq = tol2 / ls;
-      if (tp < -ep || tp > 1 + ep || tq < -eq || tq > 1 + eq) continue;
-      add_split(P, tp, Q.plane);
-      add_split(Q, tq, P.plane);
-    }
-  // Keep the sub-pieces inside every other cone.
-  for (Piece& P : pieces) {
-    std::sort(P.splits.begin(), P.splits.end());
-    std::vector<std::pair<double, int>> pts;
-    pts.push_back({0.0, P.key_a});
-    pts.insert(pts.end(), P.splits.begin(), P.splits.end());
-    pts.push_back({1.0, P.key_b});
-    for (size_t s = 0; s + 1 < pts.size(); ++s) {
-      const double ta = pts[s].first, tb = pts[s + 1].first;
-      if (pts[s].second == pts[s + 1].second) continue;
-      if (tb <= ta) continue;
-      const Vec2 a2 = P.a + ta * (P.b - P.a), b2 = P.a + tb * (P.b - P.a);
-      const Vec3 mid = to3(0.5 * (a2 + b2));
-      bool keep = true;
-      for (int k = 0; k < ncam && keep; ++k) {
-        if (k == src || k == P.camera) continue;
-        int ep = -1;
-        const int c = Classify(k, src, mid, &ep);
-        if (c == 0) keep = false;
-        if (c == 2) {
-          ++res_->num_coincident_pieces;
-          const Plane& e = planes_[ep];
-          const Vec2 ge(e.n.dot(A), e.n.dot(B));
-          bool same;
-          int mine;
-          if (ge.norm() < 1e-9) {
-            same = e.n.dot(pl.n) > 0;
-            mine = pid;
-          } else {
-            same = ge.dot(P.grad) > 0;
-            mine = P.plane;
-          }
-          keep = same && mine > ep;
-        }
-      }
-      if (!keep) continue;
-      const uint64_t ka = PackKey(pid, P.plane, pts[s].second);
-      const uint64_t kb = PackKey(pid, P.plane, pts[s + 1].second);
-      face->edges.push_back({ka, kb});
-      face->points.push_back({ka, a2});
-      face->points.push_back({kb, b2});
-    }
-  }
-}
-
-
-// Union-find over vertex ids.
-int Find(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
 
 ConeFaceLabel LabelOf(const Plane& p) {
   switch (p.kind) {
@@ -860,178 +910,109 @@ void TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
   }
 }
 
-void Builder::Weld(std::vector<PlaneFace>& faces) {
-  // 1. One vertex per label, positioned from its three planes.
-  std::unordered_map<uint64_t, int> index;
-  std::vector<uint64_t> keys;
-  std::vector<Vec3> pos;
-  for (const PlaneFace& f : faces)
-    for (const auto& [key, p2] : f.points) {
-      if (index.count(key)) continue;
-      index.emplace(key, static_cast<int>(keys.size()));
-      keys.push_back(key);
-      int id[3];
-      UnpackKey(key, id);
-      Vec3 x = f.origin + p2.x() * f.ax + p2.y() * f.ay;
-      if (id[0] != id[1] && id[1] != id[2]) {
-        Mat3 M;
-        Vec3 rhs;
-        for (int r = 0; r < 3; ++r) M.row(r) = planes_[id[r]].n, rhs[r] = -planes_[id[r]].d;
-        if (std::abs(M.determinant()) > 1e-6) x = M.partialPivLu().solve(rhs);
-      }
-      pos.push_back(x);
-    }
-  // 2. Merge vertices closer than the tolerance (grid hash).
-  const int nv = static_cast<int>(keys.size());
-  std::vector<int> parent(nv);
-  std::iota(parent.begin(), parent.end(), 0);
-  if (tol_m_ > 0) {
-    // Cells at least the tolerance, and few enough to index in 32 bits.
-    const double cell = std::max(tol_m_, box_.Diagonal() * 1e-8);
-    auto cell_of = [&](const Vec3& x) {
-      return Eigen::Vector3i(static_cast<int>(std::floor((x.x() - box_.min.x()) / cell)),
-                             static_cast<int>(std::floor((x.y() - box_.min.y()) / cell)),
-                             static_cast<int>(std::floor((x.z() - box_.min.z()) / cell)));
-    };
-    auto hash = [](int x, int y, int z) {
-      return (static_cast<uint64_t>(static_cast<uint32_t>(x)) * 73856093u) ^
-             (static_cast<uint64_t>(static_cast<uint32_t>(y)) * 19349663u << 20) ^
-             (static_cast<uint64_t>(static_cast<uint32_t>(z)) * 83492791u << 40);
-    };
-    std::unordered_multimap<uint64_t, int> grid;
-    for (int v = 0; v < nv; ++v) {
-      const Eigen::Vector3i c = cell_of(pos[v]);
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            auto range = grid.equal_range(hash(c.x() + dx, c.y() + dy, c.z() + dz));
-            for (auto it = range.first; it != range.second; ++it) {
-              const int u = it->second;
-              if ((pos[u] - pos[v]).norm() <= tol_m_) {
-                const int ru = Find(parent, u), rv = Find(parent, v);
-                if (ru != rv) parent[std::max(ru, rv)] = std::min(ru, rv);
-              }
-            }
-          }
-      grid.emplace(hash(c.x(), c.y(), c.z()), v);
-    }
-  }
-  // 3. Per plane: loops of merged vertices.
+
+void Builder::Assemble() {
   HullMesh& mesh = res_->mesh;
-  std::vector<int> out_id(nv, -1);
-  auto emit_vertex = [&](int root) {
-    if (out_id[root] < 0) {
-      out_id[root] = static_cast<int>(mesh.vertices.size());
-      mesh.vertices.push_back(pos[root]);
-      int id[3];
-      UnpackKey(keys[root], id);
-      mesh.vertex_generators.push_back(
-          {LabelOf(planes_[id[0]]), LabelOf(planes_[id[1]]), LabelOf(planes_[id[2]])});
-    }
-    return out_id[root];
+  std::unordered_map<uint64_t, int> out_id;
+  auto emit_vertex = [&](uint64_t key) {
+    auto it = out_id.find(key);
+    if (it != out_id.end()) return it->second;
+    const int id = static_cast<int>(mesh.vertices.size());
+    out_id.emplace(key, id);
+    mesh.vertices.push_back(VertexPosition(key));
+    int p[3];
+    UnpackKey(key, p);
+    mesh.vertex_generators.push_back(
+        {LabelOf(planes_[p[0]]), LabelOf(planes_[p[1]]), LabelOf(planes_[p[2]])});
+    return id;
   };
-  for (int v = 0; v < nv; ++v)
-    if (Find(parent, v) != v) ++res_->num_merged_vertices;
-  std::string problem;
-  for (const PlaneFace& f : faces) {
-    if (f.edges.empty()) continue;
-    std::map<std::pair<int, int>, int> count;
-    for (const FaceEdge& e : f.edges) {
-      const int a = Find(parent, index.at(e.a)), b = Find(parent, index.at(e.b));
-      if (a == b) continue;
-      auto rev = count.find({b, a});
-      if (rev != count.end() && rev->second > 0) {
-        --rev->second;  // a zero-width spike: the two halves cancel
-        continue;
+  const Vec3 centre = 0.5 * (box_.min + box_.max);
+  std::unordered_map<uint64_t, uint64_t> next;
+  std::unordered_map<uint64_t, int> incoming;
+  for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
+    const std::vector<FaceEdge>& edges = face_edges_[pid];
+    if (edges.empty()) continue;
+    const Plane& pl = planes_[pid];
+    char buf[200];
+    next.clear();
+    incoming.clear();
+    bool bad = false;
+    for (const FaceEdge& e : edges) {
+      if (!next.emplace(e.a, e.b).second || ++incoming[e.b] > 1) {
+        std::snprintf(buf, sizeof(buf), "plane %d: a vertex has two edges in the same direction",
+                      pid);
+        Problem(buf);
+        bad = true;
+        break;
       }
-      ++count[{a, b}];
     }
-    std::multimap<int, int> out;  // a -> b
-    for (const auto& [ab, c] : count)
-      for (int r = 0; r < c; ++r) out.emplace(ab.first, ab.second);
-    if (out.empty()) continue;
-    std::unordered_map<int, Vec2> uv;
-    auto uv_of = [&](int v) -> const Vec2& {
-      auto it = uv.find(v);
-      if (it == uv.end()) {
-        const Vec3 d = pos[v] - f.origin;
-        it = uv.emplace(v, Vec2(d.dot(f.ax), d.dot(f.ay))).first;
-      }
-      return it->second;
-    };
+    if (bad) continue;
+    // Loops of vertex ids (every vertex has one edge in and one out).
     std::vector<std::vector<int>> loops;
-    while (!out.empty()) {
-      auto it = out.begin();
-      const int start = it->first;
-      std::vector<int> loop{start};
-      int prev = start, cur = it->second;
-      out.erase(it);
+    while (!next.empty()) {
+      const uint64_t start = next.begin()->first;
+      std::vector<int> loop;
+      uint64_t cur = start;
       bool closed = false;
-      for (size_t guard = 0; guard <= count.size() + 1; ++guard) {
-        if (cur == start) {
+      while (true) {
+        auto it = next.find(cur);
+        if (it == next.end()) break;
+        loop.push_back(emit_vertex(cur));
+        const uint64_t to = it->second;
+        next.erase(it);
+        if (to == start) {
           closed = true;
           break;
         }
-        loop.push_back(cur);
-        auto range = out.equal_range(cur);
-        if (range.first == range.second) break;
-        auto best = range.first;
-        if (std::next(range.first) != range.second) {
-          // Pinch vertex: take the outgoing edge first met turning clockwise
-          // from the incoming edge's reverse, so loops stay simple.
-          const Vec2 back = uv_of(prev) - uv_of(cur);
-          double best_ang = 1e9;
-          for (auto o = range.first; o != range.second; ++o) {
-            const Vec2 d = uv_of(o->second) - uv_of(cur);
-            double ang = std::atan2(Cross2(d, back), d.dot(back));  // cw angle back -> d
-            if (ang <= 0) ang += 2 * M_PI;
-            if (ang < best_ang) best_ang = ang, best = o;
-          }
-        }
-        prev = cur;
-        cur = best->second;
-        out.erase(best);
+        cur = to;
       }
       if (!closed) {
-        if (problem.empty()) {
-          char buf[160];
-          std::snprintf(buf, sizeof(buf), "plane %d: a face boundary does not close", f.plane);
-          problem = buf;
-        }
-        continue;
+        std::snprintf(buf, sizeof(buf), "plane %d: a face boundary does not close", pid);
+        Problem(buf);
+        bad = true;
+        break;
       }
-      if (loop.size() >= 3) loops.push_back(std::move(loop));
+      loops.push_back(std::move(loop));
     }
-    if (loops.empty()) continue;
+    if (bad) continue;
     ++res_->num_planes_with_faces;
-    const ConeFaceLabel label = LabelOf(planes_[f.plane]);
-    if (planes_[f.plane].kind != PlaneKind::kCone) ++res_->num_box_faces;
-    // Outer loops and holes by signed area.
+    const ConeFaceLabel label = LabelOf(pl);
+    if (pl.kind != PlaneKind::kCone) ++res_->num_box_faces;
+    // 2D frame of the plane (ax x ay = n) for areas and triangulation.
+    const Vec3 n = pl.n();
+    const Vec3 origin = centre - pl.Eval(centre) * n;
+    const Vec3 t = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+    const Vec3 ax = (t - t.dot(n) * n).normalized();
+    const Vec3 ay = n.cross(ax);
+    std::unordered_map<int, Vec2> uv;
+    for (const auto& l : loops)
+      for (int v : l) {
+        const Vec3 d = mesh.vertices[v] - origin;
+        uv.emplace(v, Vec2(d.dot(ax), d.dot(ay)));
+      }
+    // Outer loops (positive area) and holes.
     std::vector<double> area(loops.size());
     for (size_t l = 0; l < loops.size(); ++l) {
       std::vector<Vec2> poly;
-      for (int v : loops[l]) poly.push_back(uv_of(v));
+      for (int v : loops[l]) poly.push_back(uv.at(v));
       area[l] = SignedArea(poly);
     }
     std::vector<int> owner(loops.size(), -1);
-    bool any_hole = false;
     for (size_t h = 0; h < loops.size(); ++h) {
       if (area[h] >= 0) continue;
-      any_hole = true;
-      const Vec2 probe = 0.5 * (uv_of(loops[h][0]) + uv_of(loops[h][1]));
+      const Vec2 probe = 0.5 * (uv.at(loops[h][0]) + uv.at(loops[h][1]));
       double best = 1e300;
       for (size_t o = 0; o < loops.size(); ++o) {
         if (area[o] <= 0 || area[o] >= best) continue;
         Silhouette s;
         s.contours.resize(1);
-        for (int v : loops[o]) s.contours[0].points.push_back(uv_of(v));
+        for (int v : loops[o]) s.contours[0].points.push_back(uv.at(v));
         if (Contains(s, probe)) best = area[o], owner[h] = static_cast<int>(o);
       }
-      if (owner[h] < 0 && problem.empty()) {
-        char buf[160];
-        std::snprintf(buf, sizeof(buf), "plane %d: a hole loop lies in no outer loop", f.plane);
-        problem = buf;
-      }
+      // A negative loop in no outer loop is a sliver face (exact planes that
+      // nearly coincide) whose float area has the wrong sign: its vertex
+      // order comes from the exact topology, so it is emitted as it is.
+      if (owner[h] < 0) area[h] = 0, ++res_->num_sliver_faces;
     }
     for (size_t o = 0; o < loops.size(); ++o) {
       if (area[o] < 0) continue;
@@ -1039,37 +1020,25 @@ void Builder::Weld(std::vector<PlaneFace>& faces) {
       for (size_t h = 0; h < loops.size(); ++h)
         if (owner[h] == static_cast<int>(o)) group.push_back(loops[h]);
       if (group.size() == 1) {
-        std::vector<int> face;
-        for (int v : loops[o]) face.push_back(emit_vertex(v));
-        mesh.faces.push_back(std::move(face));
+        mesh.faces.push_back(loops[o]);
         mesh.face_labels.push_back(label);
-      } else {
-        ++res_->num_holed_faces;
-        std::vector<std::array<int, 3>> tris;
-        for (const auto& l : group)
-          for (int v : l) uv_of(v);
-        TriangulateWithHoles(group, uv, &tris);
-        for (const auto& t : tris) {
-          // A vertex the triangulation added (loops crossing after rounding)
-          // is not a hull vertex: report instead of emitting a broken face.
-          if (!uv.count(t[0]) || !uv.count(t[1]) || !uv.count(t[2])) {
-            if (problem.empty()) {
-              char buf[160];
-              std::snprintf(buf, sizeof(buf), "plane %d: the loops of a face cross", f.plane);
-              problem = buf;
-            }
-            continue;
-          }
-          mesh.faces.push_back({emit_vertex(t[0]), emit_vertex(t[1]), emit_vertex(t[2])});
-          mesh.face_labels.push_back(label);
+        continue;
+      }
+      ++res_->num_holed_faces;
+      std::vector<std::array<int, 3>> tris;
+      TriangulateWithHoles(group, uv, &tris);
+      for (const auto& tr : tris) {
+        // A vertex the triangulation added (loops crossing after rounding)
+        // is not a hull vertex: report instead of emitting a broken face.
+        if (!uv.count(tr[0]) || !uv.count(tr[1]) || !uv.count(tr[2])) {
+          std::snprintf(buf, sizeof(buf), "plane %d: the loops of a face cross", pid);
+          Problem(buf);
+          break;
         }
+        mesh.faces.push_back({tr[0], tr[1], tr[2]});
+        mesh.face_labels.push_back(label);
       }
     }
-    (void)any_hole;
-  }
-  if (!problem.empty()) {
-    res_->status = HullStatus::kFailed;
-    res_->message = problem;
   }
 }
 
@@ -1132,7 +1101,7 @@ void Builder::Run() {
         }
         if (std::abs(total) > M_PI) winds = true;
       }
-      const double pad = 1e-9;
+      const double pad = 1e-6;  // rad: covers points within the on-edge tolerance
       if (winds || hi - lo + 2 * pad >= 2 * M_PI - 1e-6) {
         pb.a0 = -M_PI;
         pb.span = 2 * M_PI;
@@ -1183,24 +1152,54 @@ void Builder::Run() {
     }
   stamp_.resize(n);
   for (int k = 0; k < n; ++k) stamp_[k].assign(cams_[k].edges.size(), 0);
+  cand_.assign(n, {});
+  cand_all_.assign(n, true);
+  face_edges_.assign(planes_.size(), {});
+  for (int q = cams_[0].near_plane; q < static_cast<int>(planes_.size()); ++q) shared_.push_back(q);
   const auto t1 = Clock::now();
   res_->time_setup_s = Seconds(t0, t1);
 
-  std::vector<PlaneFace> faces;
-  faces.reserve(planes_.size());
-  for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
+  // Every face finds its candidate partner planes; every line (pair) is
+  // computed once and hands its kept edges to both of its faces.
+  std::vector<int> partners;
+  for (int pid = 0; pid < static_cast<int>(planes_.size()) && problem_.empty(); ++pid) {
     if (!active_[pid]) continue;
-    faces.emplace_back();
-    BuildPlaneFace(pid, &faces.back());
-    if (faces.back().edges.empty()) faces.pop_back();
+    FaceCandidates(pid);
+    const Plane& pl = planes_[pid];
+    partners.clear();
+    if (pl.kind == PlaneKind::kCone) partners.push_back(pl.prev), partners.push_back(pl.next);
+    for (int q : shared_)
+      if (q != pid && active_[q]) partners.push_back(q);
+    for (int k = 0; k < n; ++k) {
+      if (k == pl.ConeCamera()) continue;
+      const CamData& cd = cams_[k];
+      auto add = [&](int ei) {
+        partners.push_back(cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second);
+      };
+      if (cand_all_[k]) {
+        for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) add(ei);
+      } else {
+        for (int ei : cand_[k]) add(ei);
+      }
+    }
+    for (int q : partners) {
+      const int a = std::min(pid, q), b = std::max(pid, q);
+      if (!done_lines_.insert((static_cast<uint64_t>(a) << 32) | static_cast<uint64_t>(b)).second)
+        continue;
+      ProcessLine(a, b);
+      if (!problem_.empty()) break;
+    }
   }
   const auto t2 = Clock::now();
   res_->time_faces_s = Seconds(t1, t2);
 
   res_->status = HullStatus::kOk;
   res_->message.clear();
-  Weld(faces);
-  if (res_->status == HullStatus::kOk) {
+  if (problem_.empty()) Assemble();
+  if (!problem_.empty()) {
+    res_->status = HullStatus::kFailed;
+    res_->message = problem_;
+  } else {
     if (res_->mesh.faces.empty()) {
       res_->status = HullStatus::kEmpty;
       res_->message = "the silhouettes have no common volume";
@@ -1319,3 +1318,4 @@ HullResult ComputeVisualHull(const std::vector<Camera>& cameras,
 }
 
 }  // namespace skelcap
+

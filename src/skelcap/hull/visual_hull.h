@@ -9,26 +9,35 @@
 // planar wedge through the camera centre and one contour edge.
 //
 // Algorithm (docs/results/hull.md has the choice against EPVH):
-//  1. Every plane that can carry a hull face gets an id: one per contour edge
-//     (cone face), six box planes, one near plane per camera.
-//  2. For every plane, its convex region W (wedge ∩ box ∩ near half-spaces) is
-//     built in 2D plane coordinates. For every other camera j, W is mapped into
-//     image j by the plane-induced homography; j's contour edges (found through
-//     polar bins around the epipole of the face's camera) are clipped by the
-//     convex image of W and pulled back onto the plane.
-//  3. All boundary pieces (W's edges and the pulled-back contour edges) are
-//     split where they cross; a piece is kept when its midpoint lies inside every
-//     other camera's silhouette (exact polygon test in that image; pieces that
-//     coincide with another camera's boundary are resolved by a fixed symbolic
-//     rule, as if every cone were shrunk by an infinitesimal amount growing with
-//     its plane id).
-//  4. Every end point of a kept piece is named by the sorted ids of the three
-//     planes that meet there; its position is computed once from that label
-//     (3-plane intersection), so faces share vertices exactly. Vertices closer
-//     than a tolerance are merged (this is where rounding could change topology;
-//     the merges are counted), faces are linked into loops, faces with holes are
-//     triangulated, and the mesh is checked to be closed and 2-manifold. A check
-//     failure is reported as kFailed, never returned as kOk.
+//  1. Every plane that can carry a hull face gets an id and its coefficients
+//     are computed once: one per contour edge (cone face), one near plane per
+//     camera, six box planes. The wedge of a cone face (between the viewing
+//     rays of its two contour vertices) is the part of its plane inside the
+//     neighbouring face's solid at a convex contour vertex, outside it at a
+//     reflex one; W(face) = wedge ∩ box ∩ every near half-space.
+//  2. Every face gathers candidate partner planes: its wedge sides, the box
+//     and near planes that can carry faces, and the other cameras' contour
+//     edges in the angular sector of W around the epipole (polar bins).
+//  3. Every line A ∩ B (a plane pair) is computed once, and its kept
+//     segments are handed to both faces A and B: the interval of the line
+//     inside W(A) ∩ W(B); the crossings of that interval with the other
+//     cameras' wedges, sorted along the line; the inside status of every
+//     other camera at the interval's start, then flipped at each crossing
+//     (a crossing that disagrees with the status is reported). Segments
+//     inside every other cone are kept.
+//  4. Every decision of step 3 is the sign of a determinant of the stored
+//     plane coefficients (plane_predicates.h: floating-point filter, exact
+//     fallback, simulation of simplicity by plane id for exact zeros); the
+//     only floating-point decision, the even-odd count of the inside status,
+//     is used only when the vertex projects farther than
+//     on_edge_tolerance_px from every contour edge, else the planes of the
+//     nearby edges decide. So all faces agree on every shared edge and
+//     vertex, and every vertex is named by its three planes and computed
+//     once from them.
+//  5. Per face, the edges are linked into loops (one edge in and one out at
+//     every vertex, else kFailed), faces with holes are triangulated, and the
+//     mesh is checked closed and 2-manifold. A failure is reported as kFailed,
+//     never returned as kOk.
 //
 // Input silhouettes are in ideal (undistorted) pixels (core/polygon.h). The
 // inside of a contour is on the left of its edges in pixel coordinates with
@@ -68,12 +77,12 @@ struct HullOptions {
   // distance of the line through their neighbours, are dropped before the
   // cones are built (pixels, [0, 1)); keeps cone faces well defined.
   double contour_epsilon_px = 1e-9;
-  // A point within this distance (pixels) of another camera's contour edge is
-  // "on" that edge and classified by the symbolic rule. [0, 1e-2].
+  // The inside test of a hull vertex in another camera counts crossings in
+  // floating point when the vertex projects farther than this from every
+  // contour edge (projections are accurate to ~1e-12 px), and otherwise asks
+  // the planes of the nearby edges exactly. Pixels, [1e-11, 1e-2]; keep it
+  // below half the 1e-7 px by which touching contour vertices are separated.
   double on_edge_tolerance_px = 1e-8;
-  // Hull vertices closer than merge_tolerance * (box diagonal) are merged.
-  // [0, 1e-3].
-  double merge_tolerance = 1e-11;
   // Polar bins per camera pair for the contour edge search (>= 1).
   int polar_bins = 256;
   // Run the closed/2-manifold check on the result (cheap; O(#half-edges)).
@@ -102,10 +111,9 @@ struct HullResult {
   int num_planes_with_faces = 0; // planes that carry at least one hull face
   int num_parts = 0;             // connected components of the mesh
   int num_box_faces = 0;         // faces on the bounding box or a near plane
-  int num_merged_vertices = 0;   // label vertices merged by merge_tolerance
-  int num_coincident_pieces = 0; // pieces resolved by the symbolic rule
-  int num_degenerate_planes = 0; // planes through another camera's centre (skipped)
+  int num_coincident_pieces = 0; // exact zeros resolved by the symbolic perturbation
   int num_holed_faces = 0;       // faces with holes (triangulated)
+  int num_sliver_faces = 0;      // loops of ~zero area whose float orientation is unreliable
   Box3 box;                      // the bounding box used
 
   // Timings (seconds).

@@ -6,6 +6,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/hull/hull_test_scenes.h"
+#include "skelcap/hull/voxel_carving.h"
 
 namespace skelcap {
 namespace {
@@ -97,11 +98,55 @@ TEST(VisualHull, PolygonizedSphere) {
 namespace skelcap {
 namespace {
 
+TEST(VisualHull, StandardWalkFramesAreClosedManifoldAndExact) {
+  // The MakeHuman walk of `skelcap synth` (exact masks, 0.7 px contours):
+  // closed, 2-manifold, outward hulls whose projection is the silhouette
+  // polygon in every camera, and 5 mm voxel carving gives the same volume.
+  static const hull_test::WalkScenes walk(SKELCAP_TEST_DATA_DIR);
+  const int step = getenv("HULL_WALK_STEP") ? atoi(getenv("HULL_WALK_STEP")) : 46;
+  int voxel_checks = 0;
+  for (int frame = 0; frame < walk.NumFrames(); frame += step) {
+    const auto sc = walk.Frame(frame, 0.7);
+    const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
+    SCOPED_TRACE("frame " + std::to_string(frame) + ": " + r.Report());
+    if (getenv("HULL_VERBOSE")) printf("frame %d: %s\n", frame, r.Report().c_str());
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+    EXPECT_GT(r.mesh.Volume(), 0.03);
+    // 1e-8 m, not 1e-9: the hull moves contour vertices where two contours
+    // touch by 1e-7 px (their planes by ~1e-9 m); the check uses the input points.
+    EXPECT_LT(hull_test::MaxVertexPlaneDistance(r.mesh, sc.cameras, sc.silhouettes), 1e-8);
+    for (size_t k = 0; k < sc.cameras.size(); ++k) {
+      const double iou = hull_test::ProjectionIoU(r.mesh, sc.cameras[k], sc.silhouettes[k]);
+      if (getenv("HULL_VERBOSE")) printf("  camera %zu: IoU %.5f\n", k, iou);
+      // The hull's projection is inside every silhouette; it is smaller where
+      // other views cut in: the simplified (0.7 px) polygons of exact masks
+      // are not exactly consistent between views. Measured 0.987-0.997
+      // (docs/results/hull.md); exact projections (the convex scenes above)
+      // give >= 0.999.
+      EXPECT_GE(iou, 0.98) << "camera " << k;
+    }
+    if (frame % (3 * step) == 0) {
+      // 5 mm voxels over the hull's bounding box (grown by 2 cm).
+      VoxelCarvingOptions vo;
+      vo.box.min = vo.box.max = r.mesh.vertices[0];
+      for (const Vec3& v : r.mesh.vertices)
+        vo.box.min = vo.box.min.cwiseMin(v), vo.box.max = vo.box.max.cwiseMax(v);
+      vo.box.min.array() -= 0.02;
+      vo.box.max.array() += 0.02;
+      vo.voxel_size_m = 0.005;
+      const VoxelCarvingResult v = CarveVoxels(sc.cameras, sc.silhouettes, vo);
+      if (getenv("HULL_VERBOSE")) printf("  voxels: %.6f m^3\n", v.volume_m3);
+      EXPECT_NEAR(v.volume_m3 / r.mesh.Volume(), 1.0, 0.02);
+      ++voxel_checks;
+    }
+  }
+  EXPECT_GE(voxel_checks, 2);
+}
+
 TEST(VisualHull, SyntheticHumanSixCameras) {
-  // Frames 17 and 24 currently fail the closed check (docs/results/hull.md).
-  std::vector<int> frames{0};
-  if (getenv("HULL_FRAMES")) frames = {0, 8, 16, 24, 32};
-  for (int frame : frames) {
+  // The CapsuleWalker stick figure of synth, rendered and traced.
+  for (int frame : {0, 8, 16, 24, 32}) {
     const auto sc = hull_test::MakeHumanScene(frame, 0.7);
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
     SCOPED_TRACE(r.Report());
@@ -195,15 +240,13 @@ TEST(VisualHull, SilhouetteWithHoleGivesATunnel) {
   const HullResult r = ComputeVisualHull(cams, sils);
   ASSERT_TRUE(r.ok()) << r.Report();
   EXPECT_EQ(CheckClosedManifold(r.mesh), "");
-  // Euler characteristic V - E + F = 2 - 2g = 0 for a torus.
-  size_t half_edges = 0;
-  const auto tris = r.mesh.Triangles();
+  // Euler characteristic V - E + F = 2 - 2g = 0 for a torus (faces with
+  // holes are already triangulated in the mesh).
   std::set<std::pair<int, int>> edges;
-  for (const auto& t : tris)
-    for (int k = 0; k < 3; ++k) edges.insert(std::minmax(t[k], t[(k + 1) % 3]));
-  half_edges = edges.size();
-  EXPECT_EQ(static_cast<long>(r.mesh.vertices.size()) - static_cast<long>(half_edges) +
-                static_cast<long>(tris.size()),
+  for (const auto& f : r.mesh.faces)
+    for (size_t k = 0; k < f.size(); ++k) edges.insert(std::minmax(f[k], f[(k + 1) % f.size()]));
+  EXPECT_EQ(static_cast<long>(r.mesh.vertices.size()) - static_cast<long>(edges.size()) +
+                static_cast<long>(r.mesh.faces.size()),
             0);
   for (size_t k = 0; k < cams.size(); ++k)
     EXPECT_GE(hull_test::ProjectionIoU(r.mesh, cams[k], sils[k]), 0.999) << k;
