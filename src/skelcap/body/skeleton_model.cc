@@ -13,10 +13,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
-// Ankle height / body height (Drillis-Contini): the floor-to-pelvis distance
-// is thigh + shin + this.
-constexpr double kAnkleHeightFraction = 0.039;
-
 Mat3 Skew(const Vec3& v) {
   Mat3 m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -37,23 +33,35 @@ Mat3 RotY(double a) {
   return m;
 }
 
-// Lengths: Drillis & Contini (1966) as tabulated by Winter, "Biomechanics and
-// Motor Control of Human Movement", fig. 4.1: shoulder height 0.818 H, hip
-// (pelvis) height 0.530 H, knee 0.285 H, ankle 0.039 H, upper arm 0.186 H,
-// forearm 0.146 H, hand 0.108 H; head centre at eye height 0.936 H. The bars
-// span the joint centres: shoulders 0.21 H (biacromial width 0.259 H minus
-// the humeral heads), hips 0.10 H.
+// Lengths as fractions of the height H between joint CENTRES (the joints of
+// core/joints.h), measured on the MakeHuman default rig (default.mhskel, the
+// body of synth/; gt/body.json of a 1.75 m synthetic capture): spine
+// (pelvis -> neck01) 0.324 H, shoulder joint centres 0.201 H apart and
+// 0.039 H below the neck base, hip joint centres 0.133 H apart, head centre
+// 0.071 H from the neck base leaning 34 degrees forward (the face), upper arm
+// 0.137 H, forearm 0.136 H, thigh 0.253 H, shin 0.229 H, ankle 0.044 H above
+// the floor. Two offsets between the joints and the medial points, measured
+// on the synthetic walk (docs/results/fit.md): the torso's medial sheet lies
+// 2.8 cm in front of the spine joints (the vertebrae are at the back), so the
+// spine primitive starts 0.016 H in front of the pelvis; the shin primitive
+// runs 0.25 of its length past the ankle (heel and foot). Drillis-Contini / Winter (fig. 4.1), the first version of this
+// model, give LANDMARK heights (acromion 0.818 H, eye 0.936 H, acromion ->
+// elbow 0.186 H) that put the shoulders 7 cm too high and the upper arms
+// 9 cm too long against joint centres; docs/MODEL.md and
+// docs/results/fit.md have the comparison.
 constexpr const char* kDefaultToml = R"toml(
 format = "skelcap-body-model"
 version = 1
 name = "menier2006"
 default_height_m = 1.75
+ankle_height_fraction = 0.044
 
 [[segment]]
 name = "spine"
 parent = ""
+attach_offset_fraction = [0.016, 0.0, 0.0]
 rest_direction = [0.0, 0.0, 1.0]
-length_fraction = 0.288
+length_fraction = 0.324
 sigma_m = 0.03
 
 [[segment]]
@@ -61,8 +69,9 @@ name = "shoulders"
 parent = "spine"
 attach = "end"
 centred = true
+attach_offset_fraction = [0.0, 0.0, -0.039]
 rest_direction = [0.0, -1.0, 0.0]
-length_fraction = 0.21
+length_fraction = 0.201
 sigma_m = 0.03
 
 [[segment]]
@@ -70,18 +79,19 @@ name = "hips"
 parent = ""
 centred = true
 rest_direction = [0.0, -1.0, 0.0]
-length_fraction = 0.10
+length_fraction = 0.133
 sigma_m = 0.03
 
 [[segment]]
 name = "head"
 parent = "spine"
 attach = "end"
-rest_direction = [0.0, 0.0, 1.0]
-length_fraction = 0.117
+rest_direction = [0.5547001962252291, 0.0, 0.8320502943378437]
+length_fraction = 0.071
+extension_fraction = 0.4
 sigma_m = 0.02
 joint = true
-singular_axis = [1.0, 0.0, 0.0]
+singular_axis = [0.8320502943378437, 0.0, -0.5547001962252291]
 alpha_limits_deg = [-45.0, 45.0]
 beta_limits_deg = [-45.0, 60.0]
 
@@ -90,7 +100,7 @@ name = "l_upper_arm"
 parent = "shoulders"
 attach = "start"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.186
+length_fraction = 0.137
 sigma_m = 0.01
 joint = true
 singular_axis = [-0.70710678118654752, -0.70710678118654752, 0.0]
@@ -102,7 +112,7 @@ name = "l_forearm"
 parent = "l_upper_arm"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.146
+length_fraction = 0.136
 extension_fraction = 0.35
 sigma_m = 0.01
 joint = true
@@ -115,7 +125,7 @@ name = "r_upper_arm"
 parent = "shoulders"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.186
+length_fraction = 0.137
 sigma_m = 0.01
 joint = true
 singular_axis = [-0.70710678118654752, 0.70710678118654752, 0.0]
@@ -127,7 +137,7 @@ name = "r_forearm"
 parent = "r_upper_arm"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.146
+length_fraction = 0.136
 extension_fraction = 0.35
 sigma_m = 0.01
 joint = true
@@ -140,7 +150,7 @@ name = "l_thigh"
 parent = "hips"
 attach = "start"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.245
+length_fraction = 0.253
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]
@@ -152,8 +162,8 @@ name = "l_shin"
 parent = "l_thigh"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.246
-extension_fraction = 0.05
+length_fraction = 0.229
+extension_fraction = 0.25
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]
@@ -165,7 +175,7 @@ name = "r_thigh"
 parent = "hips"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.245
+length_fraction = 0.253
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]
@@ -177,8 +187,8 @@ name = "r_shin"
 parent = "r_thigh"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
-length_fraction = 0.246
-extension_fraction = 0.05
+length_fraction = 0.229
+extension_fraction = 0.25
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]
@@ -279,6 +289,7 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
   ModelSpec spec;
   spec.name = root["name"].value_or(std::string("unnamed"));
   spec.default_height_m = root["default_height_m"].value_or(1.75);
+  spec.ankle_height_fraction = root["ankle_height_fraction"].value_or(0.044);
   const toml::array* segs = root["segment"].as_array();
   SKELCAP_REQUIRE(segs != nullptr && segs->size() == kNumSegments,
                   source_name << ": expected " << kNumSegments << " [[segment]] tables");
@@ -306,6 +317,10 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
                     where << ": attach must be \"start\" or \"end\"");
     seg.attach_at_end = attach == "end";
     seg.centred = node["centred"].value_or(false);
+    if (node["attach_offset_fraction"]) {
+      seg.attach_offset_fraction =
+          ReadVec3(node["attach_offset_fraction"], where + ": attach_offset_fraction");
+    }
     seg.rest_direction = ReadVec3(node["rest_direction"], where + ": rest_direction");
     seg.length_fraction = node["length_fraction"].value_or(-1.0);
     seg.extension_fraction = node["extension_fraction"].value_or(0.0);
@@ -326,6 +341,8 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
 void ModelSpec::Check() const {
   SKELCAP_REQUIRE(default_height_m > 0.5 && default_height_m < 2.5,
                   "body model '" << name << "': default_height_m must be in (0.5, 2.5) m");
+  SKELCAP_REQUIRE(ankle_height_fraction > 0.0 && ankle_height_fraction < 0.2,
+                  "body model '" << name << "': ankle_height_fraction must be in (0, 0.2)");
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentSpec& seg = segments[s];
     const std::string where = "body model '" + name + "': segment '" + seg.name + "'";
@@ -336,6 +353,8 @@ void ModelSpec::Check() const {
                     where << ": rest_direction must be a unit vector");
     SKELCAP_REQUIRE(seg.length_fraction > 0.0 && seg.length_fraction < 1.0,
                     where << ": length_fraction must be in (0, 1)");
+    SKELCAP_REQUIRE(seg.attach_offset_fraction.cwiseAbs().maxCoeff() < 1.0,
+                    where << ": attach_offset_fraction components must be in (-1, 1)");
     SKELCAP_REQUIRE(seg.extension_fraction >= 0.0 && seg.extension_fraction < 1.0,
                     where << ": extension_fraction must be in [0, 1)");
     SKELCAP_REQUIRE(seg.sigma_m > 0.0 && seg.sigma_m < 1.0,
@@ -365,6 +384,7 @@ BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), heig
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentSpec& seg = spec_.segments[s];
     length_m_[s] = seg.length_fraction * height_m;
+    attach_offset_m_[s] = seg.attach_offset_fraction * height_m;
     segment_joint_[s] = seg.has_joint ? joint++ : -1;
     if (seg.has_joint) {
       SKELCAP_CHECK(kJointSegment[segment_joint_[s]] == s);
@@ -383,7 +403,7 @@ BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), heig
 }
 
 double BodyModel::rest_pelvis_height_m() const {
-  return length_m_[kLThigh] + length_m_[kLShin] + kAnkleHeightFraction * height_m_;
+  return length_m_[kLThigh] + length_m_[kLShin] + spec_.ankle_height_fraction * height_m_;
 }
 
 void BodyModel::Forward(const Pose& pose, Kinematics* kin) const {
@@ -398,6 +418,7 @@ void BodyModel::Forward(const Pose& pose, Kinematics* kin) const {
     } else {
       attach = seg.attach_at_end ? kin->end[seg.parent] : kin->start[seg.parent];
     }
+    if (!attach_offset_m_[s].isZero()) attach += parent_rotation * attach_offset_m_[s];
     const int k = segment_joint_[s];
     if (k >= 0) {
       const Mat3& c = joint_frame_[s];

@@ -103,6 +103,12 @@ struct SegmentSpec {
   int parent = -1;            // parent segment index; -1 = the root (pelvis origin)
   bool attach_at_end = true;  // starts at the parent's end (else its start); ignored for the root
   bool centred = false;       // the segment is centred on its attach point (the bars)
+  // Offset of the attach point from the parent's start/end (or the root
+  // origin), in the parent's frame at rest (= the body frame), as a fraction
+  // of the body height: the shoulders bar hangs below the neck base
+  // (MakeHuman: the shoulder joint centres lie 0.039 H below neck01).
+  // Each component in (-1, 1).
+  Vec3 attach_offset_fraction = Vec3::Zero();
   Vec3 rest_direction = Vec3::UnitZ();  // unit, body frame at rest
   double length_fraction = 0.1;         // length / body height, (0, 1)
   // The distance primitive of the fit extends past the end joint by this
@@ -125,6 +131,10 @@ struct SegmentSpec {
 struct ModelSpec {
   std::string name = "menier2006";
   double default_height_m = 1.75;
+  // Height of the ankle joint centre above the floor when standing, as a
+  // fraction of the body height, (0, 0.2): the standing pelvis height is
+  // thigh + shin + this.
+  double ankle_height_fraction = 0.044;
   std::array<SegmentSpec, kNumSegments> segments;
 
   // The paper's model with Drillis-Contini / Winter length ratios (built in).
@@ -173,7 +183,7 @@ class BodyModel {
   // Joints (indices) whose angles move segment s, root side first.
   const std::vector<int>& ancestor_joints(int segment) const { return ancestor_joints_[segment]; }
   // Standing height of the pelvis above the floor at rest (m): thigh + shin
-  // + the ankle height (0.039 of the body height, Drillis-Contini).
+  // + the ankle height (ModelSpec::ankle_height_fraction of the height).
   double rest_pelvis_height_m() const;
 
   void Forward(const Pose& pose, Kinematics* kin) const;
@@ -207,6 +217,7 @@ class BodyModel {
   std::array<int, kNumSegments> segment_joint_{};
   std::array<std::vector<int>, kNumSegments> ancestor_joints_;
   std::array<Mat3, kNumSegments> joint_frame_;  // C = [a b d0]
+  std::array<Vec3, kNumSegments> attach_offset_m_{};  // parent frame at rest, metres
 };
 
 // Chain rule from tangent to rotation-vector parameters:

@@ -42,18 +42,24 @@ TEST(SkeletonModelTest, DefaultModelStandsAtRestWithDocumentedProportions) {
   Kinematics kin;
   model.Forward(pose, &kin);
   const JointPositions j = model.Joints(kin);
-  // Head centre at 0.530 + 0.288 + 0.117 = 0.935 of the height.
-  EXPECT_NEAR(j[kHead].z(), 0.935 * 1.80, 1e-9);
-  EXPECT_NEAR(j[kPelvis].z(), 0.530 * 1.80, 1e-9);
-  EXPECT_NEAR(j[kLAnkle].z(), 0.039 * 1.80, 1e-9);
-  // Left is +y in the body frame, the bars are centred on neck and pelvis.
+  // Pelvis at thigh + shin + ankle = (0.253 + 0.229 + 0.044) H; the neck
+  // 0.324 H above; the shoulder joint centres 0.039 H below the neck base.
+  EXPECT_NEAR(j[kPelvis].z(), 0.526 * 1.80, 1e-9);
+  EXPECT_NEAR(j[kLAnkle].z(), 0.044 * 1.80, 1e-9);
+  EXPECT_NEAR(j[kNeck].z(), (0.526 + 0.324) * 1.80, 1e-9);
+  EXPECT_NEAR(0.5 * (j[kLShoulder].z() + j[kRShoulder].z()), (0.526 + 0.324 - 0.039) * 1.80,
+              1e-9);
+  // Left is +y in the body frame, the bars are centred below the neck and on
+  // the pelvis.
   EXPECT_GT(j[kLShoulder].y(), j[kRShoulder].y());
   EXPECT_GT(j[kLHip].y(), j[kRHip].y());
-  EXPECT_NEAR((0.5 * (j[kLShoulder] + j[kRShoulder]) - j[kNeck]).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(0.5 * (j[kLShoulder].y() + j[kRShoulder].y()), j[kNeck].y(), 1e-12);
   EXPECT_NEAR((j[kPelvis] - pose.world_from_body.translation).norm(), 0.0, 1e-12);
-  EXPECT_NEAR((j[kLWrist] - j[kLElbow]).norm(), 0.146 * 1.80, 1e-12);
+  EXPECT_NEAR((j[kLWrist] - j[kLElbow]).norm(), 0.136 * 1.80, 1e-12);
+  // The head centre leans forward of the neck (the face).
+  EXPECT_GT(j[kHead].x(), j[kNeck].x() + 0.02);
   // The forearm's distance primitive extends past the wrist towards the hand.
-  EXPECT_NEAR((kin.tip[kLForearm] - kin.end[kLForearm]).norm(), 0.35 * 0.146 * 1.80, 1e-12);
+  EXPECT_NEAR((kin.tip[kLForearm] - kin.end[kLForearm]).norm(), 0.35 * 0.136 * 1.80, 1e-12);
   // Segment names agree with the synthetic actor's.
   for (int s = 0; s < kNumSegments; ++s) {
     EXPECT_STREQ(kSegmentNames[s], kModelSegmentNames[s]);
@@ -187,12 +193,18 @@ std::string Replace(std::string s, const std::string& from, const std::string& t
 TEST(SkeletonModelTest, BadModelFilesNameTheProblem) {
   const std::string base = ModelSpec::DefaultToml();
   ExpectErrorContains(Replace(base, "name = \"hips\"", "name = \"pelvis\""), "'hips'");
-  ExpectErrorContains(Replace(base, "length_fraction = 0.288", "length_fraction = 1.5"),
+  ExpectErrorContains(Replace(base, "length_fraction = 0.324", "length_fraction = 1.5"),
                       "segment 'spine': length_fraction");
   ExpectErrorContains(
-      Replace(base, "singular_axis = [1.0, 0.0, 0.0]", "singular_axis = [0.0, 0.0, 1.0]"),
+      Replace(base, "singular_axis = [0.8320502943378437, 0.0, -0.5547001962252291]",
+              "singular_axis = [0.0, 0.0, 1.0]"),
       "segment 'head': singular_axis must be perpendicular");
   ExpectErrorContains(Replace(base, "version = 1", "version = 7"), "model.toml: key 'version'");
+  ExpectErrorContains(Replace(base, "attach_offset_fraction = [0.0, 0.0, -0.039]",
+                              "attach_offset_fraction = [0.0, 0.0, -1.5]"),
+                      "segment 'shoulders': attach_offset_fraction");
+  ExpectErrorContains(Replace(base, "ankle_height_fraction = 0.044", "ankle_height_fraction = 0.5"),
+                      "ankle_height_fraction must be in");
   ExpectErrorContains("format = [", "model.toml: invalid TOML");
   EXPECT_THROW(BodyModel(ModelSpec::Default(), 3.0), Error);
   EXPECT_THROW(ModelSpec::FromTomlFile("/nonexistent/model.toml"), Error);
@@ -225,4 +237,26 @@ TEST(SkeletonModelTest, AnglesForDirectionInvertsTheEulerPair) {
 }
 
 }  // namespace
+// The default proportions are joint centres: they must agree with the rig the
+// synthetic truth is measured on (MakeHuman default.mhskel, synth/actor.h),
+// segment by segment. The first version (Drillis-Contini landmark heights) had
+// the upper arms 36 % and the head 26 % too long and failed this.
+TEST(SkeletonModelTest, DefaultProportionsMatchTheMakeHumanRigJointCentres) {
+  const SyntheticActor actor(ActorOptions{}, SKELCAP_TEST_DATA_DIR);
+  const BodyDimensions dim = actor.Dimensions();
+  const BodyModel model(ModelSpec::Default(), dim.height_m);
+  for (int s = 0; s < kNumSegments; ++s) {
+    if (s == kHeadSegment) continue;  // neck01 -> head centroid moves with the neck bones
+    EXPECT_NEAR(model.length_m(s) / dim.segment_length_m[s], 1.0, 0.02) << kSegmentNames[s];
+  }
+  // Shoulder joint centres below the neck base, and the head centre, along
+  // the rig at frame 0 of the walk (body nearly upright).
+  JointPositions truth;
+  actor.Pose(0, nullptr, &truth);
+  const Vec3 up = (truth[kNeck] - truth[kPelvis]).normalized();
+  const double drop = (truth[kNeck] - 0.5 * (truth[kLShoulder] + truth[kRShoulder])).dot(up);
+  EXPECT_NEAR(drop, 0.039 * dim.height_m, 0.01);
+  EXPECT_NEAR((truth[kHead] - truth[kNeck]).norm(), model.length_m(kHeadSegment), 0.015);
+}
+
 }  // namespace skelcap

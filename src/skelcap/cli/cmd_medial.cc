@@ -17,6 +17,8 @@
 #include "skelcap/medial/bone_distance.h"
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/medial/medial_ply.h"
+#include "skelcap/medial/silhouette_inside.h"
+#include "skelcap/medial/surface_sampling.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 
 namespace skelcap::cli {
@@ -59,11 +61,26 @@ void Run(MedialArgs& a) {
     WritePly(a.hull_out, hull.mesh);
     std::printf("wrote %s\n", a.hull_out.c_str());
   }
-  SKELCAP_REQUIRE(hull.ok(), a.capture << ": frame " << a.frame << ": no usable visual hull ("
-                                       << hull.message << ")");
+  // A mesh that failed its closed/manifold check still has exact surface
+  // points (its vertices); its Voronoi centres are then tested against the
+  // silhouettes, as `skelcap track` does (medial/silhouette_inside.h).
+  const bool by_silhouettes = hull.status == HullStatus::kFailed && !hull.mesh.vertices.empty();
+  SKELCAP_REQUIRE(hull.ok() || by_silhouettes, a.capture << ": frame " << a.frame
+                                                         << ": no usable visual hull ("
+                                                         << hull.message << ")");
   MedialAxisExtractor extractor(a.options);
   MedialPoints medial;
-  const MedialSummary s = extractor.Extract(hull.mesh, &medial);
+  MedialSummary s;
+  if (hull.ok()) {
+    s = extractor.Extract(hull.mesh, &medial);
+  } else {
+    std::printf("the hull mesh failed its check: inside test by the silhouettes\n");
+    SurfaceSampler sampler;
+    std::vector<Vec3> surface;
+    sampler.Sample(hull.mesh, a.options.sampling, &surface);
+    const SilhouetteInsideTest inside(cameras, silhouettes);
+    s = extractor.Extract(surface, inside, &medial);
+  }
   std::printf("%s\n", s.BriefReport().c_str());
   WriteMedialPly(a.out, medial);
   std::printf("wrote %s (%zu points)\n", a.out.c_str(), medial.size());

@@ -154,10 +154,11 @@ TEST(SyntheticPointsTest, WalkStaysInsideTheJointLimits) {
       EXPECT_GE(pose.angles[2 * k + 1], seg.beta_limits[0]) << kModelJointNames[k] << " " << frame;
       EXPECT_LE(pose.angles[2 * k + 1], seg.beta_limits[1]) << kModelJointNames[k] << " " << frame;
     }
-    // Feet stay near the floor, the pelvis moves at the walking speed.
+    // Feet stay near the floor (the ankle is 0.044 H = 7.7 cm above it when
+    // standing), the pelvis moves at the walking speed.
     Kinematics kin;
     model.Forward(pose, &kin);
-    EXPECT_LT(std::min(kin.end[kLShin].z(), kin.end[kRShin].z()), 0.13);
+    EXPECT_LT(std::min(kin.end[kLShin].z(), kin.end[kRShin].z()), 0.15);
   }
   const Vec3 a = SyntheticWalkPose(model, walk, 0).world_from_body.translation;
   const Vec3 b = SyntheticWalkPose(model, walk, 1).world_from_body.translation;

@@ -80,7 +80,13 @@ TEST(TrackerTest, AnEmptyFrameIsReportedAndTheTrackContinues) {
   const Pose truth = SyntheticWalkPose(model, walk, 2);
   const TrackResult r =
       tracker.Step(SampleMedialPoints(model, truth, PointSamplingOptions(), &rng));
-  EXPECT_EQ(r.status, FrameStatus::kTracked) << r.BriefReport();
+  std::string support;
+  for (int seg = 0; seg < kNumSegments; ++seg) {
+    support += std::string(" ") + kSegmentNames[seg] + "=" + std::to_string(r.fit.segment_support[seg]);
+  }
+  // Two frames after the last pose a limb may have to be re-seeded locally.
+  EXPECT_TRUE(r.status == FrameStatus::kTracked || r.status == FrameStatus::kLimbRecovered)
+      << r.BriefReport() << "; support" << support;
   EXPECT_LT(MaxJointError(r.joints, TruthJoints(model, truth)), 0.05);
 }
 

@@ -10,7 +10,7 @@
 //       radius          rho(C)   = |C - P1|                         (metres)
 //       bisector angle  theta(C) = max_{i != j} angle(P_i, C, P_j)   (radians)
 //  3. Pruning: keep C when rho > min_radius_m and theta > min_bisector_angle_rad
-//     (paper: 4 cm and 160 degrees), and C is inside the hull (exact
+//     (paper: 4 cm and 160 degrees; skelcap: 2 cm and 160 degrees), and C is inside the hull (exact
 //     ray-parity test, point_in_solid.h).
 // The order of the three filters does not change the result; the cheap
 // radius and angle filters run first so that the inside test only sees their
@@ -40,7 +40,10 @@ struct MedialOptions {
   // Surface points of the hull (used by the HullMesh entry point only).
   SurfaceSamplingOptions sampling;
   // Keep C only when rho(C) > min_radius_m. Metres, [0, 10]; 0 disables.
-  double min_radius_m = 0.04;
+  // 2 cm, not the paper's 4 cm: a human's forearms have medial balls of
+  // ~2.7 cm, so 4 cm kept no forearm point on the synthetic walk and the arms
+  // were lost (walk MPJPE 118 -> 54 mm with 2 cm; docs/results/fit.md).
+  double min_radius_m = 0.02;
   // Keep C only when theta(C) > min_bisector_angle_rad. Radians, [0, pi];
   // 0 disables. Default 160 degrees.
   double min_bisector_angle_rad = 160.0 * kPi / 180.0;

@@ -110,7 +110,12 @@ TEST(MedialAxis, SphereGivesPointsNearItsCentre) {
     const double f = 1.0 + 0.01 * std::sin(12.9898 * i + 78.233 * std::cos(1.7 * i));
     noisy.vertices[i] = centre + f * (noisy.vertices[i] - centre);
   }
-  s = MedialAxisExtractor(MedialOptions{{true, 0.0}}).Extract(noisy, &medial);
+  // This sphere's quads are ~4 cm wide (slivers of radius ~2.8 cm), coarser
+  // than the 2 cm default radius threshold allows: prune at 4 cm (the paper's
+  // value) here.
+  MedialOptions coarse{{true, 0.0}};
+  coarse.min_radius_m = 0.04;
+  s = MedialAxisExtractor(coarse).Extract(noisy, &medial);
   std::printf("%s\n", s.BriefReport().c_str());
   ASSERT_EQ(s.status, MedialStatus::kOk) << s.message;
   double worst = 0.0;
