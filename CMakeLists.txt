@@ -37,6 +37,9 @@ if(SKELCAP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
+# The browser viewer's page (node/npm required): web/CMakeLists.txt.
+add_subdirectory(web)
+
 # Stages, bottom to top (see ARCHITECTURE.md). A stage links only stages listed
 # before it.
 set(SKELCAP_STAGES core io synth silhouette hull medial body fit eval pipeline viewer)

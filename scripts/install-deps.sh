@@ -11,7 +11,12 @@ PACKAGES=(
   libtbb-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  chromium fonts-dejavu-core  # the viewer's headless browser test (web/test)
 )
+# node and npm build the viewer page (web/, npm ci + esbuild). The machine may
+# bring its own (not from a Debian package): Debian's are added only when missing.
+if ! command -v node >/dev/null 2>&1; then PACKAGES+=(nodejs); fi
+if ! command -v npm >/dev/null 2>&1; then PACKAGES+=(npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -17,6 +17,7 @@
 #include "skelcap/io/joint_table.h"
 #include "skelcap/pipeline/track.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/viewer/viewer_page.h"
 
 namespace skelcap::cli {
 namespace {
@@ -65,6 +66,12 @@ void RunDemo(const DemoOptions& o) {
   std::printf("%s", er.Report().c_str());
   WriteFileAtomic(out / "track" / "eval.json", er.ToJson().dump(2) + "\n");
 
+  std::printf("\n== writes the viewer page (skelcap view)\n");
+  ViewerPageOptions vo;
+  vo.data.capture_dir = out / "capture";
+  const ViewerPageSummary vs = WriteViewerPage(out / "track", out / "viewer", vo);
+  std::printf("%s", vs.Report().c_str());
+
   std::printf("\nwhere everything is:\n");
   std::printf("  capture      %s  (skelcap info %s)\n", (out / "capture").c_str(), (out / "capture").c_str());
   std::printf("  animation    %s  (Blender: File > Import > Motion Capture (.bvh))\n",
@@ -74,6 +81,8 @@ void RunDemo(const DemoOptions& o) {
   std::printf("  per frame    %s\n", (out / "track" / "poses.jsonl").c_str());
   std::printf("  report       %s, %s\n", (out / "track" / "report.json").c_str(),
               (out / "track" / "eval.json").c_str());
+  std::printf("  viewer       file://%s  (open in a browser)\n",
+              fs::absolute(vs.index_html).lexically_normal().c_str());
 }
 
 void Setup(CLI::App& app) {
