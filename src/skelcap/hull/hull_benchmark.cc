@@ -1,6 +1,7 @@
-// Speed of the exact visual hull on one core (issue 5): the 6-camera 780x580
-// synthetic capture (CapsuleWalker stick figure of synth, rendered, traced and
-// simplified as the silhouette stage does) against the contour tolerance.
+// Speed of the exact visual hull on one core (issue 5): frames of the
+// standard synthetic walk (the MakeHuman body of `skelcap synth`, default
+// 6-camera 780x580 ring, exact masks, silhouettes by the silhouette stage)
+// against the contour tolerance.
 // Run: build-*/bench/hull_benchmark --benchmark_repetitions=5
 //        --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -11,11 +12,18 @@
 namespace skelcap {
 namespace {
 
-// Argument: contour tolerance in hundredths of a pixel.
-void BM_HumanHull(benchmark::State& state) {
+const hull_test::WalkScenes& Walk() {
+  static const hull_test::WalkScenes walk(SKELCAP_TEST_DATA_DIR);
+  return walk;
+}
+
+// Argument: contour tolerance in hundredths of a pixel. Ten frames spread
+// over the walk, cycled.
+void BM_WalkHull(benchmark::State& state) {
   const double tol = state.range(0) / 100.0;
   std::vector<hull_test::HumanScene> frames;
-  for (int f = 0; f < 40; f += 8) frames.push_back(hull_test::MakeHumanScene(f, tol));
+  for (int f = 0; f < Walk().NumFrames(); f += Walk().NumFrames() / 10)
+    frames.push_back(Walk().Frame(f, tol));
   size_t i = 0;
   double verts = 0, faces = 0, contour = 0, n = 0, failed = 0;
   for (auto _ : state) {
@@ -33,7 +41,7 @@ void BM_HumanHull(benchmark::State& state) {
   state.counters["contour_vertices"] = contour / n;
   state.counters["failed_fraction"] = failed / n;
 }
-BENCHMARK(BM_HumanHull)->Arg(35)->Arg(70)->Arg(100)->Arg(150)->Arg(200)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WalkHull)->Arg(35)->Arg(70)->Arg(100)->Arg(150)->Arg(200)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap

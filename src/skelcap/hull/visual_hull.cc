@@ -355,6 +355,13 @@ class Builder {
   std::vector<int> status_;
   std::vector<Constraint> par_;
   std::vector<Vec3> w3_;
+  // W of the current face in its 2D frame (FaceCandidates), for MayMeet.
+  bool w_valid_ = false;
+  Poly2 w_poly_;
+  Vec3 w_origin_, w_ax_, w_ay_;
+  // Float pre-test: can the wedge of cone plane q meet W of the current
+  // face? False only when it misses by far more than rounding.
+  bool MayMeet(int q) const;
 };
 
 bool Builder::Setup() {
@@ -441,6 +448,7 @@ void Builder::FaceCandidates(int pid) {
     cand_[k].clear();
     cand_all_[k] = true;
   }
+  w_valid_ = false;
   if (src < 0) return;  // box and near faces: every edge (rare: user box sides, near cuts)
   // W: a big square in the face's 2D frame clipped to the wedge, the box and
   // every near half-space; its image in camera k bounds the angular sector
@@ -486,6 +494,9 @@ void Builder::FaceCandidates(int pid) {
     return;
   }
   const int nw = static_cast<int>(W.v.size());
+  w_poly_ = W;
+  w_origin_ = O, w_ax_ = A, w_ay_ = B;
+  w_valid_ = true;
   std::vector<Vec3>& W3 = w3_;
   W3.resize(nw);
   for (int k = 0; k < nw; ++k) W3[k] = O + W.v[k].x() * A + W.v[k].y() * B;
@@ -614,6 +625,48 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
                 j, tol, num_near);
   Problem(buf);
   return -1;
+}
+
+bool Builder::MayMeet(int q) const {
+  if (!w_valid_) return true;
+  const Plane& qp = planes_[q];
+  const Vec3& O = w_origin_;
+  const Vec3& A = w_ax_;
+  const Vec3& B = w_ay_;
+  const Vec2 g(qp.n().dot(A), qp.n().dot(B));
+  const double h = qp.n().dot(O) + qp.c[3];
+  const double gn = g.norm();
+  if (gn < 1e-6) return true;  // nearly parallel planes: the exact test decides
+  const double margin = 1e-7 * box_.Diagonal();
+  const Vec2 dir = Vec2(-g.y(), g.x()) / gn;
+  const Vec2 p0 = -h * g / (gn * gn);
+  double t0 = -1e300, t1 = 1e300;
+  // f0 + f1 t <= margin.
+  auto clip = [&](double f0, double f1) -> bool {
+    if (std::abs(f1) < 1e-300) return f0 <= margin;
+    const double tc = (margin - f0) / f1;
+    if (f1 > 0)
+      t1 = std::min(t1, tc);
+    else
+      t0 = std::max(t0, tc);
+    return t0 <= t1;
+  };
+  const auto& W = w_poly_.v;
+  const size_t nw = W.size();
+  for (size_t j = 0; j < nw; ++j) {
+    const Vec2 ej = W[(j + 1) % nw] - W[j];
+    const double le = ej.norm();
+    if (le == 0) continue;
+    const Vec2 go = Vec2(ej.y(), -ej.x()) / le;  // outward normal of the CCW edge
+    if (!clip(go.dot(p0 - W[j]), go.dot(dir))) return false;
+  }
+  const Vec3 P0 = O + p0.x() * A + p0.y() * B, D = dir.x() * A + dir.y() * B;
+  const Vec3& Ck = cams_[qp.camera].centre;
+  Vec3 mp = qp.n().cross(qp.dir_p);
+  if (mp.dot(qp.dir_q) < 0) mp = -mp;
+  Vec3 mq = qp.n().cross(qp.dir_q);
+  if (mq.dot(qp.dir_p) < 0) mq = -mq;
+  return clip(-mp.dot(P0 - Ck), -mp.dot(D)) && clip(-mq.dot(P0 - Ck), -mq.dot(D));
 }
 
 void Builder::ProcessLine(int a, int b) {
@@ -1174,7 +1227,8 @@ void Builder::Run() {
       if (k == pl.ConeCamera()) continue;
       const CamData& cd = cams_[k];
       auto add = [&](int ei) {
-        partners.push_back(cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second);
+        const int q = cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second;
+        if (MayMeet(q)) partners.push_back(q);
       };
       if (cand_all_[k]) {
         for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) add(ei);
