@@ -47,6 +47,8 @@ add_custom_target(skelcap_web ALL DEPENDS ${web_bin}/dist/skelcap-viewer.js ${we
 
 # The headless Chromium test (Debian's chromium driven by playwright-core):
 # copied into the build tree so that it resolves node_modules there.
+# measure_load.mjs gives the load-time figures of docs/results/viewer.md.
+configure_file(${web_src}/test/measure_load.mjs ${web_bin}/test/measure_load.mjs COPYONLY)
 if(SKELCAP_BUILD_TESTS)
   configure_file(${web_src}/test/viewer_browser_test.mjs ${web_bin}/test/viewer_browser_test.mjs COPYONLY)
   add_test(NAME viewer/browser_test

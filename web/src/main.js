@@ -168,7 +168,7 @@ function main() {
   }
   scene.add(camGroup);
   scene.add(makeFloor(centre, extent + 0.5));
-  view3d.position.set(centre.x + 0.55 * extent, centre.y - 0.8 * extent, centre.z + 0.5 * extent);
+  view3d.position.set(centre.x + 0.85 * extent, centre.y - 1.2 * extent, centre.z + 0.9 * extent);
   controls.update();
 
   const fitted = new SkeletonView(data.segments, FIT_COLOUR, 0.018);

@@ -56,10 +56,12 @@ struct ViewerDataOptions {
   bool include_medial = true;
   // Budgets over all frames (> 0). When the saved hulls (medial points) hold
   // more triangles (points) than this, only every k-th frame's is kept, with
-  // k the smallest stride that fits, and a note says so. 1.5 M triangles are
-  // about 30 MB of data.js.
-  int64_t max_hull_triangles = 1'500'000;
-  int64_t max_medial_points = 1'000'000;
+  // k the smallest stride that fits, and a note says so. A triangle of the
+  // walk's hulls costs about 23 bytes of data.js, a medial point 18: the
+  // defaults keep data.js under about 23 MB (40 walk frames with hulls:
+  // 608 k triangles, 14 MB; docs/results/viewer.md).
+  int64_t max_hull_triangles = 600'000;
+  int64_t max_medial_points = 500'000;
 
   void Check() const;  // throws skelcap::Error naming the bad field
 };
