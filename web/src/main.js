@@ -129,6 +129,7 @@ function makeFloor(centre, halfSize) {
 }
 
 function main() {
+  const tMain = performance.now();
   const raw = window.SKELCAP_DATA;
   const view = document.getElementById('view');
   if (!raw) {
@@ -142,7 +143,9 @@ function main() {
 
   // Renderer and scene. preserveDrawingBuffer keeps the last frame readable
   // (screenshots, the browser test's pixel checks).
+  const tDecoded = performance.now();
   const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  const tContext = performance.now();
   renderer.setPixelRatio(window.devicePixelRatio || 1);
   renderer.setClearColor(BACKGROUND);
   view.appendChild(renderer.domElement);
@@ -359,7 +362,9 @@ function main() {
   // size): a software WebGL renders a frame in ~0.1-1 s, and an idle page
   // should cost nothing.
   const renderNow = () => {
+    const t = performance.now();
     renderer.render(scene, view3d);
+    if (state.renders === 0) timings.first_render_ms = performance.now() - t;
     state.renders += 1;
     state.dirty = false;
   };
@@ -381,6 +386,15 @@ function main() {
     requestAnimationFrame(loop);
   };
 
+  // Where the start-up time goes (ms; docs/results/viewer.md).
+  const timings = {
+    script_start_ms: tMain,
+    decode_ms: tDecoded - tMain,
+    webgl_context_ms: tContext - tDecoded,
+    scene_ms: 0,
+    first_render_ms: 0,
+  };
+
   // For scripts and the browser test: the state and a way to move.
   window.skelcapViewer = {
     get frame() { return state.frame; },
@@ -396,10 +410,12 @@ function main() {
       return fitted.group.visible ? fitted.joints.map((m) => m.position.toArray()) : null;
     },
     data,
+    timings,
   };
 
   resize();
   setFrame(0);
+  timings.scene_ms = performance.now() - tContext;
   requestAnimationFrame(loop);
 }
 

@@ -42,7 +42,9 @@ const fps = await page.evaluate(async () => {
   v.pause();
   return (v.renders - r0) / 5;
 });
+const timings = await page.evaluate(() => window.skelcapViewer.timings);
 console.log(`frames: ${frames}`);
+console.log(`in the page (ms): ${JSON.stringify(timings, (k, v) => (typeof v === 'number' ? Math.round(v) : v))}`);
 console.log(`scripts ran (domInteractive): ${nav.toFixed(0)} ms`);
 console.log(`first frame drawn: ${firstFrameMs} ms after navigation start`);
 console.log(`rendered frames per second while playing: ${fps.toFixed(1)}`);
