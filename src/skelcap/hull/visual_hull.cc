@@ -1226,14 +1226,23 @@ void Builder::Run() {
     for (int k = 0; k < n; ++k) {
       if (k == pl.ConeCamera()) continue;
       const CamData& cd = cams_[k];
-      auto add = [&](int ei) {
-        const int q = cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second;
-        if (MayMeet(q)) partners.push_back(q);
-      };
+      auto plane_of = [&](int ei) { return cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second; };
+      if (w_valid_) {
+        // Keep the edges whose wedge can meet W: they are this face's
+        // partners and the only crossings its lines can have in camera k.
+        std::vector<int>& c = cand_[k];
+        if (cand_all_[k]) {
+          c.resize(cd.edges.size());
+          std::iota(c.begin(), c.end(), 0);
+          cand_all_[k] = false;
+        }
+        c.erase(std::remove_if(c.begin(), c.end(), [&](int ei) { return !MayMeet(plane_of(ei)); }),
+                c.end());
+      }
       if (cand_all_[k]) {
-        for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) add(ei);
+        for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) partners.push_back(plane_of(ei));
       } else {
-        for (int ei : cand_[k]) add(ei);
+        for (int ei : cand_[k]) partners.push_back(plane_of(ei));
       }
     }
     for (int q : partners) {
