@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <fstream>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -160,8 +161,21 @@ std::vector<double> DistortionForWriting(const Camera& cam) {
 // ---------------------------------------------------------------------------
 // cv::FileStorage helpers (EasyMocap YAML and OpenCV XML).
 
+// OpenCV 4.6's FileStorage parsers read past a NUL byte and can crash on
+// it (found by fuzz/calib_xml); a calibration file is text, so a NUL byte is
+// an error here, before OpenCV sees the file.
+void RequireNoNulByte(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  SKELCAP_REQUIRE(in.good(), file.string() << ": cannot open the file");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const size_t nul = bytes.find('\0');
+  SKELCAP_REQUIRE(nul == std::string::npos,
+                  file.string() << ": not a text file (a NUL byte at offset " << nul << ")");
+}
+
 cv::FileStorage OpenStorage(const fs::path& file) {
   SKELCAP_REQUIRE(fs::is_regular_file(file), file.string() << ": file not found");
+  RequireNoNulByte(file);
   cv::FileStorage storage;
   try {
     storage.open(file.string(), cv::FileStorage::READ);
@@ -419,8 +433,23 @@ CalibrationFormat DetectCalibrationFormat(const fs::path& path) {
 // ---------------------------------------------------------------------------
 // EasyMocap.
 
+static std::vector<Camera> ReadEasyMocapNodes(const fs::path& intri_yml, const fs::path& extri_yml,
+                                       const CalibrationReadOptions& options);
+
 std::vector<Camera> ReadEasyMocap(const fs::path& intri_yml, const fs::path& extri_yml,
                                   const CalibrationReadOptions& options) {
+  // FileNode accessors throw cv::Exception on a node of an unexpected kind
+  // (found by fuzz/calib_easymocap): name the files instead.
+  try {
+    return ReadEasyMocapNodes(intri_yml, extri_yml, options);
+  } catch (const cv::Exception& e) {
+    SKELCAP_THROW(intri_yml.string() << ", " << extri_yml.string()
+                                     << ": unexpected structure: " << e.msg);
+  }
+}
+
+static std::vector<Camera> ReadEasyMocapNodes(const fs::path& intri_yml, const fs::path& extri_yml,
+                                       const CalibrationReadOptions& options) {
   options.Check();
   const double scale = MetresPerUnit(options.units.value_or(LengthUnit::kMetre));
   cv::FileStorage intri = OpenStorage(intri_yml);
@@ -632,8 +661,20 @@ std::pair<int, int> VideoSizeIn(const fs::path& dir) {
   return {0, 0};
 }
 
+Camera ReadOneXmlNodes(const fs::path& file, const std::string& name,
+                       const CalibrationReadOptions& options, double scale);
+
 Camera ReadOneXml(const fs::path& file, const std::string& name,
                   const CalibrationReadOptions& options, double scale) {
+  try {
+    return ReadOneXmlNodes(file, name, options, scale);
+  } catch (const cv::Exception& e) {
+    SKELCAP_THROW(file.string() << ": camera '" << name << "': unexpected structure: " << e.msg);
+  }
+}
+
+Camera ReadOneXmlNodes(const fs::path& file, const std::string& name,
+                       const CalibrationReadOptions& options, double scale) {
   cv::FileStorage s = OpenStorage(file);
   const Where w{file, name};
   Camera cam;

@@ -1,6 +1,7 @@
 #include "skelcap/medial/medial_ply.h"
 
 #include <bit>
+#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -58,7 +59,13 @@ MedialPoints ReadMedialPly(const std::filesystem::path& path) {
   while (std::getline(in, line) && line != "end_header") {
     if (line == kFormatComment) has_format = true;
     if (line == "format binary_little_endian 1.0") binary = true;
-    if (line.rfind("element vertex ", 0) == 0) count = std::stoll(line.substr(15));
+    if (line.rfind("element vertex ", 0) == 0) {
+      // A bad count is named, not thrown as std::invalid_argument (fuzz/medial_ply).
+      const std::string n = line.substr(15);
+      const auto [end, ec] = std::from_chars(n.data(), n.data() + n.size(), count);
+      SKELCAP_REQUIRE(ec == std::errc() && end == n.data() + n.size() && count >= 0,
+                      path.string() << ": bad vertex count '" << n << "'");
+    }
     if (line.rfind("property float ", 0) == 0) ++num_properties;
   }
   SKELCAP_REQUIRE(line == "end_header", path.string() << ": PLY header has no end_header");
@@ -67,6 +74,15 @@ MedialPoints ReadMedialPly(const std::filesystem::path& path) {
                                 << kFormatComment
                                 << "', binary_little_endian, vertex count or the 5 float "
                                    "properties x y z radius bisector_angle)");
+  // The vertices must fit in the rest of the file (a huge count would
+  // otherwise allocate before the read fails).
+  const std::streampos data_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const long long available = static_cast<long long>(in.tellg() - data_start);
+  in.seekg(data_start);
+  SKELCAP_REQUIRE(count <= available / static_cast<long long>(5 * sizeof(float)),
+                  path.string() << ": truncated: " << count << " vertices announced, room for "
+                                << available / static_cast<long long>(5 * sizeof(float)));
   MedialPoints out;
   out.points.resize(count);
   out.radius_m.resize(count);
