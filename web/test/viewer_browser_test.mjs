@@ -64,7 +64,7 @@ const browser = await chromium.launch({
 });
 lap('chromium launched');
 try {
-  const pageObj = await browser.newPage({ viewport: { width: 1024, height: 640 } });
+  const pageObj = await browser.newPage({ viewport: { width: 800, height: 520 } });
   // Generous: software WebGL on a loaded 2-core machine is slow.
   pageObj.setDefaultTimeout(120000);
   const errors = [];
@@ -150,6 +150,27 @@ try {
   const status = await pageObj.evaluate((i) => window.skelcapViewer.data.status[i], b);
   check(status && infoText.includes(status), `the info panel shows the status '${status}'`);
   check(/error [0-9.]+ mm/.test(infoText), 'the info panel shows the per-frame error against the truth');
+  // The timeline marks the frames whose status is not plain tracking, in
+  // the status's colour (STATUS_COLOURS of web/src/decode.js).
+  const marks = await pageObj.evaluate(() => {
+    const v = window.skelcapViewer;
+    const colours = { initialized: [0x64, 0xb5, 0xf6], reinitialized: [0xff, 0xa7, 0x26],
+                      limb_recovered: [0xff, 0xf1, 0x76], lost: [0xef, 0x53, 0x50] };
+    const cls = (st, has) => (!has || st === 'suspect' || st === 'no_points' ? 'lost' : st in colours ? st : null);
+    const want = new Set(v.data.status.map((st, i) => cls(st, v.data.hasPose[i])).filter((c) => c));
+    const t = document.getElementById('timeline');
+    const px = t.getContext('2d').getImageData(0, 0, t.width, t.height).data;
+    const found = {};
+    for (const c of want) {
+      const [r, g, b] = colours[c];
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4) if (px[i] === r && px[i + 1] === g && px[i + 2] === b) ++n;
+      found[c] = n;
+    }
+    return found;
+  });
+  check(Object.keys(marks).length > 0 && Object.values(marks).every((n) => n > 0),
+        `the timeline marks the flagged frames' statuses (${JSON.stringify(marks)})`);
   const slider = await pageObj.inputValue('#slider');
   check(Number(slider) === b, `the slider follows the frame (${slider})`);
 
