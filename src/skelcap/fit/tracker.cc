@@ -129,6 +129,7 @@ FitOptions InitOptions::DefaultFit() {
 void InitOptions::Check() const {
   SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
   SKELCAP_REQUIRE(limb_seeds >= 1, "InitOptions.limb_seeds must be >= 1");
+  SKELCAP_REQUIRE(min_foot_points >= 1, "InitOptions.min_foot_points must be >= 1");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "InitOptions.min_support_ratio must be in [0, 1)");
@@ -142,6 +143,34 @@ double EstimateHeightFromPoints(const std::vector<Vec3>& points) {
   const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
   std::nth_element(z.begin(), z.begin() + k, z.end());
   return z[k] / 0.935;
+}
+
+double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
+                         int* count) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const Vec3 x = pose.world_from_body.rotation.col(0);
+  const Vec2 fwd = Vec2(x.x(), x.y()).normalized();
+  double sum = 0.0;
+  int n = 0;
+  for (const Vec3& p : points) {
+    double best = 0.25;  // m, horizontal reach of a foot from its ankle
+    int shin = -1;
+    for (int s : {kLShin, kRShin}) {
+      const Vec3& ankle = kin.end[s];
+      if (p.z() >= ankle.z()) continue;
+      const double d = (p.head<2>() - ankle.head<2>()).norm();
+      if (d < best) {
+        best = d;
+        shin = s;
+      }
+    }
+    if (shin < 0) continue;
+    sum += (p.head<2>() - kin.end[shin].head<2>()).dot(fwd);
+    ++n;
+  }
+  if (count != nullptr) *count = n;
+  return n > 0 ? sum / n : 0.0;
 }
 
 InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
@@ -162,6 +191,7 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   const Vec3 pelvis(Median(xs), Median(ys), model.rest_pelvis_height_m());
   PoseFitter fitter(&model);
   bool have = false;
+  bool best_forward = false;  // the best candidate's feet point forward
   for (int arms = 0; arms < (options.try_arms_raised ? 2 : 1); ++arms) {
     for (int h = 0; h < options.num_headings; ++h) {
       const double heading = -M_PI + 2.0 * M_PI * h / options.num_headings;
@@ -173,9 +203,18 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
         best.total_ms = Ms(t0, Clock::now());
         return best;
       }
-      if (!have || fit.log_likelihood > best.fit.log_likelihood) {
+      bool forward = false;
+      if (options.prefer_feet_forward) {
+        int n = 0;
+        const double offset = FeetForwardOffset(model, pose, points, &n);
+        forward = n >= options.min_foot_points && offset > 0.0;
+      }
+      // Feet forward beats feet backward or unknown; then the likelihood.
+      if (!have || forward > best_forward ||
+          (forward == best_forward && fit.log_likelihood > best.fit.log_likelihood)) {
         best.pose = pose;
         best.fit = fit;
+        best_forward = forward;
         have = true;
       }
     }

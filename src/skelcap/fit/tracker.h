@@ -36,6 +36,14 @@ struct InitOptions {
   // 16 did not (132 mm); docs/RESULTS.md.
   int num_headings = 16;
   bool try_arms_raised = true;  // also start with the arms raised sideways
+  // Feet point forward: among the candidates, prefer the most likely one
+  // whose medial points below the ankles (the feet) lie in front of the
+  // ankles on average (FeetForwardOffset). A mirrored body (heading + 180
+  // degrees) can be nearly as likely as the right one, and was chosen on the
+  // first frame of the synthetic walk (fit/human_init_test). Candidates with
+  // fewer than min_foot_points such points count as unknown.
+  bool prefer_feet_forward = true;
+  int min_foot_points = 10;  // >= 1
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)
@@ -54,6 +62,13 @@ struct InitResult {
 
 InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
                           const InitOptions& options);
+
+// Mean offset (m) along the body's horizontal forward direction, from the
+// nearer ankle, of the points below an ankle and within 0.25 m of it
+// horizontally (the feet; positive = the feet point forward). *count (if
+// not null) receives the number of such points; 0 points give 0.
+double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
+                         int* count = nullptr);
 
 // Body height from medial points of a standing person: the 99th percentile
 // of z divided by the head centre's height fraction (0.935, Drillis-Contini).

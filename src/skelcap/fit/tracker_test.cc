@@ -67,6 +67,34 @@ TEST(TrackerTest, InitializationFindsHeadingAndSidesFromEveryDirection) {
   }
 }
 
+TEST(TrackerTest, FeetPointForwardOnTheTruthAndBackwardOnTheMirroredBody) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(4);
+  const WalkOptions walk;
+  for (int frame : {0, 7, 15}) {
+    const Pose truth = SyntheticWalkPose(model, walk, frame);
+    const std::vector<Vec3> points =
+        SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
+    int n = 0;
+    EXPECT_GT(FeetForwardOffset(model, truth, points, &n), 0.03) << frame;
+    EXPECT_GE(n, InitOptions().min_foot_points) << frame;
+    // The mirrored body fitted to the same points (as an initialization
+    // candidate facing the other way is): ankles in the same places, the
+    // feet behind them.
+    Pose mirrored = truth;
+    mirrored.world_from_body.rotation =
+        Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix() * truth.world_from_body.rotation;
+    PoseFitter fitter(&model);
+    fitter.Fit(points, InitOptions::DefaultFit(), &mirrored);
+    ASSERT_GT(std::abs(std::remainder(mirrored.Heading() - truth.Heading(), 2 * M_PI)), M_PI / 2)
+        << frame << ": the mirrored start turned around";
+    EXPECT_LT(FeetForwardOffset(model, mirrored, points), 0.0) << frame;
+  }
+  int n = -1;
+  EXPECT_EQ(FeetForwardOffset(model, SyntheticWalkPose(model, walk, 0), {}, &n), 0.0);
+  EXPECT_EQ(n, 0);
+}
+
 TEST(TrackerTest, AnEmptyFrameIsReportedAndTheTrackContinues) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   Tracker tracker(model, TrackerOptions());
