@@ -80,7 +80,7 @@ struct BenchOptions {
   int walk_frames = -1;
   // Frames 0..subset_frames-1 of the walk for the repeated experiments
   // (model-size error, noisy silhouettes, walk predictions); >= 1.
-  int subset_frames = 200;
+  int subset_frames = 100;
   // Frames of the kick at 27 fps (10_06 has 129); -1 = all. The half-rate
   // capture gets (kick_frames + 1) / 2.
   int kick_frames = -1;
@@ -139,9 +139,9 @@ void ApplyMode(BenchMode mode, BenchOptions* o) {
       o->colour_images = true;
       o->predictions_on_walk = false;
       break;
-    case BenchMode::kFull:
+    case BenchMode::kFull:  // ~3300 tracked frames: ~10 min on 2 idle cores, ~30 min loaded
       o->walk_frames = -1;
-      o->subset_frames = 200;
+      o->subset_frames = 100;
       o->kick_frames = -1;
       o->seeds = 5;
       o->size_errors = {0.1, 0.2, 0.3};
@@ -276,7 +276,8 @@ Plan MakePlan(const BenchOptions& o) {
     r.args.insert(r.args.end(), extra.begin(), extra.end());
     plan.runs.push_back(std::move(r));
   };
-  // Most important first, so that a --deadline cuts the least useful runs:
+  // Most important first, so that a --deadline cuts the least useful runs
+  // (extra seeds, the predictions on the walk), never a whole experiment:
   // 1 + 6: the walk from exact masks (its report.json gives the stage times).
   run("walk", "walk", 0, -1, {});
   // 2: the kick at both rates (previous pose, the default).
@@ -285,23 +286,27 @@ Plan MakePlan(const BenchOptions& o) {
     run("kick13_previous", "kick13", 0, -1, {"--tracker.prediction", "previous", "--tracker.fps", "13.5"});
   }
   // 3: model-size error on the walk subset, seed after seed over the levels.
-  for (int s = 1; s <= o.seeds; ++s)
+  auto size_runs = [&](int s) {
     for (double e : o.size_errors) {
       char v[32];
       std::snprintf(v, sizeof v, "%g", e);
       run("size" + Percent(e) + "_seed" + std::to_string(s), "walk", 0, o.subset_frames,
           {"--track.segment_length_error", v, "--track.segment_length_seed", std::to_string(s)});
     }
-  // 4: noisy masks; colour images through background subtraction.
+  };
+  size_runs(1);
+  // 4: noisy masks; colour images through background subtraction (subset).
   for (const NoiseLevel& n : ActiveNoise(o)) run(n.id, n.id, 0, -1, {});
-  if (o.colour_images) run("walk_images", "walk", 0, -1, {"--silhouettes.use_masks", "false"});
-  // 5: the other predictions on the kick, then on the walk subset.
+  if (o.colour_images) run("walk_images", "walk", 0, o.subset_frames, {"--silhouettes.use_masks", "false"});
+  // 5: the other predictions on the kick.
   if (o.kick)
     for (const std::string& p : KickPredictions(o)) {
       if (p == "previous") continue;
       run("kick27_" + p, "kick27", 0, -1, {"--tracker.prediction", p, "--tracker.fps", "27"});
       run("kick13_" + p, "kick13", 0, -1, {"--tracker.prediction", p, "--tracker.fps", "13.5"});
     }
+  for (int s = 2; s <= o.seeds; ++s) size_runs(s);
+  // 5: the predictions on the walk subset.
   if (o.predictions_on_walk)
     for (const std::string& p : {std::string("constant_velocity"), std::string("particle_filter")})
       run("walk_" + p, "walk", 0, o.subset_frames, {"--tracker.prediction", p});
@@ -466,24 +471,75 @@ JointTable FrameRange(const JointTable& table, int lo, int hi) {
   return out;
 }
 
+// Bone directions, independent of the model's lengths: the model-size
+// experiment makes every joint position wrong by the length error even when
+// the pose is right, so "a joint > 100 mm off" flags every frame there. A
+// frame is "off by direction" when one of the 10 bones (pelvis-neck,
+// neck-head, upper arms, forearms, thighs, shins) points more than
+// kBoneThresholdDeg away from the truth, or the frame has no pose: the
+// closest to the paper's by-eye "partially mistracked".
+constexpr double kBoneThresholdDeg = 30.0;
+constexpr std::array<std::array<int, 2>, 10> kBones = {{{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10},
+                                                        {10, 11}, {12, 13}, {13, 14}}};
+
+struct DirectionStats {
+  int frames = 0;        // truth frames with an estimate
+  int off_frames = 0;    // a bone > kBoneThresholdDeg off, or no pose
+  double mean_deg = 0.0;  // mean bone angle error over the frames with a pose
+};
+
+DirectionStats BoneDirections(const JointTable& pred, const JointTable& truth) {
+  std::map<int, const JointPositions*> by_frame;
+  for (const JointTable::Row& r : pred.rows)
+    if (r.joints) by_frame[r.frame] = &*r.joints;
+  DirectionStats d;
+  double sum = 0.0;
+  int n = 0;
+  for (const JointTable::Row& t : truth.rows) {
+    if (!t.joints) continue;
+    ++d.frames;
+    auto it = by_frame.find(t.frame);
+    if (it == by_frame.end()) {
+      ++d.off_frames;
+      continue;
+    }
+    double worst = 0.0;
+    for (const auto& [a, b] : kBones) {
+      const Vec3 u = (*it->second)[b] - (*it->second)[a];
+      const Vec3 v = (*t.joints)[b] - (*t.joints)[a];
+      const double deg = std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / M_PI;
+      worst = std::max(worst, deg);
+      sum += deg;
+      ++n;
+    }
+    if (worst > kBoneThresholdDeg) ++d.off_frames;
+  }
+  d.mean_deg = n > 0 ? sum / n : 0.0;
+  return d;
+}
+
 struct RunResult {
   bool ok = false;
   std::string error;
   json report;         // report.json
   EvalResult eval;     // over the run's frames
+  DirectionStats dirs;  // the same frames
   double wall_s = 0.0;  // of the process; 0 when cached
   bool cached = false;
 };
 
 // Evaluates the run's joints3d.csv on the frames [lo, hi) of the truth
 // (hi = -1: every frame the run tracked).
-EvalResult EvaluateRun(const RunJob& run, const CaptureJob& capture, int lo, int hi) {
+EvalResult EvaluateRun(const RunJob& run, const CaptureJob& capture, int lo, int hi,
+                       DirectionStats* dirs = nullptr) {
   const JointTable pred = ReadJointTable(run.dir / "joints3d.csv");
   const JointTable truth = ReadJointTable(capture.dir / "gt" / "joints3d.csv");
   if (hi < 0) {
     hi = run.num_frames > 0 ? run.first_frame + run.num_frames : std::numeric_limits<int>::max();
   }
-  return EvaluateJoints(FrameRange(pred, lo, hi), FrameRange(truth, lo, hi));
+  const JointTable p = FrameRange(pred, lo, hi), t = FrameRange(truth, lo, hi);
+  if (dirs != nullptr) *dirs = BoneDirections(p, t);
+  return EvaluateJoints(p, t);
 }
 
 std::string Mm(double m) {
@@ -557,17 +613,20 @@ class Report {
 
   std::string RowOf(const std::string& label, const std::string& id) const {
     const RunResult* r = Get(id);
-    if (r == nullptr) return "| " + label + " | " + Missing(id) + " | | | | | | |\n";
+    if (r == nullptr) return "| " + label + " | " + Missing(id) + " | | | | | | | |\n";
     const EvalResult& e = r->eval;
     return "| " + label + " | " + std::to_string(e.truth_frames) + " | " + Mm(e.mpjpe_m) + " | " + Mm(e.median_m) +
            " | " + Pct(e.pck.size() > 1 ? e.pck[1] : 0.0) + " | " + Mistracked(e) + " | " +
-           std::to_string(Lost(*r)) + " / " + std::to_string(Reinit(*r)) + " | " + std::to_string(HullFailed(*r)) +
-           " |\n";
+           Off(r->dirs) + " | " + std::to_string(Lost(*r)) + " / " + std::to_string(Reinit(*r)) + " | " +
+           std::to_string(HullFailed(*r)) + " |\n";
+  }
+  static std::string Off(const DirectionStats& d) {
+    return std::to_string(d.off_frames) + " / " + std::to_string(d.frames) + " (mean " + Fixed(d.mean_deg, 1) + "°)";
   }
   static std::string RowHeader(const std::string& first) {
     return "| " + first +
-           " | frames | MPJPE mm | median mm | PCK@100 mm | mistracked (> 100 mm) | lost / re-init | hull "
-           "mesh failed |\n|---|---|---|---|---|---|---|---|\n";
+           " | frames | MPJPE mm | median mm | PCK@100 mm | mistracked (a joint > 100 mm) | a bone > 30° off "
+           "(mean bone error) | lost / re-init | hull mesh failed |\n|---|---|---|---|---|---|---|---|---|\n";
   }
 
   std::string Markdown() const {
@@ -617,14 +676,13 @@ class Report {
     md << "## 1. Walk (paper: 6 of 400 frames partially mistracked, judged by eye)\n\n";
     md << RowHeader("input");
     md << RowOf("exact masks", "walk");
-    if (plan_.Run("walk_images")) md << RowOf("colour images, background subtraction", "walk_images");
-    md << "\nPer joint (MPJPE, mm):\n\n| joint | exact masks |" << (plan_.Run("walk_images") ? " colour images |" : "")
-       << "\n|---|---|" << (plan_.Run("walk_images") ? "---|" : "") << "\n";
+    md << "\nPer joint (MPJPE, mm, exact masks):\n\n| joint | MPJPE mm | joint | MPJPE mm | joint | MPJPE mm |\n"
+          "|---|---|---|---|---|---|\n";
     const RunResult* m = Get("walk");
-    const RunResult* c = Get("walk_images");
-    for (int k = 0; k < kNumJoints; ++k) {
-      md << "| " << kJointNames[k] << " | " << (m ? Mm(m->eval.per_joint_mpjpe_m[k]) : Missing("walk")) << " |";
-      if (plan_.Run("walk_images")) md << " " << (c ? Mm(c->eval.per_joint_mpjpe_m[k]) : Missing("walk_images")) << " |";
+    for (int k = 0; k < kNumJoints; k += 3) {
+      md << "|";
+      for (int c = k; c < std::min(k + 3, static_cast<int>(kNumJoints)); ++c)
+        md << " " << kJointNames[c] << " | " << (m ? Mm(m->eval.per_joint_mpjpe_m[c]) : Missing("walk")) << " |";
       md << "\n";
     }
     if (m != nullptr && !m->eval.worst_frames.empty()) {
@@ -657,24 +715,30 @@ class Report {
           "(random sign per segment and seed: `--track.segment_length_error E --track.segment_length_seed S`, "
           "body/model_perturbation.h); walk frames 0-"
        << o_.subset_frames - 1 << ", exact masks, estimated height.\n\n";
-    md << "| size error | seeds | mistracked frames per seed | mean mistracked | MPJPE mm (mean over seeds) | "
-          "lost per seed |\n|---|---|---|---|---|---|\n";
+    md << "A joint position is off by the length error even when the pose is right (a 20 % shorter thigh and shin "
+          "move the ankle by up to 17 cm), so the bone-direction count (a bone more than 30° off, or no pose) is "
+          "the one to compare with the paper's by-eye judgement.\n\n";
+    md << "| size error | seeds | frames with a bone > 30° off, per seed | mean | frames with a joint > 100 mm, per "
+          "seed | MPJPE mm (mean over seeds) | lost per seed |\n|---|---|---|---|---|---|---|\n";
     // 0 %: the walk run on the same frames.
     if (const RunResult* w = Get("walk")) {
-      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
-      md << "| 0 % | - | " << Mistracked(e) << " | " << e.mistracked_frames << " | " << Mm(e.mpjpe_m) << " | "
-         << "(whole walk: " << Lost(*w) << ") |\n";
+      DirectionStats d;
+      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
+      md << "| 0 % | - | " << d.off_frames << " (of " << d.frames << ") | " << d.off_frames << " | "
+         << Mistracked(e) << " | " << Mm(e.mpjpe_m) << " | (whole walk: " << Lost(*w) << ") |\n";
     } else {
-      md << "| 0 % | " << Missing("walk") << " | | | | |\n";
+      md << "| 0 % | " << Missing("walk") << " | | | | | |\n";
     }
     for (double err : o_.size_errors) {
-      std::string per_seed, lost;
-      double sum_mis = 0.0, sum_mpjpe = 0.0;
+      std::string per_seed, per_seed_dir, lost;
+      double sum_mis = 0.0, sum_off = 0.0, sum_mpjpe = 0.0;
       int n = 0, total = 0;
       for (int s = 1; s <= o_.seeds; ++s) {
         const std::string id = "size" + Percent(err) + "_seed" + std::to_string(s);
         const RunResult* r = Get(id);
         per_seed += (s > 1 ? ", " : "") + (r ? std::to_string(r->eval.mistracked_frames) : Missing(id));
+        per_seed_dir += (s > 1 ? ", " : "") + (r ? std::to_string(r->dirs.off_frames) : Missing(id));
+        if (r) sum_off += r->dirs.off_frames;
         lost += (s > 1 ? ", " : "") + (r ? std::to_string(Lost(*r)) : std::string("-"));
         if (r) {
           sum_mis += r->eval.mistracked_frames;
@@ -683,8 +747,9 @@ class Report {
           ++n;
         }
       }
-      md << "| " << Percent(err) << " % | " << n << " | " << per_seed << " (of " << total << ") | "
-         << (n ? Fixed(sum_mis / n, 1) : "-") << " | " << (n ? Mm(sum_mpjpe / n) : "-") << " | " << lost << " |\n";
+      md << "| " << Percent(err) << " % | " << n << " | " << per_seed_dir << " (of " << total << ") | "
+         << (n ? Fixed(sum_off / n, 1) : "-") << " | " << per_seed << " (mean " << (n ? Fixed(sum_mis / n, 1) : "-")
+         << ") | " << (n ? Mm(sum_mpjpe / n) : "-") << " | " << lost << " |\n";
     }
     md << "\n";
   }
@@ -693,48 +758,51 @@ class Report {
     md << "## 4. Noisy silhouettes and colour images\n\n";
     md << RowHeader("input");
     if (Get("walk")) {
-      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
+      DirectionStats d;
+      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
       const RunResult* w = Get("walk");
       md << "| exact masks, frames 0-" << o_.subset_frames - 1 << " | " << e.truth_frames << " | " << Mm(e.mpjpe_m)
          << " | " << Mm(e.median_m) << " | " << Pct(e.pck.size() > 1 ? e.pck[1] : 0.0) << " | " << Mistracked(e)
-         << " | (whole walk: " << Lost(*w) << " / " << Reinit(*w) << ") | (whole walk: " << HullFailed(*w) << ") |\n";
+         << " | " << Off(d) << " | (whole walk: " << Lost(*w) << " / " << Reinit(*w) << ") | (whole walk: " << HullFailed(*w) << ") |\n";
     }
     for (const NoiseLevel& n : ActiveNoise(o_)) md << RowOf(std::string("noisy masks: ") + n.what, n.id);
-    if (plan_.Run("walk_images")) {
-      md << RowOf("exact masks, whole walk", "walk");
-      md << RowOf("colour images (Horprasert background subtraction), whole walk", "walk_images");
-    }
+    if (plan_.Run("walk_images"))
+      md << RowOf("colour images (Horprasert background subtraction of the plates), frames 0-" +
+                      std::to_string(o_.subset_frames - 1),
+                  "walk_images");
     md << "\n";
   }
 
   void PredictionTable(std::ostringstream& md) const {
     md << "## 5. Previous pose vs constant velocity vs particle filter (paper: no prediction is best for limbs; "
           "1000 particles did not help)\n\n";
-    md << "| capture | prediction | frames | MPJPE mm | mistracked | lost / re-init | fit ms median | fit ms p95 |\n"
-          "|---|---|---|---|---|---|---|---|\n";
-    auto row = [&](const std::string& cap, const std::string& pred, const std::string& id, const EvalResult* e_over) {
+    md << "| capture | prediction | frames | MPJPE mm | a joint > 100 mm | a bone > 30° off | lost / re-init | fit ms "
+          "median | fit ms p95 |\n|---|---|---|---|---|---|---|---|---|\n";
+    auto row = [&](const std::string& cap, const std::string& pred, const std::string& id, const EvalResult* e_over,
+                   const DirectionStats* d_over) {
       const RunResult* r = Get(id);
       if (r == nullptr) {
-        md << "| " << cap << " | " << pred << " | " << Missing(id) << " | | | | | |\n";
+        md << "| " << cap << " | " << pred << " | " << Missing(id) << " | | | | | | |\n";
         return;
       }
       const EvalResult& e = e_over ? *e_over : r->eval;
       md << "| " << cap << " | " << pred << " | " << e.truth_frames << " | " << Mm(e.mpjpe_m) << " | "
-         << Mistracked(e) << " | " << Lost(*r) << " / " << Reinit(*r) << " | " << Fixed(StageMs(*r, "fit", "median_ms"), 1)
+         << Mistracked(e) << " | " << Off(d_over ? *d_over : r->dirs) << " | " << Lost(*r) << " / " << Reinit(*r) << " | " << Fixed(StageMs(*r, "fit", "median_ms"), 1)
          << " | " << Fixed(StageMs(*r, "fit", "p95_ms"), 1) << " |\n";
     };
     if (o_.kick) {
-      for (const std::string& p : KickPredictions(o_)) row("kick 27 fps", p, "kick27_" + p, nullptr);
-      for (const std::string& p : KickPredictions(o_)) row("kick 13.5 fps", p, "kick13_" + p, nullptr);
+      for (const std::string& p : KickPredictions(o_)) row("kick 27 fps", p, "kick27_" + p, nullptr, nullptr);
+      for (const std::string& p : KickPredictions(o_)) row("kick 13.5 fps", p, "kick13_" + p, nullptr, nullptr);
     }
     if (o_.predictions_on_walk) {
       const std::string range = "walk 0-" + std::to_string(o_.subset_frames - 1);
       if (Get("walk")) {
-        const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
-        row(range, "previous", "walk", &e);
+        DirectionStats d;
+        const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
+        row(range, "previous", "walk", &e, &d);
       }
       for (const std::string& p : {std::string("constant_velocity"), std::string("particle_filter")})
-        row(range, p, "walk_" + p, nullptr);
+        row(range, p, "walk_" + p, nullptr, nullptr);
     }
     md << "\nfit times of the previous-pose rows on the walk are over the whole walk run.\n\n";
   }
@@ -822,7 +890,7 @@ int RunBench(const BenchOptions& o) {
       res.report = json::parse(ReadText(r.dir / "report.json"));
       SKELCAP_REQUIRE(res.report.value("format", "") == "skelcap-track-report",
                       (r.dir / "report.json").string() << ": not a skelcap track report");
-      res.eval = EvaluateRun(r, plan.Capture(r.capture_id), r.first_frame, -1);
+      res.eval = EvaluateRun(r, plan.Capture(r.capture_id), r.first_frame, -1, &res.dirs);
       WriteFileAtomic(r.dir / "eval.json", res.eval.ToJson().dump(2) + "\n");
       const int expected = r.num_frames > 0 ? r.num_frames : res.report.value("frames", -1);
       SKELCAP_REQUIRE(res.eval.truth_frames == expected && res.report.value("frames", -1) == expected,
@@ -883,7 +951,7 @@ void Setup(CLI::App& app) {
   auto flags = std::make_shared<std::map<std::string, std::string>>();
   auto* cmd = app.add_subcommand(
       "bench",
-      "Run the paper's experiments (full mode: about 35 min on 2 idle cores; walk, fast kick, model-size error, noisy silhouettes and colour images, "
+      "Run the paper's experiments (full mode: ~3300 tracked frames, 10-30 min on 2 cores; walk, fast kick, model-size error, noisy silhouettes and colour images, "
       "predictions, time per stage) on synthetic captures and write the markdown tables");
   auto mode_flags = std::make_shared<std::array<bool, 2>>();  // quick, smoke
   auto* quick = cmd->add_flag("--quick", (*mode_flags)[0], "Few frames and seeds (minutes)");
