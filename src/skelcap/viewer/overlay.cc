@@ -32,7 +32,8 @@ cv::Point ToPoint(const Vec2& p) {
 
 bool Drawable(const Vec2& p) {
   // Far outside the image the int conversion of cv::Point would overflow.
-  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::abs(p.x()) < 1e6 && std::abs(p.y()) < 1e6;
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::abs(p.x()) < 1e6 &&
+         std::abs(p.y()) < 1e6;
 }
 
 std::vector<std::string> CodecsFor(const fs::path& out, const std::string& codec) {
@@ -100,8 +101,8 @@ int DrawSkeleton(const Camera& camera, const JointPositions& joints, const cv::S
       curve.push_back(ToPoint(q));
     }
     if (!ok) continue;
-    cv::polylines(*image, std::vector<std::vector<cv::Point>>{curve}, false, bone_bgr, style.bone_thickness_px,
-                  cv::LINE_AA);
+    cv::polylines(*image, std::vector<std::vector<cv::Point>>{curve}, false, bone_bgr,
+                  style.bone_thickness_px, cv::LINE_AA);
   }
   int drawn = 0;
   for (int j = 0; j < kNumJoints; ++j) {
@@ -112,7 +113,8 @@ int DrawSkeleton(const Camera& camera, const JointPositions& joints, const cv::S
   return drawn;
 }
 
-void DrawContours(const Silhouette& silhouette, const cv::Scalar& bgr, int thickness_px, cv::Mat* image) {
+void DrawContours(const Silhouette& silhouette, const cv::Scalar& bgr, int thickness_px,
+                  cv::Mat* image) {
   SKELCAP_CHECK(image != nullptr);
   for (const Contour& c : silhouette.contours) {
     std::vector<cv::Point> pts;
@@ -120,7 +122,8 @@ void DrawContours(const Silhouette& silhouette, const cv::Scalar& bgr, int thick
     for (const Vec2& p : c.points)
       if (Drawable(p)) pts.push_back(ToPoint(p));
     if (pts.size() >= 2)
-      cv::polylines(*image, std::vector<std::vector<cv::Point>>{pts}, true, bgr, thickness_px, cv::LINE_AA);
+      cv::polylines(*image, std::vector<std::vector<cv::Point>>{pts}, true, bgr, thickness_px,
+                    cv::LINE_AA);
   }
 }
 
@@ -130,26 +133,28 @@ void OverlayOptions::Check() const {
   SKELCAP_REQUIRE(codec.empty() || codec.size() == 4,
                   "overlay: codec must be a 4-character FourCC (e.g. mp4v), got '" << codec << "'");
   SKELCAP_REQUIRE(png_frame >= 0, "overlay: png_frame must be >= 0, got " << png_frame);
-  SKELCAP_REQUIRE(style.bone_thickness_px >= 1 && style.joint_radius_px >= 1 && style.bone_samples >= 2,
-                  "overlay: bone_thickness_px and joint_radius_px must be >= 1, bone_samples >= 2");
+  SKELCAP_REQUIRE(
+      style.bone_thickness_px >= 1 && style.joint_radius_px >= 1 && style.bone_samples >= 2,
+      "overlay: bone_thickness_px and joint_radius_px must be >= 1, bone_samples >= 2");
 }
 
 std::string OverlaySummary::Report() const {
   if (!written) return "overlay: not written";
   std::ostringstream o;
   o << "overlay: camera '" << camera << "', " << frames << " frames (" << frames_with_pose
-    << " with a skeleton), codec " << codec << ", over " << background << ", " << static_cast<int>(seconds * 1000)
-    << " ms";
+    << " with a skeleton), codec " << codec << ", over " << background << ", "
+    << static_cast<int>(seconds * 1000) << " ms";
   return o.str();
 }
 
-OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& track_dir, const fs::path& out_video,
-                                 const OverlayOptions& options) {
+OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& track_dir,
+                                 const fs::path& out_video, const OverlayOptions& options) {
   options.Check();
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path joints_path = track_dir / "joints3d.csv";
   SKELCAP_REQUIRE(fs::is_regular_file(joints_path),
-                  track_dir.string() << ": not a track output folder (no joints3d.csv; run skelcap track)");
+                  track_dir.string()
+                      << ": not a track output folder (no joints3d.csv; run skelcap track)");
   const JointTable table = ReadJointTable(joints_path);
   SKELCAP_REQUIRE(!table.rows.empty(), joints_path.string() << ": no frames");
   const std::map<int, std::string> statuses = ReadStatuses(track_dir / "poses.jsonl");
@@ -159,21 +164,22 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
   if (cam < 0) {
     std::string names;
     for (const Camera& c : capture.cameras()) names += (names.empty() ? "" : ", ") + c.name;
-    SKELCAP_THROW(capture_dir.string() << ": no camera '" << options.camera << "' (cameras: " << names << ")");
+    SKELCAP_THROW(capture_dir.string()
+                  << ": no camera '" << options.camera << "' (cameras: " << names << ")");
   }
   const Camera& camera = capture.cameras()[cam];
   SKELCAP_REQUIRE(static_cast<int>(table.rows.size()) <= capture.num_frames(),
-                  joints_path.string() << ": frame count mismatch: " << table.rows.size()
-                                       << " frames, the capture " << capture_dir.string() << " has "
-                                       << capture.num_frames());
+                  joints_path.string()
+                      << ": frame count mismatch: " << table.rows.size() << " frames, the capture "
+                      << capture_dir.string() << " has " << capture.num_frames());
   std::vector<int> index(table.rows.size());
   for (size_t i = 0; i < table.rows.size(); ++i) {
     index[i] = capture.FrameIndex(table.rows[i].frame);
-    SKELCAP_REQUIRE(index[i] >= 0, joints_path.string() << ": frame count mismatch: frame " << table.rows[i].frame
-                                                         << " is not a frame of the capture "
-                                                         << capture_dir.string() << " (frames "
-                                                         << capture.FrameNumber(0) << ".."
-                                                         << capture.FrameNumber(capture.num_frames() - 1) << ")");
+    SKELCAP_REQUIRE(index[i] >= 0, joints_path.string()
+                                       << ": frame count mismatch: frame " << table.rows[i].frame
+                                       << " is not a frame of the capture " << capture_dir.string()
+                                       << " (frames " << capture.FrameNumber(0) << ".."
+                                       << capture.FrameNumber(capture.num_frames() - 1) << ")");
   }
   SKELCAP_REQUIRE(options.png.empty() || options.png_frame < static_cast<int>(table.rows.size()),
                   "overlay: png_frame " << options.png_frame << " is past the " << table.rows.size()
@@ -181,12 +187,14 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
 
   std::map<int, const JointPositions*> truth_of;
   if (options.truth) {
-    SKELCAP_REQUIRE(capture.has_gt(), capture_dir.string() << ": --truth: the capture has no gt/joints3d.csv");
+    SKELCAP_REQUIRE(capture.has_gt(), capture_dir.string()
+                                          << ": --truth: the capture has no gt/joints3d.csv");
     for (const auto& row : capture.GroundTruth().rows)
       if (row.joints) truth_of[row.frame] = &*row.joints;
   }
   std::unique_ptr<CaptureSilhouettes> silhouettes;
-  if (options.contour) silhouettes = std::make_unique<CaptureSilhouettes>(&capture, CaptureSilhouetteOptions{});
+  if (options.contour)
+    silhouettes = std::make_unique<CaptureSilhouettes>(&capture, CaptureSilhouetteOptions{});
 
   OverlaySummary s;
   s.camera = camera.name;
@@ -197,7 +205,8 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
   WriteFileAtomicWith(out_video, [&](const fs::path& tmp) {
     cv::VideoWriter writer;
     for (const std::string& c : codecs) {
-      writer.open(tmp.string(), cv::VideoWriter::fourcc(c[0], c[1], c[2], c[3]), options.fps, size, true);
+      writer.open(tmp.string(), cv::VideoWriter::fourcc(c[0], c[1], c[2], c[3]), options.fps, size,
+                  true);
       if (writer.isOpened()) {
         s.codec = c;
         break;
@@ -206,8 +215,8 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
     if (!writer.isOpened()) {
       std::string tried;
       for (const std::string& c : codecs) tried += (tried.empty() ? "" : ", ") + c;
-      SKELCAP_THROW(out_video.string() << ": OpenCV cannot write this video (codecs tried: " << tried
-                                       << "); try another extension (.avi) or --codec");
+      SKELCAP_THROW(out_video.string() << ": OpenCV cannot write this video (codecs tried: "
+                                       << tried << "); try another extension (.avi) or --codec");
     }
     for (size_t i = 0; i < table.rows.size(); ++i) {
       const int f = index[i];
@@ -228,25 +237,29 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
       }
       const auto& row = table.rows[i];
       if (const auto t = truth_of.find(row.frame); t != truth_of.end())
-        DrawSkeleton(camera, *t->second, options.style.truth_bgr, options.style.truth_bgr, options.style, &frame);
+        DrawSkeleton(camera, *t->second, options.style.truth_bgr, options.style.truth_bgr,
+                     options.style, &frame);
       if (row.joints) {
-        DrawSkeleton(camera, *row.joints, options.style.bone_bgr, options.style.joint_bgr, options.style, &frame);
+        DrawSkeleton(camera, *row.joints, options.style.bone_bgr, options.style.joint_bgr,
+                     options.style, &frame);
         ++s.frames_with_pose;
       }
       if (options.label) {
         std::string text = camera.name + "  frame " + std::to_string(row.frame);
-        if (const auto st = statuses.find(row.frame); st != statuses.end()) text += "  " + st->second;
+        if (const auto st = statuses.find(row.frame); st != statuses.end())
+          text += "  " + st->second;
         if (!row.joints) text += "  (no pose)";
         const double scale = std::max(0.5, camera.height / 900.0);
-        cv::putText(frame, text, cv::Point(12, static_cast<int>(30 * scale)), cv::FONT_HERSHEY_SIMPLEX, scale,
-                    cv::Scalar(0, 0, 0), 4, cv::LINE_AA);
-        cv::putText(frame, text, cv::Point(12, static_cast<int>(30 * scale)), cv::FONT_HERSHEY_SIMPLEX, scale,
-                    cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+        cv::putText(frame, text, cv::Point(12, static_cast<int>(30 * scale)),
+                    cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 4, cv::LINE_AA);
+        cv::putText(frame, text, cv::Point(12, static_cast<int>(30 * scale)),
+                    cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
       }
       writer.write(frame);
       if (!options.png.empty() && static_cast<int>(i) == options.png_frame) {
         WriteFileAtomicWith(options.png, [&](const fs::path& png_tmp) {
-          SKELCAP_REQUIRE(cv::imwrite(png_tmp.string(), frame), options.png.string() << ": cannot write the PNG");
+          SKELCAP_REQUIRE(cv::imwrite(png_tmp.string(), frame), options.png.string()
+                                                                    << ": cannot write the PNG");
         });
       }
       ++s.frames;

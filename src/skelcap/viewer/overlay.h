@@ -22,13 +22,13 @@
 namespace skelcap {
 
 struct OverlayStyle {
-  cv::Scalar bone_bgr{247, 195, 79};   // fitted skeleton
+  cv::Scalar bone_bgr{247, 195, 79};  // fitted skeleton
   cv::Scalar joint_bgr{255, 255, 255};
   cv::Scalar truth_bgr{77, 183, 255};  // truth skeleton
   cv::Scalar contour_bgr{101, 204, 156};
-  int bone_thickness_px = 3;   // >= 1
-  int joint_radius_px = 4;     // >= 1
-  int bone_samples = 12;       // points per bone for the distorted curve (>= 2)
+  int bone_thickness_px = 3;  // >= 1
+  int joint_radius_px = 4;    // >= 1
+  int bone_samples = 12;      // points per bone for the distorted curve (>= 2)
 };
 
 // Draws `joints` (world, metres) projected through `camera` into `image`
@@ -38,14 +38,15 @@ int DrawSkeleton(const Camera& camera, const JointPositions& joints, const cv::S
                  const cv::Scalar& joint_bgr, const OverlayStyle& style, cv::Mat* image);
 
 // Draws the contours of `silhouette` (distorted pixels) into `image`.
-void DrawContours(const Silhouette& silhouette, const cv::Scalar& bgr, int thickness_px, cv::Mat* image);
+void DrawContours(const Silhouette& silhouette, const cv::Scalar& bgr, int thickness_px,
+                  cv::Mat* image);
 
 struct OverlayOptions {
-  std::string camera;          // camera name (required)
-  bool contour = false;        // draw the silhouette contour (masks or computed)
-  bool truth = false;          // also draw the capture's truth skeleton (gt/joints3d.csv)
-  bool label = true;           // frame number and status in the top-left corner
-  double fps = 25.0;           // video frame rate (> 0)
+  std::string camera;    // camera name (required)
+  bool contour = false;  // draw the silhouette contour (masks or computed)
+  bool truth = false;    // also draw the capture's truth skeleton (gt/joints3d.csv)
+  bool label = true;     // frame number and status in the top-left corner
+  double fps = 25.0;     // video frame rate (> 0)
   // FourCC codes tried in order until the writer opens; "" = by the file's
   // extension (.mp4: avc1 then mp4v; .avi: MJPG; .mkv: avc1, mp4v, MJPG).
   std::string codec;
@@ -60,7 +61,7 @@ struct OverlayOptions {
 struct OverlaySummary {
   bool written = false;  // default: not run
   std::string camera;
-  std::string codec;     // the FourCC that opened
+  std::string codec;       // the FourCC that opened
   std::string background;  // "images", "masks" or "grey"
   int frames = 0;          // video frames written (one per joints3d.csv row)
   int frames_with_pose = 0;
@@ -77,6 +78,7 @@ struct OverlaySummary {
 // frames than the capture (frame count mismatch), no codec that opens.
 OverlaySummary WriteOverlayVideo(const std::filesystem::path& capture_dir,
                                  const std::filesystem::path& track_dir,
-                                 const std::filesystem::path& out_video, const OverlayOptions& options);
+                                 const std::filesystem::path& out_video,
+                                 const OverlayOptions& options);
 
 }  // namespace skelcap

@@ -42,7 +42,8 @@ JointPositions TestJoints() {
 }
 
 bool IsColour(const cv::Mat& img, const Vec2& px, const cv::Scalar& bgr) {
-  const cv::Vec3b v = img.at<cv::Vec3b>(static_cast<int>(std::lround(px.y())), static_cast<int>(std::lround(px.x())));
+  const cv::Vec3b v = img.at<cv::Vec3b>(static_cast<int>(std::lround(px.y())),
+                                        static_cast<int>(std::lround(px.x())));
   return v[0] == bgr[0] && v[1] == bgr[1] && v[2] == bgr[2];
 }
 
@@ -52,7 +53,8 @@ TEST(DrawSkeletonTest, DrawsEachJointAtItsProjectedPixel) {
   cv::Mat img(cam.height, cam.width, CV_8UC3, cv::Scalar(40, 40, 40));
   OverlayStyle style;
   EXPECT_EQ(DrawSkeleton(cam, joints, style.bone_bgr, style.joint_bgr, style, &img), kNumJoints);
-  for (int j = 0; j < kNumJoints; ++j) EXPECT_TRUE(IsColour(img, cam.Project(joints[j]), style.joint_bgr)) << j;
+  for (int j = 0; j < kNumJoints; ++j)
+    EXPECT_TRUE(IsColour(img, cam.Project(joints[j]), style.joint_bgr)) << j;
   // The middle of a bone (l_upper_arm: l_shoulder -> l_elbow) has the bone colour.
   const Vec2 mid = cam.Project(0.5 * (joints[kLShoulder] + joints[kLElbow]));
   EXPECT_TRUE(IsColour(img, mid, style.bone_bgr));
@@ -81,7 +83,8 @@ TEST(DrawSkeletonTest, SkipsJointsBehindTheCamera) {
   joints[kHead] = Vec3(0, -6, 1);  // behind the camera
   cv::Mat img(cam.height, cam.width, CV_8UC3, cv::Scalar(40, 40, 40));
   OverlayStyle style;
-  EXPECT_EQ(DrawSkeleton(cam, joints, style.bone_bgr, style.joint_bgr, style, &img), kNumJoints - 1);
+  EXPECT_EQ(DrawSkeleton(cam, joints, style.bone_bgr, style.joint_bgr, style, &img),
+            kNumJoints - 1);
 }
 
 // A 3-frame synthetic capture with masks only, tracked output = its truth.
@@ -150,7 +153,8 @@ TEST_F(OverlayVideoTest, WritesOneFramePerRowWithTheSkeletonDrawn) {
   while (in.read(f)) {
     ASSERT_EQ(f.cols, cam.width);
     const Vec2 px = cam.Project((*capture.GroundTruth().rows[n].joints)[kPelvis]);
-    const cv::Vec3b v = f.at<cv::Vec3b>(static_cast<int>(std::lround(px.y())), static_cast<int>(std::lround(px.x())));
+    const cv::Vec3b v = f.at<cv::Vec3b>(static_cast<int>(std::lround(px.y())),
+                                        static_cast<int>(std::lround(px.x())));
     EXPECT_GT(v[0] + v[1] + v[2], 3 * 180) << "frame " << n;
     ++n;
   }
@@ -164,7 +168,8 @@ TEST_F(OverlayVideoTest, BadInputIsAClearError) {
     WriteOverlayVideo(*dir_ / "capture", *dir_ / "track", *dir_ / "x.mp4", o);
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no camera 'no_such_camera'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no camera 'no_such_camera'"), std::string::npos)
+        << e.what();
   }
   const Capture capture = Capture::Open(*dir_ / "capture");
   o.camera = capture.cameras()[0].name;
@@ -193,7 +198,8 @@ TEST_F(OverlayVideoTest, BadInputIsAClearError) {
     WriteOverlayVideo(*dir_ / "capture", *dir_ / "shifted", *dir_ / "x.mp4", o);
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("is not a frame of the capture"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is not a frame of the capture"), std::string::npos)
+        << e.what();
   }
   EXPECT_FALSE(fs::exists(*dir_ / "x.mp4"));
   o.fps = -1;

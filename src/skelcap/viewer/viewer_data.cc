@@ -107,11 +107,13 @@ std::map<int, PoseLine> ReadPoses(const fs::path& path) {
     }
     SKELCAP_REQUIRE(j.is_object() && j.contains("frame") && j["frame"].is_number_integer() &&
                         j.contains("status") && j["status"].is_string(),
-                    path.string() << ":" << n << ": a poses.jsonl line needs an integer 'frame' and a "
+                    path.string() << ":" << n
+                                  << ": a poses.jsonl line needs an integer 'frame' and a "
                                   << "string 'status'");
     PoseLine p;
     p.status = j["status"].get<std::string>();
-    if (j.contains("message") && j["message"].is_string()) p.message = j["message"].get<std::string>();
+    if (j.contains("message") && j["message"].is_string())
+      p.message = j["message"].get<std::string>();
     out[j["frame"].get<int>()] = std::move(p);
   }
   return out;
@@ -140,10 +142,12 @@ HullMesh ReadHullPly(const fs::path& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     return true;
   };
-  SKELCAP_REQUIRE(next() && line == "ply", path.string() << ": not a PLY file (no 'ply' first line)");
+  SKELCAP_REQUIRE(next() && line == "ply", path.string()
+                                               << ": not a PLY file (no 'ply' first line)");
   SKELCAP_REQUIRE(next() && line == "format ascii 1.0",
-                  path.string() << ":" << line_no << ": expected 'format ascii 1.0' (skelcap hull PLY), got '"
-                                << line << "'");
+                  path.string() << ":" << line_no
+                                << ": expected 'format ascii 1.0' (skelcap hull PLY), got '" << line
+                                << "'");
   int64_t num_vertices = -1, num_faces = -1;
   int face_extra = 0;  // int properties after the vertex list
   bool in_faces = false;
@@ -178,7 +182,8 @@ HullMesh ReadHullPly(const fs::path& path) {
   HullMesh mesh;
   mesh.vertices.resize(num_vertices);
   for (int64_t i = 0; i < num_vertices; ++i) {
-    SKELCAP_REQUIRE(next(), path.string() << ": truncated: " << i << " of " << num_vertices << " vertices");
+    SKELCAP_REQUIRE(next(), path.string()
+                                << ": truncated: " << i << " of " << num_vertices << " vertices");
     std::istringstream ss(line);
     Vec3 v;
     SKELCAP_REQUIRE(ss >> v.x() >> v.y() >> v.z() && v.allFinite(),
@@ -187,10 +192,12 @@ HullMesh ReadHullPly(const fs::path& path) {
   }
   mesh.faces.resize(num_faces);
   for (int64_t i = 0; i < num_faces; ++i) {
-    SKELCAP_REQUIRE(next(), path.string() << ": truncated: " << i << " of " << num_faces << " faces");
+    SKELCAP_REQUIRE(next(), path.string()
+                                << ": truncated: " << i << " of " << num_faces << " faces");
     std::istringstream ss(line);
     int n = 0;
-    SKELCAP_REQUIRE(ss >> n && n >= 3, path.string() << ":" << line_no << ": a face needs 3 or more vertices");
+    SKELCAP_REQUIRE(ss >> n && n >= 3,
+                    path.string() << ":" << line_no << ": a face needs 3 or more vertices");
     auto& f = mesh.faces[i];
     f.resize(n);
     for (int k = 0; k < n; ++k) {
@@ -200,7 +207,8 @@ HullMesh ReadHullPly(const fs::path& path) {
     if (face_extra == 3) {
       ConeFaceLabel l;
       SKELCAP_REQUIRE(ss >> l.camera >> l.contour >> l.edge,
-                      path.string() << ":" << line_no << ": the face labels camera/contour/edge are missing");
+                      path.string()
+                          << ":" << line_no << ": the face labels camera/contour/edge are missing");
       mesh.face_labels.push_back(l);
     }
   }
@@ -212,7 +220,8 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path joints_path = track_dir / "joints3d.csv";
   SKELCAP_REQUIRE(fs::is_regular_file(joints_path),
-                  track_dir.string() << ": not a track output folder (no joints3d.csv; run skelcap track)");
+                  track_dir.string()
+                      << ": not a track output folder (no joints3d.csv; run skelcap track)");
   const JointTable table = ReadJointTable(joints_path);
   const int F = static_cast<int>(table.rows.size());
 
@@ -231,8 +240,8 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   d["segments"] = json::array();
   d["segment_names"] = json::array();
   for (int i = 0; i < kNumModelSegments; ++i) {
-    d["segments"].push_back({static_cast<int>(kModelSegmentJoints[i][0]),
-                             static_cast<int>(kModelSegmentJoints[i][1])});
+    d["segments"].push_back(
+        {static_cast<int>(kModelSegmentJoints[i][0]), static_cast<int>(kModelSegmentJoints[i][1])});
     d["segment_names"].push_back(kModelSegmentNames[i]);
   }
 
@@ -261,13 +270,15 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   if (fs::is_regular_file(poses_path)) {
     for (auto& [frame, p] : ReadPoses(poses_path)) {
       const auto it = index_of_frame.find(frame);
-      SKELCAP_REQUIRE(it != index_of_frame.end(), poses_path.string() << ": frame " << frame
-                                                                     << " is not in " << joints_path.string());
+      SKELCAP_REQUIRE(it != index_of_frame.end(), poses_path.string()
+                                                      << ": frame " << frame << " is not in "
+                                                      << joints_path.string());
       status[it->second] = p.status;
       message[it->second] = p.message;
     }
   } else {
-    s.notes.push_back("no poses.jsonl: frame statuses unknown (only frames without a pose are marked)");
+    s.notes.push_back(
+        "no poses.jsonl: frame statuses unknown (only frames without a pose are marked)");
   }
   d["status"] = status;
   d["message"] = message;
@@ -279,8 +290,9 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
     try {
       const json r = json::parse(in);
       std::ostringstream o;
-      o << "track: " << r.value("frames", 0) << " frames, " << r.value("frames_with_pose", 0) << " with a pose, "
-        << r.value("lost_frames", 0) << " lost, " << r.value("reinitialized_frames", 0) << " re-initialized, "
+      o << "track: " << r.value("frames", 0) << " frames, " << r.value("frames_with_pose", 0)
+        << " with a pose, " << r.value("lost_frames", 0) << " lost, "
+        << r.value("reinitialized_frames", 0) << " re-initialized, "
         << r.value("hull_failed_frames", 0) << " hull failures";
       d["summary_line"] = o.str();
     } catch (const json::exception& e) {
@@ -318,7 +330,8 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
         ++s.truth_frames;
         if (table.rows[i].joints) {
           double e = 0.0;
-          for (int j = 0; j < kNumJoints; ++j) e += ((*table.rows[i].joints)[j] - (*it->second)[j]).norm();
+          for (int j = 0; j < kNumJoints; ++j)
+            e += ((*table.rows[i].joints)[j] - (*it->second)[j]).norm();
           e = 1000.0 * e / static_cast<double>(kNumJoints);
           err.push_back(std::round(e * 10.0) / 10.0);
           sum += e;
@@ -341,7 +354,8 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   d["hulls"] = nullptr;
   const fs::path hull_dir = track_dir / "hulls";
   if (options.include_hulls && fs::is_directory(hull_dir)) {
-    std::vector<std::optional<std::pair<std::vector<Vec3>, std::vector<std::array<int, 3>>>>> meshes(F);
+    std::vector<std::optional<std::pair<std::vector<Vec3>, std::vector<std::array<int, 3>>>>>
+        meshes(F);
     std::vector<int64_t> sizes(F, 0);
     int present = 0;
     for (int i = 0; i < F; ++i) {

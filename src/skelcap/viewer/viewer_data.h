@@ -71,9 +71,9 @@ struct ViewerDataSummary {
   int frames = 0;
   int frames_with_pose = 0;
   int cameras = 0;
-  int truth_frames = 0;     // frames with a truth skeleton
-  int hull_frames = 0;      // frames whose hull is in the data
-  int hull_stride = 0;      // 0 = no hulls, 1 = every frame, k = every k-th
+  int truth_frames = 0;  // frames with a truth skeleton
+  int hull_frames = 0;   // frames whose hull is in the data
+  int hull_stride = 0;   // 0 = no hulls, 1 = every frame, k = every k-th
   int64_t hull_triangles = 0;
   int medial_frames = 0;
   int medial_stride = 0;

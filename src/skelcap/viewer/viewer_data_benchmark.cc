@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 // Octahedron subdivided `levels` times (8 * 4^levels triangles) on a sphere.
 HullMesh Sphere(int levels, const Vec3& centre, double r) {
   HullMesh m;
-  m.vertices = {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)};
+  m.vertices = {Vec3(1, 0, 0),  Vec3(-1, 0, 0), Vec3(0, 1, 0),
+                Vec3(0, -1, 0), Vec3(0, 0, 1),  Vec3(0, 0, -1)};
   std::vector<std::array<int, 3>> tris = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
                                           {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
   for (int l = 0; l < levels; ++l) {
@@ -49,12 +50,14 @@ HullMesh Sphere(int levels, const Vec3& centre, double r) {
 }
 
 fs::path MakeTrack(int frames) {
-  const fs::path dir = fs::temp_directory_path() / ("skelcap_viewer_bench_" + std::to_string(frames));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skelcap_viewer_bench_" + std::to_string(frames));
   if (fs::exists(dir / "joints3d.csv")) return dir;
   JointTable t;
   for (int f = 0; f < frames; ++f) {
     JointPositions p;
-    for (int j = 0; j < kNumJoints; ++j) p[j] = Vec3(0.01 * f + 0.05 * j, std::sin(0.1 * f), 0.1 * j);
+    for (int j = 0; j < kNumJoints; ++j)
+      p[j] = Vec3(0.01 * f + 0.05 * j, std::sin(0.1 * f), 0.1 * j);
     t.rows.push_back({f, p});
   }
   WriteJointTable(dir / "joints3d.csv", t);
@@ -84,8 +87,8 @@ void BM_BuildViewerData(benchmark::State& state) {
     benchmark::DoNotOptimize(text.data());
   }
   state.counters["data_MB"] = static_cast<double>(bytes) / 1e6;
-  state.counters["frames_per_s"] =
-      benchmark::Counter(static_cast<double>(state.range(0) * state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(state.range(0) * state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BuildViewerData)->Arg(50)->Arg(200)->Unit(benchmark::kMillisecond);
 

@@ -30,7 +30,8 @@ std::string ReadText(const fs::path& p) {
 // A unit cube [0,1]^3 + offset as 6 quads, outward.
 HullMesh Cube(const Vec3& offset) {
   HullMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back(offset + Vec3(i & 1, (i >> 1) & 1, (i >> 2) & 1));
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back(offset + Vec3(i & 1, (i >> 1) & 1, (i >> 2) & 1));
   m.faces = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   return m;
 }
@@ -62,8 +63,11 @@ class ViewerDataTest : public ::testing::Test {
     const char* statuses[] = {"initialized", "tracked", "suspect", "reinitialized"};
     std::ofstream poses(trk / "poses.jsonl");
     for (int i = 0; i < 4; ++i)
-      poses << json{{"frame", t.rows[i].frame}, {"index", i}, {"status", statuses[i]},
-                    {"message", std::string("m") + std::to_string(i)}, {"has_pose", i != 2}}
+      poses << json{{"frame", t.rows[i].frame},
+                    {"index", i},
+                    {"status", statuses[i]},
+                    {"message", std::string("m") + std::to_string(i)},
+                    {"has_pose", i != 2}}
                    .dump()
             << "\n";
     poses.close();
@@ -111,7 +115,8 @@ TEST_F(ViewerDataTest, WritesFramesJointsStatusesTruthAndErrors) {
   for (int f : {0, 1, 3})
     for (int k = 0; k < 45; ++k) {
       ASSERT_TRUE(j["joints"][f * 45 + k].is_number_integer());
-      EXPECT_NEAR(j["joints"][f * 45 + k].get<double>() * 1e-4, (*pred.rows[f].joints)[k / 3][k % 3], 0.5e-4 + 1e-12);
+      EXPECT_NEAR(j["joints"][f * 45 + k].get<double>() * 1e-4,
+                  (*pred.rows[f].joints)[k / 3][k % 3], 0.5e-4 + 1e-12);
     }
   for (int k = 0; k < 45; ++k) EXPECT_EQ(j["joints"][2 * 45 + k], 0);
 
@@ -133,7 +138,8 @@ TEST_F(ViewerDataTest, WritesFramesJointsStatusesTruthAndErrors) {
   EXPECT_EQ(jc["name"], c0.name);
   EXPECT_EQ(jc["width"], c0.width);
   EXPECT_NEAR(jc["fx"].get<double>(), c0.fx, 1e-6);
-  for (int i = 0; i < 9; ++i) EXPECT_NEAR(jc["R"][i].get<double>(), c0.cam_from_world.rotation(i / 3, i % 3), 1e-6);
+  for (int i = 0; i < 9; ++i)
+    EXPECT_NEAR(jc["R"][i].get<double>(), c0.cam_from_world.rotation(i / 3, i % 3), 1e-6);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(jc["centre"][i].get<double>(), c0.Centre()[i], 1e-6);
 
   // Hull of frame 0: 8 vertices, 6 quads -> 12 triangles; none elsewhere.
@@ -228,7 +234,8 @@ TEST_F(ViewerDataTest, BadInputNamesTheFile) {
 
   const fs::path bad = *dir_ / "bad_poses";
   fs::create_directories(bad);
-  fs::copy_file(*dir_ / "track" / "joints3d.csv", bad / "joints3d.csv", fs::copy_options::overwrite_existing);
+  fs::copy_file(*dir_ / "track" / "joints3d.csv", bad / "joints3d.csv",
+                fs::copy_options::overwrite_existing);
   std::ofstream(bad / "poses.jsonl") << "{\"frame\": 999999, \"status\": \"tracked\"}\n";
   try {
     BuildViewerData(bad);
@@ -260,7 +267,8 @@ TEST(ReadHullPlyTest, RoundTripsTheHullWriter) {
 
   std::ofstream(p) << "ply\nformat binary_little_endian 1.0\nend_header\n";
   EXPECT_THROW(ReadHullPly(p), Error);
-  std::ofstream(p) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nelement face 0\nend_header\n0 0 0\n";
+  std::ofstream(p) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nelement face "
+                      "0\nend_header\n0 0 0\n";
   EXPECT_THROW(ReadHullPly(p), Error);  // truncated
 }
 

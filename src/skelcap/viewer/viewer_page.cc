@@ -44,8 +44,9 @@ fs::path ExecutableDir() {
 fs::path ViewerBundleDir() {
   std::string looked;
   if (const char* env = std::getenv("SKELCAP_VIEWER_DIR"); env && *env) {
-    SKELCAP_REQUIRE(HasPageFiles(env), "SKELCAP_VIEWER_DIR=" << env
-                                           << ": the folder lacks index.html or skelcap-viewer.js");
+    SKELCAP_REQUIRE(
+        HasPageFiles(env),
+        "SKELCAP_VIEWER_DIR=" << env << ": the folder lacks index.html or skelcap-viewer.js");
     return env;
   }
   if (const fs::path exe_dir = ExecutableDir(); !exe_dir.empty()) {
@@ -55,15 +56,18 @@ fs::path ViewerBundleDir() {
   const fs::path built = SKELCAP_VIEWER_BUNDLE_DIR;
   if (!built.empty() && HasPageFiles(built)) return built;
   looked += built.string();
-  SKELCAP_THROW("the viewer page (index.html, skelcap-viewer.js) was not found in " << looked
-                << "; build it with `cmake --build <build-dir>` (target skelcap_web) or set SKELCAP_VIEWER_DIR");
+  SKELCAP_THROW("the viewer page (index.html, skelcap-viewer.js) was not found in "
+                << looked
+                << "; build it with `cmake --build <build-dir>` (target skelcap_web) or set "
+                   "SKELCAP_VIEWER_DIR");
 }
 
 void ViewerPageOptions::Check() const {
   data.Check();
   if (!bundle_dir.empty())
-    SKELCAP_REQUIRE(HasPageFiles(bundle_dir), "viewer: bundle_dir " << bundle_dir.string()
-                                                                    << " lacks index.html or skelcap-viewer.js");
+    SKELCAP_REQUIRE(HasPageFiles(bundle_dir), "viewer: bundle_dir "
+                                                  << bundle_dir.string()
+                                                  << " lacks index.html or skelcap-viewer.js");
 }
 
 std::string ViewerPageSummary::Report() const {
@@ -71,8 +75,8 @@ std::string ViewerPageSummary::Report() const {
   std::ostringstream o;
   o << "viewer page: " << index_html.string() << "\n";
   o << "  data.js " << data_bytes / 1024 << " KiB, skelcap-viewer.js " << bundle_bytes / 1024
-    << " KiB, page " << page_bytes / 1024 << " KiB in all, written in " << static_cast<int>(seconds * 1000)
-    << " ms\n";
+    << " KiB, page " << page_bytes / 1024 << " KiB in all, written in "
+    << static_cast<int>(seconds * 1000) << " ms\n";
   o << "  " << data.Report() << "\n";
   for (const std::string& n : data.notes) o << "  note: " << n << "\n";
   return o.str();
@@ -87,8 +91,9 @@ ViewerPageSummary WriteViewerPage(const fs::path& track_dir, const fs::path& out
 
   ViewerPageSummary s;
   s.data = data.summary;
-  std::string js = "// skelcap viewer data (format skelcap-viewer-data v1; docs/FORMATS.md)\n"
-                   "window.SKELCAP_DATA = ";
+  std::string js =
+      "// skelcap viewer data (format skelcap-viewer-data v1; docs/FORMATS.md)\n"
+      "window.SKELCAP_DATA = ";
   js += data.json.dump();
   js += ";\n";
   WriteFileAtomic(out_dir / "data.js", js);
@@ -98,7 +103,8 @@ ViewerPageSummary WriteViewerPage(const fs::path& track_dir, const fs::path& out
     const std::string contents = ReadWholeFile(bundle / f);
     WriteFileAtomic(out_dir / f, contents);
     s.page_bytes += static_cast<int64_t>(contents.size());
-    if (std::string(f) == "skelcap-viewer.js") s.bundle_bytes = static_cast<int64_t>(contents.size());
+    if (std::string(f) == "skelcap-viewer.js")
+      s.bundle_bytes = static_cast<int64_t>(contents.size());
   }
   s.index_html = out_dir / "index.html";
   s.written = true;
