@@ -102,6 +102,7 @@ struct CamData {
   // each kept point there.
   std::vector<int> orig_contour;
   std::vector<std::vector<int>> orig_index;
+  std::vector<bool> reversed;  // per contour: orientation fixed by nesting
   // Flattened edges for bins: (contour, edge).
   std::vector<std::pair<int, int>> edges;
   // y-slab bins over all edges, for inside tests without an epipole.
@@ -386,6 +387,33 @@ bool Builder::Setup() {
       cd.orig_index.push_back(std::move(orig));
     }
     if (cd.contours.empty()) return false;
+    // Orientation by nesting (even-odd, as the inside tests count): a contour
+    // inside an even number of others is an outer boundary (positive area),
+    // else a hole. Simplification can flip a thin hole's orientation; the
+    // cone faces must agree with the even-odd region, so such a contour is
+    // reversed (its labels still name the caller's edges).
+    cd.reversed.assign(cd.contours.size(), false);
+    for (size_t c = 0; c < cd.contours.size(); ++c) {
+      const auto& pts = cd.contours[c];
+      size_t best = 0;
+      for (size_t i = 1; i < pts.size(); ++i)
+        if ((pts[(i + 1) % pts.size()] - pts[i]).squaredNorm() >
+            (pts[(best + 1) % pts.size()] - pts[best]).squaredNorm())
+          best = i;
+      const Vec2 probe = 0.5 * (pts[best] + pts[(best + 1) % pts.size()]);
+      int depth = 0;
+      for (size_t o = 0; o < cd.contours.size(); ++o) {
+        if (o == c) continue;
+        Silhouette one;
+        one.contours.push_back({cd.contours[o], false});
+        depth += Contains(one, probe);
+      }
+      if ((SignedArea(pts) > 0) != (depth % 2 == 0)) {
+        std::reverse(cd.contours[c].begin(), cd.contours[c].end());
+        std::reverse(cd.orig_index[c].begin(), cd.orig_index[c].end());
+        cd.reversed[c] = true;
+      }
+    }
     SeparateTouchingVertices(&cd.contours, opt_.contour_epsilon_px);
   }
   // Cone planes.
@@ -401,7 +429,9 @@ bool Builder::Setup() {
         pl.kind = PlaneKind::kCone;
         pl.camera = k;
         pl.contour = cd.orig_contour[c];
-        pl.edge = cd.orig_index[c][e];
+        // The caller's edge between these two points (reversed contours run
+        // backwards: our edge e joins the caller's points e+1 and e).
+        pl.edge = cd.reversed[c] ? cd.orig_index[c][(e + 1) % m] : cd.orig_index[c][e];
         pl.dir_p = cameras_[k].RayDirectionIdeal(pts[e]);
         pl.dir_q = cameras_[k].RayDirectionIdeal(pts[(e + 1) % m]);
         // d(q) x d(p) points out of the silhouette side (contour inside on the left).

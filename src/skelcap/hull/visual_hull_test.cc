@@ -106,7 +106,8 @@ TEST(VisualHull, StandardWalkFramesAreClosedManifoldAndExact) {
   const int step = getenv("HULL_WALK_STEP") ? atoi(getenv("HULL_WALK_STEP")) : 46;
   int voxel_checks = 0;
   for (int frame = 0; frame < walk.NumFrames(); frame += step) {
-    const auto sc = walk.Frame(frame, 0.7);
+    const double tol = getenv("HULL_WALK_TOL") ? atof(getenv("HULL_WALK_TOL")) : 0.7;
+    const auto sc = walk.Frame(frame, tol);
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
     SCOPED_TRACE("frame " + std::to_string(frame) + ": " + r.Report());
     if (getenv("HULL_VERBOSE")) printf("frame %d: %s\n", frame, r.Report().c_str());
