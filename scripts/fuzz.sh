@@ -41,6 +41,7 @@ printf '%-16s %12s %8s %s\n' target runs seconds result
 for t in "${targets[@]}"; do
   corpus="$build/corpus/$t"
   artifacts="$build/artifacts/$t/"
+  rm -rf "$artifacts"
   mkdir -p "$corpus" "$artifacts"
   cp -n fuzz/corpus/"$t"/* "$corpus"/ 2>/dev/null || true
   log="$build/$t.log"

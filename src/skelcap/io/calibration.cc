@@ -193,6 +193,16 @@ std::vector<double> ReadAnyMatrix(const cv::FileNode& node, const Where& w, cons
   cv::Mat m;
   try {
     SKELCAP_REQUIRE(node.isMap(), w.Key(key) << ": not a matrix");
+    // Calibration matrices are at most 3x3 or 1x8: a huge announced shape
+    // would make OpenCV allocate it before reading (fuzz/calib_easymocap).
+    const cv::FileNode rows_node = node["rows"], cols_node = node["cols"], dt_node = node["dt"];
+    SKELCAP_REQUIRE(rows_node.isInt() && cols_node.isInt() && dt_node.isString() && node["sizes"].empty(),
+                    w.Key(key) << ": not a matrix (integer rows and cols, a dt string expected)");
+    const int r = static_cast<int>(rows_node), c = static_cast<int>(cols_node);
+    const std::string dt = static_cast<std::string>(dt_node);
+    SKELCAP_REQUIRE(r >= 0 && c >= 0 && r <= 16 && c <= 16 && dt.size() == 1,
+                    w.Key(key) << ": a " << r << "x" << c << " '" << dt
+                               << "' matrix is not a calibration matrix");
     node >> m;
   } catch (const cv::Exception& e) {
     SKELCAP_THROW(w.Key(key) << ": not a matrix (" << e.msg << ")");
