@@ -140,4 +140,24 @@ VoxelCarvingResult CarveVoxels(const std::vector<Camera>& cameras,
   return res;
 }
 
+std::vector<Vec3> BoundaryVoxelCentres(const VoxelCarvingResult& v) {
+  std::vector<Vec3> out;
+  if (v.occupancy.size() != static_cast<size_t>(v.nx) * v.ny * v.nz) return out;
+  const auto occupied = [&](int i, int j, int k) {
+    if (i < 0 || j < 0 || k < 0 || i >= v.nx || j >= v.ny || k >= v.nz) return false;
+    return v.occupancy[static_cast<size_t>(i) +
+                       static_cast<size_t>(v.nx) * (j + static_cast<size_t>(v.ny) * k)] != 0;
+  };
+  for (int k = 0; k < v.nz; ++k)
+    for (int j = 0; j < v.ny; ++j)
+      for (int i = 0; i < v.nx; ++i) {
+        if (!occupied(i, j, k)) continue;
+        if (occupied(i - 1, j, k) && occupied(i + 1, j, k) && occupied(i, j - 1, k) &&
+            occupied(i, j + 1, k) && occupied(i, j, k - 1) && occupied(i, j, k + 1))
+          continue;
+        out.push_back(v.origin + v.voxel_size_m * Vec3(i + 0.5, j + 0.5, k + 0.5));
+      }
+  return out;
+}
+
 }  // namespace skelcap

@@ -53,4 +53,10 @@ VoxelCarvingResult CarveVoxels(const std::vector<Camera>& cameras,
                                const std::vector<Silhouette>& silhouettes,
                                const VoxelCarvingOptions& options);
 
+// Centres of the occupied voxels that have at least one empty 6-neighbour
+// (or lie on the grid's border): points about half a voxel inside the carved
+// surface, in the grid's order. Used as surface points when the exact hull
+// fails (pipeline/track.cc).
+std::vector<Vec3> BoundaryVoxelCentres(const VoxelCarvingResult& voxels);
+
 }  // namespace skelcap

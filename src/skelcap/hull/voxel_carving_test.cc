@@ -66,6 +66,36 @@ TEST(VoxelCarving, SphereVoxelCountIsExactForCentres) {
   EXPECT_GT(count, 100);
 }
 
+TEST(VoxelCarving, BoundaryVoxelCentresOfABlock) {
+  // A hand-made 6x5x4 grid with a 4x3x3 solid block: its boundary voxels are
+  // the block minus its 2x1x1 interior, each at its voxel centre.
+  VoxelCarvingResult v;
+  v.nx = 6;
+  v.ny = 5;
+  v.nz = 4;
+  v.voxel_size_m = 0.01;
+  v.origin = Vec3(1.0, 2.0, 0.0);
+  v.occupancy.assign(6 * 5 * 4, 0);
+  for (int k = 1; k < 4; ++k)
+    for (int j = 1; j < 4; ++j)
+      for (int i = 1; i < 5; ++i) v.occupancy[i + 6 * (j + 5 * k)] = 1;
+  const std::vector<Vec3> b = BoundaryVoxelCentres(v);
+  // Block 4x3x3 = 36 voxels; its interior (i 2..3, j 2, k 2) = 2 voxels; the
+  // top layer k = 3 is on the grid's border (outside counts as empty).
+  EXPECT_EQ(b.size(), 34u);
+  for (const Vec3& p : b) {
+    EXPECT_FALSE(std::abs(p.z() - 0.025) < 1e-12 && std::abs(p.y() - 2.025) < 1e-12 &&
+                 (std::abs(p.x() - 1.025) < 1e-12 || std::abs(p.x() - 1.035) < 1e-12))
+        << p.transpose();
+  }
+  EXPECT_NEAR(b.front().x(), 1.015, 1e-12);
+  EXPECT_NEAR(b.front().y(), 2.015, 1e-12);
+  EXPECT_NEAR(b.front().z(), 0.015, 1e-12);
+  // A grid whose occupancy does not match its size gives nothing.
+  v.occupancy.pop_back();
+  EXPECT_TRUE(BoundaryVoxelCentres(v).empty());
+}
+
 TEST(VoxelCarving, BadInputIsAnError) {
   const auto cams = hull_test::GeneralCameras(2, Vec3(0, 0, 1), 3.0);
   std::vector<Silhouette> sils(2);

@@ -22,6 +22,7 @@
 #include "skelcap/core/error.h"
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/capture.h"
+#include "skelcap/hull/voxel_carving.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/medial/medial_ply.h"
 #include "skelcap/medial/silhouette_inside.h"
@@ -92,6 +93,25 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
     w->sampler.Sample(w->hull.mesh, options.medial.sampling, &w->surface_points);
     const SilhouetteInsideTest inside(cameras, w->silhouettes);
     w->medial_summary = extractor->Extract(w->surface_points, inside, &w->medial);
+  } else if (w->hull.status == HullStatus::kFailed && options.fallback_voxel_m > 0.0 &&
+             !w->hull.box.IsEmpty()) {
+    // The exact hull failed without a usable mesh: carve voxels of the same
+    // silhouettes and use the centres of the boundary voxels (occupied with
+    // an empty 6-neighbour) as surface points, about half a voxel inside the
+    // true surface. The Voronoi centres are tested against the silhouettes.
+    VoxelCarvingOptions vo;
+    vo.box = w->hull.box;
+    vo.voxel_size_m = options.fallback_voxel_m;
+    const VoxelCarvingResult vox = CarveVoxels(cameras, w->silhouettes, vo);
+    w->surface_points = BoundaryVoxelCentres(vox);
+    if (w->surface_points.size() >= 4) {
+      w->medial_by_silhouettes = true;
+      w->hull.message += "; surface points from " + std::to_string(w->surface_points.size()) +
+                         " boundary voxels of " + std::to_string(options.fallback_voxel_m) +
+                         " m";
+      const SilhouetteInsideTest inside(cameras, w->silhouettes);
+      w->medial_summary = extractor->Extract(w->surface_points, inside, &w->medial);
+    }
   }
   w->medial_ms = MsSince(t0);
 }
@@ -433,6 +453,9 @@ void TrackOptions::Check() const {
   tracker.Check();
   SKELCAP_REQUIRE(height_m == 0.0 || (height_m > 0.5 && height_m < 2.5),
                   "track: height must be 0 (estimate) or in (0.5, 2.5) m, got " << height_m);
+  SKELCAP_REQUIRE(fallback_voxel_m == 0.0 || (fallback_voxel_m >= 0.005 && fallback_voxel_m <= 0.1),
+                  "track: fallback_voxel_m must be 0 (off) or in [0.005, 0.1] m, got "
+                      << fallback_voxel_m);
   SKELCAP_REQUIRE(height_frames >= 1, "track: height_frames must be >= 1, got " << height_frames);
   SKELCAP_REQUIRE(first_frame >= 0, "track: first frame must be >= 0, got " << first_frame);
   SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,

@@ -67,6 +67,10 @@ struct TrackOptions {
   int num_frames = -1;
   // Worker threads for silhouettes, hull and medial points; >= 1.
   int threads = 1;
+  // When the exact hull fails without a usable mesh (no vertices), surface
+  // points come from voxel carving of the same silhouettes at this voxel size
+  // (metres, [0.005, 0.1]; 0 = off: the frame then has no medial points).
+  double fallback_voxel_m = 0.02;
   bool save_hulls = false;   // hulls/NNNNNN.ply
   bool save_medial = false;  // medial/NNNNNN.ply
   // Model-size error experiment (paper §5.2, `skelcap bench`): every segment

@@ -154,6 +154,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");
   b.Bool("track", "save_hulls", &o->save_hulls, "write hulls/NNNNNN.ply");
   b.Bool("track", "save_medial", &o->save_medial, "write medial/NNNNNN.ply");
+  b.Double("track", "fallback_voxel_m", &o->fallback_voxel_m,
+           "voxel size (m) of the surface points when the exact hull fails with no mesh; 0 = off");
   b.Double("track", "group_cell_m", &o->group_cell_m,
            "several-bodies check: floor grid cell (m) grouping the medial points");
   b.Double("track", "group_min_fraction", &o->group_min_fraction,

@@ -171,5 +171,36 @@ TEST_F(TrackRecoveryTest, GarbageMasksForFiveFramesThenBack) {
   ExpectRecovery(s);
 }
 
+// When the exact hull fails with no mesh at all (here provoked by a coarse
+// 2 px contour simplification of the 4-camera capture, which breaks the hull
+// on a few frames), the surface points come from voxel carving and the frame
+// keeps its medial points and its pose; without the fallback it has neither.
+TEST_F(TrackRecoveryTest, VoxelFallbackWhenTheHullFailsWithoutAMesh) {
+  TrackOptions o = Options();
+  o.silhouettes.silhouette.simplify_tolerance_px = 2.0;
+  const TrackSummary with = TrackCapture(Root() / "capture", Root() / "fallback_on", o);
+  o.fallback_voxel_m = 0.0;
+  const TrackSummary without = TrackCapture(Root() / "capture", Root() / "fallback_off", o);
+  ASSERT_EQ(with.records.size(), without.records.size());
+  int meshless = 0;
+  for (size_t i = 0; i < with.records.size(); ++i) {
+    const FrameRecord& a = with.records[i];
+    const FrameRecord& b = without.records[i];
+    EXPECT_EQ(a.hull_status, b.hull_status) << "frame " << a.index;
+    if (a.hull_status != HullStatus::kFailed || a.hull_vertices > 0) continue;
+    ++meshless;
+    EXPECT_TRUE(a.medial_by_silhouettes) << "frame " << a.index;
+    EXPECT_GT(a.medial_points, 500) << "frame " << a.index;
+    EXPECT_TRUE(a.track.has_pose) << "frame " << a.index;
+    EXPECT_EQ(b.medial_points, 0) << "frame " << a.index;
+  }
+  // The provocation must actually provoke: otherwise this test checks nothing.
+  EXPECT_GE(meshless, 1);
+  // Frames with a mesh are computed identically by both runs.
+  for (size_t i = 0; i < with.records.size(); ++i)
+    if (with.records[i].hull_vertices > 0)
+      EXPECT_EQ(with.records[i].medial_points, without.records[i].medial_points);
+}
+
 }  // namespace
 }  // namespace skelcap
