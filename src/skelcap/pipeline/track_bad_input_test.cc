@@ -12,6 +12,7 @@
 #include <set>
 
 #include "skelcap/core/error.h"
+#include "skelcap/pipeline/test_captures.h"
 #include "skelcap/pipeline/track.h"
 #include "skelcap/pipeline/track_config.h"
 #include "skelcap/synth/synth.h"
@@ -27,17 +28,7 @@ constexpr int kCameras = 4;
 fs::path Root() { return fs::path(SKELCAP_TEST_TMP_DIR) / "track_bad_input_test"; }
 
 SynthOptions SmallWalk(int frames) {
-  SynthOptions o;
-  o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-  o.actor.first_frame = 40;
-  o.actor.num_frames = frames;
-  o.rig.num_cameras = kCameras;
-  o.rig.width = 390;
-  o.rig.height = 290;
-  o.write_images = false;
-  o.write_background = false;
-  o.threads = 2;
-  return o;
+  return pipeline_test::SmallWalk(frames, kCameras);
 }
 
 TrackOptions Options() {

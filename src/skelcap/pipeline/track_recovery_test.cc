@@ -12,6 +12,7 @@
 #include <set>
 
 #include "skelcap/io/joint_table.h"
+#include "skelcap/pipeline/test_captures.h"
 #include "skelcap/pipeline/track.h"
 #include "skelcap/synth/synth.h"
 
@@ -43,7 +44,7 @@ std::vector<double> FrameErrors(const TrackSummary& s, const JointTable& truth) 
     const JointPositions& t = *truth.rows[static_cast<size_t>(r.index)].joints;
     double sum = 0.0;
     for (int k = 0; k < kNumJoints; ++k) sum += (r.track.joints[k] - t[k]).norm();
-    e.push_back(sum / kNumJoints);
+    e.push_back(sum / static_cast<double>(kNumJoints));
   }
   return e;
 }
@@ -52,16 +53,7 @@ class TrackRecoveryTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     fs::remove_all(Root());
-    SynthOptions o;
-    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-    o.actor.first_frame = 40;
-    o.actor.num_frames = kFrames;
-    o.rig.num_cameras = kCameras;
-    o.rig.width = 390;
-    o.rig.height = 290;
-    o.write_images = false;
-    o.write_background = false;
-    o.threads = 2;
+    const SynthOptions o = pipeline_test::SmallWalk(kFrames, kCameras);
     WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, Root() / "capture");
     truth_ = new JointTable(ReadJointTable(Root() / "capture/gt/joints3d.csv"));
     clean_ = new TrackSummary(TrackCapture(Root() / "capture", Root() / "clean", Options()));
@@ -197,9 +189,11 @@ TEST_F(TrackRecoveryTest, VoxelFallbackWhenTheHullFailsWithoutAMesh) {
   // The provocation must actually provoke: otherwise this test checks nothing.
   EXPECT_GE(meshless, 1);
   // Frames with a mesh are computed identically by both runs.
-  for (size_t i = 0; i < with.records.size(); ++i)
-    if (with.records[i].hull_vertices > 0)
+  for (size_t i = 0; i < with.records.size(); ++i) {
+    if (with.records[i].hull_vertices > 0) {
       EXPECT_EQ(with.records[i].medial_points, without.records[i].medial_points);
+    }
+  }
 }
 
 }  // namespace

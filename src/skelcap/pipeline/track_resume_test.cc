@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "skelcap/core/error.h"
+#include "skelcap/pipeline/test_captures.h"
 #include "skelcap/pipeline/track.h"
 #include "skelcap/synth/synth.h"
 
@@ -81,16 +82,7 @@ class TrackResumeTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     fs::remove_all(Root());
-    SynthOptions o;
-    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-    o.actor.first_frame = 40;
-    o.actor.num_frames = kFrames;
-    o.rig.num_cameras = 4;
-    o.rig.width = 390;
-    o.rig.height = 290;
-    o.write_images = false;
-    o.write_background = false;
-    o.threads = 1;
+    const SynthOptions o = pipeline_test::SmallWalk(kFrames, 4, /*threads=*/1);
     WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, CaptureDir());
     const TrackSummary s = TrackCapture(CaptureDir(), Root() / "full", Options());
     ASSERT_TRUE(s.complete);
