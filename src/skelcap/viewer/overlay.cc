@@ -18,6 +18,7 @@
 #include "skelcap/io/capture.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
+#include "skelcap/viewer/track_output.h"
 
 namespace skelcap {
 namespace fs = std::filesystem;
@@ -43,26 +44,6 @@ std::vector<std::string> CodecsFor(const fs::path& out, const std::string& codec
   if (ext == ".avi") return {"MJPG", "XVID"};
   if (ext == ".mkv") return {"avc1", "mp4v", "MJPG"};
   return {"avc1", "mp4v"};
-}
-
-// poses.jsonl frame number -> status (empty map without the file).
-std::map<int, std::string> ReadStatuses(const fs::path& path) {
-  std::map<int, std::string> out;
-  std::ifstream in(path);
-  if (!in) return out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty()) continue;
-    try {
-      const nlohmann::json j = nlohmann::json::parse(line);
-      out[j.at("frame").get<int>()] = j.at("status").get<std::string>();
-    } catch (const nlohmann::json::exception& e) {
-      SKELCAP_THROW(path.string() << ":" << n << ": not a poses.jsonl line: " << e.what());
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -152,12 +133,9 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
   options.Check();
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path joints_path = track_dir / "joints3d.csv";
-  SKELCAP_REQUIRE(fs::is_regular_file(joints_path),
-                  track_dir.string()
-                      << ": not a track output folder (no joints3d.csv; run skelcap track)");
-  const JointTable table = ReadJointTable(joints_path);
+  const JointTable table = ReadTrackJoints(track_dir);
   SKELCAP_REQUIRE(!table.rows.empty(), joints_path.string() << ": no frames");
-  const std::map<int, std::string> statuses = ReadStatuses(track_dir / "poses.jsonl");
+  const std::map<int, TrackFrameStatus> statuses = ReadTrackStatuses(track_dir / "poses.jsonl");
 
   Capture capture = Capture::Open(capture_dir);
   const int cam = capture.CameraIndex(options.camera);
@@ -247,7 +225,7 @@ OverlaySummary WriteOverlayVideo(const fs::path& capture_dir, const fs::path& tr
       if (options.label) {
         std::string text = camera.name + "  frame " + std::to_string(row.frame);
         if (const auto st = statuses.find(row.frame); st != statuses.end())
-          text += "  " + st->second;
+          text += "  " + st->second.status;
         if (!row.joints) text += "  (no pose)";
         const double scale = std::max(0.5, camera.height / 900.0);
         cv::putText(frame, text, cv::Point(12, static_cast<int>(30 * scale)),

@@ -14,6 +14,7 @@
 #include "skelcap/io/capture.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/medial/medial_ply.h"
+#include "skelcap/viewer/track_output.h"
 
 namespace skelcap {
 namespace fs = std::filesystem;
@@ -82,41 +83,6 @@ json CameraJson(const Camera& c) {
   j["t"] = {Round6(t.x()), Round6(t.y()), Round6(t.z())};
   j["centre"] = {Round6(centre.x()), Round6(centre.y()), Round6(centre.z())};
   return j;
-}
-
-struct PoseLine {
-  std::string status;
-  std::string message;
-};
-
-// poses.jsonl: frame number -> status and message.
-std::map<int, PoseLine> ReadPoses(const fs::path& path) {
-  std::map<int, PoseLine> out;
-  std::ifstream in(path);
-  SKELCAP_REQUIRE(in, path.string() << ": cannot open");
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line == "\r") continue;
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::exception& e) {
-      SKELCAP_THROW(path.string() << ":" << n << ": not a JSON object: " << e.what());
-    }
-    SKELCAP_REQUIRE(j.is_object() && j.contains("frame") && j["frame"].is_number_integer() &&
-                        j.contains("status") && j["status"].is_string(),
-                    path.string() << ":" << n
-                                  << ": a poses.jsonl line needs an integer 'frame' and a "
-                                  << "string 'status'");
-    PoseLine p;
-    p.status = j["status"].get<std::string>();
-    if (j.contains("message") && j["message"].is_string())
-      p.message = j["message"].get<std::string>();
-    out[j["frame"].get<int>()] = std::move(p);
-  }
-  return out;
 }
 
 // The smallest stride k such that the frames 0, k, 2k, ... that have an item
@@ -219,10 +185,7 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   options.Check();
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path joints_path = track_dir / "joints3d.csv";
-  SKELCAP_REQUIRE(fs::is_regular_file(joints_path),
-                  track_dir.string()
-                      << ": not a track output folder (no joints3d.csv; run skelcap track)");
-  const JointTable table = ReadJointTable(joints_path);
+  const JointTable table = ReadTrackJoints(track_dir);
   const int F = static_cast<int>(table.rows.size());
 
   ViewerData out;
@@ -268,7 +231,7 @@ ViewerData BuildViewerData(const fs::path& track_dir, const ViewerDataOptions& o
   std::vector<std::string> status(F), message(F);
   const fs::path poses_path = track_dir / "poses.jsonl";
   if (fs::is_regular_file(poses_path)) {
-    for (auto& [frame, p] : ReadPoses(poses_path)) {
+    for (auto& [frame, p] : ReadTrackStatuses(poses_path)) {
       const auto it = index_of_frame.find(frame);
       SKELCAP_REQUIRE(it != index_of_frame.end(), poses_path.string()
                                                       << ": frame " << frame << " is not in "
