@@ -12,6 +12,7 @@
 #include "skelcap/io/capture.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/synth/test_captures.h"
 
 namespace skelcap {
 namespace {
@@ -93,14 +94,7 @@ class OverlayVideoTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::path(SKELCAP_TEST_TMP_DIR) / "overlay_test");
     fs::remove_all(*dir_);
-    SynthOptions o;
-    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-    o.actor.first_frame = 40;
-    o.actor.num_frames = 3;
-    o.write_images = false;
-    o.write_background = false;
-    o.threads = 2;
-    WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, *dir_ / "capture");
+    WriteSyntheticCapture(synth_test::WalkMasks(3), SKELCAP_TEST_DATA_DIR, *dir_ / "capture");
     const Capture capture = Capture::Open(*dir_ / "capture");
     WriteJointTable(*dir_ / "track" / "joints3d.csv", capture.GroundTruth());
   }

@@ -12,6 +12,7 @@
 #include "skelcap/io/joint_table.h"
 #include "skelcap/medial/medial_ply.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/synth/test_captures.h"
 #include "skelcap/viewer/viewer_page.h"
 
 namespace skelcap {
@@ -45,14 +46,7 @@ class ViewerDataTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::path(SKELCAP_TEST_TMP_DIR) / "viewer_data_test");
     fs::remove_all(*dir_);
-    SynthOptions o;
-    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-    o.actor.first_frame = 40;
-    o.actor.num_frames = 4;
-    o.write_images = false;
-    o.write_background = false;
-    o.threads = 2;
-    WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, *dir_ / "capture");
+    WriteSyntheticCapture(synth_test::WalkMasks(4), SKELCAP_TEST_DATA_DIR, *dir_ / "capture");
 
     const Capture capture = Capture::Open(*dir_ / "capture");
     JointTable t = capture.GroundTruth();

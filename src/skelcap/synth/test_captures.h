@@ -1,0 +1,35 @@
+// Synthetic walk captures for the tests of the stages above synth (header
+// only, for tests: no library depends on it).
+#pragma once
+
+#include <filesystem>
+
+#include "skelcap/synth/synth.h"
+
+namespace skelcap::synth_test {
+
+// Frames first_frame.. of the standard walk (CMU 104_22, bundled under
+// SKELCAP_TEST_DATA_DIR) seen by the default 6-camera 780x580 ring, exact
+// masks only (no colour images, no background plates).
+inline SynthOptions WalkMasks(int frames, int first_frame = 40, int threads = 2) {
+  SynthOptions o;
+  o.actor.motion_bvh = std::filesystem::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
+  o.actor.first_frame = first_frame;
+  o.actor.num_frames = frames;
+  o.write_images = false;
+  o.write_background = false;
+  o.threads = threads;
+  return o;
+}
+
+// The same at a quarter of the pixels (390x290) and `cameras` cameras: small
+// enough for a test to synthesize and track in a few seconds.
+inline SynthOptions SmallWalkMasks(int frames, int cameras = 4, int threads = 2) {
+  SynthOptions o = WalkMasks(frames, 40, threads);
+  o.rig.num_cameras = cameras;
+  o.rig.width = 390;
+  o.rig.height = 290;
+  return o;
+}
+
+}  // namespace skelcap::synth_test
