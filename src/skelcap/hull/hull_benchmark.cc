@@ -18,7 +18,8 @@ const hull_test::WalkScenes& Walk() {
 }
 
 // Argument: contour tolerance in hundredths of a pixel. Ten frames spread
-// over the walk, cycled.
+// over the walk, cycled. Counters per frame: hull size, lines computed
+// (plane pairs), det4 signs asked and exact (Mpzf) fallbacks.
 void BM_WalkHull(benchmark::State& state) {
   const double tol = state.range(0) / 100.0;
   std::vector<hull_test::HumanScene> frames;
@@ -26,10 +27,15 @@ void BM_WalkHull(benchmark::State& state) {
     frames.push_back(Walk().Frame(f, tol));
   size_t i = 0;
   double verts = 0, faces = 0, contour = 0, n = 0, failed = 0;
+  double lines = 0, intervals = 0, det4 = 0, exact = 0;
   for (auto _ : state) {
     const auto& sc = frames[i++ % frames.size()];
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
     failed += !r.ok();
+    lines += r.num_lines;
+    intervals += r.num_line_intervals;
+    det4 += r.num_det4;
+    exact += r.num_exact_predicates;
     verts += r.mesh.vertices.size();
     faces += r.mesh.faces.size();
     contour += sc.contour_vertices;
@@ -40,8 +46,21 @@ void BM_WalkHull(benchmark::State& state) {
   state.counters["hull_faces"] = faces / n;
   state.counters["contour_vertices"] = contour / n;
   state.counters["failed_fraction"] = failed / n;
+  state.counters["lines"] = lines / n;
+  state.counters["line_intervals"] = intervals / n;
+  state.counters["det4"] = det4 / n;
+  state.counters["exact"] = exact / n;
 }
-BENCHMARK(BM_WalkHull)->Arg(35)->Arg(70)->Arg(100)->Arg(150)->Arg(200)->Unit(benchmark::kMillisecond);
+// 30 iterations: every one of the ten frames three times, so that every run
+// (and every repetition) averages the same frames.
+BENCHMARK(BM_WalkHull)
+    ->Arg(35)
+    ->Arg(70)
+    ->Arg(100)
+    ->Arg(150)
+    ->Arg(200)
+    ->Iterations(30)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap

@@ -35,6 +35,8 @@ Ex ExDet3(const Ex a[3], const Ex b[3], const Ex c[3]) {
          a[2] * (b[0] * c[1] - b[1] * c[0]);
 }
 
+thread_local long long exact_count = 0;
+
 int SignOf(const Ex& x) { return static_cast<int>(x.sign()); }
 int SignOf(double x) { return (x > 0) - (x < 0); }
 
@@ -44,6 +46,7 @@ int SignDet3(const Vec3& r0, const Vec3& r1, const Vec3& r2) {
   double perm = 0;
   const double v = Det3(r0, r1, r2, &perm);
   if (std::abs(v) > kDet3Bound * perm) return SignOf(v);
+  ++exact_count;
   const Ex a[3] = {Ex(r0.x()), Ex(r0.y()), Ex(r0.z())};
   const Ex b[3] = {Ex(r1.x()), Ex(r1.y()), Ex(r1.z())};
   const Ex c[3] = {Ex(r2.x()), Ex(r2.y()), Ex(r2.z())};
@@ -66,6 +69,7 @@ int SignDet4(const Vec4& p0, const Vec4& p1, const Vec4& p2, const Vec4& p3) {
     bound += std::abs(d) * perm;
   }
   if (std::abs(v) > kDet4Bound * bound) return SignOf(v);
+  ++exact_count;
   Ex e[4][4];
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) e[r][c] = Ex((*p[r])[c]);
@@ -112,6 +116,7 @@ bool NormalsParallel(const Vec4& p, const Vec4& q) {
                        std::abs(a.x() * b.y()) + std::abs(a.y() * b.x())};
   for (int k = 0; k < 3; ++k)
     if (std::abs(c[k]) > 4e-16 * m[k]) return false;
+  ++exact_count;
   const Ex ax(a.x()), ay(a.y()), az(a.z()), bx(b.x()), by(b.y()), bz(b.z());
   return SignOf(ay * bz - az * by) == 0 && SignOf(az * bx - ax * bz) == 0 &&
          SignOf(ax * by - ay * bx) == 0;
@@ -156,6 +161,50 @@ Vec3 IntersectPlanes(const Vec4& p0, const Vec4& p1, const Vec4& p2) {
     out[k] = -num.to_double() / dd;
   }
   return out;
+}
+
+long long ExactPredicateCount() { return exact_count; }
+
+LinePredicates::LinePredicates(const Vec4& a, const Vec4& b) {
+  int k = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j, ++k) {
+      p_[k] = a[i] * b[j] - a[j] * b[i];
+      m_[k] = std::abs(a[i] * b[j]) + std::abs(a[j] * b[i]);
+    }
+}
+
+LinePredicates::Vertex LinePredicates::Meet(const Vec4& x) const {
+  // V_l = (-1)^(l+3) * (3x3 minor of [a; b; x] without column l), each minor
+  // expanded along its x row: det4(a, b, x, y) = sum_l y_l V_l.
+  enum { k01, k02, k03, k12, k13, k23 };
+  const double* p = p_;
+  const double* m = m_;
+  const Vec4 ax = x.cwiseAbs();
+  Vertex r;
+  r.v[0] = -(x[1] * p[k23] - x[2] * p[k13] + x[3] * p[k12]);
+  r.v[1] = x[0] * p[k23] - x[2] * p[k03] + x[3] * p[k02];
+  r.v[2] = -(x[0] * p[k13] - x[1] * p[k03] + x[3] * p[k01]);
+  r.v[3] = x[0] * p[k12] - x[1] * p[k02] + x[2] * p[k01];
+  r.mag[0] = ax[1] * m[k23] + ax[2] * m[k13] + ax[3] * m[k12];
+  r.mag[1] = ax[0] * m[k23] + ax[2] * m[k03] + ax[3] * m[k02];
+  r.mag[2] = ax[0] * m[k13] + ax[1] * m[k03] + ax[3] * m[k01];
+  r.mag[3] = ax[0] * m[k12] + ax[1] * m[k02] + ax[2] * m[k01];
+  return r;
+}
+
+int LinePredicates::Det4Sign(const Vertex& vx, const Vec4& y) {
+  // At most 10 roundings on any path of the 24-term expansion: the error is
+  // below 10 * 2^-53 of the permanent; kDet4Bound keeps a factor ~7.
+  const double v = y.dot(vx.v);
+  const double bound = y.cwiseAbs().dot(vx.mag);
+  if (std::abs(v) > kDet4Bound * bound) return SignOf(v);
+  return kUnsure;
+}
+
+int LinePredicates::Det3Sign(const Vertex& vx) {
+  if (std::abs(vx.v[3]) > kDet3Bound * vx.mag[3]) return SignOf(vx.v[3]);
+  return kUnsure;
 }
 
 }  // namespace skelcap

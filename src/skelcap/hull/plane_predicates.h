@@ -51,4 +51,36 @@ bool NormalsParallel(const Vec4& p, const Vec4& q);
 // is not zero.
 Vec3 IntersectPlanes(const Vec4& p0, const Vec4& p1, const Vec4& p2);
 
+// Filtered predicates along the line of two planes a and b, for many third
+// and fourth planes: the 2x2 minors of [a; b] (Plücker coordinates of the
+// line) are computed once, the homogeneous vertex V(x) of a, b and a third
+// plane x once per x (4 dot products of 3 terms), and then
+//   det4(a, b, x, y) = y . V(x),   det3(na, nb, nx) = V(x)_w,
+// so a det4 sign costs 4 products. Each sign is certified by the same
+// forward-error bound as SignDet4 (on the permanent of the Laplace
+// expansion); kUnsure (0) means the filter cannot decide and the caller must
+// ask SignDet4Perturbed / SignDet3 (an exact zero is never returned here).
+class LinePredicates {
+ public:
+  static constexpr int kUnsure = 0;
+  struct Vertex {
+    Vec4 v;    // homogeneous vertex (x, y, z, w), w = det3(na, nb, nx)
+    Vec4 mag;  // bound on the magnitude of each term sum (permanent)
+  };
+  LinePredicates(const Vec4& a, const Vec4& b);
+  Vertex Meet(const Vec4& x) const;
+  // Sign of det4(a, b, x, y), or kUnsure.
+  static int Det4Sign(const Vertex& vx, const Vec4& y);
+  // Sign of det3(na, nb, nx), or kUnsure.
+  static int Det3Sign(const Vertex& vx);
+
+ private:
+  double p_[6], m_[6];  // minors p01 p02 p03 p12 p13 p23 and |a_i b_j| + |a_j b_i|
+};
+
+// Number of predicate evaluations on this thread that the floating-point
+// filter could not decide and that were evaluated exactly (CGAL::Mpzf), since
+// the thread started (monotonic; callers take differences).
+long long ExactPredicateCount();
+
 }  // namespace skelcap

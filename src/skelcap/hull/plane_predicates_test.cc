@@ -75,7 +75,9 @@ TEST(PlanePredicates, PerturbedOrderAlongALineIsATotalOrder) {
       EXPECT_NE(order(x, y), 0);
       EXPECT_EQ(order(x, y), -order(y, x));
       for (int z = 0; z < n; ++z)
-        if (z != x && z != y && order(x, y) < 0 && order(y, z) < 0) EXPECT_LT(order(x, z), 0);
+        if (z != x && z != y && order(x, y) < 0 && order(y, z) < 0) {
+          EXPECT_LT(order(x, z), 0);
+        }
     }
   // The real order is kept where the points differ: z = 0.5 before z = 1.
   EXPECT_LT(order(3, 0), 0);
@@ -107,8 +109,61 @@ TEST(PlanePredicates, IntersectionIsAccurateForNearlyDependentPlanes) {
     // normals are nearly dependent).
     for (int k = 0; k < 3; ++k)
       EXPECT_LT(std::abs(p[k].head<3>().dot(y) + p[k][3]), 1e-15 * (1 + y.lpNorm<Eigen::Infinity>()));
-    if (eps == 1.0) EXPECT_LT((y - x).norm(), 1e-12);
+    if (eps == 1.0) {
+      EXPECT_LT((y - x).norm(), 1e-12);
+    }
   }
+}
+
+TEST(PlanePredicates, LinePredicatesAgreeWithTheExactSignsAndDeferNearTies) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto plane = [&](const Vec3& through) {
+    Vec3 n(u(rng), u(rng), u(rng));
+    n.normalize();
+    Vec4 p;
+    p << n, -n.dot(through);
+    return p;
+  };
+  int decided = 0, unsure = 0;
+  for (int it = 0; it < 4000; ++it) {
+    const Vec3 x0(u(rng), u(rng), u(rng) + 3);
+    const Vec4 a = plane(x0), b = plane(x0), c = plane(x0);
+    // In a quarter of the trials the fourth plane passes within 1e-17 m of
+    // the vertex (a, b, c) or exactly through it: the filter must defer.
+    Vec4 d = plane(x0 + Vec3(u(rng), u(rng), u(rng)));
+    if (it % 4 == 0) {
+      const Vec3 y = IntersectPlanes(a, b, c);
+      d[3] = -d.head<3>().dot(y) + (it % 8 == 0 ? 0.0 : 1e-17 * u(rng));
+    }
+    const LinePredicates line(a, b);
+    const LinePredicates::Vertex v = line.Meet(c);
+    const int s4 = LinePredicates::Det4Sign(v, d);
+    if (s4 == LinePredicates::kUnsure) {
+      ++unsure;
+    } else {
+      ++decided;
+      EXPECT_EQ(s4, SignDet4(a, b, c, d)) << it;
+    }
+    const int s3 = LinePredicates::Det3Sign(v);
+    if (s3 != LinePredicates::kUnsure) {
+      EXPECT_EQ(s3, SignDet3(a.head<3>(), b.head<3>(), c.head<3>())) << it;
+    }
+    // Antisymmetry through the other vertex: det4(a, b, d, c) = -det4(a, b, c, d).
+    const int t4 = LinePredicates::Det4Sign(line.Meet(d), c);
+    if (t4 != LinePredicates::kUnsure && s4 != LinePredicates::kUnsure) {
+      EXPECT_EQ(t4, -s4) << it;
+    }
+  }
+  EXPECT_GT(decided, 2900);
+  EXPECT_GT(unsure, 400);  // the near-ties are left to the exact predicate
+  // A sign far below the rounding of the terms is not guessed: 2^-104.
+  const double e = std::ldexp(1.0, -52);
+  const Vec4 p0(1, 1, 1, 0), p1(1, 1 + e, 1, 0), p2(1, 1, 1 + e, 0), p3(0, 0, 0, 1);
+  const LinePredicates tiny(p0, p1);
+  EXPECT_EQ(LinePredicates::Det3Sign(tiny.Meet(p2)), LinePredicates::kUnsure);
+  EXPECT_EQ(SignDet3(p0.head<3>(), p1.head<3>(), p2.head<3>()), 1);
+  EXPECT_EQ(SignDet4(p0, p1, p2, p3), 1);
 }
 
 }  // namespace

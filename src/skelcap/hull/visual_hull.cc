@@ -53,9 +53,11 @@ std::string HullResult::Report() const {
   char buf[512];
   std::snprintf(buf, sizeof(buf),
                 "hull: %s, %zu vertices, %zu faces, %d part(s), volume %.6g m^3, %d cone faces, "
-                "%d symbolic; %.3f ms (setup %.3f, faces %.3f, weld %.3f)%s%s",
+                "%d symbolic, %lld lines (%lld intervals, %lld segments), %lld det4, %lld exact; "
+                "%.3f ms (setup %.3f, faces %.3f, weld %.3f)%s%s",
                 HullStatusName(status), mesh.vertices.size(), mesh.faces.size(), num_parts,
-                mesh.Volume(), num_cone_faces, num_coincident_pieces,
+                mesh.Volume(), num_cone_faces, num_coincident_pieces, num_lines,
+                num_line_intervals, num_segments, num_det4, num_exact_predicates,
                 time_total_s * 1e3, time_setup_s * 1e3, time_faces_s * 1e3, time_weld_s * 1e3,
                 message.empty() ? "" : ": ", message.c_str());
   return buf;
@@ -277,6 +279,7 @@ struct Crossing {
   int camera;
   bool exit;  // leaving the cone when moving along u = nA x nB
   int s3;     // sign det3(nA, nB, n_plane)
+  LinePredicates::Vertex v;  // the vertex (nA, nB, plane) for the filtered order
 };
 
 class Builder {
@@ -314,9 +317,10 @@ class Builder {
     return s;
   }
   // Side of vertex (a, b, x) w.r.t. plane y: -1 inside (n.X + d < 0), +1 outside.
-  int Side(int a, int b, int x, int sx, int y) { return S4(a, b, x, y) * sx; }
-  // Order of the vertices (a,b,x), (a,b,y) along u = na x nb: sign(t_x - t_y).
-  int Order(int a, int b, int x, int sx, int y, int sy) { return S4(a, b, x, y) * sx * sy; }
+  int Side(int a, int b, int x, int sx, int y) {
+    ++res_->num_det4;
+    return S4(a, b, x, y) * sx;
+  }
   // Does face f's region lie on the inside of plane g along the line f n g?
   bool InsideSide(int f, int g) const {
     const Plane& p = planes_[f];
@@ -356,13 +360,28 @@ class Builder {
   std::vector<int> status_;
   std::vector<Constraint> par_;
   std::vector<Vec3> w3_;
+  std::vector<double> lens_;
   // W of the current face in its 2D frame (FaceCandidates), for MayMeet.
   bool w_valid_ = false;
   Poly2 w_poly_;
   Vec3 w_origin_, w_ax_, w_ay_;
   // Float pre-test: can the wedge of cone plane q meet W of the current
   // face? False only when it misses by far more than rounding.
-  bool MayMeet(int q) const;
+  // On true, [*s0, *s1] bounds the axis coordinate (w_axis3_) of the points
+  // of q's wedge inside W (the whole line when unbounded).
+  bool MayMeet(int q, double* s0, double* s1) const;
+  // The face's candidates per camera by their axis range, for the crossing
+  // search of its lines: short ranges sorted by start (with the longest short
+  // length), long ones apart.
+  struct CandRange {
+    double s0, s1;
+    int ei;
+  };
+  std::vector<std::vector<CandRange>> crng_;
+  std::vector<std::vector<int>> clong_;
+  std::vector<double> cmaxlen_;
+  Vec2 w_axis2_;
+  Vec3 w_axis3_;
 };
 
 bool Builder::Setup() {
@@ -500,6 +519,8 @@ void Builder::FaceCandidates(int pid) {
     const Vec3& C = cams_[src].centre;
     const Vec2 c2((C - O).dot(A), (C - O).dot(B));
     const Vec2 dp(pl.dir_p.dot(A), pl.dir_p.dot(B)), dq(pl.dir_q.dot(A), pl.dir_q.dot(B));
+    w_axis2_ = (dp.normalized() + dq.normalized()).normalized();
+    if (!w_axis2_.allFinite()) w_axis2_ = Vec2(1, 0);
     Vec2 gp(-dp.y(), dp.x());
     if (gp.dot(dq) > 0) gp = -gp;
     ClipConvex({gp, -gp.dot(c2), pl.prev}, &W);
@@ -526,6 +547,7 @@ void Builder::FaceCandidates(int pid) {
   const int nw = static_cast<int>(W.v.size());
   w_poly_ = W;
   w_origin_ = O, w_ax_ = A, w_ay_ = B;
+  w_axis3_ = w_axis2_.x() * A + w_axis2_.y() * B;
   w_valid_ = true;
   std::vector<Vec3>& W3 = w3_;
   W3.resize(nw);
@@ -657,7 +679,8 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
   return -1;
 }
 
-bool Builder::MayMeet(int q) const {
+bool Builder::MayMeet(int q, double* s0, double* s1) const {
+  *s0 = -1e300, *s1 = 1e300;
   if (!w_valid_) return true;
   const Plane& qp = planes_[q];
   const Vec3& O = w_origin_;
@@ -696,10 +719,16 @@ bool Builder::MayMeet(int q) const {
   if (mp.dot(qp.dir_q) < 0) mp = -mp;
   Vec3 mq = qp.n().cross(qp.dir_q);
   if (mq.dot(qp.dir_p) < 0) mq = -mq;
-  return clip(-mp.dot(P0 - Ck), -mp.dot(D)) && clip(-mq.dot(P0 - Ck), -mq.dot(D));
+  if (!clip(-mp.dot(P0 - Ck), -mp.dot(D)) || !clip(-mq.dot(P0 - Ck), -mq.dot(D))) return false;
+  // W is bounded, so t0 and t1 are finite here.
+  const double a0 = w_axis2_.dot(p0), ad = w_axis2_.dot(dir);
+  *s0 = std::min(a0 + t0 * ad, a0 + t1 * ad);
+  *s1 = std::max(a0 + t0 * ad, a0 + t1 * ad);
+  return true;
 }
 
 void Builder::ProcessLine(int a, int b) {
+  ++res_->num_lines;
   if (NormalsParallel(planes_[a].c, planes_[b].c)) return;
   cons_.clear();
   auto add = [&](int plane, bool inside) -> bool {
@@ -718,26 +747,43 @@ void Builder::ProcessLine(int a, int b) {
   if (!add_wedge(a, b) || !add_wedge(b, a)) return;
   for (int s : shared_)
     if (s != a && s != b && !add(s, true)) return;
+  // Predicates along the line (plane_predicates.h LinePredicates): the
+  // filtered sign from the line's minors, the exact one when it is unsure.
+  const LinePredicates line(planes_[a].c, planes_[b].c);
+  using LV = LinePredicates::Vertex;
+  auto s3 = [&](const LV& vx, int x) {
+    const int s = LinePredicates::Det3Sign(vx);
+    return s != LinePredicates::kUnsure ? s : S3(a, b, x);
+  };
+  auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
+    ++res_->num_det4;
+    const int s = LinePredicates::Det4Sign(vx, planes_[y].c);
+    return s != LinePredicates::kUnsure ? s : S4(a, b, x, y);
+  };
   // The interval of the line inside W_a and W_b: [vertex (a,b,lo), vertex (a,b,hi)].
   int lo = -1, hi = -1, slo = 0, shi = 0;
+  LV vlo, vhi;
   par_.clear();
   for (const Constraint& c : cons_) {
-    const int s = S3(a, b, c.plane);
+    const LV vc = line.Meet(planes_[c.plane].c);
+    const int s = s3(vc, c.plane);
     if (s == 0) {
       par_.push_back(c);
       continue;
     }
     // Along u, n_c.X + d_c grows when s > 0: inside means below the vertex.
+    // Order(c, hi) = sign det4(a, b, c, hi) * s * shi.
     if (c.inside == (s > 0)) {
-      if (hi < 0 || Order(a, b, c.plane, s, hi, shi) < 0) hi = c.plane, shi = s;
+      if (hi < 0 || s4(vc, c.plane, hi) * s * shi < 0) hi = c.plane, shi = s, vhi = vc;
     } else {
-      if (lo < 0 || Order(a, b, c.plane, s, lo, slo) > 0) lo = c.plane, slo = s;
+      if (lo < 0 || s4(vc, c.plane, lo) * s * slo > 0) lo = c.plane, slo = s, vlo = vc;
     }
   }
   SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
-  if (Order(a, b, lo, slo, hi, shi) >= 0) return;
+  if (s4(vlo, lo, hi) * slo * shi >= 0) return;
   for (const Constraint& c : par_)
-    if ((Side(a, b, lo, slo, c.plane) < 0) != c.inside) return;
+    if ((s4(vlo, lo, c.plane) * slo < 0) != c.inside) return;
+  ++res_->num_line_intervals;
 
   // Crossings with the other cameras' cone faces inside the interval, and
   // the inside status of every other camera at the interval's start.
@@ -749,6 +795,10 @@ void Builder::ProcessLine(int a, int b) {
   cross_.clear();
   status_.assign(ncam, 1);
   int outside = 0;
+  // Axis coordinates of the interval's ends in the current face's frame.
+  const double sx_lo = w_valid_ ? (xlo - w_origin_).dot(w_axis3_) : 0.0;
+  const double sx_hi = w_valid_ ? (xhi - w_origin_).dot(w_axis3_) : 0.0;
+  const double smargin = 1e-6 * box_.Diagonal();
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
   for (int j = 0; j < ncam; ++j) {
     if (j == ca || j == cb) continue;
@@ -764,8 +814,8 @@ void Builder::ProcessLine(int a, int b) {
       const Vec2& eb = pts[(e + 1) % pts.size()];
       const Vec2 de = eb - ea;
       const double le = de.norm();
-      const double s0 = Cross2(de, p0 - ea) / le, s1 = Cross2(de, p1 - ea) / le;
-      if ((s0 > margin && s1 > margin) || (s0 < -margin && s1 < -margin)) return;
+      const double q0 = Cross2(de, p0 - ea) / le, q1 = Cross2(de, p1 - ea) / le;
+      if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) return;
       if (l01 > margin) {
         const double r0 = Cross2(d01, ea - p0) / l01, r1 = Cross2(d01, eb - p0) / l01;
         if ((r0 > margin && r1 > margin) || (r0 < -margin && r1 < -margin)) return;
@@ -774,18 +824,29 @@ void Builder::ProcessLine(int a, int b) {
         if ((u0 < -margin && u1 < -margin) || (u0 > l01 + margin && u1 > l01 + margin)) return;
       }
       const int q = cd.first_plane[ci] + e;
-      const int sq = S3(a, b, q);
+      const LV vq = line.Meet(planes_[q].c);
+      const int sq = s3(vq, q);
       if (sq == 0) return;  // parallel to the line: no crossing
-      if (Order(a, b, lo, slo, q, sq) >= 0 || Order(a, b, q, sq, hi, shi) >= 0) return;
+      // Strictly between lo and hi: Order(lo, q) < 0 and Order(q, hi) < 0.
+      if (s4(vlo, lo, q) * slo * sq >= 0 || s4(vq, q, hi) * sq * shi >= 0) return;
       const Plane& Q = planes_[q];
-      if ((Side(a, b, q, sq, Q.prev) < 0) != Q.convex_p) return;
-      if ((Side(a, b, q, sq, Q.next) < 0) != Q.convex_q) return;
-      cross_.push_back({q, j, sq > 0, sq});
+      if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) return;
+      if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) return;
+      cross_.push_back({q, j, sq > 0, sq, vq});
     };
     if (cand_all_[j]) {
       for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) test(ei);
-    } else {
+    } else if (!w_valid_) {
       for (int ei : cand_[j]) test(ei);
+    } else {
+      // Only the candidates whose axis range (MayMeet) overlaps the interval's.
+      const std::vector<CandRange>& rng = crng_[j];
+      const double from = std::min(sx_lo, sx_hi) - smargin, to = std::max(sx_lo, sx_hi) + smargin;
+      auto it = std::lower_bound(rng.begin(), rng.end(), from - cmaxlen_[j],
+                                 [](const CandRange& r, double v) { return r.s0 < v; });
+      for (; it != rng.end() && it->s0 <= to; ++it)
+        if (it->s1 >= from) test(it->ei);
+      for (int ei : clong_[j]) test(ei);
     }
     const int st = VertexInCone(j, a, b, lo, xlo, src);
     if (st < 0) return;
@@ -793,10 +854,11 @@ void Builder::ProcessLine(int a, int b) {
     outside += st == 0;
   }
   std::sort(cross_.begin(), cross_.end(), [&](const Crossing& x, const Crossing& y) {
-    return Order(a, b, x.plane, x.s3, y.plane, y.s3) < 0;
+    return s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
   });
   const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
   auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
+    ++res_->num_segments;
     const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
     face_edges_[a].push_back(in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx});
     face_edges_[b].push_back(in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky});
@@ -1127,6 +1189,7 @@ void Builder::Assemble() {
 
 void Builder::Run() {
   const auto t0 = Clock::now();
+  const long long exact0 = ExactPredicateCount();
   const int n = static_cast<int>(cameras_.size());
   res_->num_cameras = n;
   if (!Setup() || !ComputeBox()) {
@@ -1237,6 +1300,9 @@ void Builder::Run() {
   for (int k = 0; k < n; ++k) stamp_[k].assign(cams_[k].edges.size(), 0);
   cand_.assign(n, {});
   cand_all_.assign(n, true);
+  crng_.assign(n, {});
+  clong_.assign(n, {});
+  cmaxlen_.assign(n, 0.0);
   face_edges_.assign(planes_.size(), {});
   for (int q = cams_[0].near_plane; q < static_cast<int>(planes_.size()); ++q) shared_.push_back(q);
   const auto t1 = Clock::now();
@@ -1266,8 +1332,39 @@ void Builder::Run() {
           std::iota(c.begin(), c.end(), 0);
           cand_all_[k] = false;
         }
-        c.erase(std::remove_if(c.begin(), c.end(), [&](int ei) { return !MayMeet(plane_of(ei)); }),
-                c.end());
+        std::vector<CandRange>& rng = crng_[k];
+        rng.clear();
+        clong_[k].clear();
+        size_t kept = 0;
+        for (int ei : c) {
+          double s0, s1;
+          if (!MayMeet(plane_of(ei), &s0, &s1)) continue;
+          c[kept++] = ei;
+          rng.push_back({s0, s1, ei});
+        }
+        c.resize(kept);
+        // Ranges longer than twice the 3rd quartile are searched linearly.
+        double cap = 1e300;
+        if (rng.size() >= 8) {
+          lens_.clear();
+          for (const CandRange& r : rng) lens_.push_back(r.s1 - r.s0);
+          std::nth_element(lens_.begin(), lens_.begin() + lens_.size() * 3 / 4, lens_.end());
+          cap = 2 * lens_[lens_.size() * 3 / 4];
+        }
+        double maxlen = 0;
+        size_t short_n = 0;
+        for (const CandRange& r : rng) {
+          if (r.s1 - r.s0 > cap) {
+            clong_[k].push_back(r.ei);
+          } else {
+            maxlen = std::max(maxlen, r.s1 - r.s0);
+            rng[short_n++] = r;
+          }
+        }
+        rng.resize(short_n);
+        std::sort(rng.begin(), rng.end(),
+                  [](const CandRange& x, const CandRange& y) { return x.s0 < y.s0; });
+        cmaxlen_[k] = maxlen;
       }
       if (cand_all_[k]) {
         for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) partners.push_back(plane_of(ei));
@@ -1310,6 +1407,7 @@ void Builder::Run() {
     }
   }
   const auto t3 = Clock::now();
+  res_->num_exact_predicates = ExactPredicateCount() - exact0;
   res_->time_weld_s = Seconds(t2, t3);
   res_->time_total_s = Seconds(t0, t3);
 }

@@ -115,6 +115,15 @@ struct HullResult {
   int num_holed_faces = 0;       // faces with holes (triangulated)
   int num_sliver_faces = 0;      // loops of ~zero area whose float orientation is unreliable
   Box3 box;                      // the bounding box used
+  // Work counters (speed diagnostics): plane pairs whose line was computed,
+  // lines with a non-empty interval inside both wedges, kept segments,
+  // det4 signs asked, and predicates the float filter could not decide
+  // (evaluated exactly).
+  long long num_lines = 0;
+  long long num_line_intervals = 0;
+  long long num_segments = 0;
+  long long num_det4 = 0;
+  long long num_exact_predicates = 0;
 
   // Timings (seconds).
   double time_setup_s = 0.0;  // contours, planes, bins
