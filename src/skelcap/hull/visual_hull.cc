@@ -89,6 +89,9 @@ struct Plane {
   bool convex_p = true, convex_q = true;
   int edge_index = -1;  // index into CamData::edges
   Vec3 dir_p = Vec3::Zero(), dir_q = Vec3::Zero();  // unit ray directions through p and q
+  // In-plane normals of the wedge's sides, pointing into the wedge:
+  // side_p.(X - C) >= 0 and side_q.(X - C) >= 0 inside.
+  Vec3 side_p = Vec3::Zero(), side_q = Vec3::Zero();
   Vec3 n() const { return c.head<3>(); }
   double Eval(const Vec3& x) const { return c.head<3>().dot(x) + c[3]; }
   // The camera whose cone this plane bounds (-1 for box and near planes).
@@ -107,6 +110,14 @@ struct CamData {
   std::vector<bool> reversed;  // per contour: orientation fixed by nesting
   // Flattened edges for bins: (contour, edge).
   std::vector<std::pair<int, int>> edges;
+  // Per flattened edge: its end points, its plane id, and the unit normal
+  // and offset of its line (distance of x to the line = |nrm.x - off|).
+  struct Seg {
+    Vec2 a, b, nrm;
+    double off;
+    int plane;
+  };
+  std::vector<Seg> segs;
   // y-slab bins over all edges, for inside tests without an epipole.
   double slab_y0 = 0, slab_h = 1;
   std::vector<std::vector<int>> slabs;
@@ -361,6 +372,7 @@ class Builder {
   std::vector<Constraint> par_;
   std::vector<Vec3> w3_;
   std::vector<double> lens_;
+  std::vector<int> cam_order_;
   // W of the current face in its 2D frame (FaceCandidates), for MayMeet.
   bool w_valid_ = false;
   Poly2 w_poly_;
@@ -382,6 +394,8 @@ class Builder {
   std::vector<double> cmaxlen_;
   Vec2 w_axis2_;
   Vec3 w_axis3_;
+  std::vector<Vec2> w_go_;
+  std::vector<double> w_goff_;
 };
 
 bool Builder::Setup() {
@@ -459,6 +473,10 @@ bool Builder::Setup() {
         pl.prev = base + (e + m - 1) % m;
         pl.next = base + (e + 1) % m;
         pl.edge_index = static_cast<int>(cd.edges.size());
+        pl.side_p = nrm.cross(pl.dir_p);
+        if (pl.side_p.dot(pl.dir_q) < 0) pl.side_p = -pl.side_p;
+        pl.side_q = nrm.cross(pl.dir_q);
+        if (pl.side_q.dot(pl.dir_p) < 0) pl.side_q = -pl.side_q;
         planes_.push_back(pl);
         cd.edges.push_back({static_cast<int>(c), e});
       }
@@ -471,6 +489,21 @@ bool Builder::Setup() {
         Plane& pl = planes_[base + e];
         pl.convex_q = planes_[pl.next].convex_p;
       }
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    CamData& cd = cams_[k];
+    cd.segs.resize(cd.edges.size());
+    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
+      const auto& pts = cd.contours[cd.edges[ei].first];
+      const int e = cd.edges[ei].second;
+      CamData::Seg& sg = cd.segs[ei];
+      sg.a = pts[e];
+      sg.b = pts[(e + 1) % pts.size()];
+      const Vec2 d = sg.b - sg.a;
+      sg.nrm = Vec2(-d.y(), d.x()) / d.norm();
+      sg.off = sg.nrm.dot(sg.a);
+      sg.plane = cd.first_plane[cd.edges[ei].first] + e;
     }
   }
   res_->num_cone_faces = static_cast<int>(planes_.size());
@@ -549,6 +582,16 @@ void Builder::FaceCandidates(int pid) {
   w_origin_ = O, w_ax_ = A, w_ay_ = B;
   w_axis3_ = w_axis2_.x() * A + w_axis2_.y() * B;
   w_valid_ = true;
+  // Outward unit normals of W's (CCW) edges: go.x <= goff inside.
+  w_go_.clear();
+  w_goff_.clear();
+  for (int j = 0; j < nw; ++j) {
+    const Vec2 ej = W.v[(j + 1) % nw] - W.v[j];
+    const double le = ej.norm();
+    if (le == 0) continue;
+    w_go_.push_back(Vec2(ej.y(), -ej.x()) / le);
+    w_goff_.push_back(w_go_.back().dot(W.v[j]));
+  }
   std::vector<Vec3>& W3 = w3_;
   W3.resize(nw);
   for (int k = 0; k < nw; ++k) W3[k] = O + W.v[k].x() * A + W.v[k].y() * B;
@@ -597,7 +640,7 @@ void Builder::FaceCandidates(int pid) {
   }
 }
 
-int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
+__attribute__((noinline)) int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
   const CamData& cd = cams_[j];
   const Vec3 h = cd.P * x.homogeneous();
   if (!(h.z() > 0)) return 0;
@@ -634,16 +677,17 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
   bool inside = false;
   int near[3], num_near = 0;
   for (const int* it = cbeg; it != cend; ++it) {
-    const auto [ci, e] = cd.edges[*it];
-    const auto& pts = cd.contours[ci];
-    const Vec2& pa = pts[e];
-    const Vec2& pbb = pts[(e + 1) % pts.size()];
+    const CamData::Seg& sg = cd.segs[*it];
+    const Vec2& pa = sg.a;
+    const Vec2& pbb = sg.b;
     const Vec2 ab = pbb - pa;
-    const double l2 = ab.squaredNorm();
-    const double t = std::clamp((p - pa).dot(ab) / l2, 0.0, 1.0);
-    if ((pa + t * ab - p).norm() <= tol) {
-      if (num_near < 3) near[num_near] = cd.first_plane[ci] + e;
-      ++num_near;
+    // Near the edge: within tol of its line (cheap) and of the segment.
+    if (std::abs(sg.nrm.dot(p) - sg.off) <= 2 * tol) {
+      const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      if ((pa + t * ab - p).norm() <= tol) {
+        if (num_near < 3) near[num_near] = sg.plane;
+        ++num_near;
+      }
     }
     const double sa = Cross2(dir, pa - p), sb = Cross2(dir, pbb - p);
     if ((sa > 0) != (sb > 0)) {
@@ -704,21 +748,12 @@ bool Builder::MayMeet(int q, double* s0, double* s1) const {
       t0 = std::max(t0, tc);
     return t0 <= t1;
   };
-  const auto& W = w_poly_.v;
-  const size_t nw = W.size();
-  for (size_t j = 0; j < nw; ++j) {
-    const Vec2 ej = W[(j + 1) % nw] - W[j];
-    const double le = ej.norm();
-    if (le == 0) continue;
-    const Vec2 go = Vec2(ej.y(), -ej.x()) / le;  // outward normal of the CCW edge
-    if (!clip(go.dot(p0 - W[j]), go.dot(dir))) return false;
-  }
+  for (size_t j = 0; j < w_go_.size(); ++j)
+    if (!clip(w_go_[j].dot(p0) - w_goff_[j], w_go_[j].dot(dir))) return false;
   const Vec3 P0 = O + p0.x() * A + p0.y() * B, D = dir.x() * A + dir.y() * B;
   const Vec3& Ck = cams_[qp.camera].centre;
-  Vec3 mp = qp.n().cross(qp.dir_p);
-  if (mp.dot(qp.dir_q) < 0) mp = -mp;
-  Vec3 mq = qp.n().cross(qp.dir_q);
-  if (mq.dot(qp.dir_p) < 0) mq = -mq;
+  const Vec3& mp = qp.side_p;
+  const Vec3& mq = qp.side_q;
   if (!clip(-mp.dot(P0 - Ck), -mp.dot(D)) || !clip(-mq.dot(P0 - Ck), -mq.dot(D))) return false;
   // W is bounded, so t0 and t1 are finite here.
   const double a0 = w_axis2_.dot(p0), ad = w_axis2_.dot(dir);
@@ -745,6 +780,7 @@ void Builder::ProcessLine(int a, int b) {
     return true;
   };
   if (!add_wedge(a, b) || !add_wedge(b, a)) return;
+  const size_t num_wedge = cons_.size();
   for (int s : shared_)
     if (s != a && s != b && !add(s, true)) return;
   // Predicates along the line (plane_predicates.h LinePredicates): the
@@ -764,12 +800,12 @@ void Builder::ProcessLine(int a, int b) {
   int lo = -1, hi = -1, slo = 0, shi = 0;
   LV vlo, vhi;
   par_.clear();
-  for (const Constraint& c : cons_) {
+  auto consider = [&](const Constraint& c) {
     const LV vc = line.Meet(planes_[c.plane].c);
     const int s = s3(vc, c.plane);
     if (s == 0) {
       par_.push_back(c);
-      continue;
+      return;
     }
     // Along u, n_c.X + d_c grows when s > 0: inside means below the vertex.
     // Order(c, hi) = sign det4(a, b, c, hi) * s * shi.
@@ -778,7 +814,26 @@ void Builder::ProcessLine(int a, int b) {
     } else {
       if (lo < 0 || s4(vc, c.plane, lo) * s * slo > 0) lo = c.plane, slo = s, vlo = vc;
     }
+  };
+  // The wedge sides first. When they bound the line and both ends lie
+  // strictly inside every box and near half-space (certified signs; by
+  // convexity the whole interval then does), those cannot bind and are
+  // skipped; an empty wedge interval is empty whatever they do.
+  for (size_t i = 0; i < num_wedge; ++i) consider(cons_[i]);
+  bool need_shared = true;
+  if (lo >= 0 && hi >= 0) {
+    if (s4(vlo, lo, hi) * slo * shi >= 0) return;
+    need_shared = false;
+    for (size_t i = num_wedge; i < cons_.size() && !need_shared; ++i) {
+      const Vec4& sc = planes_[cons_[i].plane].c;
+      res_->num_det4 += 2;
+      const int t0 = LinePredicates::Det4Sign(vlo, sc), t1 = LinePredicates::Det4Sign(vhi, sc);
+      need_shared = t0 == LinePredicates::kUnsure || t1 == LinePredicates::kUnsure ||
+                    t0 * slo >= 0 || t1 * shi >= 0;
+    }
   }
+  if (need_shared)
+    for (size_t i = num_wedge; i < cons_.size(); ++i) consider(cons_[i]);
   SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
   if (s4(vlo, lo, hi) * slo * shi >= 0) return;
   for (const Constraint& c : par_)
@@ -800,21 +855,24 @@ void Builder::ProcessLine(int a, int b) {
   const double sx_hi = w_valid_ ? (xhi - w_origin_).dot(w_axis3_) : 0.0;
   const double smargin = 1e-6 * box_.Diagonal();
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
-  for (int j = 0; j < ncam; ++j) {
+  // Cameras in the order of cam_order_ (the camera that last rejected a
+  // whole line first): a line that lies outside one camera with no crossing
+  // there emits nothing, and most lines do.
+  for (int oj = 0; oj < ncam; ++oj) {
+    const int j = cam_order_[oj];
     if (j == ca || j == cb) continue;
+    const size_t cross_before = cross_.size();
     const CamData& cd = cams_[j];
     const Vec3 h0 = cd.P * xlo.homogeneous(), h1 = cd.P * xhi.homogeneous();
     const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
     const Vec2 d01 = p1 - p0;
     const double l01 = d01.norm();
     auto test = [&](int ei) {
-      const auto [ci, e] = cd.edges[ei];
-      const auto& pts = cd.contours[ci];
-      const Vec2& ea = pts[e];
-      const Vec2& eb = pts[(e + 1) % pts.size()];
-      const Vec2 de = eb - ea;
-      const double le = de.norm();
-      const double q0 = Cross2(de, p0 - ea) / le, q1 = Cross2(de, p1 - ea) / le;
+      const CamData::Seg& sg = cd.segs[ei];
+      const Vec2& ea = sg.a;
+      const Vec2& eb = sg.b;
+      // Signed distances of p0, p1 to the edge's line (left positive).
+      const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
       if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) return;
       if (l01 > margin) {
         const double r0 = Cross2(d01, ea - p0) / l01, r1 = Cross2(d01, eb - p0) / l01;
@@ -823,7 +881,7 @@ void Builder::ProcessLine(int a, int b) {
         const double u0 = d01.dot(ea - p0) / l01, u1 = d01.dot(eb - p0) / l01;
         if ((u0 < -margin && u1 < -margin) || (u0 > l01 + margin && u1 > l01 + margin)) return;
       }
-      const int q = cd.first_plane[ci] + e;
+      const int q = sg.plane;
       const LV vq = line.Meet(planes_[q].c);
       const int sq = s3(vq, q);
       if (sq == 0) return;  // parallel to the line: no crossing
@@ -850,6 +908,11 @@ void Builder::ProcessLine(int a, int b) {
     }
     const int st = VertexInCone(j, a, b, lo, xlo, src);
     if (st < 0) return;
+    if (st == 0 && cross_.size() == cross_before) {
+      // Outside camera j on the whole interval.
+      std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
+      return;
+    }
     status_[j] = st;
     outside += st == 0;
   }
@@ -1301,6 +1364,8 @@ void Builder::Run() {
   cand_.assign(n, {});
   cand_all_.assign(n, true);
   crng_.assign(n, {});
+  cam_order_.resize(n);
+  std::iota(cam_order_.begin(), cam_order_.end(), 0);
   clong_.assign(n, {});
   cmaxlen_.assign(n, 0.0);
   face_edges_.assign(planes_.size(), {});
