@@ -340,7 +340,7 @@ class Builder {
     if (g == p.next) return p.convex_q;
     return true;
   }
-  Vec3 VertexPosition(uint64_t key);
+  Vec3 VertexPosition(uint64_t key) const;
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
   }
@@ -361,9 +361,9 @@ class Builder {
   int box_plane0_ = -1;
   std::vector<bool> active_;  // per plane: may carry a face
   std::vector<int> shared_;   // box and near planes (constraints of every W)
-  std::unordered_set<uint64_t> done_lines_;
+  std::vector<char> complete_;  // per plane: its face searched every partner
+  bool w_empty_ = false;         // the current face's W is empty (FaceCandidates)
   std::vector<std::vector<FaceEdge>> face_edges_;  // per plane
-  std::unordered_map<uint64_t, Vec3> vertex_pos_;
   std::string problem_;
   // Scratch of ProcessLine.
   std::vector<Constraint> cons_;
@@ -531,6 +531,7 @@ void Builder::FaceCandidates(int pid) {
     cand_all_[k] = true;
   }
   w_valid_ = false;
+  w_empty_ = false;
   if (src < 0) return;  // box and near faces: every edge (rare: user box sides, near cuts)
   // W: a big square in the face's 2D frame clipped to the wedge, the box and
   // every near half-space; its image in camera k bounds the angular sector
@@ -574,6 +575,7 @@ void Builder::FaceCandidates(int pid) {
   if (W.v.empty()) {
     // The wedge misses the box (up to rounding): no edge on this face is
     // found from here; a neighbour that meets it still emits its edges.
+    w_empty_ = true;
     for (int k = 0; k < ncam; ++k) cand_all_[k] = false;
     return;
   }
@@ -730,11 +732,21 @@ bool Builder::MayMeet(int q, double* s0, double* s1) const {
   const Vec3& O = w_origin_;
   const Vec3& A = w_ax_;
   const Vec3& B = w_ay_;
+  const double margin = 1e-7 * box_.Diagonal();
+  {
+    // Plane q leaves every vertex of W on one side: its wedge cannot meet W.
+    int below = 0, above = 0;
+    for (const Vec3& x : w3_) {
+      const double f = qp.Eval(x);
+      below += f < margin;
+      above += f > -margin;
+    }
+    if (below == 0 || above == 0) return false;
+  }
   const Vec2 g(qp.n().dot(A), qp.n().dot(B));
   const double h = qp.n().dot(O) + qp.c[3];
   const double gn = g.norm();
   if (gn < 1e-6) return true;  // nearly parallel planes: the exact test decides
-  const double margin = 1e-7 * box_.Diagonal();
   const Vec2 dir = Vec2(-g.y(), g.x()) / gn;
   const Vec2 p0 = -h * g / (gn * gn);
   double t0 = -1e300, t1 = 1e300;
@@ -845,8 +857,15 @@ void Builder::ProcessLine(int a, int b) {
   const int ncam = static_cast<int>(cams_.size());
   const int ca = planes_[a].ConeCamera(), cb = planes_[b].ConeCamera();
   const int src = ca >= 0 ? ca : cb;
-  const Vec3 xlo = IntersectPlanes(planes_[a].c, planes_[b].c, planes_[lo].c);
-  const Vec3 xhi = IntersectPlanes(planes_[a].c, planes_[b].c, planes_[hi].c);
+  // The interval's ends from their homogeneous vertices when well
+  // conditioned (|w| above a tenth of its magnitude bound: a few 1e-14 m),
+  // else from IntersectPlanes (exact minors when nearly dependent).
+  auto position = [&](const LV& v, int x) -> Vec3 {
+    if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
+    return IntersectPlanes(planes_[a].c, planes_[b].c, planes_[x].c);
+  };
+  const Vec3 xlo = position(vlo, lo);
+  const Vec3 xhi = position(vhi, hi);
   cross_.clear();
   status_.assign(ncam, 1);
   int outside = 0;
@@ -946,14 +965,10 @@ void Builder::ProcessLine(int a, int b) {
   if (outside == 0) emit(from, hi);
 }
 
-Vec3 Builder::VertexPosition(uint64_t key) {
-  auto it = vertex_pos_.find(key);
-  if (it != vertex_pos_.end()) return it->second;
+Vec3 Builder::VertexPosition(uint64_t key) const {
   int id[3];
   UnpackKey(key, id);
-  const Vec3 x = IntersectPlanes(planes_[id[0]].c, planes_[id[1]].c, planes_[id[2]].c);
-  vertex_pos_.emplace(key, x);
-  return x;
+  return IntersectPlanes(planes_[id[0]].c, planes_[id[1]].c, planes_[id[2]].c);
 }
 
 // Vertices of the convex polytope {x : A x + b <= 0} by brute force over plane
@@ -1135,44 +1150,51 @@ void Builder::Assemble() {
     return id;
   };
   const Vec3 centre = 0.5 * (box_.min + box_.max);
-  std::unordered_map<uint64_t, uint64_t> next;
-  std::unordered_map<uint64_t, int> incoming;
+  std::vector<FaceEdge> es;
+  std::vector<uint64_t> heads;
+  std::vector<char> used;
   for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
     const std::vector<FaceEdge>& edges = face_edges_[pid];
     if (edges.empty()) continue;
     const Plane& pl = planes_[pid];
     char buf[200];
-    next.clear();
-    incoming.clear();
     bool bad = false;
-    for (const FaceEdge& e : edges) {
-      if (!next.emplace(e.a, e.b).second || ++incoming[e.b] > 1) {
-        std::snprintf(buf, sizeof(buf), "plane %d: a vertex has two edges in the same direction",
-                      pid);
-        Problem(buf);
-        bad = true;
-        break;
-      }
+    // The face's edges sorted by their tail; every vertex must have one
+    // edge out and one edge in.
+    es.assign(edges.begin(), edges.end());
+    std::sort(es.begin(), es.end(), [](const FaceEdge& x, const FaceEdge& y) { return x.a < y.a; });
+    heads.clear();
+    for (const FaceEdge& e : es) heads.push_back(e.b);
+    std::sort(heads.begin(), heads.end());
+    for (size_t k = 1; k < es.size() && !bad; ++k)
+      bad = es[k].a == es[k - 1].a || heads[k] == heads[k - 1];
+    if (bad) {
+      std::snprintf(buf, sizeof(buf), "plane %d: a vertex has two edges in the same direction",
+                    pid);
+      Problem(buf);
+      continue;
     }
-    if (bad) continue;
-    // Loops of vertex ids (every vertex has one edge in and one out).
+    // Loops of vertex ids.
+    used.assign(es.size(), 0);
     std::vector<std::vector<int>> loops;
-    while (!next.empty()) {
-      const uint64_t start = next.begin()->first;
+    for (size_t first = 0; first < es.size() && !bad; ++first) {
+      if (used[first]) continue;
+      const uint64_t start = es[first].a;
       std::vector<int> loop;
-      uint64_t cur = start;
+      size_t cur = first;
       bool closed = false;
       while (true) {
-        auto it = next.find(cur);
-        if (it == next.end()) break;
-        loop.push_back(emit_vertex(cur));
-        const uint64_t to = it->second;
-        next.erase(it);
+        used[cur] = 1;
+        loop.push_back(emit_vertex(es[cur].a));
+        const uint64_t to = es[cur].b;
         if (to == start) {
           closed = true;
           break;
         }
-        cur = to;
+        auto it = std::lower_bound(es.begin(), es.end(), to,
+                                   [](const FaceEdge& e, uint64_t v) { return e.a < v; });
+        if (it == es.end() || it->a != to || used[it - es.begin()]) break;
+        cur = static_cast<size_t>(it - es.begin());
       }
       if (!closed) {
         std::snprintf(buf, sizeof(buf), "plane %d: a face boundary does not close", pid);
@@ -1369,6 +1391,7 @@ void Builder::Run() {
   clong_.assign(n, {});
   cmaxlen_.assign(n, 0.0);
   face_edges_.assign(planes_.size(), {});
+  complete_.assign(planes_.size(), 0);
   for (int q = cams_[0].near_plane; q < static_cast<int>(planes_.size()); ++q) shared_.push_back(q);
   const auto t1 = Clock::now();
   res_->time_setup_s = Seconds(t0, t1);
@@ -1437,11 +1460,14 @@ void Builder::Run() {
         for (int ei : cand_[k]) partners.push_back(plane_of(ei));
       }
     }
+    // Each line is computed by its lower face, unless that face (already
+    // done) did not search its partners (its W was empty in floating point).
+    // The partner tests of both faces are conservative (a pair whose exact
+    // interval is not empty is a partner of both), so no line is missed.
+    complete_[pid] = !w_empty_;
     for (int q : partners) {
-      const int a = std::min(pid, q), b = std::max(pid, q);
-      if (!done_lines_.insert((static_cast<uint64_t>(a) << 32) | static_cast<uint64_t>(b)).second)
-        continue;
-      ProcessLine(a, b);
+      if (q < pid && complete_[q]) continue;
+      ProcessLine(std::min(pid, q), std::max(pid, q));
       if (!problem_.empty()) break;
     }
   }
@@ -1481,13 +1507,14 @@ void Builder::Run() {
 
 std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
   const int nv = static_cast<int>(mesh.vertices.size());
-  // Directed half-edges a -> b, with the face that owns each.
-  std::unordered_map<uint64_t, int> half;  // key a*nv+b -> next vertex after b in that face
+  // Directed half-edges a -> b (key a * nv + b), with their face and the
+  // vertex after b in that face, sorted by key.
+  struct Half {
+    uint64_t key;
+    int face, after;
+  };
   auto key = [nv](int a, int b) { return static_cast<uint64_t>(a) * nv + b; };
-  std::vector<int> parent(mesh.faces.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  std::unordered_map<uint64_t, int> face_of;
-  std::vector<int> valence(nv, 0);
+  std::vector<Half> half;
   char buf[200];
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
@@ -1501,44 +1528,54 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
         std::snprintf(buf, sizeof(buf), "face %zu has a bad or repeated vertex index", f);
         return buf;
       }
-      if (!half.emplace(key(a, b), c).second) {
-        std::snprintf(buf, sizeof(buf),
-                      "edge %d->%d is used twice in the same direction (faces %d and %zu)", a, b,
-                      face_of[key(a, b)], f);
-        return buf;
-      }
-      face_of[key(a, b)] = static_cast<int>(f);
-      ++valence[b];
+      half.push_back({key(a, b), static_cast<int>(f), c});
     }
   }
-  for (const auto& [k, c] : half) {
-    (void)c;
-    const int a = static_cast<int>(k / nv), b = static_cast<int>(k % nv);
-    auto it = face_of.find(key(b, a));
-    if (it == face_of.end()) {
+  std::sort(half.begin(), half.end(), [](const Half& x, const Half& y) {
+    return x.key < y.key || (x.key == y.key && x.face < y.face);
+  });
+  for (size_t k = 1; k < half.size(); ++k)
+    if (half[k].key == half[k - 1].key) {
+      std::snprintf(buf, sizeof(buf),
+                    "edge %d->%d is used twice in the same direction (faces %d and %d)",
+                    static_cast<int>(half[k].key / nv), static_cast<int>(half[k].key % nv),
+                    half[k - 1].face, half[k].face);
+      return buf;
+    }
+  auto find = [&](uint64_t k) -> int {
+    auto it = std::lower_bound(half.begin(), half.end(), k,
+                               [](const Half& h, uint64_t v) { return h.key < v; });
+    return it != half.end() && it->key == k ? static_cast<int>(it - half.begin()) : -1;
+  };
+  std::vector<int> parent(mesh.faces.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto root = [&](int f) {
+    while (parent[f] != f) f = parent[f] = parent[parent[f]];
+    return f;
+  };
+  for (const Half& h : half) {
+    const int a = static_cast<int>(h.key / nv), b = static_cast<int>(h.key % nv);
+    const int o = find(key(b, a));
+    if (o < 0) {
       std::snprintf(buf, sizeof(buf), "edge %d->%d has no opposite edge (hole in the mesh)", a, b);
       return buf;
     }
-    int fa = face_of[k], fb = it->second;
-    while (parent[fa] != fa) fa = parent[fa];
-    while (parent[fb] != fb) fb = parent[fb];
+    const int fa = root(h.face), fb = root(half[o].face);
     if (fa != fb) parent[std::max(fa, fb)] = std::min(fa, fb);
   }
-  // One fan per vertex: walking a -> b, b -> c, then the opposite c -> b is
-  // followed by b -> next around b; count the cycles of incoming edges at b.
-  std::vector<int> seen_cycles(nv, 0), in_count(nv, 0);
-  std::unordered_map<uint64_t, bool> visited;
-  for (const auto& [k, c] : half) {
-    const int a = static_cast<int>(k / nv), b = static_cast<int>(k % nv);
-    if (visited[key(a, b)]) continue;
-    // Rotate around b: incoming a->b, the face continues b->c; the next
-    // incoming edge around b is c->b.
-    int x = a;
+  // One fan per vertex: the incoming edge x -> b is followed in its face by
+  // b -> next, whose opposite next -> b is the next incoming edge around b;
+  // count the cycles of incoming edges at every vertex.
+  std::vector<int> seen_cycles(nv, 0);
+  std::vector<char> visited(half.size(), 0);
+  for (size_t k = 0; k < half.size(); ++k) {
+    if (visited[k]) continue;
+    const int b = static_cast<int>(half[k].key % nv);
+    int cur = static_cast<int>(k);
     size_t guard = 0;
-    while (!visited[key(x, b)]) {
-      visited[key(x, b)] = true;
-      const int nx = half.at(key(x, b));
-      x = nx;
+    while (cur >= 0 && !visited[cur]) {
+      visited[cur] = 1;
+      cur = find(key(half[cur].after, b));
       if (++guard > half.size()) break;
     }
     ++seen_cycles[b];

@@ -253,5 +253,59 @@ TEST(VisualHull, SilhouetteWithHoleGivesATunnel) {
     EXPECT_GE(hull_test::ProjectionIoU(r.mesh, cams[k], sils[k]), 0.999) << k;
 }
 
+// The closed/2-manifold check on hand-made meshes: a cube passes (one
+// part); two cubes count two parts; a missing face, a flipped face and two
+// cubes sharing one corner are each reported.
+HullMesh UnitCube(const Vec3& at, int first) {
+  HullMesh m;
+  for (int k = 0; k < 8; ++k) m.vertices.push_back(at + Vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+  // Outward (counter-clockwise seen from outside).
+  const std::vector<std::vector<int>> faces = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                               {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (auto f : faces) {
+    for (int& v : f) v += first;
+    m.faces.push_back(f);
+  }
+  return m;
+}
+HullMesh Join(const HullMesh& a, const HullMesh& b, bool shift_b) {
+  HullMesh m = a;
+  const int off = shift_b ? static_cast<int>(a.vertices.size()) : 0;
+  if (shift_b) m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto f : b.faces) {
+    for (int& v : f) v += off;
+    m.faces.push_back(f);
+  }
+  return m;
+}
+
+TEST(CheckClosedManifold, CubesPassAndBrokenMeshesAreReported) {
+  int parts = 0;
+  EXPECT_EQ(CheckClosedManifold(UnitCube(Vec3::Zero(), 0), &parts), "");
+  EXPECT_EQ(parts, 1);
+  EXPECT_EQ(CheckClosedManifold(Join(UnitCube(Vec3::Zero(), 0), UnitCube(Vec3(3, 0, 0), 0), true),
+                                &parts),
+            "");
+  EXPECT_EQ(parts, 2);
+  HullMesh missing = UnitCube(Vec3::Zero(), 0);
+  missing.faces.pop_back();
+  EXPECT_NE(CheckClosedManifold(missing).find("no opposite edge"), std::string::npos);
+  HullMesh flipped = UnitCube(Vec3::Zero(), 0);
+  std::reverse(flipped.faces[2].begin(), flipped.faces[2].end());
+  EXPECT_NE(CheckClosedManifold(flipped).find("twice in the same direction"), std::string::npos);
+  // Second cube at (1, 1, 1): its vertex 0 is the first cube's vertex 7.
+  HullMesh corner = UnitCube(Vec3::Zero(), 0);
+  HullMesh second = UnitCube(Vec3(1, 1, 1), 0);
+  for (int k = 1; k < 8; ++k) corner.vertices.push_back(second.vertices[k]);
+  for (auto f : second.faces) {
+    for (int& v : f) v = v == 0 ? 7 : v + 7;
+    corner.faces.push_back(f);
+  }
+  EXPECT_NE(CheckClosedManifold(corner).find("separate fans"), std::string::npos);
+  HullMesh degenerate = UnitCube(Vec3::Zero(), 0);
+  degenerate.faces[0] = {0, 2};
+  EXPECT_NE(CheckClosedManifold(degenerate).find("has 2 vertices"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace skelcap
