@@ -2,6 +2,7 @@
 
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <CGAL/spatial_sort.h>
 
 #include <algorithm>
@@ -23,6 +24,12 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 Vec3 ToVec3(const K::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
 
+bool LexLess(const Vec3& a, const Vec3& b) {
+  if (a.x() != b.x()) return a.x() < b.x();
+  if (a.y() != b.y()) return a.y() < b.y();
+  return a.z() < b.z();
+}
+
 }  // namespace
 
 void MedialOptions::Check() const {
@@ -36,6 +43,19 @@ void MedialOptions::Check() const {
   SKELCAP_REQUIRE(degenerate_volume_ratio > 0.0 && degenerate_volume_ratio <= 1e-3,
                   "MedialOptions.degenerate_volume_ratio = " << degenerate_volume_ratio
                                                              << " must be in (0, 1e-3]");
+  SKELCAP_REQUIRE(
+      delaunay == DelaunayBackend::kOwn || delaunay == DelaunayBackend::kCgal,
+      "MedialOptions.delaunay = " << static_cast<int>(delaunay) << " is not a DelaunayBackend");
+}
+
+const char* DelaunayBackendName(DelaunayBackend backend) {
+  switch (backend) {
+    case DelaunayBackend::kOwn:
+      return "own";
+    case DelaunayBackend::kCgal:
+      return "cgal";
+  }
+  return "unknown";
 }
 
 const char* MedialStatusName(MedialStatus status) {
@@ -80,7 +100,7 @@ size_t MedialAxisExtractor::BufferCapacityBytes() const {
   return surface_points_.capacity() * sizeof(Vec3) + candidates_.capacity() * sizeof(Vec3) +
          candidate_radius_.capacity() * sizeof(double) +
          candidate_min_cos_.capacity() * sizeof(double) + candidate_inside_.capacity() +
-         delaunay_->points.capacity() * sizeof(K::Point_3);
+         delaunay_->points.capacity() * sizeof(K::Point_3) + own_delaunay_.BufferCapacityBytes();
 }
 
 MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* out) {
@@ -96,6 +116,45 @@ MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* o
   return summary;
 }
 
+void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, double cos_min,
+                                       MedialSummary* s) {
+  ++s->num_tetrahedra;
+  // Lexicographic vertex order: the same tetrahedron gives the same bits
+  // whichever backend (and vertex order) it came from.
+  Vec3 q[4] = {q_any[0], q_any[1], q_any[2], q_any[3]};
+  std::sort(q, q + 4, LexLess);
+  const Vec3& p0 = q[0];
+  const Vec3 b = q[1] - p0;
+  const Vec3 cc = q[2] - p0;
+  const Vec3 d = q[3] - p0;
+  const Vec3 cxd = cc.cross(d);
+  const double det = b.dot(cxd);
+  const double scale = std::sqrt(b.squaredNorm() * cc.squaredNorm() * d.squaredNorm());
+  if (!(std::abs(det) > options_.degenerate_volume_ratio * scale)) {
+    ++s->num_degenerate;
+    return;
+  }
+  // rho^2 > r_min^2 and, with unit vectors u_i = (P_i - C) / rho, theta >
+  // theta_min <=> min_{i<j} u_i . u_j < cos(theta_min): no sqrt or acos for
+  // the tetrahedra that are pruned.
+  const Vec3 rel =
+      (b.squaredNorm() * cxd + cc.squaredNorm() * d.cross(b) + d.squaredNorm() * b.cross(cc)) /
+      (2.0 * det);
+  const double r2 = rel.squaredNorm();
+  if (!(r2 > r2_min)) return;
+  ++s->num_after_radius;
+  // Vectors from C to the four vertices.
+  const Vec3 v[4] = {-rel, b - rel, cc - rel, d - rel};
+  const double min_dot = std::min({v[0].dot(v[1]), v[0].dot(v[2]), v[0].dot(v[3]), v[1].dot(v[2]),
+                                   v[1].dot(v[3]), v[2].dot(v[3])});
+  const double min_cos = min_dot / r2;
+  if (!(min_cos < cos_min)) return;
+  ++s->num_after_angle;
+  candidates_.push_back(p0 + rel);
+  candidate_radius_.push_back(std::sqrt(r2));
+  candidate_min_cos_.push_back(min_cos);
+}
+
 MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
                                            const InsideTest& inside, MedialPoints* out) {
   SKELCAP_CHECK(out != nullptr);
@@ -104,70 +163,55 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
   s.num_surface_points = static_cast<int>(surface_points.size());
   const auto t0 = Clock::now();
 
-  // Triangulation: our own spatial sort into a reused buffer, then hinted
-  // insertion (what CGAL's range insert does, minus its per-call copy).
-  CgalDelaunay& dt = delaunay_->dt;
-  dt.clear();
-  auto& pts = delaunay_->points;
-  pts.clear();
-  for (const Vec3& p : surface_points) {
-    SKELCAP_REQUIRE(p.allFinite(),
-                    "medial: surface point " << (&p - surface_points.data()) << " is not finite");
-    pts.emplace_back(p.x(), p.y(), p.z());
+  for (size_t i = 0; i < surface_points.size(); ++i)
+    SKELCAP_REQUIRE(surface_points[i].allFinite(),
+                    "medial: surface point " << i << " is not finite");
+  const double r2_min = options_.min_radius_m * options_.min_radius_m;
+  const double cos_min = std::cos(options_.min_bisector_angle_rad);
+  candidates_.clear();
+  candidate_radius_.clear();
+  candidate_min_cos_.clear();
+  Clock::time_point t1;
+  int dimension = 3;
+  if (options_.delaunay == DelaunayBackend::kOwn) {
+    const Delaunay3Summary d = own_delaunay_.Build(surface_points);
+    t1 = Clock::now();
+    s.num_delaunay_vertices = d.num_vertices;
+    dimension = d.dimension;
+    for (const auto& t : own_delaunay_.tetrahedra()) {
+      const Vec3 q[4] = {surface_points[t[0]], surface_points[t[1]], surface_points[t[2]],
+                         surface_points[t[3]]};
+      AddCandidate(q, r2_min, cos_min, &s);
+    }
+  } else {
+    // Our own spatial sort into a reused buffer, then hinted insertion (what
+    // CGAL's range insert does, minus its per-call copy).
+    CgalDelaunay& dt = delaunay_->dt;
+    dt.clear();
+    auto& pts = delaunay_->points;
+    pts.clear();
+    for (const Vec3& p : surface_points) pts.emplace_back(p.x(), p.y(), p.z());
+    CGAL::spatial_sort(pts.begin(), pts.end(), K());
+    CgalDelaunay::Vertex_handle hint;
+    for (const K::Point_3& p : pts) hint = dt.insert(p, hint);
+    t1 = Clock::now();
+    s.num_delaunay_vertices = static_cast<int>(dt.number_of_vertices());
+    dimension = dt.dimension();
+    if (dimension == 3) {
+      for (auto c : dt.finite_cell_handles()) {
+        const Vec3 q[4] = {ToVec3(c->vertex(0)->point()), ToVec3(c->vertex(1)->point()),
+                           ToVec3(c->vertex(2)->point()), ToVec3(c->vertex(3)->point())};
+        AddCandidate(q, r2_min, cos_min, &s);
+      }
+    }
   }
-  CGAL::spatial_sort(pts.begin(), pts.end(), K());
-  CgalDelaunay::Vertex_handle hint;
-  for (const K::Point_3& p : pts) hint = dt.insert(p, hint);
-  const auto t1 = Clock::now();
   s.delaunay_s = Seconds(t0, t1);
-  s.num_delaunay_vertices = static_cast<int>(dt.number_of_vertices());
-  if (dt.dimension() < 3) {
+  if (dimension < 3) {
     s.status = MedialStatus::kTooFewSurfacePoints;
     s.message = "the " + std::to_string(s.num_surface_points) +
                 " surface points span no volume (fewer than 4, or coplanar)";
     s.total_s = s.delaunay_s;
     return s;
-  }
-
-  // Voronoi centres. rho^2 > r_min^2 and, with unit vectors u_i = (P_i - C) /
-  // rho, theta > theta_min <=> min_{i<j} u_i . u_j < cos(theta_min): no sqrt
-  // or acos for the tetrahedra that are pruned.
-  const double r2_min = options_.min_radius_m * options_.min_radius_m;
-  const double cos_min = std::cos(options_.min_bisector_angle_rad);
-  const double flat = options_.degenerate_volume_ratio;
-  candidates_.clear();
-  candidate_radius_.clear();
-  candidate_min_cos_.clear();
-  for (auto c : dt.finite_cell_handles()) {
-    ++s.num_tetrahedra;
-    const Vec3 p0 = ToVec3(c->vertex(0)->point());
-    const Vec3 b = ToVec3(c->vertex(1)->point()) - p0;
-    const Vec3 cc = ToVec3(c->vertex(2)->point()) - p0;
-    const Vec3 d = ToVec3(c->vertex(3)->point()) - p0;
-    const Vec3 cxd = cc.cross(d);
-    const double det = b.dot(cxd);
-    const double scale = std::sqrt(b.squaredNorm() * cc.squaredNorm() * d.squaredNorm());
-    if (!(std::abs(det) > flat * scale)) {
-      ++s.num_degenerate;
-      continue;
-    }
-    const Vec3 rel =
-        (b.squaredNorm() * cxd + cc.squaredNorm() * d.cross(b) + d.squaredNorm() * b.cross(cc)) /
-        (2.0 * det);
-    const double r2 = rel.squaredNorm();
-    if (!(r2 > r2_min)) continue;
-    ++s.num_after_radius;
-    // Vectors from C to the four vertices.
-    const Vec3 v[4] = {-rel, b - rel, cc - rel, d - rel};
-    double min_dot = v[0].dot(v[1]);
-    min_dot = std::min(
-        {min_dot, v[0].dot(v[2]), v[0].dot(v[3]), v[1].dot(v[2]), v[1].dot(v[3]), v[2].dot(v[3])});
-    const double min_cos = min_dot / r2;
-    if (!(min_cos < cos_min)) continue;
-    ++s.num_after_angle;
-    candidates_.push_back(p0 + rel);
-    candidate_radius_.push_back(std::sqrt(r2));
-    candidate_min_cos_.push_back(min_cos);
   }
   const auto t2 = Clock::now();
   s.centres_s = Seconds(t1, t2);
@@ -202,6 +246,30 @@ int DelaunayTetrahedronCount(std::span<const Vec3> points) {
   for (const Vec3& p : points) pts.emplace_back(p.x(), p.y(), p.z());
   CgalDelaunay dt(pts.begin(), pts.end());
   return static_cast<int>(dt.number_of_finite_cells());
+}
+
+std::vector<std::array<int, 4>> CgalDelaunayTetrahedra(std::span<const Vec3> points) {
+  using Vb = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
+  using Tds = CGAL::Triangulation_data_structure_3<Vb>;
+  using Dt = CGAL::Delaunay_triangulation_3<K, Tds>;
+  std::vector<std::pair<K::Point_3, int>> pts;
+  pts.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    pts.emplace_back(K::Point_3(points[i].x(), points[i].y(), points[i].z()), static_cast<int>(i));
+  // Insert one by one in input order, so that a duplicate keeps the index of
+  // its first copy.
+  Dt dt;
+  for (const auto& [p, i] : pts) {
+    const size_t before = dt.number_of_vertices();
+    const auto v = dt.insert(p);
+    if (dt.number_of_vertices() > before) v->info() = i;
+  }
+  std::vector<std::array<int, 4>> tets;
+  if (dt.dimension() < 3) return tets;
+  for (auto c : dt.finite_cell_handles())
+    tets.push_back(
+        {c->vertex(0)->info(), c->vertex(1)->info(), c->vertex(2)->info(), c->vertex(3)->info()});
+  return tets;
 }
 
 }  // namespace skelcap

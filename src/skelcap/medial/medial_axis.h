@@ -4,9 +4,9 @@
 // Algorithm, per frame:
 //  1. Surface points: hull vertices plus a uniform resampling of the faces
 //     (surface_sampling.h).
-//  2. The 3D Delaunay triangulation of the surface points (CGAL, exact
-//     predicates); the Voronoi centre C of every finite tetrahedron
-//     (P1, P2, P3, P4) is its circumcentre, with
+//  2. The 3D Delaunay triangulation of the surface points (skelcap's own,
+//     delaunay3.h, or CGAL's: both exact, MedialOptions::delaunay); the Voronoi centre C of every
+//     finite tetrahedron (P1, P2, P3, P4) is its circumcentre, with
 //       radius          rho(C)   = |C - P1|                         (metres)
 //       bisector angle  theta(C) = max_{i != j} angle(P_i, C, P_j)   (radians)
 //  3. Pruning: keep C when rho > min_radius_m and theta > min_bisector_angle_rad
@@ -29,12 +29,21 @@
 
 #include "skelcap/core/types.h"
 #include "skelcap/hull/hull_mesh.h"
+#include "skelcap/medial/delaunay3.h"
 #include "skelcap/medial/point_in_solid.h"
 #include "skelcap/medial/surface_sampling.h"
 
 namespace skelcap {
 
 inline constexpr double kPi = 3.14159265358979323846;
+
+// Which 3D Delaunay triangulation the extractor uses. Both are exact and
+// give the same tetrahedra on points in general position (tested).
+enum class DelaunayBackend {
+  kOwn,  // delaunay3.h: flat arrays, no allocation once warm, ~4x faster
+  kCgal  // CGAL::Delaunay_triangulation_3 with the Epick kernel (the reference)
+};
+const char* DelaunayBackendName(DelaunayBackend backend);
 
 struct MedialOptions {
   // Surface points of the hull (used by the HullMesh entry point only).
@@ -50,6 +59,8 @@ struct MedialOptions {
   // A tetrahedron is degenerate (dropped) when its volume is below
   // degenerate_volume_ratio * |P2-P1| |P3-P1| |P4-P1| / 6; (0, 1e-3].
   double degenerate_volume_ratio = 1e-9;
+  // Triangulation used (see DelaunayBackend).
+  DelaunayBackend delaunay = DelaunayBackend::kOwn;
   // Throws skelcap::Error naming the option that is out of range.
   void Check() const;
 };
@@ -82,7 +93,7 @@ struct MedialSummary {
   std::string message = "not run";
   // Counters, in pipeline order; each is the number left after that step.
   int num_surface_points = 0;     // points given to the triangulation
-  int num_delaunay_vertices = 0;  // after CGAL merged duplicate points
+  int num_delaunay_vertices = 0;  // after duplicate points were merged
   int num_tetrahedra = 0;         // finite tetrahedra = Voronoi centres
   int num_degenerate = 0;         // dropped as flat (not in the counts below)
   int num_after_radius = 0;       // rho > min_radius_m
@@ -122,7 +133,10 @@ class MedialAxisExtractor {
 
   // Core: Delaunay of `surface_points` (world, metres; duplicates allowed),
   // pruning, then `inside` on the survivors. Replaces *out (kept points in
-  // the triangulation's cell order, which is deterministic for given input).
+  // the triangulation's cell order, which is deterministic for given input
+  // and backend). Each centre is computed from its tetrahedron's vertices in
+  // lexicographic (x, y, z) order, so both backends give bit-identical
+  // centres for the same tetrahedron.
   MedialSummary Extract(std::span<const Vec3> surface_points, const InsideTest& inside,
                         MedialPoints* out);
 
@@ -134,6 +148,8 @@ class MedialAxisExtractor {
 
  private:
   struct Delaunay;  // CGAL types stay in medial_axis.cc
+  // Circumcentre, radius and angle filters of one tetrahedron (any order).
+  void AddCandidate(const Vec3 (&q)[4], double r2_min, double cos_min, MedialSummary* s);
   MedialOptions options_;
   SurfaceSampler sampler_;
   MeshInsideTest mesh_inside_;
@@ -143,15 +159,21 @@ class MedialAxisExtractor {
   std::vector<double> candidate_min_cos_;
   std::vector<uint8_t> candidate_inside_;
   std::unique_ptr<Delaunay> delaunay_;
+  Delaunay3 own_delaunay_;
 };
 
 // One-shot convenience: MedialAxisExtractor(options).Extract(hull, out).
 MedialSummary ExtractMedialPoints(const HullMesh& hull, const MedialOptions& options,
                                   MedialPoints* out);
 
-// Bare CGAL Delaunay of `points` (spatial sort + insertion, same kernel and
-// code path as the extractor) returning the number of finite tetrahedra. The
+// Bare CGAL Delaunay of `points` (CGAL's range insert: spatial sort +
+// insertion, Epick kernel) returning the number of finite tetrahedra. The
 // baseline of medial_benchmark.cc's speed ratio.
 int DelaunayTetrahedronCount(std::span<const Vec3> points);
+
+// The finite tetrahedra of CGAL's Delaunay triangulation of `points`, as
+// indices into `points` (a duplicate maps to its first copy), positively
+// oriented. The reference for delaunay3_test.cc.
+std::vector<std::array<int, 4>> CgalDelaunayTetrahedra(std::span<const Vec3> points);
 
 }  // namespace skelcap

@@ -310,5 +310,60 @@ TEST(MedialAxis, BareDelaunayCountMatchesExtractor) {
   EXPECT_EQ(s.num_delaunay_vertices, static_cast<int>(surface.size()));
 }
 
+// Both Delaunay backends give the same medial points, bit for bit (as sets:
+// the output order is each triangulation's cell order), on every shape above,
+// including the degenerate ones (cospherical sphere vertices, box grids).
+TEST(MedialAxis, OwnAndCgalDelaunayGiveIdenticalResults) {
+  auto run = [](const HullMesh& mesh, MedialOptions options, DelaunayBackend backend) {
+    options.delaunay = backend;
+    MedialPoints m;
+    const MedialSummary s = MedialAxisExtractor(options).Extract(mesh, &m);
+    std::set<std::tuple<double, double, double, double, double>> out;
+    for (size_t i = 0; i < m.size(); ++i)
+      out.insert({m.points[i].x(), m.points[i].y(), m.points[i].z(), m.radius_m[i],
+                  m.bisector_angle_rad[i]});
+    return std::make_tuple(out, s.num_tetrahedra, s.num_degenerate, s.num_after_radius,
+                           s.num_after_angle, s.num_delaunay_vertices);
+  };
+  struct Case {
+    const char* name;
+    HullMesh mesh;
+    MedialOptions options;
+  };
+  std::vector<Case> cases;
+  MedialOptions fine;
+  fine.sampling.spacing_m = 0.01;
+  cases.push_back({"cylinder", testing::MakeCylinderHull(0.1, 0.8, 48), fine});
+  MedialOptions vertices_only;
+  vertices_only.sampling.spacing_m = 0.0;
+  vertices_only.min_bisector_angle_rad = 0.0;
+  cases.push_back(
+      {"sphere", testing::MakeUvSphereHull(0.3, 16, 24, Vec3(0.2, -0.1, 1.2)), vertices_only});
+  MedialOptions box;
+  box.sampling.spacing_m = 0.015;
+  cases.push_back(
+      {"box", testing::MakeBoxHull(Vec3(-0.3, -0.2, -0.06), Vec3(0.3, 0.2, 0.06)), box});
+  cases.push_back(
+      {"capsule", testing::MakeCapsuleHull(Vec3(0, 0, 0.2), Vec3(0, 0, 0.8), 0.1, 0.03), {}});
+  for (const Case& c : cases) {
+    const auto own = run(c.mesh, c.options, DelaunayBackend::kOwn);
+    const auto cgal = run(c.mesh, c.options, DelaunayBackend::kCgal);
+    EXPECT_FALSE(std::get<0>(own).empty()) << c.name;
+    EXPECT_TRUE(own == cgal) << c.name << ": " << std::get<0>(own).size() << " vs "
+                             << std::get<0>(cgal).size() << " points, " << std::get<1>(own)
+                             << " vs " << std::get<1>(cgal) << " tetrahedra";
+  }
+  // The stick figure through the core entry point.
+  const auto caps = testing::StickFigureCapsules();
+  const std::vector<Vec3> surface = SampleCapsuleUnion(caps, 0.025);
+  MedialOptions own_options, cgal_options;
+  cgal_options.delaunay = DelaunayBackend::kCgal;
+  MedialPoints own, cgal;
+  MedialAxisExtractor(own_options).Extract(surface, CapsuleUnionInside(caps), &own);
+  MedialAxisExtractor(cgal_options).Extract(surface, CapsuleUnionInside(caps), &cgal);
+  EXPECT_GT(own.size(), 100u);
+  EXPECT_EQ(AsSet(own), AsSet(cgal));
+}
+
 }  // namespace
 }  // namespace skelcap

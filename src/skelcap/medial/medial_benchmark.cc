@@ -9,7 +9,19 @@
 //
 // Allocation check: a counting global operator new; each benchmark reports
 // allocs_per_frame (heap allocations per warm frame).
+//
+// Benchmarks taking an argument `spacing_mm`: 0 = the ~2060 mesh vertices,
+// 30 = the pipeline default (vertices + 3 cm face resampling, ~5900 points).
+// Those taking `backend`: 0 = skelcap's own Delaunay3, 1 = CGAL.
+// The counting operator new below is malloc-based and its delete calls free:
+// GCC cannot see that through inlined CGAL allocators.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 #include <benchmark/benchmark.h>
+
+#include <CGAL/Delaunay_triangulation_3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/spatial_sort.h>
 
 #include <atomic>
 #include <cstdlib>
@@ -59,38 +71,137 @@ HullMesh BodyLikeMesh(double spacing) {
   return body;
 }
 
+std::vector<Vec3> Sampled(const HullMesh& mesh, double spacing) {
+  SurfaceSampler sampler;
+  std::vector<Vec3> points;
+  sampler.Sample(mesh, SurfaceSamplingOptions{.spacing_m = spacing}, &points);
+  return points;
+}
+
 struct Fixture {
   HullMesh body = BodyLikeMesh(0.035);
   MeshInsideTest inside{body};
+  std::vector<Vec3> resampled = Sampled(body, 0.030);
+  const std::vector<Vec3>& Points(int64_t spacing_mm) const {
+    return spacing_mm == 0 ? body.vertices : resampled;
+  }
 };
 const Fixture& GetFixture() {
   static const Fixture f;
   return f;
 }
 
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+// CGAL's range insert (spatial sort + hinted insertion), a fresh
+// triangulation per frame: the baseline.
 void BM_BareCgalDelaunay(benchmark::State& state) {
-  const Fixture& f = GetFixture();
+  const std::vector<Vec3>& p = GetFixture().Points(state.range(0));
   long long tets = 0;
+  DelaunayTetrahedronCount(p);
+  const long long a0 = g_allocations.load();
   for (auto _ : state) {
-    tets = DelaunayTetrahedronCount(f.body.vertices);
+    tets = DelaunayTetrahedronCount(p);
     benchmark::DoNotOptimize(tets);
   }
-  state.counters["surface_points"] = static_cast<double>(f.body.vertices.size());
+  state.counters["allocs_per_frame"] =
+      (g_allocations.load() - a0) / static_cast<double>(state.iterations());
+  state.counters["surface_points"] = static_cast<double>(p.size());
   state.counters["tets"] = static_cast<double>(tets);
 }
-BENCHMARK(BM_BareCgalDelaunay)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BareCgalDelaunay)
+    ->ArgName("spacing_mm")
+    ->Arg(0)
+    ->Arg(30)
+    ->Unit(benchmark::kMillisecond);
+
+// CGAL variants, to use CGAL at its best before replacing it:
+//  0: range insert with Fast_location (a Delaunay hierarchy),
+//  1: points spatially sorted once outside the loop, hinted insertion into a
+//     fresh triangulation per frame (no sort cost, no range copy),
+//  2: as 1, but one triangulation kept and clear()ed per frame (what the
+//     extractor's CGAL path does, plus its sort).
+void BM_CgalVariant(benchmark::State& state) {
+  const std::vector<Vec3>& p = GetFixture().Points(state.range(1));
+  std::vector<K::Point_3> pts;
+  for (const Vec3& q : p) pts.emplace_back(q.x(), q.y(), q.z());
+  const int variant = static_cast<int>(state.range(0));
+  using Dt = CGAL::Delaunay_triangulation_3<K>;
+  using DtFast = CGAL::Delaunay_triangulation_3<K, CGAL::Default, CGAL::Fast_location>;
+  std::vector<K::Point_3> sorted = pts;
+  CGAL::spatial_sort(sorted.begin(), sorted.end(), K());
+  Dt kept;
+  long long tets = 0, a0 = 0;
+  auto run = [&] {
+    if (variant == 0) {
+      DtFast dt(pts.begin(), pts.end());
+      tets = static_cast<long long>(dt.number_of_finite_cells());
+    } else if (variant == 1) {
+      Dt dt;
+      Dt::Vertex_handle hint;
+      for (const K::Point_3& q : sorted) hint = dt.insert(q, hint);
+      tets = static_cast<long long>(dt.number_of_finite_cells());
+    } else {
+      kept.clear();
+      Dt::Vertex_handle hint;
+      for (const K::Point_3& q : sorted) hint = kept.insert(q, hint);
+      tets = static_cast<long long>(kept.number_of_finite_cells());
+    }
+  };
+  run();
+  a0 = g_allocations.load();
+  for (auto _ : state) {
+    run();
+    benchmark::DoNotOptimize(tets);
+  }
+  state.counters["allocs_per_frame"] =
+      (g_allocations.load() - a0) / static_cast<double>(state.iterations());
+  state.counters["surface_points"] = static_cast<double>(p.size());
+  state.counters["tets"] = static_cast<double>(tets);
+}
+BENCHMARK(BM_CgalVariant)
+    ->ArgNames({"variant", "spacing_mm"})
+    ->ArgsProduct({{0, 1, 2}, {0, 30}})
+    ->Unit(benchmark::kMillisecond);
+
+// skelcap's own Delaunay3, warm (buffers kept between frames).
+void BM_OwnDelaunay(benchmark::State& state) {
+  const std::vector<Vec3>& p = GetFixture().Points(state.range(0));
+  Delaunay3 dt;
+  Delaunay3Summary s;
+  for (int i = 0; i < 3; ++i) s = dt.Build(p);
+  const long long a0 = g_allocations.load();
+  for (auto _ : state) {
+    s = dt.Build(p);
+    benchmark::DoNotOptimize(s.num_tetrahedra);
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["allocs_per_frame"] = (g_allocations.load() - a0) / n;
+  state.counters["surface_points"] = static_cast<double>(p.size());
+  state.counters["tets"] = s.num_tetrahedra;
+  state.counters["walk_steps"] = static_cast<double>(s.num_walk_steps);
+  state.counters["exact_orient"] = static_cast<double>(s.num_orient_exact);
+  state.counters["exact_insphere"] = static_cast<double>(s.num_insphere_exact);
+  state.counters["perturbed"] = static_cast<double>(s.num_perturbed);
+  state.counters["cells_created"] = static_cast<double>(s.num_cells_created);
+  state.counters["conflict_tests"] = static_cast<double>(s.num_conflict_tests);
+}
+BENCHMARK(BM_OwnDelaunay)->ArgName("spacing_mm")->Arg(0)->Arg(30)->Unit(benchmark::kMillisecond);
 
 // Triangulation + centres + pruning + inside test (the 4 ms budget).
 void BM_MedialFromSurfacePoints(benchmark::State& state) {
   const Fixture& f = GetFixture();
-  MedialAxisExtractor extractor;
+  const std::vector<Vec3>& p = f.Points(state.range(1));
+  MedialOptions options;
+  options.delaunay = state.range(0) == 0 ? DelaunayBackend::kOwn : DelaunayBackend::kCgal;
+  MedialAxisExtractor extractor(options);
   MedialPoints out;
   MedialSummary s;
-  for (int i = 0; i < 3; ++i) s = extractor.Extract(f.body.vertices, f.inside, &out);  // warm up
+  for (int i = 0; i < 3; ++i) s = extractor.Extract(p, f.inside, &out);  // warm up
   const long long a0 = g_allocations.load();
   double delaunay = 0, centres = 0, inside = 0;
   for (auto _ : state) {
-    s = extractor.Extract(f.body.vertices, f.inside, &out);
+    s = extractor.Extract(p, f.inside, &out);
     delaunay += s.delaunay_s;
     centres += s.centres_s;
     inside += s.inside_s;
@@ -106,14 +217,18 @@ void BM_MedialFromSurfacePoints(benchmark::State& state) {
   state.counters["centres_ms"] = 1e3 * centres / n;
   state.counters["inside_ms"] = 1e3 * inside / n;
 }
-BENCHMARK(BM_MedialFromSurfacePoints)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MedialFromSurfacePoints)
+    ->ArgNames({"backend", "spacing_mm"})
+    ->ArgsProduct({{0, 1}, {0, 30}})
+    ->Unit(benchmark::kMillisecond);
 
 // The whole stage from the mesh: sampling (vertices only here), inside-test
 // build, then the above.
 void BM_MedialFromHull(benchmark::State& state) {
   const Fixture& f = GetFixture();
   MedialOptions options;
-  options.sampling.spacing_m = state.range(0) / 1000.0;
+  options.delaunay = state.range(0) == 0 ? DelaunayBackend::kOwn : DelaunayBackend::kCgal;
+  options.sampling.spacing_m = state.range(1) / 1000.0;
   MedialAxisExtractor extractor(options);
   MedialPoints out;
   MedialSummary s;
@@ -132,7 +247,10 @@ void BM_MedialFromHull(benchmark::State& state) {
   state.counters["sampling_ms"] = 1e3 * sampling / n;
   state.counters["inside_build_ms"] = 1e3 * build / n;
 }
-BENCHMARK(BM_MedialFromHull)->Arg(0)->Arg(30)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MedialFromHull)
+    ->ArgNames({"backend", "spacing_mm"})
+    ->ArgsProduct({{0, 1}, {0, 30}})
+    ->Unit(benchmark::kMillisecond);
 
 // The exact inside test alone, per query, over the benchmark body's bounding box.
 void BM_MeshInsideQuery(benchmark::State& state) {

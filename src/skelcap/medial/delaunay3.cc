@@ -1,0 +1,560 @@
+#include "skelcap/medial/delaunay3.h"
+
+#include <CGAL/Mpzf.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+using Ex = CGAL::Mpzf;
+
+// Forward error bounds of the double evaluations below, relative to the
+// permanent (the same expression with every term made non-negative). A sum
+// of products evaluated with depth k of roundings is within gamma_k =
+// k 2^-53 / (1 - k 2^-53) of the permanent (Higham, "Accuracy and
+// Stability", 3.1); orientation has k <= 7 (8e-16), in-sphere k <= 12
+// (1.4e-15). The bounds keep a factor of >= 5 on top.
+constexpr double kOrientBound = 4e-15;
+constexpr double kInSphereBound = 1e-14;
+// Below this permanent the products may have lost bits to underflow: go exact.
+constexpr double kTinyPermanent = 1e-250;
+
+int OrientExact(const double* a, const double* b, const double* c, const double* d) {
+  const Ex ax(a[0]), ay(a[1]), az(a[2]);
+  const Ex bx = Ex(b[0]) - ax, by = Ex(b[1]) - ay, bz = Ex(b[2]) - az;
+  const Ex cx = Ex(c[0]) - ax, cy = Ex(c[1]) - ay, cz = Ex(c[2]) - az;
+  const Ex dx = Ex(d[0]) - ax, dy = Ex(d[1]) - ay, dz = Ex(d[2]) - az;
+  const Ex det = bx * (cy * dz - cz * dy) + by * (cz * dx - cx * dz) + bz * (cx * dy - cy * dx);
+  return static_cast<int>(det.sign());
+}
+
+// Sign of (b - a) . ((c - a) x (d - a)).
+inline int OrientF(const double* a, const double* b, const double* c, const double* d,
+                   long long* exact) {
+  const double bx = b[0] - a[0], by = b[1] - a[1], bz = b[2] - a[2];
+  const double cx = c[0] - a[0], cy = c[1] - a[1], cz = c[2] - a[2];
+  const double dx = d[0] - a[0], dy = d[1] - a[1], dz = d[2] - a[2];
+  const double cydz = cy * dz, czdy = cz * dy, czdx = cz * dx, cxdz = cx * dz, cxdy = cx * dy,
+               cydx = cy * dx;
+  const double det = bx * (cydz - czdy) + by * (czdx - cxdz) + bz * (cxdy - cydx);
+  const double perm = std::abs(bx) * (std::abs(cydz) + std::abs(czdy)) +
+                      std::abs(by) * (std::abs(czdx) + std::abs(cxdz)) +
+                      std::abs(bz) * (std::abs(cxdy) + std::abs(cydx));
+  const double bound = kOrientBound * perm;
+  if (perm > kTinyPermanent) {
+    if (det > bound) return 1;
+    if (det < -bound) return -1;
+  }
+  ++*exact;
+  return OrientExact(a, b, c, d);
+}
+
+// The lifted determinant: rows (q_i - e, |q_i - e|^2), i = 0..3, expanded by
+// the 2x2 minors of columns (x, y) and (z, w). For a positively oriented
+// (q0, q1, q2, q3) it is negative when e is inside the sphere.
+int InSphereExact(const double* const q[4], const double* e) {
+  Ex x[4], y[4], z[4], w[4];
+  const Ex ex(e[0]), ey(e[1]), ez(e[2]);
+  for (int i = 0; i < 4; ++i) {
+    x[i] = Ex(q[i][0]) - ex;
+    y[i] = Ex(q[i][1]) - ey;
+    z[i] = Ex(q[i][2]) - ez;
+    w[i] = x[i] * x[i] + y[i] * y[i] + z[i] * z[i];
+  }
+  auto m = [&](int i, int j) { return x[i] * y[j] - x[j] * y[i]; };
+  auto n = [&](int i, int j) { return z[i] * w[j] - z[j] * w[i]; };
+  const Ex det = m(0, 1) * n(2, 3) - m(0, 2) * n(1, 3) + m(0, 3) * n(1, 2) + m(1, 2) * n(0, 3) -
+                 m(1, 3) * n(0, 2) + m(2, 3) * n(0, 1);
+  return -static_cast<int>(det.sign());
+}
+
+inline int InSphereF(const double* const q[4], const double* e, long long* exact) {
+  double x[4], y[4], z[4], w[4];
+  for (int i = 0; i < 4; ++i) {
+    x[i] = q[i][0] - e[0];
+    y[i] = q[i][1] - e[1];
+    z[i] = q[i][2] - e[2];
+    w[i] = x[i] * x[i] + y[i] * y[i] + z[i] * z[i];
+  }
+  double det = 0, perm = 0;
+  // (i, j) with complement (k, l) and the Laplace sign.
+  static constexpr int kPairs[6][5] = {{0, 1, 2, 3, 1}, {0, 2, 1, 3, -1}, {0, 3, 1, 2, 1},
+                                       {1, 2, 0, 3, 1}, {1, 3, 0, 2, -1}, {2, 3, 0, 1, 1}};
+  for (const auto& pr : kPairs) {
+    const int i = pr[0], j = pr[1], k = pr[2], l = pr[3];
+    const double xy1 = x[i] * y[j], xy2 = x[j] * y[i];
+    const double zw1 = z[k] * w[l], zw2 = z[l] * w[k];
+    det += pr[4] * ((xy1 - xy2) * (zw1 - zw2));
+    perm += (std::abs(xy1) + std::abs(xy2)) * (std::abs(zw1) + std::abs(zw2));
+  }
+  const double bound = kInSphereBound * perm;
+  if (perm > kTinyPermanent) {
+    if (det > bound) return -1;
+    if (det < -bound) return 1;
+  }
+  ++*exact;
+  return InSphereExact(q, e);
+}
+
+// 3D Hilbert index of integer coordinates x[3] < 2^bits (Skilling's
+// transposed-axes formulation, AIP Conf. Proc. 707, 2004).
+uint64_t HilbertIndex(uint32_t x[3], int bits) {
+  const uint32_t top = 1u << (bits - 1);
+  for (uint32_t q = top; q > 1; q >>= 1) {
+    const uint32_t p = q - 1;
+    for (int i = 0; i < 3; ++i) {
+      if (x[i] & q) {
+        x[0] ^= p;
+      } else {
+        const uint32_t t = (x[0] ^ x[i]) & p;
+        x[0] ^= t;
+        x[i] ^= t;
+      }
+    }
+  }
+  x[1] ^= x[0];
+  x[2] ^= x[1];
+  uint32_t t = 0;
+  for (uint32_t q = top; q > 1; q >>= 1)
+    if (x[2] & q) t ^= q - 1;
+  for (int i = 0; i < 3; ++i) x[i] ^= t;
+  uint64_t h = 0;
+  for (int b = bits - 1; b >= 0; --b)
+    for (int i = 0; i < 3; ++i) h = (h << 1) | ((x[i] >> b) & 1u);
+  return h;
+}
+
+uint32_t Mix32(uint32_t h) {
+  h ^= h >> 16;
+  h *= 0x7feb352dU;
+  h ^= h >> 15;
+  h *= 0x846ca68bU;
+  h ^= h >> 16;
+  return h;
+}
+
+constexpr int kMaxRound = 15;
+constexpr int kIndexBits = 24;
+
+}  // namespace
+
+void Delaunay3Options::Check() const {
+  SKELCAP_REQUIRE(hilbert_bits >= 1 && hilbert_bits <= 12,
+                  "Delaunay3Options.hilbert_bits = " << hilbert_bits << " must be in [1, 12]");
+}
+
+Delaunay3::Delaunay3(const Delaunay3Options& options) : options_(options) { options_.Check(); }
+
+int Delaunay3::Orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  long long exact = 0;
+  return OrientF(a.data(), b.data(), c.data(), d.data(), &exact);
+}
+
+int Delaunay3::InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const Vec3& e) {
+  long long exact = 0;
+  const double* q[4] = {a.data(), b.data(), c.data(), d.data()};
+  return InSphereF(q, e.data(), &exact);
+}
+
+size_t Delaunay3::BufferCapacityBytes() const {
+  return pts_.capacity() * sizeof(P3) + input_index_.capacity() * sizeof(int) +
+         keys_.capacity() * sizeof(uint64_t) + cells_.capacity() * sizeof(Cell) +
+         mark_.capacity() * sizeof(uint32_t) +
+         (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity() +
+          new_cells_.capacity() + new_apex_.capacity()) *
+             sizeof(int) +
+         edges_.capacity() * sizeof(EdgeSlot) + inserted_.capacity() +
+         tets_.capacity() * sizeof(std::array<int, 4>);
+}
+
+bool Delaunay3::LexLess(int a, int b) const {
+  const P3& p = pts_[a];
+  const P3& q = pts_[b];
+  if (p.x != q.x) return p.x < q.x;
+  if (p.y != q.y) return p.y < q.y;
+  return p.z < q.z;
+}
+
+int Delaunay3::OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const {
+  return OrientF(&pts_[a].x, &pts_[b].x, &pts_[c].x, &pts_[d].x, &s->num_orient_exact);
+}
+
+void Delaunay3::SortPoints(std::span<const Vec3> points) {
+  const int n = static_cast<int>(points.size());
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int j = 0; j < n; ++j) {
+    const Vec3& p = points[j];
+    SKELCAP_REQUIRE(p.allFinite(), "Delaunay3: point " << j << " is not finite");
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  const int bits = options_.hilbert_bits;
+  const double cells = static_cast<double>((1u << bits) - 1);
+  double extent = 0;
+  for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
+  const double scale = extent > 0 ? cells / extent : 0.0;
+  keys_.resize(n);
+  for (int j = 0; j < n; ++j) {
+    uint32_t g[3];
+    for (int k = 0; k < 3; ++k)
+      g[k] = static_cast<uint32_t>(std::clamp((points[j][k] - lo[k]) * scale, 0.0, cells));
+    // BRIO: round kMaxRound (the last) with probability 1/2, the one before
+    // with 1/4, ...: the number of trailing one bits of a hash.
+    const int ones = std::countr_one(Mix32(static_cast<uint32_t>(j) ^ Mix32(options_.seed)));
+    const uint64_t round = static_cast<uint64_t>(kMaxRound - std::min(ones, kMaxRound));
+    keys_[j] = (round << 60) | (HilbertIndex(g, bits) << kIndexBits) | static_cast<uint64_t>(j);
+  }
+  std::sort(keys_.begin(), keys_.end());
+  pts_.resize(n);
+  input_index_.resize(n);
+  const uint64_t index_mask = (uint64_t{1} << kIndexBits) - 1;
+  for (int k = 0; k < n; ++k) {
+    const int j = static_cast<int>(keys_[k] & index_mask);
+    input_index_[k] = j;
+    pts_[k] = P3{points[j].x(), points[j].y(), points[j].z()};
+  }
+}
+
+int Delaunay3::NewCell() {
+  if (!free_.empty()) {
+    const int c = free_.back();
+    free_.pop_back();
+    return c;
+  }
+  cells_.push_back(Cell{});
+  mark_.push_back(0);
+  return static_cast<int>(cells_.size()) - 1;
+}
+
+void Delaunay3::LinkStar(std::span<const int> cells, std::span<const int> apex_pos) {
+  // Each face through the apex is named by its other edge (two vertex ids,
+  // unordered); the two new cells sharing that edge are neighbours there.
+  const size_t need = std::bit_ceil(std::max<size_t>(64, 8 * cells.size()));
+  if (edges_.size() < need) {
+    edges_.assign(need, EdgeSlot{0, 0, 0});
+    edge_stamp_ = 0;
+  }
+  if (++edge_stamp_ == 0) {
+    for (EdgeSlot& e : edges_) e.stamp = 0;
+    edge_stamp_ = 1;
+  }
+  const size_t mask = edges_.size() - 1;
+  const int shift = 64 - std::countr_zero(edges_.size());
+  for (size_t t = 0; t < cells.size(); ++t) {
+    const int c = cells[t];
+    const int apex = apex_pos[t];
+    for (int k = 0; k < 4; ++k) {
+      if (k == apex) continue;
+      int a = -3, b = -3;
+      for (int m = 0; m < 4; ++m) {
+        if (m == apex || m == k) continue;
+        (a == -3 ? a : b) = cells_[c].v[m];
+      }
+      const uint64_t lo = static_cast<uint32_t>(std::min(a, b) + 2);
+      const uint64_t hi = static_cast<uint32_t>(std::max(a, b) + 2);
+      const uint64_t key = (lo << 32) | hi;
+      size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift);
+      for (;; slot = (slot + 1) & mask) {
+        EdgeSlot& e = edges_[slot];
+        if (e.stamp != edge_stamp_) {
+          e = EdgeSlot{key, c * 4 + k, edge_stamp_};
+          break;
+        }
+        if (e.key == key) {
+          const int h = e.handle;
+          cells_[c].n[k] = h;
+          cells_[h >> 2].n[h & 3] = c * 4 + k;
+          break;
+        }
+      }
+    }
+  }
+}
+
+bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
+  const int n = static_cast<int>(pts_.size());
+  if (n < 4) {
+    s->dimension = n == 0 ? -1 : 0;
+    return false;
+  }
+  auto same = [&](int a, int b) {
+    return pts_[a].x == pts_[b].x && pts_[a].y == pts_[b].y && pts_[a].z == pts_[b].z;
+  };
+  int i1 = 1;
+  while (i1 < n && same(0, i1)) ++i1;
+  if (i1 == n) {
+    s->dimension = 0;
+    return false;
+  }
+  // Collinear with p0, p1 <=> coplanar with them and each of three points
+  // p0 + (rounded) unit axes: near-orthonormal offsets, so a plane through
+  // three non-collinear points misses at least one of them.
+  auto collinear = [&](int j) {
+    for (int k = 0; k < 3; ++k) {
+      double q[3] = {pts_[0].x, pts_[0].y, pts_[0].z};
+      q[k] += std::max(1.0, 2.0 * std::abs(q[k]));
+      if (OrientF(&pts_[0].x, &pts_[i1].x, &pts_[j].x, q, &s->num_orient_exact) != 0) return false;
+    }
+    return true;
+  };
+  int i2 = i1 + 1;
+  while (i2 < n && collinear(i2)) ++i2;
+  if (i2 == n) {
+    s->dimension = 1;
+    return false;
+  }
+  int i3 = i2 + 1;
+  while (i3 < n && OrientIds(0, i1, i2, i3, s) == 0) ++i3;
+  if (i3 == n) {
+    s->dimension = 2;
+    return false;
+  }
+  s->dimension = 3;
+  const int f = NewCell();
+  Cell& fc = cells_[f];
+  fc = Cell{{0, i1, i2, i3}, {-1, -1, -1, -1}};
+  if (OrientIds(0, i1, i2, i3, s) < 0) std::swap(cells_[f].v[0], cells_[f].v[1]);
+  new_cells_.clear();
+  new_apex_.clear();
+  for (int i = 0; i < 4; ++i) {
+    const int g = NewCell();
+    Cell gc = cells_[f];
+    gc.v[i] = kInfinite;
+    // The ghost lies on the other side of face i: flip the orientation.
+    std::swap(gc.v[(i + 1) & 3], gc.v[(i + 2) & 3]);
+    gc.n[0] = gc.n[1] = gc.n[2] = gc.n[3] = -1;
+    gc.n[i] = f * 4 + i;
+    cells_[g] = gc;
+    cells_[f].n[i] = g * 4 + i;
+    new_cells_.push_back(g);
+    new_apex_.push_back(i);
+  }
+  LinkStar(new_cells_, new_apex_);
+  inserted_[0] = inserted_[i1] = inserted_[i2] = inserted_[i3] = 1;
+  last_cell_ = f;
+  return true;
+}
+
+int Delaunay3::Locate(int p, int start, Delaunay3Summary* s) {
+  int c = start;
+  for (int i = 0; i < 4; ++i)
+    if (cells_[c].v[i] == kInfinite) c = cells_[c].n[i] >> 2;
+  int from = -1;
+  const double* pp = &pts_[p].x;
+  for (;;) {
+    const Cell& cell = cells_[c];
+    if (cell.v[0] == kInfinite || cell.v[1] == kInfinite || cell.v[2] == kInfinite ||
+        cell.v[3] == kInfinite)
+      return c;
+    rng_ ^= rng_ << 13;
+    rng_ ^= rng_ >> 17;
+    rng_ ^= rng_ << 5;
+    const int r = static_cast<int>(rng_ & 3u);
+    const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
+                          &pts_[cell.v[3]].x};
+    int next = -1;
+    for (int t = 0; t < 4; ++t) {
+      const int i = (r + t) & 3;
+      if (i == from) continue;
+      const double* w[4] = {q[0], q[1], q[2], q[3]};
+      w[i] = pp;
+      if (OrientF(w[0], w[1], w[2], w[3], &s->num_orient_exact) < 0) {
+        next = cell.n[i];
+        break;
+      }
+    }
+    if (next < 0) return c;
+    c = next >> 2;
+    from = next & 3;
+    ++s->num_walk_steps;
+  }
+}
+
+bool Delaunay3::PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s) {
+  ++s->num_perturbed;
+  int ids[5] = {v[0], v[1], v[2], v[3], p};
+  std::sort(ids, ids + 5, [&](int a, int b) { return LexLess(b, a); });
+  for (int q : ids) {
+    if (q == p) return false;
+    int w[4] = {v[0], v[1], v[2], v[3]};
+    for (int i = 0; i < 4; ++i)
+      if (w[i] == q) w[i] = p;
+    const int o = OrientIds(w[0], w[1], w[2], w[3], s);
+    if (o != 0) return o > 0;
+  }
+  SKELCAP_CHECK(false);
+  return false;
+}
+
+bool Delaunay3::CoplanarHullConflict(const int v[4], int inf_pos, int p, Delaunay3Summary* s) {
+  ++s->num_perturbed;
+  // p lies in the plane of the hull facet (the ghost's finite face). It is in
+  // conflict when it is inside the facet's circumcircle; that circle is the
+  // plane's section of any sphere through the facet and one point q off the
+  // plane, so the 3D in-sphere test with q decides it.
+  const double* f[4];
+  for (int i = 0; i < 4; ++i) f[i] = i == inf_pos ? nullptr : &pts_[v[i]].x;
+  const double* a = f[(inf_pos + 1) & 3];
+  double q[3] = {a[0], a[1], a[2]};
+  int oq = 0;
+  for (int k = 0; k < 3 && oq == 0; ++k) {
+    q[0] = a[0];
+    q[1] = a[1];
+    q[2] = a[2];
+    q[k] += std::max(1.0, 2.0 * std::abs(q[k]));
+    f[inf_pos] = q;
+    oq = OrientF(f[0], f[1], f[2], f[3], &s->num_orient_exact);
+  }
+  SKELCAP_CHECK(oq != 0);
+  const int inside = oq * InSphereF(f, &pts_[p].x, &s->num_insphere_exact);
+  if (inside != 0) return inside > 0;
+  // Cocircular: the perturbation of the lexicographically largest of the
+  // facet's vertices and p decides (as in PerturbedInSphere, in the plane).
+  int ids[4];
+  for (int i = 0, m = 0; i < 4; ++i)
+    if (i != inf_pos) ids[m++] = v[i];
+  ids[3] = p;
+  std::sort(ids, ids + 4, [&](int x, int y) { return LexLess(y, x); });
+  for (int id : ids) {
+    if (id == p) return false;
+    const double* w[4] = {f[0], f[1], f[2], f[3]};
+    for (int i = 0; i < 4; ++i)
+      if (i != inf_pos && v[i] == id) w[i] = &pts_[p].x;
+    const int o = OrientF(w[0], w[1], w[2], w[3], &s->num_orient_exact);
+    if (o != 0) return o == oq;
+  }
+  SKELCAP_CHECK(false);
+  return false;
+}
+
+bool Delaunay3::InConflict(int c, int p, Delaunay3Summary* s) {
+  ++s->num_conflict_tests;
+  const Cell& cell = cells_[c];
+  int inf_pos = -1;
+  for (int i = 0; i < 4; ++i)
+    if (cell.v[i] == kInfinite) inf_pos = i;
+  const double* pp = &pts_[p].x;
+  if (inf_pos < 0) {
+    const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
+                          &pts_[cell.v[3]].x};
+    const int in = InSphereF(q, pp, &s->num_insphere_exact);
+    if (in != 0) return in > 0;
+    return PerturbedInSphere(cell.v, p, s);
+  }
+  const double* q[4];
+  for (int i = 0; i < 4; ++i) q[i] = i == inf_pos ? pp : &pts_[cell.v[i]].x;
+  const int o = OrientF(q[0], q[1], q[2], q[3], &s->num_orient_exact);
+  if (o != 0) return o > 0;
+  return CoplanarHullConflict(cell.v, inf_pos, p, s);
+}
+
+void Delaunay3::Insert(int p, Delaunay3Summary* s) {
+  const int c0 = Locate(p, last_cell_, s);
+  {
+    const Cell& cell = cells_[c0];
+    const P3& pp = pts_[p];
+    for (int i = 0; i < 4; ++i) {
+      if (cell.v[i] < 0) continue;
+      const P3& q = pts_[cell.v[i]];
+      if (q.x == pp.x && q.y == pp.y && q.z == pp.z) {
+        ++s->num_duplicates;
+        return;
+      }
+    }
+  }
+  if (stamp_ >= (1u << 30)) {
+    std::fill(mark_.begin(), mark_.end(), 0u);
+    stamp_ = 0;
+  }
+  ++stamp_;
+  const uint32_t in_mark = 2 * stamp_, out_mark = 2 * stamp_ + 1;
+  conflict_.clear();
+  boundary_.clear();
+  stack_.clear();
+  mark_[c0] = in_mark;
+  conflict_.push_back(c0);
+  stack_.push_back(c0);
+  while (!stack_.empty()) {
+    const int c = stack_.back();
+    stack_.pop_back();
+    for (int i = 0; i < 4; ++i) {
+      const int nb = cells_[c].n[i] >> 2;
+      const uint32_t m = mark_[nb];
+      if (m == in_mark) continue;
+      if (m != out_mark) {
+        if (InConflict(nb, p, s)) {
+          mark_[nb] = in_mark;
+          conflict_.push_back(nb);
+          stack_.push_back(nb);
+          continue;
+        }
+        mark_[nb] = out_mark;
+      }
+      boundary_.push_back(c * 4 + i);
+    }
+  }
+  // The star of p over the boundary of its conflict region. Conflict cells
+  // are freed only afterwards, so their data stay readable.
+  new_cells_.clear();
+  new_apex_.clear();
+  for (const int b : boundary_) {
+    const int c = b >> 2, i = b & 3;
+    const int nc = NewCell();
+    Cell cell = cells_[c];
+    cell.v[i] = p;
+    const int outside = cell.n[i];
+    cell.n[0] = cell.n[1] = cell.n[2] = cell.n[3] = -1;
+    cell.n[i] = outside;
+    cells_[nc] = cell;
+    cells_[outside >> 2].n[outside & 3] = nc * 4 + i;
+    new_cells_.push_back(nc);
+    new_apex_.push_back(i);
+  }
+  s->num_cells_created += static_cast<long long>(new_cells_.size());
+  LinkStar(new_cells_, new_apex_);
+  for (const int c : conflict_) {
+    cells_[c].v[0] = kDead;
+    free_.push_back(c);
+  }
+  last_cell_ = new_cells_.back();
+}
+
+Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
+  Delaunay3Summary s;
+  SKELCAP_REQUIRE(points.size() < (size_t{1} << kIndexBits),
+                  "Delaunay3: " << points.size() << " points, at most " << (1 << kIndexBits)
+                                << " are supported");
+  s.num_input_points = static_cast<int>(points.size());
+  tets_.clear();
+  cells_.clear();
+  mark_.clear();
+  free_.clear();
+  stamp_ = 0;
+  rng_ = 1;
+  SortPoints(points);
+  const int n = static_cast<int>(pts_.size());
+  inserted_.assign(n, 0);
+  if (!MakeFirstTetrahedron(&s)) {
+    // Fewer than 4 points or no volume: count the distinct points only.
+    return s;
+  }
+  for (int p = 0; p < n; ++p)
+    if (!inserted_[p]) Insert(p, &s);
+  for (const Cell& c : cells_) {
+    if (c.v[0] < 0 || c.v[1] < 0 || c.v[2] < 0 || c.v[3] < 0) continue;
+    tets_.push_back(
+        {input_index_[c.v[0]], input_index_[c.v[1]], input_index_[c.v[2]], input_index_[c.v[3]]});
+  }
+  s.num_tetrahedra = static_cast<int>(tets_.size());
+  s.num_vertices = n - s.num_duplicates;
+  return s;
+}
+
+}  // namespace skelcap

@@ -1,0 +1,136 @@
+// skelcap's own 3D Delaunay triangulation, written for the medial-axis stage
+// (paper §3: the Voronoi centres of the surface points are the circumcentres
+// of their Delaunay tetrahedra).
+//
+// Why not CGAL: CGAL's Delaunay_triangulation_3 takes ~8.7 ms for the ~2000
+// surface points of a body on one core, over the stage's 4 ms budget, and
+// allocates ~800 times per frame (docs/results/medial.md has the benchmark).
+// This one is a plain incremental Bowyer-Watson on flat arrays:
+//  - insertion order: BRIO rounds (each point lands in the last round with
+//    probability 1/2, the one before with 1/4, ...), each round in 3D Hilbert
+//    curve order (10 bits per axis over the bounding box);
+//  - point location: a visibility walk from the last created tetrahedron
+//    (random first face, never back through the face it came from);
+//  - the conflict region (tetrahedra whose circumsphere contains the point) by
+//    a breadth-first search from the located one, replaced by the star of the
+//    point over its boundary;
+//  - the convex hull is closed by "ghost" tetrahedra that share one infinite
+//    vertex, so no bounding box points ever enter the result;
+//  - predicates: orientation and in-sphere evaluated in doubles with a forward
+//    error bound (semi-static filter) and an exact CGAL::Mpzf fallback;
+//  - degeneracies (4 coplanar points on a hull face, 5 cospherical points) are
+//    resolved by symbolic perturbation: point q is lifted above the
+//    paraboloid by eps^rank(q) with the lexicographically (x, y, z) largest
+//    point lifted most. The result is then the unique Delaunay triangulation
+//    of the perturbed points: it depends on the point set only (not on the
+//    insertion order), it has no flat tetrahedron, and every circumsphere is
+//    empty of the other points in the closed-ball sense up to the perturbation.
+//  - buffers (points, order, tetrahedra, free list, search stacks, the edge
+//    table) are kept between calls: a warm Build on a similar point count
+//    allocates nothing (except in the rare exact fallback, when a number
+//    outgrows Mpzf's inline limbs).
+// Duplicate points are inserted once (the later copies are skipped).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "skelcap/core/types.h"
+
+namespace skelcap {
+
+struct Delaunay3Options {
+  // Seed of the BRIO round assignment (any value; the triangulation itself
+  // does not depend on it, only its cost and the output order do).
+  uint32_t seed = 0x5eed;
+  // Number of bits per axis of the Hilbert insertion order, [1, 12].
+  int hilbert_bits = 10;
+  void Check() const;
+};
+
+struct Delaunay3Summary {
+  int num_input_points = 0;
+  int num_vertices = 0;    // distinct points in the triangulation
+  int num_duplicates = 0;  // skipped copies
+  int dimension = -1;      // 3 when the points span a volume; else -1..2 and no tetrahedra
+  int num_tetrahedra = 0;  // finite tetrahedra
+  // Counters of the last Build (cost diagnostics).
+  long long num_walk_steps = 0;
+  long long num_cells_created = 0;   // tetrahedra made (finite and ghost), all insertions
+  long long num_conflict_tests = 0;  // in-sphere / hull-side tests of the conflict searches
+  long long num_orient_exact = 0;    // orientation tests that needed the exact fallback
+  long long num_insphere_exact = 0;  // in-sphere tests that needed the exact fallback
+  long long num_perturbed = 0;       // exact zeros resolved by the perturbation
+};
+
+class Delaunay3 {
+ public:
+  explicit Delaunay3(const Delaunay3Options& options = {});
+
+  // Triangulates `points` (world, metres; any finite values; duplicates
+  // allowed). Replaces the previous result. Throws skelcap::Error when a point
+  // is not finite or there are more than 2^24 points.
+  Delaunay3Summary Build(std::span<const Vec3> points);
+
+  // The finite tetrahedra of the last Build, as indices into its `points`,
+  // positively oriented: (p1 - p0) . ((p2 - p0) x (p3 - p0)) > 0 (exactly).
+  const std::vector<std::array<int, 4>>& tetrahedra() const { return tets_; }
+
+  // Capacity of the internal buffers in bytes (for allocation checks).
+  size_t BufferCapacityBytes() const;
+
+  // Exact predicates on doubles (filtered, exact fallback), exposed for tests.
+  // Orient: sign of (b - a) . ((c - a) x (d - a)).
+  static int Orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+  // InSphere: +1 when e is strictly inside the circumsphere of (a, b, c, d)
+  // (which must be positively oriented), -1 outside, 0 on it.
+  static int InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const Vec3& e);
+
+ private:
+  struct P3 {
+    double x, y, z;
+  };
+  struct Cell {
+    int v[4];  // vertex ids (sorted order), kInfinite for the ghost vertex, v[0] = kDead if free
+    int n[4];  // neighbour across face i (opposite v[i]) as cell * 4 + face index in that cell
+  };
+  struct EdgeSlot {
+    uint64_t key;
+    int handle;  // cell * 4 + face
+    uint32_t stamp;
+  };
+  static constexpr int kInfinite = -1;
+  static constexpr int kDead = -2;
+
+  void SortPoints(std::span<const Vec3> points);
+  bool MakeFirstTetrahedron(Delaunay3Summary* s);
+  void Insert(int p, Delaunay3Summary* s);
+  int Locate(int p, int start, Delaunay3Summary* s);
+  bool InConflict(int cell, int p, Delaunay3Summary* s);
+  bool PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s);
+  bool CoplanarHullConflict(const int v[4], int inf_pos, int p, Delaunay3Summary* s);
+  int NewCell();
+  void LinkStar(std::span<const int> cells, std::span<const int> apex_pos);
+  bool LexLess(int a, int b) const;
+  int OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const;
+
+  Delaunay3Options options_;
+  std::vector<P3> pts_;           // sorted order
+  std::vector<int> input_index_;  // sorted id -> input index
+  std::vector<uint64_t> keys_;
+  std::vector<Cell> cells_;
+  std::vector<uint32_t> mark_;  // per cell: 2 * stamp = in conflict, 2 * stamp + 1 = not
+  uint32_t stamp_ = 0;
+  std::vector<int> free_;
+  std::vector<int> stack_, conflict_, boundary_, new_cells_, new_apex_;
+  std::vector<EdgeSlot> edges_;
+  uint32_t edge_stamp_ = 0;
+  std::vector<uint8_t> inserted_;
+  std::vector<std::array<int, 4>> tets_;
+  int last_cell_ = 0;
+  uint32_t rng_ = 1;
+};
+
+}  // namespace skelcap

@@ -1,0 +1,322 @@
+#include "skelcap/medial/delaunay3.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
+
+#include "skelcap/core/error.h"
+#include "skelcap/medial/medial_axis.h"
+#include "skelcap/medial/test_shapes.h"
+
+namespace skelcap {
+namespace {
+
+using Tet = std::array<int, 4>;
+
+// Tetrahedra as sorted index tuples (orientation checked separately).
+std::set<Tet> Canonical(const std::vector<Tet>& tets) {
+  std::set<Tet> out;
+  for (Tet t : tets) {
+    std::sort(t.begin(), t.end());
+    out.insert(t);
+  }
+  return out;
+}
+
+std::vector<Vec3> RandomPoints(int n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Vec3> p(n);
+  for (Vec3& q : p) q = Vec3(u(rng), u(rng), u(rng));
+  return p;
+}
+
+std::vector<Vec3> Grid(int n, double step) {
+  std::vector<Vec3> p;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) p.emplace_back(i * step, j * step, k * step);
+  return p;
+}
+
+// Every integer point on the sphere x^2 + y^2 + z^2 = r2, scaled by 1/8 (exact
+// in binary): exactly cospherical, and many 4-tuples exactly coplanar.
+std::vector<Vec3> IntegerSphere(int r2) {
+  std::vector<Vec3> p;
+  const int r = static_cast<int>(std::sqrt(r2)) + 1;
+  for (int x = -r; x <= r; ++x)
+    for (int y = -r; y <= r; ++y)
+      for (int z = -r; z <= r; ++z)
+        if (x * x + y * y + z * z == r2) p.emplace_back(0.125 * x, 0.125 * y, 0.125 * z);
+  return p;
+}
+
+double Volume(const std::vector<Vec3>& p, const Tet& t) {
+  return (p[t[1]] - p[t[0]]).dot((p[t[2]] - p[t[0]]).cross(p[t[3]] - p[t[0]])) / 6.0;
+}
+
+// Faces seen once (the convex hull's); *bad counts faces seen more than twice
+// or twice with the same orientation.
+int BoundaryFaces(const std::vector<Tet>& tets, int* bad) {
+  std::map<std::array<int, 3>, std::pair<int, int>> faces;  // sorted face -> (count, parity sum)
+  for (const Tet& t : tets) {
+    // Face i of (v0, v1, v2, v3), oriented outwards.
+    static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+    for (const auto& f : kFace) {
+      std::array<int, 3> v = {t[f[0]], t[f[1]], t[f[2]]};
+      int parity = 1;
+      for (int a = 0; a < 3; ++a)
+        for (int b = a + 1; b < 3; ++b)
+          if (v[a] > v[b]) parity = -parity;
+      std::sort(v.begin(), v.end());
+      auto& [count, sum] = faces[v];
+      ++count;
+      sum += parity;
+    }
+  }
+  int boundary = 0;
+  *bad = 0;
+  for (const auto& [f, cs] : faces) {
+    if (cs.first == 1)
+      ++boundary;
+    else if (cs.first != 2 || cs.second != 0)
+      ++*bad;
+  }
+  return boundary;
+}
+
+// The tetrahedra as sets of point coordinates (independent of indices).
+std::set<std::array<std::array<double, 3>, 4>> AsPoints(const std::vector<Vec3>& pts,
+                                                        const std::vector<Tet>& tets) {
+  std::set<std::array<std::array<double, 3>, 4>> out;
+  for (const Tet& t : tets) {
+    std::array<std::array<double, 3>, 4> q;
+    for (int i = 0; i < 4; ++i) q[i] = {pts[t[i]].x(), pts[t[i]].y(), pts[t[i]].z()};
+    std::sort(q.begin(), q.end());
+    out.insert(q);
+  }
+  return out;
+}
+
+// The properties that make a Delaunay triangulation, checked exactly:
+// positive orientation, no point strictly inside any circumsphere, every
+// interior face shared by two tetrahedra with opposite orientation, every
+// distinct point a vertex, and the same total volume and boundary as CGAL's
+// triangulation of the same points.
+void ExpectDelaunay(const std::vector<Vec3>& p, const std::vector<Tet>& tets) {
+  ASSERT_FALSE(tets.empty());
+  int bad_orient = 0, not_empty = 0;
+  for (const Tet& t : tets) {
+    if (Delaunay3::Orient(p[t[0]], p[t[1]], p[t[2]], p[t[3]]) <= 0) ++bad_orient;
+    for (size_t i = 0; i < p.size(); ++i)
+      if (Delaunay3::InSphere(p[t[0]], p[t[1]], p[t[2]], p[t[3]], p[i]) > 0) ++not_empty;
+  }
+  EXPECT_EQ(bad_orient, 0);
+  EXPECT_EQ(not_empty, 0);
+  int bad = 0;
+  const int boundary = BoundaryFaces(tets, &bad);
+  EXPECT_EQ(bad, 0) << "faces not shared by exactly two tetrahedra of opposite orientation";
+  std::set<int> used;
+  for (const Tet& t : tets) used.insert(t.begin(), t.end());
+  std::set<std::array<double, 3>> distinct;
+  for (const Vec3& q : p) distinct.insert({q.x(), q.y(), q.z()});
+  EXPECT_EQ(used.size(), distinct.size()) << "every distinct point is a vertex";
+
+  // Any triangulation of the convex hull with these vertices has the same
+  // volume and the same number of hull facets.
+  const std::vector<Tet> ref = CgalDelaunayTetrahedra(p);
+  double vol = 0, ref_vol = 0;
+  for (const Tet& t : tets) vol += Volume(p, t);
+  for (const Tet& t : ref) ref_vol += Volume(p, t);
+  EXPECT_NEAR(vol, ref_vol, 1e-9 * ref_vol);
+  int ref_bad = 0;
+  EXPECT_EQ(boundary, BoundaryFaces(ref, &ref_bad));
+}
+
+TEST(Delaunay3, PredicatesOnSimpleCases) {
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0), d(0, 0, 1);
+  EXPECT_EQ(Delaunay3::Orient(a, b, c, d), 1);
+  EXPECT_EQ(Delaunay3::Orient(a, c, b, d), -1);
+  EXPECT_EQ(Delaunay3::Orient(a, b, c, Vec3(0.3, 0.4, 0)), 0);
+  EXPECT_EQ(Delaunay3::InSphere(a, b, c, d, Vec3(0.5, 0.5, 0.5)), 1);
+  EXPECT_EQ(Delaunay3::InSphere(a, b, c, d, Vec3(1, 1, 1)), 0);  // cube corner: cospherical
+  EXPECT_EQ(Delaunay3::InSphere(a, b, c, d, Vec3(1, 1, 1.0000001)), -1);
+  EXPECT_EQ(Delaunay3::InSphere(a, b, c, d, Vec3(1, 1, 0.9999999)), 1);
+}
+
+TEST(Delaunay3, PredicatesAreConsistentOnNearDegenerateInput) {
+  // Nearly coplanar / cospherical points, where rounding decides a naive
+  // evaluation: an exact predicate changes sign with every odd permutation
+  // of its arguments and agrees with itself under even ones.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int zeros = 0, checked = 0;
+  // Odd trials: dyadic coordinates, so that d is exactly on the plane.
+  auto r = [&](int trial) {
+    const double x = u(rng);
+    return trial % 2 ? std::floor(16 * x) / 8 : x;
+  };
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Vec3 a(r(trial), r(trial), r(trial)), b(r(trial), r(trial), r(trial)),
+        c(r(trial), r(trial), r(trial));
+    const double s = trial % 2 ? std::floor(4 * u(rng)) / 4 : u(rng);
+    const double t = trial % 2 ? std::floor(4 * u(rng)) / 4 : u(rng);
+    const Vec3 d = a + s * (b - a) + t * (c - a);  // on the plane up to rounding
+    Vec3 q[4] = {a, b, c, d};
+    int idx[4] = {0, 1, 2, 3};
+    const int o = Delaunay3::Orient(a, b, c, d);
+    zeros += o == 0;
+    int parity = 1;
+    do {
+      EXPECT_EQ(Delaunay3::Orient(q[idx[0]], q[idx[1]], q[idx[2]], q[idx[3]]), parity * o);
+      ++checked;
+      // Next permutation with parity tracking: recompute it directly.
+      std::next_permutation(idx, idx + 4);
+      parity = 1;
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j)
+          if (idx[i] > idx[j]) parity = -parity;
+    } while (!(idx[0] == 0 && idx[1] == 1 && idx[2] == 2 && idx[3] == 3));
+    // A fifth point on the circumsphere up to rounding: the circumcentre
+    // plus rho times a unit vector.
+    if (o != 0) {
+      const Vec3 bb = b - a, cc = c - a, dd = d - a;
+      const double det = bb.dot(cc.cross(dd));
+      const Vec3 rel = (bb.squaredNorm() * cc.cross(dd) + cc.squaredNorm() * dd.cross(bb) +
+                        dd.squaredNorm() * bb.cross(cc)) /
+                       (2 * det);
+      const Vec3 e = a + rel + rel.norm() * Vec3(u(rng), u(rng), u(rng)).normalized();
+      const Vec3* pos[4] = {o > 0 ? &a : &b, o > 0 ? &b : &a, &c, &d};
+      const int in = Delaunay3::InSphere(*pos[0], *pos[1], *pos[2], *pos[3], e);
+      // Even permutations of a positive tetrahedron give the same answer.
+      EXPECT_EQ(Delaunay3::InSphere(*pos[1], *pos[2], *pos[0], *pos[3], e), in);
+      EXPECT_EQ(Delaunay3::InSphere(*pos[2], *pos[3], *pos[0], *pos[1], e), in);
+      EXPECT_EQ(Delaunay3::InSphere(*pos[3], *pos[2], *pos[1], *pos[0], e), in);
+    }
+  }
+  EXPECT_EQ(checked, 3000 * 24);
+  EXPECT_GT(zeros, 0);  // some are exactly coplanar: the exact path decided them
+}
+
+TEST(Delaunay3, RandomPointsGiveCgalsTetrahedra) {
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    const std::vector<Vec3> p = RandomPoints(600, seed);
+    Delaunay3 dt;
+    const Delaunay3Summary s = dt.Build(p);
+    EXPECT_EQ(s.dimension, 3);
+    EXPECT_EQ(s.num_vertices, 600);
+    EXPECT_EQ(s.num_duplicates, 0);
+    const std::vector<Tet> ref = CgalDelaunayTetrahedra(p);
+    EXPECT_EQ(s.num_tetrahedra, static_cast<int>(ref.size()));
+    EXPECT_EQ(Canonical(dt.tetrahedra()), Canonical(ref)) << "seed " << seed;
+    ExpectDelaunay(p, dt.tetrahedra());
+  }
+}
+
+TEST(Delaunay3, GridIsDegenerateButExactlyDelaunay) {
+  const std::vector<Vec3> p = Grid(6, 0.1);
+  Delaunay3 dt;
+  const Delaunay3Summary s = dt.Build(p);
+  EXPECT_EQ(s.dimension, 3);
+  EXPECT_GT(s.num_perturbed, 0);  // cospherical and coplanar configurations everywhere
+  ExpectDelaunay(p, dt.tetrahedra());
+  EXPECT_EQ(AsPoints(p, dt.tetrahedra()), AsPoints(p, CgalDelaunayTetrahedra(p)));
+}
+
+TEST(Delaunay3, CosphericalPointsAreExactlyDelaunay) {
+  std::vector<Vec3> p = IntegerSphere(81);  // 1.125 m radius, all exactly on the sphere
+  ASSERT_GT(p.size(), 100u);
+  Delaunay3 dt;
+  const Delaunay3Summary s = dt.Build(p);
+  EXPECT_EQ(s.dimension, 3);
+  EXPECT_GT(s.num_perturbed, 0);
+  ExpectDelaunay(p, dt.tetrahedra());
+  EXPECT_EQ(AsPoints(p, dt.tetrahedra()), AsPoints(p, CgalDelaunayTetrahedra(p)));
+  // Plus the centre: every tetrahedron then has it as a vertex.
+  p.push_back(Vec3::Zero());
+  dt.Build(p);
+  ExpectDelaunay(p, dt.tetrahedra());
+  const int centre = static_cast<int>(p.size()) - 1;
+  for (const Tet& t : dt.tetrahedra())
+    EXPECT_TRUE(std::find(t.begin(), t.end(), centre) != t.end());
+}
+
+TEST(Delaunay3, TessellatedCapsuleWithoutJitter) {
+  // Every two adjacent rings of a tessellated capsule are cospherical: the
+  // case that sends a triangulation to its perturbation on most insertions.
+  const HullMesh capsule = testing::MakeCapsuleHull(Vec3(0, 0, 0.2), Vec3(0, 0, 0.8), 0.1, 0.03);
+  Delaunay3 dt;
+  const Delaunay3Summary s = dt.Build(capsule.vertices);
+  EXPECT_EQ(s.dimension, 3);
+  ExpectDelaunay(capsule.vertices, dt.tetrahedra());
+  EXPECT_EQ(AsPoints(capsule.vertices, dt.tetrahedra()),
+            AsPoints(capsule.vertices, CgalDelaunayTetrahedra(capsule.vertices)));
+}
+
+TEST(Delaunay3, ResultDependsOnThePointSetOnly) {
+  // The perturbation makes the triangulation unique, also on degenerate
+  // input: shuffling the points (and so the insertion order) changes nothing.
+  std::vector<Vec3> p = Grid(5, 0.1);
+  Delaunay3 dt;
+  dt.Build(p);
+  const auto first = AsPoints(p, dt.tetrahedra());
+  std::mt19937 rng(5);
+  for (int round = 0; round < 3; ++round) {
+    std::shuffle(p.begin(), p.end(), rng);
+    Delaunay3 other(Delaunay3Options{.seed = static_cast<uint32_t>(round + 11)});
+    other.Build(p);
+    EXPECT_EQ(AsPoints(p, other.tetrahedra()), first) << "shuffle " << round;
+  }
+}
+
+TEST(Delaunay3, DuplicatesAreInsertedOnce) {
+  std::vector<Vec3> p = RandomPoints(200, 9);
+  const std::vector<Vec3> unique = p;
+  for (int i = 0; i < 50; ++i) p.push_back(p[i * 3]);
+  Delaunay3 dt;
+  const Delaunay3Summary s = dt.Build(p);
+  EXPECT_EQ(s.num_duplicates, 50);
+  EXPECT_EQ(s.num_vertices, 200);
+  Delaunay3 ref;
+  ref.Build(unique);
+  // Each tetrahedron names one of the copies: compare by coordinates.
+  EXPECT_EQ(AsPoints(p, dt.tetrahedra()), AsPoints(unique, ref.tetrahedra()));
+}
+
+TEST(Delaunay3, FlatInputHasNoTetrahedra) {
+  Delaunay3 dt;
+  EXPECT_EQ(dt.Build({}).dimension, -1);
+  EXPECT_EQ(dt.Build(std::vector<Vec3>{Vec3(0, 0, 0), Vec3(0, 0, 0)}).dimension, 0);
+  std::vector<Vec3> line, plane;
+  for (int i = 0; i < 20; ++i) line.emplace_back(0.1 * i, 0.2 * i, -0.05 * i);
+  for (int i = 0; i < 20; ++i) plane.emplace_back(0.1 * (i % 5), 0.3 * (i / 5), 0.7);
+  EXPECT_EQ(dt.Build(line).dimension, 1);
+  EXPECT_EQ(dt.Build(plane).dimension, 2);
+  EXPECT_TRUE(dt.tetrahedra().empty());
+}
+
+TEST(Delaunay3, BadInputThrows) {
+  Delaunay3 dt;
+  std::vector<Vec3> p = RandomPoints(10, 1);
+  p[4].y() = std::nan("");
+  EXPECT_THROW(dt.Build(p), Error);
+  EXPECT_THROW(Delaunay3(Delaunay3Options{.hilbert_bits = 0}), Error);
+}
+
+TEST(Delaunay3, WarmBuildKeepsItsBuffers) {
+  const std::vector<Vec3> p = RandomPoints(1500, 4);
+  Delaunay3 dt;
+  dt.Build(p);
+  dt.Build(p);
+  const size_t warm = dt.BufferCapacityBytes();
+  const auto tets = dt.tetrahedra();
+  for (int i = 0; i < 3; ++i) dt.Build(p);
+  EXPECT_EQ(dt.BufferCapacityBytes(), warm);
+  EXPECT_EQ(dt.tetrahedra(), tets);  // deterministic
+}
+
+}  // namespace
+}  // namespace skelcap
