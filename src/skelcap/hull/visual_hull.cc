@@ -1507,13 +1507,11 @@ void Builder::Run() {
 
 std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
   const int nv = static_cast<int>(mesh.vertices.size());
-  // Directed half-edges a -> b (key a * nv + b), with their face and the
-  // vertex after b in that face, sorted by key.
+  // Directed half-edges a -> b with their face and the vertex after b in
+  // that face, grouped by their tail a (CSR: out[first[a] .. first[a+1])).
   struct Half {
-    uint64_t key;
-    int face, after;
+    int a, b, face, after;
   };
-  auto key = [nv](int a, int b) { return static_cast<uint64_t>(a) * nv + b; };
   std::vector<Half> half;
   char buf[200];
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
@@ -1524,29 +1522,36 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
     }
     for (size_t k = 0; k < face.size(); ++k) {
       const int a = face[k], b = face[(k + 1) % face.size()], c = face[(k + 2) % face.size()];
-      if (a < 0 || a >= nv || a == b) {
+      if (a < 0 || a >= nv || b < 0 || b >= nv || a == b) {
         std::snprintf(buf, sizeof(buf), "face %zu has a bad or repeated vertex index", f);
         return buf;
       }
-      half.push_back({key(a, b), static_cast<int>(f), c});
+      half.push_back({a, b, static_cast<int>(f), c});
     }
   }
-  std::sort(half.begin(), half.end(), [](const Half& x, const Half& y) {
-    return x.key < y.key || (x.key == y.key && x.face < y.face);
-  });
-  for (size_t k = 1; k < half.size(); ++k)
-    if (half[k].key == half[k - 1].key) {
-      std::snprintf(buf, sizeof(buf),
-                    "edge %d->%d is used twice in the same direction (faces %d and %d)",
-                    static_cast<int>(half[k].key / nv), static_cast<int>(half[k].key % nv),
-                    half[k - 1].face, half[k].face);
-      return buf;
-    }
-  auto find = [&](uint64_t k) -> int {
-    auto it = std::lower_bound(half.begin(), half.end(), k,
-                               [](const Half& h, uint64_t v) { return h.key < v; });
-    return it != half.end() && it->key == k ? static_cast<int>(it - half.begin()) : -1;
+  std::vector<int> first(nv + 1, 0), out(half.size());
+  for (const Half& h : half) ++first[h.a + 1];
+  for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
+  {
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (size_t k = 0; k < half.size(); ++k) out[fill[half[k].a]++] = static_cast<int>(k);
+  }
+  // The half-edge a -> b, or -1 (a vertex has few edges out: linear scan).
+  auto find = [&](int a, int b) -> int {
+    for (int i = first[a]; i < first[a + 1]; ++i)
+      if (half[out[i]].b == b) return out[i];
+    return -1;
   };
+  for (int v = 0; v < nv; ++v)
+    for (int i = first[v]; i < first[v + 1]; ++i)
+      for (int j = first[v]; j < i; ++j)
+        if (half[out[i]].b == half[out[j]].b) {
+          std::snprintf(buf, sizeof(buf),
+                        "edge %d->%d is used twice in the same direction (faces %d and %d)", v,
+                        half[out[i]].b, std::min(half[out[i]].face, half[out[j]].face),
+                        std::max(half[out[i]].face, half[out[j]].face));
+          return buf;
+        }
   std::vector<int> parent(mesh.faces.size());
   std::iota(parent.begin(), parent.end(), 0);
   auto root = [&](int f) {
@@ -1554,10 +1559,10 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
     return f;
   };
   for (const Half& h : half) {
-    const int a = static_cast<int>(h.key / nv), b = static_cast<int>(h.key % nv);
-    const int o = find(key(b, a));
+    const int o = find(h.b, h.a);
     if (o < 0) {
-      std::snprintf(buf, sizeof(buf), "edge %d->%d has no opposite edge (hole in the mesh)", a, b);
+      std::snprintf(buf, sizeof(buf), "edge %d->%d has no opposite edge (hole in the mesh)", h.a,
+                    h.b);
       return buf;
     }
     const int fa = root(h.face), fb = root(half[o].face);
@@ -1570,12 +1575,12 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
   std::vector<char> visited(half.size(), 0);
   for (size_t k = 0; k < half.size(); ++k) {
     if (visited[k]) continue;
-    const int b = static_cast<int>(half[k].key % nv);
+    const int b = half[k].b;
     int cur = static_cast<int>(k);
     size_t guard = 0;
     while (cur >= 0 && !visited[cur]) {
       visited[cur] = 1;
-      cur = find(key(half[cur].after, b));
+      cur = find(half[cur].after, b);
       if (++guard > half.size()) break;
     }
     ++seen_cycles[b];
