@@ -7,6 +7,7 @@
 // With --compare (computed silhouettes of a capture that has mask/) it also
 // prints the IoU of every computed mask against the capture's mask.
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -96,9 +97,11 @@ void Run(SilhouettesArgs& a) {
     int ok = 0, empty = 0, full = 0;
     double ms = 0.0, iou_sum = 0.0, iou_min = 1.0;
     int iou_n = 0, iou_min_frame = -1;
+    int64_t truth_px = 0, computed_px = 0, both_px = 0;  // for recall and precision
   };
   std::vector<CamStats> stats(capture.num_cameras());
   SilhouetteResult r;
+  cv::Mat both;
   char name[32];
   for (int f = first; f < last; ++f) {
     for (int c = 0; c < capture.num_cameras(); ++c) {
@@ -120,7 +123,12 @@ void Run(SilhouettesArgs& a) {
                             [&](const fs::path& tmp) { cv::imwrite(tmp.string(), image); });
       }
       if (a.compare) {
-        const double iou = MaskIoU(r.mask, capture.Mask(f, c));
+        const cv::Mat truth = capture.Mask(f, c);
+        const double iou = MaskIoU(r.mask, truth);
+        st.truth_px += cv::countNonZero(truth);
+        st.computed_px += cv::countNonZero(r.mask);
+        cv::bitwise_and(r.mask, truth, both);
+        st.both_px += cv::countNonZero(both);
         st.iou_sum += iou;
         ++st.iou_n;
         if (iou < st.iou_min) {
@@ -133,6 +141,7 @@ void Run(SilhouettesArgs& a) {
   for (const std::string& w : silhouettes.warnings()) std::printf("warning: %s\n", w.c_str());
   double iou_sum = 0.0, iou_min = 1.0;
   int iou_n = 0;
+  int64_t truth_px = 0, computed_px = 0, both_px = 0;
   for (int c = 0; c < capture.num_cameras(); ++c) {
     const CamStats& st = stats[c];
     const int n = st.ok + st.empty + st.full;
@@ -141,17 +150,27 @@ void Run(SilhouettesArgs& a) {
                 n ? st.ms / n : 0.0);
     if (!silhouettes.reads_masks())
       std::printf("; background: %s", silhouettes.background_source(c).c_str());
-    if (st.iou_n)
+    if (st.iou_n) {
       std::printf("; IoU mean %.4f, min %.4f (frame %d)", st.iou_sum / st.iou_n, st.iou_min,
                   st.iou_min_frame);
+      // Pixel totals over the frames: missed (1 - recall) and added (1 - precision) area.
+      std::printf("; recall %.4f, precision %.4f",
+                  static_cast<double>(st.both_px) / std::max<int64_t>(st.truth_px, 1),
+                  static_cast<double>(st.both_px) / std::max<int64_t>(st.computed_px, 1));
+    }
     std::printf("\n");
     iou_sum += st.iou_sum;
     iou_n += st.iou_n;
     iou_min = std::min(iou_min, st.iou_min);
+    truth_px += st.truth_px;
+    computed_px += st.computed_px;
+    both_px += st.both_px;
   }
   if (iou_n)
-    std::printf("IoU over %d camera frames: mean %.4f, worst %.4f\n", iou_n, iou_sum / iou_n,
-                iou_min);
+    std::printf("IoU over %d camera frames: mean %.4f, worst %.4f; recall %.4f, precision %.4f\n",
+                iou_n, iou_sum / iou_n, iou_min,
+                static_cast<double>(both_px) / std::max<int64_t>(truth_px, 1),
+                static_cast<double>(both_px) / std::max<int64_t>(computed_px, 1));
   if (!a.no_masks || a.overlays) std::printf("wrote %s\n", out.string().c_str());
 }
 
@@ -193,6 +212,10 @@ void Setup(CLI::App& app) {
   g->add_option("--method", args->method, "horprasert, mog2 or knn")->capture_default_str();
   g->add_option("--chroma-threshold", s.foreground.chroma_threshold,
                 "Horprasert: chromaticity distortion threshold (noise spreads)")
+      ->capture_default_str();
+  g->add_option("--chroma-threshold-low", s.foreground.chroma_threshold_low,
+                "Horprasert: lower (hysteresis) chromaticity threshold; pixels above it count "
+                "when connected to foreground (noise spreads; = --chroma-threshold: off)")
       ->capture_default_str();
   g->add_option("--brightness-min", s.foreground.brightness_min,
                 "Horprasert: darkest background brightness ratio (shadows)")

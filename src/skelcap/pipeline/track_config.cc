@@ -175,6 +175,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "foreground classifier");
   b.Double("silhouettes", "chroma_threshold", &s.silhouette.foreground.chroma_threshold,
            "Horprasert chromaticity distortion threshold (noise spreads)");
+  b.Double("silhouettes", "chroma_threshold_low", &s.silhouette.foreground.chroma_threshold_low,
+           "Horprasert hysteresis: above this, foreground when connected to foreground (noise spreads)");
   b.Double("silhouettes", "brightness_min", &s.silhouette.foreground.brightness_min,
            "Horprasert: darker than this brightness ratio is foreground");
   b.Double("silhouettes", "brightness_max", &s.silhouette.foreground.brightness_max,

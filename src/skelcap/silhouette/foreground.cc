@@ -33,6 +33,9 @@ void ForegroundOptions::Check() const {
   auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   SKELCAP_REQUIRE(positive(chroma_threshold),
                   "ForegroundOptions: chroma_threshold must be > 0, got " << chroma_threshold);
+  SKELCAP_REQUIRE(chroma_threshold_low > 0.0 && chroma_threshold_low <= chroma_threshold,
+                  "ForegroundOptions: chroma_threshold_low must be in (0, chroma_threshold = "
+                      << chroma_threshold << "], got " << chroma_threshold_low);
   SKELCAP_REQUIRE(brightness_min > 0.0 && brightness_min < 1.0,
                   "ForegroundOptions: brightness_min must be in (0, 1), got " << brightness_min);
   SKELCAP_REQUIRE(brightness_max > 1.0 && std::isfinite(brightness_max),
@@ -70,7 +73,8 @@ __attribute__((target_clones("avx2", "default")))
 void HorprasertRow(const uint8_t* __restrict in, const float* __restrict mean_b,
                    const float* __restrict mean_g, const float* __restrict mean_r,
                    const float* __restrict variance, uint8_t* __restrict out, int width,
-                   float tc2, float tb2, float amin, float amax, float gb, float gg, float gr) {
+                   float tc2, float tcl2, float tb2, float amin, float amax, float gb, float gg,
+                   float gr) {
   for (int c = 0; c < width; ++c) {
     const float b = in[3 * c], g = in[3 * c + 1], r = in[3 * c + 2];
     const float mb = gb * mean_b[c], mg = gg * mean_g[c], mr = gr * mean_r[c];
@@ -79,10 +83,13 @@ void HorprasertRow(const uint8_t* __restrict in, const float* __restrict mean_b,
     const float i2 = b * b + g * g + r * r;
     const float s2q = variance[c] * q;
     const float d = p - q;
-    const int chroma = i2 * q - p * p > tc2 * s2q;
+    const float cd2q = i2 * q - p * p;
+    const int chroma = cd2q > tc2 * s2q;
+    const int weak = cd2q > tcl2 * s2q;  // tcl2 <= tc2: chroma implies weak
     const int range = (p < amin * q) | (p > amax * q);
     const int bright = range & (d * d > tb2 * s2q);
-    out[c] = static_cast<uint8_t>(-(chroma | bright));
+    // 255 strong, 1 weak only, 0 background.
+    out[c] = static_cast<uint8_t>(254 * (chroma | bright) + (weak | bright));
   }
 }
 
@@ -122,20 +129,74 @@ cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image
   return gains;
 }
 
+int GrowWeakForeground(cv::Mat* mask, std::vector<int>* stack) {
+  SKELCAP_CHECK(mask->type() == CV_8U && mask->isContinuous());
+  std::vector<int> local;
+  std::vector<int>& st = stack ? *stack : local;
+  st.clear();
+  const int w = mask->cols, h = mask->rows;
+  uint8_t* m = mask->ptr<uint8_t>(0);
+  int kept = 0;
+  // Sets the weak 8-neighbours of (r, c) to 255 and pushes them.
+  auto push_weak_neighbours = [&](int r, int c) {
+    const int r0 = r > 0 ? r - 1 : r, r1 = r + 1 < h ? r + 1 : r;
+    const int c0 = c > 0 ? c - 1 : c, c1 = c + 1 < w ? c + 1 : c;
+    for (int rr = r0; rr <= r1; ++rr) {
+      uint8_t* row = m + static_cast<size_t>(rr) * w;
+      for (int cc = c0; cc <= c1; ++cc) {
+        if (row[cc] == 1) {
+          row[cc] = 255;
+          st.push_back(rr * w + cc);
+          ++kept;
+        }
+      }
+    }
+  };
+  for (int r = 0; r < h; ++r) {
+    const uint8_t* row = m + static_cast<size_t>(r) * w;
+    for (int c = 0; c < w; ++c) {
+      if (row[c] != 1) continue;
+      // A weak pixel next to a strong one seeds a flood through weak pixels.
+      const int r0 = r > 0 ? r - 1 : r, r1 = r + 1 < h ? r + 1 : r;
+      const int c0 = c > 0 ? c - 1 : c, c1 = c + 1 < w ? c + 1 : c;
+      bool seed = false;
+      for (int rr = r0; rr <= r1 && !seed; ++rr) {
+        const uint8_t* nb = m + static_cast<size_t>(rr) * w;
+        for (int cc = c0; cc <= c1; ++cc) seed |= nb[cc] == 255;
+      }
+      if (!seed) continue;
+      m[static_cast<size_t>(r) * w + c] = 255;
+      ++kept;
+      st.push_back(r * w + c);
+      while (!st.empty()) {
+        const int i = st.back();
+        st.pop_back();
+        push_weak_neighbours(i / w, i % w);
+      }
+    }
+  }
+  cv::threshold(*mask, *mask, 254, 255, cv::THRESH_BINARY);
+  return kept;
+}
+
 void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
-                        const ForegroundOptions& options, cv::Mat* mask, cv::Vec3f gains) {
+                        const ForegroundOptions& options, cv::Mat* mask, cv::Vec3f gains,
+                        std::vector<int>* stack) {
   SKELCAP_CHECK(image_bgr.type() == CV_8UC3 && image_bgr.size() == model.size());
   mask->create(image_bgr.size(), CV_8U);
   const float tc2 = static_cast<float>(options.chroma_threshold * options.chroma_threshold);
+  const float tcl2 =
+      static_cast<float>(options.chroma_threshold_low * options.chroma_threshold_low);
   const float tb2 = static_cast<float>(options.brightness_threshold * options.brightness_threshold);
   const float amin = static_cast<float>(options.brightness_min);
   const float amax = static_cast<float>(options.brightness_max);
   for (int r = 0; r < image_bgr.rows; ++r) {
     HorprasertRow(image_bgr.ptr<uint8_t>(r), model.plane(0).ptr<float>(r),
                   model.plane(1).ptr<float>(r), model.plane(2).ptr<float>(r),
-                  model.plane(3).ptr<float>(r), mask->ptr<uint8_t>(r), image_bgr.cols, tc2, tb2,
-                  amin, amax, gains[0], gains[1], gains[2]);
+                  model.plane(3).ptr<float>(r), mask->ptr<uint8_t>(r), image_bgr.cols, tc2, tcl2,
+                  tb2, amin, amax, gains[0], gains[1], gains[2]);
   }
+  if (options.chroma_threshold_low < options.chroma_threshold) GrowWeakForeground(mask, stack);
 }
 
 ForegroundClassifier::ForegroundClassifier(const BackgroundModel& model,
@@ -173,7 +234,7 @@ void ForegroundClassifier::Classify(const cv::Mat& image_bgr, cv::Mat* mask) {
     gains_ = options_.compensate_colour_gain
                  ? EstimateColourGains(model_, image_bgr, options_.gain_sample_step)
                  : cv::Vec3f(1.0f, 1.0f, 1.0f);
-    ClassifyHorprasert(model_, image_bgr, options_, mask, gains_);
+    ClassifyHorprasert(model_, image_bgr, options_, mask, gains_, &stack_);
     return;
   }
   // Frozen model: learning rate 0. Shadow (127) counts as background.

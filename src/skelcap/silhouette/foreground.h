@@ -15,6 +15,13 @@
 //   alpha < brightness_min or alpha > brightness_max, with also
 //   |alpha - 1| |mu| > brightness_threshold * s          (much darker than a
 //                                   shadow or much brighter than a highlight).
+// Hysteresis (recall): a pixel whose CD only exceeds the lower
+// chroma_threshold_low * s is foreground when it is 8-connected, through
+// such pixels, to a pixel that passes the test above. Shaded skin in front of
+// a beige wall has a CD of 2.5-4 s (a face turned from the light, a forearm):
+// with one threshold of 4 s a fifth of the face is lost in the views that see
+// it against the wall, and the visual hull, an intersection, loses it
+// everywhere. Isolated noise above the low threshold touches nothing.
 // Everything else is background: unchanged, shadowed (brightness_min <= alpha
 // < 1) or lit up (1 < alpha <= brightness_max, e.g. a global illumination
 // change). The thresholds are in units of the pixel's own noise spread, so one
@@ -59,6 +66,10 @@ struct ForegroundOptions {
   // pixels in 10000 (isolated speckle, removed by the clean-up), 5 s by 4 in
   // a million. Lower values find skin in front of a beige wall.
   double chroma_threshold = 4.0;
+  // Lower chromaticity threshold of the hysteresis (see above), in
+  // (0, chroma_threshold]; equal to chroma_threshold turns it off. The CD of
+  // pure noise exceeds 2.5 s at 4 pixels in 100, nearly all isolated.
+  double chroma_threshold_low = 2.5;
   // Brightness distortion range that counts as background when the colour is
   // unchanged: cast shadows darken to about 0.5-0.8, global illumination drifts
   // by +-30%. Darker than brightness_min (dark clothes on a light wall) or
@@ -112,6 +123,7 @@ class ForegroundClassifier {
   BackgroundModel model_;
   cv::Ptr<cv::BackgroundSubtractor> opencv_;
   cv::Mat opencv_mask_;
+  std::vector<int> stack_;
   cv::Vec3f gains_{1.0f, 1.0f, 1.0f};
 };
 
@@ -120,11 +132,18 @@ class ForegroundClassifier {
 // fewer than 100 usable samples.
 cv::Vec3f EstimateColourGains(const BackgroundModel& model, const cv::Mat& image_bgr, int step = 8);
 
-// The Horprasert test alone, on one image, against the model mean scaled by
-// `gains` (B, G, R): *mask (CV_8U) gets 255 where foreground. `model` must be
-// of the image's size.
+// The Horprasert test alone (with the hysteresis), on one image, against the
+// model mean scaled by `gains` (B, G, R): *mask (CV_8U) gets 255 where
+// foreground. `model` must be of the image's size. `stack` (optional) is the
+// flood fill's scratch memory, reused between calls.
 void ClassifyHorprasert(const BackgroundModel& model, const cv::Mat& image_bgr,
                         const ForegroundOptions& options, cv::Mat* mask,
-                        cv::Vec3f gains = cv::Vec3f(1.0f, 1.0f, 1.0f));
+                        cv::Vec3f gains = cv::Vec3f(1.0f, 1.0f, 1.0f),
+                        std::vector<int>* stack = nullptr);
+
+// Hysteresis on a mask of 255 (strong), 1 (weak) and 0: weak pixels
+// 8-connected through weak pixels to a strong one become 255, the other weak
+// ones 0. Returns how many weak pixels were kept. `stack` as above.
+int GrowWeakForeground(cv::Mat* mask, std::vector<int>* stack = nullptr);
 
 }  // namespace skelcap

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+
 #include "skelcap/core/error.h"
 #include "skelcap/silhouette/toy_scene.h"
 
@@ -53,6 +55,54 @@ TEST(ForegroundTest, ColourGainsFollowAWhiteBalanceChange) {
   EXPECT_LT(cv::countNonZero(b), b.total() / 1000);
 }
 
+TEST(ForegroundTest, HysteresisKeepsWeakPixelsConnectedToStrongOnes) {
+  cv::Mat m(20, 30, CV_8U, cv::Scalar(0));
+  m(cv::Rect(2, 2, 4, 4)).setTo(255);  // a strong block
+  m(cv::Rect(6, 3, 10, 1)).setTo(1);   // a weak arm touching it
+  m.at<uint8_t>(4, 16) = 1;            // diagonal continuation (8-connected)
+  m(cv::Rect(20, 10, 5, 5)).setTo(1);  // a weak blob on its own
+  m.at<uint8_t>(19, 29) = 1;           // weak noise in the corner
+  cv::Mat expected = m == 255;
+  expected(cv::Rect(6, 3, 10, 1)).setTo(255);
+  expected.at<uint8_t>(4, 16) = 255;
+  EXPECT_EQ(GrowWeakForeground(&m), 11);
+  EXPECT_EQ(cv::countNonZero(m != expected), 0);
+}
+
+TEST(ForegroundTest, HysteresisFindsALowContrastLimbNotIsolatedNoise) {
+  // A "forearm" whose colour is 3 noise spreads off the background (below
+  // the 4 s threshold, above the 2.5 s low one) attached to a high-contrast
+  // "sleeve", on a background with sensor noise.
+  const int w = 200, h = 100;
+  cv::Mat plate(h, w, CV_8UC3, cv::Scalar(160, 182, 190));
+  cv::Mat image = plate.clone();
+  image(cv::Rect(40, 40, 30, 20)).setTo(cv::Scalar(45, 55, 190));  // the sleeve
+  // The forearm: the plate colour moved by (6, -6, 0), almost perpendicular
+  // to it: CD = 8.47 levels = 3.4 s with s = 2.5 (the model's min_spread).
+  image(cv::Rect(70, 46, 60, 8)).setTo(cv::Scalar(166, 176, 190));
+  cv::Mat noise(h, w, CV_32FC3), noisy;
+  cv::theRNG().state = 7;
+  cv::randn(noise, 0, 0.5);
+  image.convertTo(noisy, CV_32FC3);
+  noisy += noise;
+  noisy.convertTo(image, CV_8UC3);
+  const BackgroundModel model = BackgroundModel::FromImage(plate, {});
+  ForegroundOptions o;
+  o.compensate_colour_gain = false;
+  cv::Mat with, without;
+  ClassifyHorprasert(model, image, o, &with);
+  o.chroma_threshold_low = o.chroma_threshold;
+  ClassifyHorprasert(model, image, o, &without);
+  const cv::Rect forearm(70, 46, 60, 8);
+  EXPECT_GE(cv::countNonZero(with(forearm)), forearm.area() * 99 / 100);
+  EXPECT_LE(cv::countNonZero(without(forearm)), forearm.area() / 100);
+  // Nothing outside the figure (noise of 0.5 level is far below 2.5 s).
+  cv::Mat outside = with.clone();
+  outside(cv::Rect(40, 40, 30, 20)).setTo(0);
+  outside(forearm).setTo(0);
+  EXPECT_EQ(cv::countNonZero(outside), 0);
+}
+
 TEST(ForegroundTest, MethodNamesAndOptions) {
   for (auto m : {ForegroundMethod::kHorprasert, ForegroundMethod::kMog2, ForegroundMethod::kKnn})
     EXPECT_EQ(ParseForegroundMethod(ForegroundMethodName(m)), m);
@@ -62,6 +112,11 @@ TEST(ForegroundTest, MethodNamesAndOptions) {
   EXPECT_THROW(o.Check(), Error);
   o = {};
   o.gain_sample_step = 0;
+  EXPECT_THROW(o.Check(), Error);
+  o = {};
+  o.chroma_threshold_low = o.chroma_threshold + 0.1;
+  EXPECT_THROW(o.Check(), Error);
+  o.chroma_threshold_low = 0.0;
   EXPECT_THROW(o.Check(), Error);
   EXPECT_THROW(ForegroundClassifier(BackgroundModel(), {}, ForegroundOptions()), Error);
 }
