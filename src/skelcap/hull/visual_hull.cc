@@ -791,7 +791,13 @@ void Builder::ProcessLine(int a, int b) {
     if (p.next != other && !add(p.next, p.convex_q)) return false;
     return true;
   };
-  if (!add_wedge(a, b) || !add_wedge(b, a)) return;
+  // The viewing ray of a contour vertex (two neighbouring faces of one
+  // camera): the wedge sides left are planes of the same camera, so they all
+  // meet the ray at the camera centre (exact ties) and only keep its front
+  // half, which the camera's near plane (a shared constraint) keeps too.
+  const bool ray = planes_[a].ConeCamera() >= 0 &&
+                   planes_[a].ConeCamera() == planes_[b].ConeCamera();
+  if (!ray && (!add_wedge(a, b) || !add_wedge(b, a))) return;
   const size_t num_wedge = cons_.size();
   for (int s : shared_)
     if (s != a && s != b && !add(s, true)) return;
