@@ -23,21 +23,50 @@ void SetDirection(const BodyModel& model, int segment, const Vec3& dir, Pose* po
   pose->angles[2 * k + 1] = ab[1];
 }
 
-// A standing candidate: heading, arms down (slightly abducted) or raised
-// sideways, knees and elbows slightly bent (so that the limits are not at
-// their edges).
-Pose StandingPose(const BodyModel& model, const Vec3& pelvis, double heading, bool arms_raised) {
+// Points `segment` along `dir_in_body` (unit, body frame) at the pose's
+// current parent orientation (the parent's angles must be set first).
+void SetBodyDirection(const BodyModel& model, int segment, const Vec3& dir_in_body, Pose* pose) {
+  Kinematics kin;
+  model.Forward(*pose, &kin);
+  const int parent = model.spec().segments[segment].parent;
+  const Mat3 world_from_parent = parent < 0 ? kin.root_rotation : kin.rotation[parent];
+  const Vec3 dir_in_parent =
+      world_from_parent.transpose() * (kin.root_rotation * dir_in_body.normalized());
+  SetDirection(model, segment, dir_in_parent, pose);
+}
+
+// A candidate: heading, posture, arms. Standing: arms down (slightly
+// abducted) or raised sideways, knees and elbows slightly bent (so that the
+// limits are not at their edges). Seated: thighs forward (slightly apart),
+// shins down, and the arms down with the forearms forward (hands on the lap)
+// or raised sideways.
+Pose CandidatePose(const BodyModel& model, const Vec3& pelvis, double heading, bool arms_raised,
+                   bool seated) {
   Pose pose;
   pose.world_from_body.translation = pelvis;
   pose.world_from_body.rotation = Eigen::AngleAxisd(heading, Vec3::UnitZ()).toRotationMatrix();
   const double abd = arms_raised ? 1.45 : 0.15;
   SetDirection(model, kLUpperArm, Vec3(0.0, std::sin(abd), -std::cos(abd)), &pose);
   SetDirection(model, kRUpperArm, Vec3(0.0, -std::sin(abd), -std::cos(abd)), &pose);
-  for (int fore : {kLForearm, kRForearm}) {
-    SetDirection(model, fore, Vec3(std::sin(0.2), 0.0, -std::cos(0.2)), &pose);
+  if (seated && !arms_raised) {
+    for (int fore : {kLForearm, kRForearm}) {
+      SetBodyDirection(model, fore, Vec3(std::cos(0.3), 0.0, -std::sin(0.3)), &pose);
+    }
+  } else {
+    for (int fore : {kLForearm, kRForearm}) {
+      SetDirection(model, fore, Vec3(std::sin(0.2), 0.0, -std::cos(0.2)), &pose);
+    }
   }
-  for (int shin : {kLShin, kRShin}) {
-    SetDirection(model, shin, Vec3(-std::sin(0.1), 0.0, -std::cos(0.1)), &pose);
+  if (seated) {
+    SetBodyDirection(model, kLThigh, Vec3(1.0, 0.12, -0.05), &pose);
+    SetBodyDirection(model, kRThigh, Vec3(1.0, -0.12, -0.05), &pose);
+    for (int shin : {kLShin, kRShin}) {
+      SetBodyDirection(model, shin, Vec3(0.1, 0.0, -1.0), &pose);
+    }
+  } else {
+    for (int shin : {kLShin, kRShin}) {
+      SetDirection(model, shin, Vec3(-std::sin(0.1), 0.0, -std::cos(0.1)), &pose);
+    }
   }
   return pose;
 }
@@ -130,6 +159,8 @@ void InitOptions::Check() const {
   SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
   SKELCAP_REQUIRE(limb_seeds >= 1, "InitOptions.limb_seeds must be >= 1");
   SKELCAP_REQUIRE(min_foot_points >= 1, "InitOptions.min_foot_points must be >= 1");
+  SKELCAP_REQUIRE(seated_thigh_forward > 0 && seated_thigh_forward <= 1,
+                  "InitOptions.seated_thigh_forward must be in (0, 1]");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "InitOptions.min_support_ratio must be in [0, 1)");
@@ -173,6 +204,17 @@ double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::ve
   return n > 0 ? sum / n : 0.0;
 }
 
+double ThighsForward(const BodyModel& model, const Pose& pose) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const Vec3 fwd = pose.world_from_body.rotation.col(0);
+  double least = 1e300;
+  for (int thigh : {kLThigh, kRThigh}) {
+    least = std::min(least, (kin.end[thigh] - kin.start[thigh]).dot(fwd) / model.length_m(thigh));
+  }
+  return least;
+}
+
 InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
                           const InitOptions& options) {
   options.Check();
@@ -188,14 +230,46 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
     xs[i] = points[i].x();
     ys[i] = points[i].y();
   }
-  const Vec3 pelvis(Median(xs), Median(ys), model.rest_pelvis_height_m());
+  const Vec2 centre(Median(xs), Median(ys));
+  // Seated, the thighs are horizontal and the pelvis lies behind the points'
+  // median (which the thighs pull forward). Its height is tried twice: at
+  // knee height (the feet on the floor, a chair of the body's proportions)
+  // and hung from the top of the points (the head's top, for a chair or a
+  // body of other proportions).
+  std::vector<double> zs(points.size());
+  for (size_t i = 0; i < points.size(); ++i) zs[i] = points[i].z();
+  const size_t k99 = static_cast<size_t>(0.99 * (zs.size() - 1));
+  std::nth_element(zs.begin(), zs.begin() + k99, zs.end());
+  const Vec3 head_rest = model.spec().segments[kHeadSegment].rest_direction;
+  const double pelvis_to_top_m =
+      model.length_m(kSpine) +
+      model.length_m(kHeadSegment) *
+          (1.0 + model.spec().segments[kHeadSegment].extension_fraction) * head_rest.z();
+  const std::array<double, 2> seated_pelvis_z = {
+      model.length_m(kLShin) + model.spec().ankle_height_fraction * model.height_m(),
+      zs[k99] - pelvis_to_top_m};
+  const double seated_back_m = 0.4 * model.length_m(kLThigh);
   PoseFitter fitter(&model);
   bool have = false;
   bool best_forward = false;  // the best candidate's feet point forward
-  for (int arms = 0; arms < (options.try_arms_raised ? 2 : 1); ++arms) {
+  // Standing arms down / raised, then seated (hands on the lap) at each height.
+  struct Kind {
+    bool seated;
+    bool arms_raised;
+    double pelvis_z;
+  };
+  std::vector<Kind> kinds = {{false, false, model.rest_pelvis_height_m()}};
+  if (options.try_arms_raised) kinds.push_back({false, true, model.rest_pelvis_height_m()});
+  if (options.try_seated) {
+    for (double z : seated_pelvis_z) kinds.push_back({true, false, z});
+  }
+  for (const Kind& kind : kinds) {
     for (int h = 0; h < options.num_headings; ++h) {
       const double heading = -M_PI + 2.0 * M_PI * h / options.num_headings;
-      Pose pose = StandingPose(model, pelvis, heading, arms == 1);
+      const Vec2 fwd(std::cos(heading), std::sin(heading));
+      const double back = kind.seated ? seated_back_m : 0.0;
+      const Vec3 pelvis(centre.x() - back * fwd.x(), centre.y() - back * fwd.y(), kind.pelvis_z);
+      Pose pose = CandidatePose(model, pelvis, heading, kind.arms_raised, kind.seated);
       const FitSummary fit = fitter.Fit(points, options.fit, &pose);
       ++best.num_candidates;
       if (fit.status == FitSummary::Status::kTooFewPoints) {
@@ -207,7 +281,11 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       if (options.prefer_feet_forward) {
         int n = 0;
         const double offset = FeetForwardOffset(model, pose, points, &n);
-        forward = n >= options.min_foot_points && offset > 0.0;
+        // Seated (both thighs flexed forward), the knees say which way the
+        // body faces (the hips cannot bend backwards that far) and the
+        // chair's legs beside the feet confuse the foot test.
+        forward = ThighsForward(model, pose) > options.seated_thigh_forward ||
+                  (n >= options.min_foot_points && offset > 0.0);
       }
       // Feet forward beats feet backward or unknown; then the likelihood.
       if (!have || forward > best_forward ||

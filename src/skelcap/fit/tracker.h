@@ -25,17 +25,24 @@
 namespace skelcap {
 
 // Automatic initialization: the person is found at the median (x, y) of the
-// points, standing (pelvis at the model's rest height), and the model is
-// fitted from num_headings headings x arm poses (down, and raised sideways
-// if try_arms_raised); the most likely fit wins. Left and right follow from
-// the heading: the joint limits (knees bend backwards, elbows forwards) make
-// a mirrored body less likely once any knee or elbow is bent.
+// points, and the model is fitted from num_headings headings x postures:
+// standing (pelvis at the model's rest height) with the arms down, and
+// raised sideways if try_arms_raised; seated if try_seated (pelvis behind the
+// median at knee height, and hung from the points' top); the most likely fit
+// facing forward wins. Left and right follow from the heading: the joint
+// limits (knees bend backwards, elbows forwards) make a mirrored body less
+// likely once any knee or elbow is bent.
 struct InitOptions {
   // Headings tried, evenly spaced; >= 1. 16 rather than 8: on the synthetic
   // walk 8 headings picked the mirrored body (MPJPE 238 mm on 12 frames),
   // 16 did not (132 mm); docs/RESULTS.md.
   int num_headings = 16;
   bool try_arms_raised = true;  // also start with the arms raised sideways
+  // Also start seated (thighs forward, shins down, pelvis at knee height
+  // behind the points' median; arms down with the hands on the lap, or
+  // raised): the bundled real capture (data/real/uu-4cam) shows a person on
+  // a chair, whom no standing candidate fitted (fit/real_init_test).
+  bool try_seated = true;
   // Feet point forward: among the candidates, prefer the most likely one
   // whose medial points below the ankles (the feet) lie in front of the
   // ankles on average (FeetForwardOffset). A mirrored body (heading + 180
@@ -44,6 +51,11 @@ struct InitOptions {
   // fewer than min_foot_points such points count as unknown.
   bool prefer_feet_forward = true;
   int min_foot_points = 10;  // >= 1
+  // A candidate whose two thighs both point forward by more than this share
+  // of their length (ThighsForward; 0.6 = flexed 37 degrees: seated, not
+  // walking) also counts as facing forward, whatever its feet say (a chair's
+  // legs stand beside the feet). (0, 1].
+  double seated_thigh_forward = 0.6;
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)
@@ -69,6 +81,10 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
 // not null) receives the number of such points; 0 points give 0.
 double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
                          int* count = nullptr);
+
+// The smaller of the two thighs' forward components (along the body x axis)
+// as a fraction of the thigh length: 1 = both thighs horizontal forward.
+double ThighsForward(const BodyModel& model, const Pose& pose);
 
 // Body height from medial points of a standing person: the 99th percentile
 // of z divided by the head centre's height fraction (0.935, Drillis-Contini).

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "skelcap/core/error.h"
@@ -59,12 +60,71 @@ TEST(TrackerTest, InitializationFindsHeadingAndSidesFromEveryDirection) {
     const Pose truth = SyntheticWalkPose(model, walk, 4);  // mid-stride: knees bent
     const InitResult init = InitializePose(
         model, SampleMedialPoints(model, truth, PointSamplingOptions(), &rng), InitOptions());
-    EXPECT_EQ(init.num_candidates, 2 * InitOptions().num_headings);
+    // Standing arms down / raised, seated at two pelvis heights.
+    EXPECT_EQ(init.num_candidates, 4 * InitOptions().num_headings);
     Kinematics kin;
     model.Forward(init.pose, &kin);
     EXPECT_LT(MaxJointError(model.Joints(kin), TruthJoints(model, truth)), 0.06)
         << "heading " << walk.start_heading_rad << ": " << init.fit.BriefReport();
   }
+}
+
+// Points `segment` along `dir_in_body` given the parent's current pose.
+void PointSegment(const BodyModel& model, int segment, const Vec3& dir_in_body, Pose* pose) {
+  Kinematics kin;
+  model.Forward(*pose, &kin);
+  const int parent = model.spec().segments[segment].parent;
+  const Mat3 world_from_parent = parent < 0 ? kin.root_rotation : kin.rotation[parent];
+  const auto ab = model.AnglesForDirection(
+      segment, world_from_parent.transpose() * (kin.root_rotation * dir_in_body.normalized()));
+  const int k = model.segment_joint(segment);
+  pose->angles[2 * k] = ab[0];
+  pose->angles[2 * k + 1] = ab[1];
+}
+
+// A person on a chair (no chair points): thighs forward, shins down, hands
+// on the lap, pelvis at knee height.
+Pose SeatedPose(const BodyModel& model, double heading, const Vec3& pelvis_xy) {
+  Pose pose;
+  pose.world_from_body.rotation = Eigen::AngleAxisd(heading, Vec3::UnitZ()).toRotationMatrix();
+  pose.world_from_body.translation =
+      Vec3(pelvis_xy.x(), pelvis_xy.y(), model.length_m(kLShin) + 0.044 * model.height_m() + 0.01);
+  PointSegment(model, kLThigh, Vec3(1.0, 0.2, 0.05), &pose);
+  PointSegment(model, kRThigh, Vec3(1.0, -0.15, 0.0), &pose);
+  PointSegment(model, kLShin, Vec3(0.25, 0.05, -1.0), &pose);
+  PointSegment(model, kRShin, Vec3(-0.1, 0.0, -1.0), &pose);
+  PointSegment(model, kLUpperArm, Vec3(0.3, 0.15, -1.0), &pose);
+  PointSegment(model, kRUpperArm, Vec3(0.2, -0.15, -1.0), &pose);
+  PointSegment(model, kLForearm, Vec3(1.0, -0.1, -0.2), &pose);
+  PointSegment(model, kRForearm, Vec3(1.0, 0.2, -0.3), &pose);
+  return pose;
+}
+
+TEST(TrackerTest, InitializationFindsASeatedPerson) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(12);
+  InitOptions before;  // the candidates before the seated ones: standing only
+  before.try_seated = false;
+  before.seated_thigh_forward = 1.0;
+  for (int h = 0; h < 3; ++h) {
+    const double heading = -2.5 + 2.1 * h;
+    const Pose truth = SeatedPose(model, heading, Vec3(0.5 * h - 0.5, 0.3, 0.0));
+    const std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
+    const InitResult init = InitializePose(model, points, InitOptions());
+    const double error = MaxJointError(TruthJoints(model, init.pose), TruthJoints(model, truth));
+    EXPECT_LT(error, 0.06) << "heading " << heading << ": " << init.fit.BriefReport();
+    EXPECT_GT(ThighsForward(model, init.pose), 0.8) << "heading " << heading;
+    std::printf("seated, heading %.1f: worst joint %.1f mm\n", heading, 1e3 * error);
+    if (h == 0) {  // measured 11:35 UTC: 6.1 mm, standing-only 632 mm
+      const InitResult old = InitializePose(model, points, before);
+      const double old_error =
+          MaxJointError(TruthJoints(model, old.pose), TruthJoints(model, truth));
+      std::printf("  standing-only start: worst joint %.1f mm\n", 1e3 * old_error);
+      EXPECT_GT(old_error, 0.2);
+    }
+  }
+  const Pose standing = SyntheticWalkPose(model, WalkOptions(), 0);
+  EXPECT_LT(ThighsForward(model, standing), 0.6);  // walking is not seated
 }
 
 TEST(TrackerTest, FeetPointForwardOnTheTruthAndBackwardOnTheMirroredBody) {
