@@ -95,9 +95,9 @@ struct Verdict {
     std::snprintf(buf, sizeof buf,
                   "worst segment %s %.2f in >= 3 cameras, covered %.3f, head above pelvis %.2f m, "
                   "knees forward %.2f m, thighs forward %.2f, feet forward %.3f m (%d points)",
-                  worst_segment >= 0 ? kSegmentNames[worst_segment] : "-",
-                  worst_segment_agreement, covered, head_above_pelvis_m, knees_forward_m,
-                  thighs_forward, feet_forward_m, foot_points);
+                  worst_segment >= 0 ? kSegmentNames[worst_segment] : "-", worst_segment_agreement,
+                  covered, head_above_pelvis_m, knees_forward_m, thighs_forward, feet_forward_m,
+                  foot_points);
     return buf;
   }
 };
@@ -132,15 +132,15 @@ Verdict Judge(const BodyModel& model, const RealFrame& frame, const Pose& pose) 
   int near = 0;
   for (const Vec3& p : frame.medial) {
     double d = 1e300;
-    for (int s = 0; s < kNumSegments; ++s) d = std::min(d, DistanceToSegment(p, kin.start[s], kin.tip[s]));
+    for (int s = 0; s < kNumSegments; ++s)
+      d = std::min(d, DistanceToSegment(p, kin.start[s], kin.tip[s]));
     if (d < 0.10) ++near;
   }
   v.covered = frame.medial.empty() ? 0.0 : static_cast<double>(near) / frame.medial.size();
   const JointPositions j = model.Joints(kin);
   v.head_above_pelvis_m = j[kHead].z() - j[kPelvis].z();
   const Vec3 fwd = pose.world_from_body.rotation.col(0);
-  v.knees_forward_m =
-      0.5 * ((j[kLKnee] - j[kLHip]).dot(fwd) + (j[kRKnee] - j[kRHip]).dot(fwd));
+  v.knees_forward_m = 0.5 * ((j[kLKnee] - j[kLHip]).dot(fwd) + (j[kRKnee] - j[kRHip]).dot(fwd));
   v.thighs_forward = ThighsForward(model, pose);
   v.feet_forward_m = FeetForwardOffset(model, pose, frame.medial, &v.foot_points);
   return v;
@@ -156,16 +156,20 @@ void WriteJoints(const BodyModel& model, const Pose& pose, int frame, const std:
   std::FILE* f = std::fopen((dir / (what + "_" + std::to_string(frame) + ".csv")).c_str(), "w");
   ASSERT_NE(f, nullptr);
   std::fprintf(f, "frame");
-  for (int k = 0; k < kNumJoints; ++k) std::fprintf(f, ",%s_x,%s_y,%s_z", kJointNames[k], kJointNames[k], kJointNames[k]);
+  for (int k = 0; k < kNumJoints; ++k)
+    std::fprintf(f, ",%s_x,%s_y,%s_z", kJointNames[k], kJointNames[k], kJointNames[k]);
   std::fprintf(f, "\n%d", frame);
-  for (int k = 0; k < kNumJoints; ++k) std::fprintf(f, ",%.4f,%.4f,%.4f", j[k].x(), j[k].y(), j[k].z());
+  for (int k = 0; k < kNumJoints; ++k)
+    std::fprintf(f, ",%.4f,%.4f,%.4f", j[k].x(), j[k].y(), j[k].z());
   std::fprintf(f, "\n");
   std::fclose(f);
 }
 
 class RealInitTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { frames_ = new std::vector<RealFrame>(MakeRealFrames({0, 20, 40})); }
+  static void SetUpTestSuite() {
+    frames_ = new std::vector<RealFrame>(MakeRealFrames({0, 20, 40}));
+  }
   static void TearDownTestSuite() {
     delete frames_;
     frames_ = nullptr;

@@ -242,9 +242,9 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   std::nth_element(zs.begin(), zs.begin() + k99, zs.end());
   const Vec3 head_rest = model.spec().segments[kHeadSegment].rest_direction;
   const double pelvis_to_top_m =
-      model.length_m(kSpine) +
-      model.length_m(kHeadSegment) *
-          (1.0 + model.spec().segments[kHeadSegment].extension_fraction) * head_rest.z();
+      model.length_m(kSpine) + model.length_m(kHeadSegment) *
+                                   (1.0 + model.spec().segments[kHeadSegment].extension_fraction) *
+                                   head_rest.z();
   const std::array<double, 2> seated_pelvis_z = {
       model.length_m(kLShin) + model.spec().ankle_height_fraction * model.height_m(),
       zs[k99] - pelvis_to_top_m};

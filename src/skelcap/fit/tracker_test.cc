@@ -133,8 +133,7 @@ TEST(TrackerTest, FeetPointForwardOnTheTruthAndBackwardOnTheMirroredBody) {
   const WalkOptions walk;
   for (int frame : {0, 7, 15}) {
     const Pose truth = SyntheticWalkPose(model, walk, frame);
-    const std::vector<Vec3> points =
-        SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
+    const std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), &rng);
     int n = 0;
     EXPECT_GT(FeetForwardOffset(model, truth, points, &n), 0.03) << frame;
     EXPECT_GE(n, InitOptions().min_foot_points) << frame;
@@ -170,7 +169,8 @@ TEST(TrackerTest, AnEmptyFrameIsReportedAndTheTrackContinues) {
       tracker.Step(SampleMedialPoints(model, truth, PointSamplingOptions(), &rng));
   std::string support;
   for (int seg = 0; seg < kNumSegments; ++seg) {
-    support += std::string(" ") + kSegmentNames[seg] + "=" + std::to_string(r.fit.segment_support[seg]);
+    support +=
+        std::string(" ") + kSegmentNames[seg] + "=" + std::to_string(r.fit.segment_support[seg]);
   }
   // Two frames after the last pose a limb may have to be re-seeded locally.
   EXPECT_TRUE(r.status == FrameStatus::kTracked || r.status == FrameStatus::kLimbRecovered)
