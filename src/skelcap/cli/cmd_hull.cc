@@ -43,6 +43,12 @@ void Run(HullArgs& a) {
   a.silhouettes.Check();
   a.hull.Check();
   Capture capture = Capture::Open(a.capture);
+  SKELCAP_REQUIRE(capture.num_cameras() >= 2,
+                  a.capture << ": the visual hull needs at least two cameras, the capture has "
+                            << capture.num_cameras()
+                            << (capture.num_cameras() == 1
+                                    ? " (camera '" + capture.cameras()[0].name + "')"
+                                    : std::string()));
   int first = a.frame, last = a.frame + 1;
   if (!a.frames.empty()) {
     const size_t colon = a.frames.find(':');

@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <map>
-#include <unordered_set>
 #include <numeric>
 #include <unordered_map>
 
@@ -642,7 +641,7 @@ void Builder::FaceCandidates(int pid) {
   }
 }
 
-__attribute__((noinline)) int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
+int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
   const CamData& cd = cams_[j];
   const Vec3 h = cd.P * x.homogeneous();
   if (!(h.z() > 0)) return 0;

@@ -18,16 +18,23 @@
 //  2. Every face gathers candidate partner planes: its wedge sides, the box
 //     and near planes that can carry faces, and the other cameras' contour
 //     edges in the angular sector of W around the epipole (polar bins).
-//  3. Every line A ∩ B (a plane pair) is computed once, and its kept
-//     segments are handed to both faces A and B: the interval of the line
-//     inside W(A) ∩ W(B); the crossings of that interval with the other
-//     cameras' wedges, sorted along the line; the inside status of every
-//     other camera at the interval's start, then flipped at each crossing
-//     (a crossing that disagrees with the status is reported). Segments
+//     A float pre-test keeps the edges whose wedge can meet W (conservative:
+//     a pair whose exact interval is not empty is a partner of both faces)
+//     and records the range of each along W's axis.
+//  3. Every line A ∩ B (a plane pair) is computed once, by its lower face,
+//     and its kept segments are handed to both faces A and B: the interval
+//     of the line inside W(A) ∩ W(B) (wedge sides first; the box and near
+//     planes only when they may bind); the crossings of that interval with
+//     the other cameras' wedges (only the candidates whose axis range
+//     overlaps the interval's), sorted along the line; the inside status of
+//     every other camera at the interval's start, then flipped at each
+//     crossing (a crossing that disagrees with the status is reported). A
+//     camera that holds the whole interval outside ends the line. Segments
 //     inside every other cone are kept.
 //  4. Every decision of step 3 is the sign of a determinant of the stored
-//     plane coefficients (plane_predicates.h: floating-point filter, exact
-//     fallback, simulation of simplicity by plane id for exact zeros); the
+//     plane coefficients (plane_predicates.h: floating-point filter, here
+//     mostly the cheap per-line one of LinePredicates, exact fallback,
+//     simulation of simplicity by plane id for exact zeros); the
 //     only floating-point decision, the even-odd count of the inside status,
 //     is used only when the vertex projects farther than
 //     on_edge_tolerance_px from every contour edge, else the planes of the
