@@ -27,7 +27,13 @@ namespace skelcap {
 
 struct CleanupOptions {
   // Radius of the square opening / closing kernels, pixels (>= 0, 0 = off).
-  int open_radius_px = 1;
+  // No opening by default: a 3x3 opening erases everything thinner than 3 px
+  // (fingers, the edges of the shoes), and a part missing in one view is
+  // missing from the visual hull; isolated speckle is removed by step 3, and
+  // speckle stuck to the body only adds a pixel here and there, which the
+  // other views carve away. On the walk from colour images (frames 0-99) the
+  // opening cost recall 0.9962 -> 0.9999 (docs/results/silhouette.md).
+  int open_radius_px = 0;
   int close_radius_px = 1;
   // Components with filled area < this fraction of the largest are removed
   // (in [0, 1); 0 keeps every component). A hand seen from the front is

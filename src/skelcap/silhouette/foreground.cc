@@ -1,6 +1,7 @@
 #include "skelcap/silhouette/foreground.h"
 
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -155,7 +156,10 @@ int GrowWeakForeground(cv::Mat* mask, std::vector<int>* stack) {
   for (int r = 0; r < h; ++r) {
     const uint8_t* row = m + static_cast<size_t>(r) * w;
     for (int c = 0; c < w; ++c) {
-      if (row[c] != 1) continue;
+      // Weak pixels are rare: jump to the next one (memchr is vectorized).
+      const void* next = std::memchr(row + c, 1, static_cast<size_t>(w - c));
+      if (next == nullptr) break;
+      c = static_cast<int>(static_cast<const uint8_t*>(next) - row);
       // A weak pixel next to a strong one seeds a flood through weak pixels.
       const int r0 = r > 0 ? r - 1 : r, r1 = r + 1 < h ? r + 1 : r;
       const int c0 = c > 0 ? c - 1 : c, c1 = c + 1 < w ? c + 1 : c;

@@ -18,10 +18,11 @@
 // Hysteresis (recall): a pixel whose CD only exceeds the lower
 // chroma_threshold_low * s is foreground when it is 8-connected, through
 // such pixels, to a pixel that passes the test above. Shaded skin in front of
-// a beige wall has a CD of 2.5-4 s (a face turned from the light, a forearm):
-// with one threshold of 4 s a fifth of the face is lost in the views that see
-// it against the wall, and the visual hull, an intersection, loses it
-// everywhere. Isolated noise above the low threshold touches nothing.
+// a beige wall (a face turned from the light, a forearm) has a CD of 3-4 s,
+// scattered around the threshold;
+// the visual hull, an intersection, loses in every view what one view misses.
+// The low threshold must stay well above the noise: at 2.5 s, 4 % of pure
+// noise pixels pass and chains of them grow from the body's outline.
 // Everything else is background: unchanged, shadowed (brightness_min <= alpha
 // < 1) or lit up (1 < alpha <= brightness_max, e.g. a global illumination
 // change). The thresholds are in units of the pixel's own noise spread, so one
@@ -68,8 +69,9 @@ struct ForegroundOptions {
   double chroma_threshold = 4.0;
   // Lower chromaticity threshold of the hysteresis (see above), in
   // (0, chroma_threshold]; equal to chroma_threshold turns it off. The CD of
-  // pure noise exceeds 2.5 s at 4 pixels in 100, nearly all isolated.
-  double chroma_threshold_low = 2.5;
+  // pure noise exceeds 3.8 s at 7 pixels in 10000. 3.0-3.8 give the same
+  // silhouettes on the walk (docs/results/silhouette.md).
+  double chroma_threshold_low = 3.8;
   // Brightness distortion range that counts as background when the colour is
   // unchanged: cast shadows darken to about 0.5-0.8, global illumination drifts
   // by +-30%. Darker than brightness_min (dark clothes on a light wall) or

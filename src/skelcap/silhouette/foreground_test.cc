@@ -69,23 +69,20 @@ TEST(ForegroundTest, HysteresisKeepsWeakPixelsConnectedToStrongOnes) {
   EXPECT_EQ(cv::countNonZero(m != expected), 0);
 }
 
-TEST(ForegroundTest, HysteresisFindsALowContrastLimbNotIsolatedNoise) {
-  // A "forearm" whose colour is 3 noise spreads off the background (below
-  // the 4 s threshold, above the 2.5 s low one) attached to a high-contrast
-  // "sleeve", on a background with sensor noise.
+TEST(ForegroundTest, HysteresisFindsALowContrastLimbNotALowContrastPatch) {
+  // A "forearm" whose colour is 3.9 noise spreads off the background (below
+  // the 4 s threshold, above the 3.8 s low one) attached to a high-contrast
+  // "sleeve", and a patch of the same colour on its own. Exact colours, no
+  // noise: the distortions are known to 1e-3 levels.
   const int w = 200, h = 100;
   cv::Mat plate(h, w, CV_8UC3, cv::Scalar(160, 182, 190));
   cv::Mat image = plate.clone();
   image(cv::Rect(40, 40, 30, 20)).setTo(cv::Scalar(45, 55, 190));  // the sleeve
-  // The forearm: the plate colour moved by (6, -6, 0), almost perpendicular
-  // to it: CD = 8.47 levels = 3.4 s with s = 2.5 (the model's min_spread).
-  image(cv::Rect(70, 46, 60, 8)).setTo(cv::Scalar(166, 176, 190));
-  cv::Mat noise(h, w, CV_32FC3), noisy;
-  cv::theRNG().state = 7;
-  cv::randn(noise, 0, 0.5);
-  image.convertTo(noisy, CV_32FC3);
-  noisy += noise;
-  noisy.convertTo(image, CV_8UC3);
+  // The plate colour moved by (-8, 4, 4): brightness 1.002, CD = 9.775
+  // levels = 3.91 s with s = 2.5 (the model's min_spread).
+  const cv::Rect forearm(70, 46, 60, 8), patch(70, 80, 60, 8);
+  image(forearm).setTo(cv::Scalar(152, 186, 194));
+  image(patch).setTo(cv::Scalar(152, 186, 194));
   const BackgroundModel model = BackgroundModel::FromImage(plate, {});
   ForegroundOptions o;
   o.compensate_colour_gain = false;
@@ -93,14 +90,10 @@ TEST(ForegroundTest, HysteresisFindsALowContrastLimbNotIsolatedNoise) {
   ClassifyHorprasert(model, image, o, &with);
   o.chroma_threshold_low = o.chroma_threshold;
   ClassifyHorprasert(model, image, o, &without);
-  const cv::Rect forearm(70, 46, 60, 8);
-  EXPECT_GE(cv::countNonZero(with(forearm)), forearm.area() * 99 / 100);
-  EXPECT_LE(cv::countNonZero(without(forearm)), forearm.area() / 100);
-  // Nothing outside the figure (noise of 0.5 level is far below 2.5 s).
-  cv::Mat outside = with.clone();
-  outside(cv::Rect(40, 40, 30, 20)).setTo(0);
-  outside(forearm).setTo(0);
-  EXPECT_EQ(cv::countNonZero(outside), 0);
+  EXPECT_EQ(cv::countNonZero(with(forearm)), forearm.area());
+  EXPECT_EQ(cv::countNonZero(without(forearm)), 0);
+  EXPECT_EQ(cv::countNonZero(with(patch)), 0);
+  EXPECT_EQ(cv::countNonZero(with), forearm.area() + 30 * 20);
 }
 
 TEST(ForegroundTest, MethodNamesAndOptions) {
