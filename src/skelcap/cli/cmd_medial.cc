@@ -32,12 +32,14 @@ struct MedialArgs {
   bool compute_silhouettes = false;
   double min_angle_deg = 160.0;
   double truth_tolerance_m = 0.03;  // bound to the flag; copied into options in radians
+  std::string delaunay = "own";     // "own" or "cgal": MedialOptions::delaunay
   MedialOptions options;
   HullOptions hull;
 };
 
 void Run(MedialArgs& a) {
   a.options.min_bisector_angle_rad = a.min_angle_deg * kPi / 180.0;
+  a.options.delaunay = a.delaunay == "cgal" ? DelaunayBackend::kCgal : DelaunayBackend::kOwn;
   a.options.Check();
   a.hull.Check();
   Capture capture = Capture::Open(a.capture);
@@ -120,6 +122,10 @@ void Setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
                   "Use the hull vertices as surface points")
+      ->capture_default_str();
+  cmd->add_option("--delaunay", args->delaunay,
+                  "3D Delaunay triangulation: own (skelcap's, default) or cgal (the reference)")
+      ->check(CLI::IsMember({"own", "cgal"}))
       ->capture_default_str();
   cmd->add_option("--truth-tolerance", args->truth_tolerance_m,
                   "With gt/joints3d.csv: report the points within this distance of the true "

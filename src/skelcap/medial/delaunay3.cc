@@ -73,7 +73,9 @@ int InSphereExact(const double* const q[4], const double* e) {
   return -static_cast<int>(det.sign());
 }
 
-inline int InSphereF(const double* const q[4], const double* e, long long* exact) {
+// Second stage of the in-sphere filter: the bound from the permanent of the
+// 2x2-minor expansion (tighter than the first stage's for skinny tetrahedra).
+int InSpherePermanent(const double* const q[4], const double* e, long long* exact) {
   double x[4], y[4], z[4], w[4];
   for (int i = 0; i < 4; ++i) {
     x[i] = q[i][0] - e[0];
@@ -99,6 +101,36 @@ inline int InSphereF(const double* const q[4], const double* e, long long* exact
   }
   ++*exact;
   return InSphereExact(q, e);
+}
+
+// First stage: the determinant by the minors of (x, y), then (x, y, z),
+// weighted by the lifts; its permanent is at most 72 m^5 with m the largest
+// coordinate difference (24 terms, each <= 3 m^2 * m^3).
+inline int InSphereF(const double* const q[4], const double* e, long long* exact) {
+  const double ax = q[0][0] - e[0], ay = q[0][1] - e[1], az = q[0][2] - e[2];
+  const double bx = q[1][0] - e[0], by = q[1][1] - e[1], bz = q[1][2] - e[2];
+  const double cx = q[2][0] - e[0], cy = q[2][1] - e[1], cz = q[2][2] - e[2];
+  const double dx = q[3][0] - e[0], dy = q[3][1] - e[1], dz = q[3][2] - e[2];
+  const double ab = ax * by - bx * ay, bc = bx * cy - cx * by, cd = cx * dy - dx * cy;
+  const double da = dx * ay - ax * dy, ac = ax * cy - cx * ay, bd = bx * dy - dx * by;
+  const double abc = az * bc - bz * ac + cz * ab;
+  const double bcd = bz * cd - cz * bd + dz * bc;
+  const double cda = cz * da + dz * ac + az * cd;
+  const double dab = dz * ab + az * bd + bz * da;
+  const double alift = ax * ax + ay * ay + az * az, blift = bx * bx + by * by + bz * bz;
+  const double clift = cx * cx + cy * cy + cz * cz, dlift = dx * dx + dy * dy + dz * dz;
+  // Negative when e is inside the sphere of a positively oriented (a, b, c, d).
+  const double det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
+  double m = std::max({std::abs(ax), std::abs(ay), std::abs(az), std::abs(bx), std::abs(by),
+                       std::abs(bz), std::abs(cx), std::abs(cy), std::abs(cz), std::abs(dx),
+                       std::abs(dy), std::abs(dz)});
+  if (m > 1e-40 && m < 1e40) {
+    const double m2 = m * m;
+    const double bound = kInSphereBound * 72.0 * m2 * m2 * m;
+    if (det > bound) return -1;
+    if (det < -bound) return 1;
+  }
+  return InSpherePermanent(q, e, exact);
 }
 
 // 3D Hilbert index of integer coordinates x[3] < 2^bits (Skilling's
@@ -168,7 +200,8 @@ size_t Delaunay3::BufferCapacityBytes() const {
          (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity() +
           new_cells_.capacity() + new_apex_.capacity()) *
              sizeof(int) +
-         edges_.capacity() * sizeof(EdgeSlot) + inserted_.capacity() +
+         vertex_seen_.capacity() * sizeof(uint32_t) + vertex_local_.capacity() * sizeof(int) +
+         edge_face_.capacity() * sizeof(int) + inserted_.capacity() +
          tets_.capacity() * sizeof(std::array<int, 4>);
 }
 
@@ -233,47 +266,77 @@ int Delaunay3::NewCell() {
   return static_cast<int>(cells_.size()) - 1;
 }
 
+namespace {
+
+// kOutward[k]: the vertex positions of face k (opposite vertex k) of a
+// positively oriented tetrahedron, in the order whose normal points out.
+constexpr int kOutward[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+
+// kEdge[i][k] (i != k): face k contains vertex i (the apex); rotated so that
+// the apex comes first, the outward face is (apex, a, b): the directed edge
+// a -> b. The neighbour across that face sees the edge as b -> a.
+struct EdgeTable {
+  int a[4][4], b[4][4];
+  constexpr EdgeTable() : a(), b() {
+    for (int i = 0; i < 4; ++i)
+      for (int k = 0; k < 4; ++k) {
+        if (i == k) continue;
+        const int* f = kOutward[k];
+        const int r = f[0] == i ? 0 : (f[1] == i ? 1 : 2);
+        a[i][k] = f[(r + 1) % 3];
+        b[i][k] = f[(r + 2) % 3];
+      }
+  }
+};
+constexpr EdgeTable kEdge;
+
+}  // namespace
+
 void Delaunay3::LinkStar(std::span<const int> cells, std::span<const int> apex_pos) {
-  // Each face through the apex is named by its other edge (two vertex ids,
-  // unordered); the two new cells sharing that edge are neighbours there.
-  const size_t need = std::bit_ceil(std::max<size_t>(64, 8 * cells.size()));
-  if (edges_.size() < need) {
-    edges_.assign(need, EdgeSlot{0, 0, 0});
-    edge_stamp_ = 0;
+  // The faces through the apex are named by their other, directed edge
+  // (local ids of its two vertices in a small square table): first record
+  // every face, then read each face's twin. No search, no branch on whether
+  // the twin was seen yet.
+  if (++vertex_stamp_ == 0) {
+    std::fill(vertex_seen_.begin(), vertex_seen_.end(), 0u);
+    vertex_stamp_ = 1;
   }
-  if (++edge_stamp_ == 0) {
-    for (EdgeSlot& e : edges_) e.stamp = 0;
-    edge_stamp_ = 1;
+  // The star's cells correspond to the triangles of a closed surface (the
+  // conflict region's boundary), which has #cells / 2 + 2 vertices.
+  const int max_local = static_cast<int>(cells.size() / 2) + 2;
+  if (max_local > edge_dim_) {
+    edge_dim_ = static_cast<int>(std::bit_ceil(static_cast<unsigned>(max_local)));
+    edge_face_.assign(static_cast<size_t>(edge_dim_) * edge_dim_, -1);
   }
-  const size_t mask = edges_.size() - 1;
-  const int shift = 64 - std::countr_zero(edges_.size());
+  const size_t dim = static_cast<size_t>(edge_dim_);
+  int num_local = 0;
+  auto local = [&](int v) {
+    const size_t slot = static_cast<size_t>(v + 1);
+    if (vertex_seen_[slot] != vertex_stamp_) {
+      vertex_seen_[slot] = vertex_stamp_;
+      vertex_local_[slot] = num_local++;
+    }
+    return static_cast<size_t>(vertex_local_[slot]);
+  };
   for (size_t t = 0; t < cells.size(); ++t) {
-    const int c = cells[t];
-    const int apex = apex_pos[t];
+    const int c = cells[t], i = apex_pos[t];
+    const Cell& cell = cells_[c];
     for (int k = 0; k < 4; ++k) {
-      if (k == apex) continue;
-      int a = -3, b = -3;
-      for (int m = 0; m < 4; ++m) {
-        if (m == apex || m == k) continue;
-        (a == -3 ? a : b) = cells_[c].v[m];
-      }
-      const uint64_t lo = static_cast<uint32_t>(std::min(a, b) + 2);
-      const uint64_t hi = static_cast<uint32_t>(std::max(a, b) + 2);
-      const uint64_t key = (lo << 32) | hi;
-      size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift);
-      for (;; slot = (slot + 1) & mask) {
-        EdgeSlot& e = edges_[slot];
-        if (e.stamp != edge_stamp_) {
-          e = EdgeSlot{key, c * 4 + k, edge_stamp_};
-          break;
-        }
-        if (e.key == key) {
-          const int h = e.handle;
-          cells_[c].n[k] = h;
-          cells_[h >> 2].n[h & 3] = c * 4 + k;
-          break;
-        }
-      }
+      if (k == i) continue;
+      const size_t la = local(cell.v[kEdge.a[i][k]]);
+      const size_t lb = local(cell.v[kEdge.b[i][k]]);
+      edge_face_[la * dim + lb] = c * 4 + k;
+    }
+  }
+  SKELCAP_CHECK(num_local <= max_local);
+  for (size_t t = 0; t < cells.size(); ++t) {
+    const int c = cells[t], i = apex_pos[t];
+    Cell& cell = cells_[c];
+    for (int k = 0; k < 4; ++k) {
+      if (k == i) continue;
+      const int la = vertex_local_[cell.v[kEdge.a[i][k]] + 1];
+      const int lb = vertex_local_[cell.v[kEdge.b[i][k]] + 1];
+      cell.n[k] = edge_face_[lb * dim + la];
     }
   }
 }
@@ -350,9 +413,7 @@ int Delaunay3::Locate(int p, int start, Delaunay3Summary* s) {
   const double* pp = &pts_[p].x;
   for (;;) {
     const Cell& cell = cells_[c];
-    if (cell.v[0] == kInfinite || cell.v[1] == kInfinite || cell.v[2] == kInfinite ||
-        cell.v[3] == kInfinite)
-      return c;
+    if ((cell.v[0] | cell.v[1] | cell.v[2] | cell.v[3]) < 0) return c;  // a ghost
     rng_ ^= rng_ << 13;
     rng_ ^= rng_ >> 17;
     rng_ ^= rng_ << 5;
@@ -437,17 +498,16 @@ bool Delaunay3::CoplanarHullConflict(const int v[4], int inf_pos, int p, Delauna
 bool Delaunay3::InConflict(int c, int p, Delaunay3Summary* s) {
   ++s->num_conflict_tests;
   const Cell& cell = cells_[c];
-  int inf_pos = -1;
-  for (int i = 0; i < 4; ++i)
-    if (cell.v[i] == kInfinite) inf_pos = i;
   const double* pp = &pts_[p].x;
-  if (inf_pos < 0) {
+  if ((cell.v[0] | cell.v[1] | cell.v[2] | cell.v[3]) >= 0) {
     const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
                           &pts_[cell.v[3]].x};
     const int in = InSphereF(q, pp, &s->num_insphere_exact);
     if (in != 0) return in > 0;
     return PerturbedInSphere(cell.v, p, s);
   }
+  int inf_pos = 0;
+  while (cell.v[inf_pos] != kInfinite) ++inf_pos;
   const double* q[4];
   for (int i = 0; i < 4; ++i) q[i] = i == inf_pos ? pp : &pts_[cell.v[i]].x;
   const int o = OrientF(q[0], q[1], q[2], q[3], &s->num_orient_exact);
@@ -541,6 +601,11 @@ Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
   SortPoints(points);
   const int n = static_cast<int>(pts_.size());
   inserted_.assign(n, 0);
+  if (vertex_seen_.size() < static_cast<size_t>(n) + 1) {
+    vertex_seen_.assign(n + 1, 0u);
+    vertex_local_.assign(n + 1, 0);
+    vertex_stamp_ = 0;
+  }
   if (!MakeFirstTetrahedron(&s)) {
     // Fewer than 4 points or no volume: count the distinct points only.
     return s;

@@ -96,11 +96,6 @@ class Delaunay3 {
     int v[4];  // vertex ids (sorted order), kInfinite for the ghost vertex, v[0] = kDead if free
     int n[4];  // neighbour across face i (opposite v[i]) as cell * 4 + face index in that cell
   };
-  struct EdgeSlot {
-    uint64_t key;
-    int handle;  // cell * 4 + face
-    uint32_t stamp;
-  };
   static constexpr int kInfinite = -1;
   static constexpr int kDead = -2;
 
@@ -125,8 +120,13 @@ class Delaunay3 {
   uint32_t stamp_ = 0;
   std::vector<int> free_;
   std::vector<int> stack_, conflict_, boundary_, new_cells_, new_apex_;
-  std::vector<EdgeSlot> edges_;
-  uint32_t edge_stamp_ = 0;
+  // LinkStar: per vertex (id + 1, so the ghost vertex is 0) a local index
+  // valid when vertex_seen_ == vertex_stamp_; a local-id square table of faces.
+  std::vector<uint32_t> vertex_seen_;
+  std::vector<int> vertex_local_;
+  uint32_t vertex_stamp_ = 0;
+  std::vector<int> edge_face_;
+  int edge_dim_ = 0;
   std::vector<uint8_t> inserted_;
   std::vector<std::array<int, 4>> tets_;
   int last_cell_ = 0;

@@ -74,13 +74,14 @@ const char* MedialStatusName(MedialStatus status) {
 
 std::string MedialSummary::BriefReport() const {
   char buf[512];
-  std::snprintf(buf, sizeof(buf),
-                "medial %s: %d surface pts, %d tets (%d flat), %d after rho, %d after theta, "
-                "%d kept; %.2f ms (sample %.2f, inside build %.2f, delaunay %.2f, centres %.2f, "
-                "inside %.2f)",
-                MedialStatusName(status), num_surface_points, num_tetrahedra, num_degenerate,
-                num_after_radius, num_after_angle, num_kept, 1e3 * total_s, 1e3 * sampling_s,
-                1e3 * inside_build_s, 1e3 * delaunay_s, 1e3 * centres_s, 1e3 * inside_s);
+  std::snprintf(
+      buf, sizeof(buf),
+      "medial %s (%s delaunay): %d surface pts, %d tets (%d flat), %d after rho, %d after theta, "
+      "%d kept; %.2f ms (sample %.2f, inside build %.2f, delaunay %.2f, centres %.2f, "
+      "inside %.2f)",
+      MedialStatusName(status), DelaunayBackendName(delaunay), num_surface_points, num_tetrahedra,
+      num_degenerate, num_after_radius, num_after_angle, num_kept, 1e3 * total_s, 1e3 * sampling_s,
+      1e3 * inside_build_s, 1e3 * delaunay_s, 1e3 * centres_s, 1e3 * inside_s);
   return buf;
 }
 
@@ -160,6 +161,7 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
   SKELCAP_CHECK(out != nullptr);
   out->clear();
   MedialSummary s;
+  s.delaunay = options_.delaunay;
   s.num_surface_points = static_cast<int>(surface_points.size());
   const auto t0 = Clock::now();
 

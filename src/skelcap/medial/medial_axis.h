@@ -91,6 +91,7 @@ const char* MedialStatusName(MedialStatus status);
 struct MedialSummary {
   MedialStatus status = MedialStatus::kNotRun;
   std::string message = "not run";
+  DelaunayBackend delaunay = DelaunayBackend::kOwn;  // the triangulation used
   // Counters, in pipeline order; each is the number left after that step.
   int num_surface_points = 0;     // points given to the triangulation
   int num_delaunay_vertices = 0;  // after duplicate points were merged
