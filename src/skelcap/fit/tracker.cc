@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "skelcap/core/error.h"
@@ -112,7 +113,8 @@ std::array<bool, kNumSegments> WeakSegments(const BodyModel& model, const FitSum
 // straight) and keeps the most likely fit. Returns the number of fits.
 int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Vec3>& points,
                 const FitOptions& options, int seeds, const std::array<bool, kNumSegments>& weak,
-                Pose* pose, FitSummary* fit) {
+                Pose* pose, FitSummary* fit,
+                const std::function<bool(const Pose&)>& acceptable = nullptr) {
   int tried = 0;
   for (const Chain& chain : kChains) {
     const bool bad = weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
@@ -135,7 +137,7 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
       }
       const FitSummary f = fitter->Fit(points, options, &seed);
       ++tried;
-      if (f.log_likelihood > fit->log_likelihood) {
+      if (f.log_likelihood > fit->log_likelihood && (!acceptable || acceptable(seed))) {
         *pose = seed;
         *fit = f;
       }
@@ -249,9 +251,19 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       model.length_m(kLShin) + model.spec().ankle_height_fraction * model.height_m(),
       zs[k99] - pelvis_to_top_m};
   const double seated_back_m = 0.4 * model.length_m(kLThigh);
+  // Seated (both thighs flexed forward), the knees say which way the body
+  // faces (the hips cannot bend backwards that far) and the chair's legs
+  // beside the feet confuse the foot test.
+  auto faces_forward = [&](const Pose& pose) {
+    if (!options.prefer_feet_forward) return false;
+    if (ThighsForward(model, pose) > options.seated_thigh_forward) return true;
+    int n = 0;
+    const double offset = FeetForwardOffset(model, pose, points, &n);
+    return n >= options.min_foot_points && offset > 0.0;
+  };
   PoseFitter fitter(&model);
   bool have = false;
-  bool best_forward = false;  // the best candidate's feet point forward
+  bool best_forward = false;  // the best candidate faces forward
   // Standing arms down / raised, then seated (hands on the lap) at each height.
   struct Kind {
     bool seated;
@@ -277,16 +289,7 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
         best.total_ms = Ms(t0, Clock::now());
         return best;
       }
-      bool forward = false;
-      if (options.prefer_feet_forward) {
-        int n = 0;
-        const double offset = FeetForwardOffset(model, pose, points, &n);
-        // Seated (both thighs flexed forward), the knees say which way the
-        // body faces (the hips cannot bend backwards that far) and the
-        // chair's legs beside the feet confuse the foot test.
-        forward = ThighsForward(model, pose) > options.seated_thigh_forward ||
-                  (n >= options.min_foot_points && offset > 0.0);
-      }
+      const bool forward = faces_forward(pose);
       // Feet forward beats feet backward or unknown; then the likelihood.
       if (!have || forward > best_forward ||
           (forward == best_forward && fit.log_likelihood > best.fit.log_likelihood)) {
@@ -300,8 +303,12 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   // A limb folded onto its neighbour is a local minimum the candidates share.
   const auto weak =
       WeakSegments(model, best.fit, options.min_limb_support, options.min_support_ratio);
+  // A re-seeded limb must not turn the winner away from forward (a thigh
+  // re-seeded downwards on the real seated capture did).
+  std::function<bool(const Pose&)> keeps_forward = nullptr;
+  if (best_forward) keeps_forward = faces_forward;
   best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
-                                     &best.pose, &best.fit);
+                                     &best.pose, &best.fit, keeps_forward);
   best.total_ms = Ms(t0, Clock::now());
   return best;
 }
