@@ -40,7 +40,7 @@ inline constexpr double kPi = 3.14159265358979323846;
 // Which 3D Delaunay triangulation the extractor uses. Both are exact and
 // give the same tetrahedra on points in general position (tested).
 enum class DelaunayBackend {
-  kOwn,  // delaunay3.h: flat arrays, no allocation once warm, ~4x faster
+  kOwn,  // delaunay3.h: flat arrays, no allocation once warm, ~0.55x CGAL's time
   kCgal  // CGAL::Delaunay_triangulation_3 with the Epick kernel (the reference)
 };
 const char* DelaunayBackendName(DelaunayBackend backend);
@@ -111,11 +111,12 @@ struct MedialSummary {
   std::string BriefReport() const;
 };
 
-// Reusable medial-axis extractor. Keeps the triangulation's point buffer,
-// the candidate buffers, the surface sampler and the mesh inside test
-// between frames, so that extracting frames of similar size allocates nothing
-// in skelcap's own buffers once warm (CGAL's triangulation reallocates its
-// cell and vertex blocks every frame; see docs/results/medial.md for counts).
+// Reusable medial-axis extractor. Keeps the triangulation's buffers, the
+// candidate buffers, the surface sampler and the mesh inside test between
+// frames, so that extracting frames of similar size allocates nothing once
+// warm with DelaunayBackend::kOwn (with kCgal, CGAL's triangulation
+// reallocates its cell and vertex blocks every frame; see
+// docs/results/medial.md for counts).
 // Not thread-safe: use one extractor per thread.
 class MedialAxisExtractor {
  public:
