@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -62,16 +63,23 @@ fs::path AtomicTempPath(const fs::path& path) {
   return path.parent_path() / name;
 }
 
-void WriteFileAtomic(const fs::path& path, std::string_view contents) {
+namespace {
+
+// Creates the temporary of `path`; returns its descriptor.
+int CreateTemp(const fs::path& path, const fs::path& tmp) {
   SKELCAP_REQUIRE(!path.filename().empty(),
                   "cannot write a file at '" << path.string() << "': no file name");
   CreateParent(path);
-  const fs::path tmp = AtomicTempPath(path);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   SKELCAP_REQUIRE(fd >= 0, path.string() << ": cannot create the temporary file " << tmp.string()
                                          << ": " << std::strerror(errno));
-  const char* p = contents.data();
-  size_t left = contents.size();
+  return fd;
+}
+
+// Writes all of `data`; on failure closes fd, removes tmp and throws.
+void WriteAll(int fd, const fs::path& path, const fs::path& tmp, std::string_view data) {
+  const char* p = data.data();
+  size_t left = data.size();
   while (left > 0) {
     const ssize_t n = ::write(fd, p, left);
     if (n < 0 && errno == EINTR) continue;
@@ -84,6 +92,10 @@ void WriteFileAtomic(const fs::path& path, std::string_view contents) {
     p += n;
     left -= static_cast<size_t>(n);
   }
+}
+
+// Syncs and closes fd, then renames tmp over path; on failure removes tmp and throws.
+void SyncCloseRename(int fd, const fs::path& path, const fs::path& tmp) {
   const bool synced = ::fsync(fd) == 0;
   const int sync_err = errno;
   const bool closed = ::close(fd) == 0;
@@ -94,6 +106,61 @@ void WriteFileAtomic(const fs::path& path, std::string_view contents) {
   }
   RenameOver(tmp, path);
 }
+
+}  // namespace
+
+void WriteFileAtomic(const fs::path& path, std::string_view contents) {
+  const fs::path tmp = AtomicTempPath(path);
+  const int fd = CreateTemp(path, tmp);
+  WriteAll(fd, path, tmp, contents);
+  SyncCloseRename(fd, path, tmp);
+}
+
+AtomicFileWriter::AtomicFileWriter(const fs::path& path, size_t buffer_bytes)
+    : path_(path), tmp_(AtomicTempPath(path)), buffer_bytes_(std::max<size_t>(buffer_bytes, 1)) {
+  fd_ = CreateTemp(path_, tmp_);
+  buffer_.reserve(buffer_bytes_);
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    ::unlink(tmp_.c_str());
+  }
+}
+
+void AtomicFileWriter::Flush() {
+  const int fd = fd_;
+  fd_ = -1;  // WriteAll closes it on failure
+  WriteAll(fd, path_, tmp_, buffer_);
+  fd_ = fd;
+  buffer_.clear();
+}
+
+void AtomicFileWriter::Append(std::string_view text) {
+  SKELCAP_REQUIRE(fd_ >= 0, path_.string() << ": append after the file was committed");
+  bytes_ += text.size();
+  if (buffer_.size() + text.size() > buffer_bytes_) {
+    Flush();
+    if (text.size() > buffer_bytes_) {
+      const int fd = fd_;
+      fd_ = -1;
+      WriteAll(fd, path_, tmp_, text);
+      fd_ = fd;
+      return;
+    }
+  }
+  buffer_.append(text);
+}
+
+void AtomicFileWriter::Commit() {
+  SKELCAP_REQUIRE(fd_ >= 0, path_.string() << ": committed twice");
+  Flush();
+  const int fd = fd_;
+  fd_ = -1;
+  SyncCloseRename(fd, path_, tmp_);
+}
+
 
 void WriteFileAtomicWith(const fs::path& path, const std::function<void(const fs::path&)>& write) {
   SKELCAP_REQUIRE(!path.filename().empty(),

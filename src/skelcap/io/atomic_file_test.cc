@@ -122,5 +122,48 @@ TEST(AtomicFile, UnwritableFolderIsAnErrorNamingThePath) {
   EXPECT_THROW(WriteFileAtomic(dir / "", "x"), Error);
 }
 
+TEST(AtomicFileWriter, PiecesLargerAndSmallerThanTheBufferGiveTheWholeText) {
+  const fs::path dir = TmpDir("writer");
+  WriteFileAtomic(dir / "out.txt", "old");
+  std::string expected;
+  {
+    AtomicFileWriter w(dir / "out.txt", 16);
+    for (int i = 0; i < 50; ++i) {
+      const std::string piece = std::string(static_cast<size_t>(i % 37), static_cast<char>('a' + i % 26)) + "\n";
+      w.Append(piece);
+      expected += piece;
+      // Nothing visible before Commit().
+      if (i == 25) {
+        EXPECT_EQ(Slurp(dir / "out.txt"), "old");
+      }
+    }
+    EXPECT_EQ(w.bytes(), expected.size());
+    w.Commit();
+    EXPECT_THROW(w.Append("x"), Error);
+    EXPECT_THROW(w.Commit(), Error);
+  }
+  EXPECT_EQ(Slurp(dir / "out.txt"), expected);
+  EXPECT_EQ(CountEntries(dir), 1);
+}
+
+TEST(AtomicFileWriter, WithoutCommitTheTargetIsUntouchedAndNoTemporaryRemains) {
+  const fs::path dir = TmpDir("writer_abandoned");
+  WriteFileAtomic(dir / "out.txt", "old");
+  try {
+    AtomicFileWriter w(dir / "out.txt", 8);
+    w.Append("a long piece of new text that spills to the temporary file");
+    throw std::runtime_error("stopped");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_EQ(Slurp(dir / "out.txt"), "old");
+  EXPECT_EQ(CountEntries(dir), 1);
+  {
+    AtomicFileWriter empty(dir / "empty.txt");
+    empty.Commit();
+  }
+  EXPECT_EQ(Slurp(dir / "empty.txt"), "");
+  EXPECT_THROW(AtomicFileWriter(dir / "out.txt" / "x"), Error);
+}
+
 }  // namespace
 }  // namespace skelcap

@@ -335,9 +335,10 @@ BvhMotion ReadBvh(const std::filesystem::path& path, const BvhReadOptions& optio
   return ParseBvh(ss.str(), path.string(), options);
 }
 
-std::string FormatBvh(const BvhMotion& motion, int precision) {
+std::string FormatBvhHeader(const BvhMotion& motion, int num_frames, int precision) {
   SKELCAP_REQUIRE(!motion.joints.empty() && motion.joints[0].parent < 0,
                   "FormatBvh: the motion has no root joint");
+  SKELCAP_REQUIRE(num_frames >= 0, "FormatBvh: negative frame count " << num_frames);
   std::vector<std::vector<int>> children(motion.joints.size());
   for (size_t i = 1; i < motion.joints.size(); ++i) {
     SKELCAP_REQUIRE(motion.joints[i].parent >= 0 && motion.joints[i].parent < static_cast<int>(i),
@@ -349,13 +350,22 @@ std::string FormatBvh(const BvhMotion& motion, int precision) {
   os.precision(precision);
   os << "HIERARCHY\n";
   FormatJoint(motion, children, 0, 0, os);
-  os << "MOTION\nFrames: " << motion.NumFrames() << "\nFrame Time: " << motion.frame_time_s << "\n";
-  for (int f = 0; f < motion.NumFrames(); ++f) {
-    const double* row = motion.Frame(f);
-    for (int c = 0; c < motion.num_channels; ++c) os << (c ? " " : "") << row[c];
-    os << "\n";
-  }
+  os << "MOTION\nFrames: " << num_frames << "\nFrame Time: " << motion.frame_time_s << "\n";
   return os.str();
+}
+
+std::string FormatBvhFrame(const double* values, int num_channels, int precision) {
+  std::ostringstream os;
+  os.precision(precision);
+  for (int c = 0; c < num_channels; ++c) os << (c ? " " : "") << values[c];
+  os << "\n";
+  return os.str();
+}
+
+std::string FormatBvh(const BvhMotion& motion, int precision) {
+  std::string out = FormatBvhHeader(motion, motion.NumFrames(), precision);
+  for (int f = 0; f < motion.NumFrames(); ++f) out += FormatBvhFrame(motion.Frame(f), motion.num_channels, precision);
+  return out;
 }
 
 void WriteBvh(const BvhMotion& motion, const std::filesystem::path& path, int precision) {

@@ -100,6 +100,14 @@ BvhMotion ParseBvh(std::string_view text, const std::string& source_name,
 // BVH text of `motion` (tabs, one frame per line, `precision` significant
 // digits). ParseBvh(FormatBvh(m)) reproduces m up to that precision.
 std::string FormatBvh(const BvhMotion& motion, int precision = 9);
+// The two parts of FormatBvh, for writing a long motion frame by frame:
+// FormatBvh(m) == FormatBvhHeader(m, m.NumFrames()) + FormatBvhFrame(
+// m.Frame(0), m.num_channels) + ... (one per frame, in order). The header is the hierarchy
+// and the MOTION lines announcing `num_frames` frames (>= 0); a frame line
+// holds `values` (motion.num_channels of them), without the frames of
+// `motion` being needed.
+std::string FormatBvhHeader(const BvhMotion& motion, int num_frames, int precision = 9);
+std::string FormatBvhFrame(const double* values, int num_channels, int precision = 9);
 // Writes FormatBvh(motion) to `path`; throws skelcap::Error when it cannot.
 void WriteBvh(const BvhMotion& motion, const std::filesystem::path& path, int precision = 9);
 

@@ -114,30 +114,38 @@ JointTable ReadJointTable(const std::filesystem::path& file) {
 }
 
 void WriteJointTable(const std::filesystem::path& file, const JointTable& table) {
-  std::string out = JointTableHeader() + "\n";
-  out.reserve(out.size() + table.rows.size() * 3 * kNumJoints * 24);
-  for (size_t i = 0; i < table.rows.size(); ++i) {
-    const JointTable::Row& row = table.rows[i];
-    SKELCAP_REQUIRE(row.frame >= 0,
-                    file.string() << ": row " << i << ": frame " << row.frame << " is negative");
-    SKELCAP_REQUIRE(i == 0 || row.frame > table.rows[i - 1].frame,
-                    file.string() << ": row " << i << ": frame " << row.frame
-                                  << " does not follow frame " << table.rows[i - 1].frame);
-    out += std::to_string(row.frame);
-    for (int j = 0; j < kNumJoints; ++j) {
-      for (int a = 0; a < 3; ++a) {
-        out += ',';
-        if (!row.joints) continue;
-        const double v = (*row.joints)[static_cast<size_t>(j)][a];
-        SKELCAP_REQUIRE(std::isfinite(v), file.string() << ": frame " << row.frame << ": joint "
-                                                        << kJointNames[static_cast<size_t>(j)]
-                                                        << " has a non-finite coordinate");
-        AppendDouble(&out, v);
-      }
+  JointTableWriter writer(file);
+  for (const JointTable::Row& row : table.rows) writer.Add(row);
+  writer.Commit();
+}
+
+JointTableWriter::JointTableWriter(const std::filesystem::path& file) : file_(file), out_(file) {
+  out_.Append(JointTableHeader() + "\n");
+}
+
+void JointTableWriter::Add(const JointTable::Row& row) {
+  const int i = rows_;
+  SKELCAP_REQUIRE(row.frame >= 0,
+                  file_.string() << ": row " << i << ": frame " << row.frame << " is negative");
+  SKELCAP_REQUIRE(i == 0 || row.frame > last_frame_,
+                  file_.string() << ": row " << i << ": frame " << row.frame
+                                 << " does not follow frame " << last_frame_);
+  line_ = std::to_string(row.frame);
+  for (int j = 0; j < kNumJoints; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      line_ += ',';
+      if (!row.joints) continue;
+      const double v = (*row.joints)[static_cast<size_t>(j)][a];
+      SKELCAP_REQUIRE(std::isfinite(v), file_.string() << ": frame " << row.frame << ": joint "
+                                                       << kJointNames[static_cast<size_t>(j)]
+                                                       << " has a non-finite coordinate");
+      AppendDouble(&line_, v);
     }
-    out += '\n';
   }
-  WriteFileAtomic(file, out);
+  line_ += '\n';
+  out_.Append(line_);
+  last_frame_ = row.frame;
+  ++rows_;
 }
 
 }  // namespace skelcap

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "skelcap/core/joints.h"
+#include "skelcap/io/atomic_file.h"
 
 namespace skelcap {
 
@@ -32,5 +33,25 @@ JointTable ReadJointTable(const std::filesystem::path& file);
 // Writes `table` atomically (io/atomic_file.h). Throws skelcap::Error naming
 // the file for non-finite coordinates, negative or non-increasing frames.
 void WriteJointTable(const std::filesystem::path& file, const JointTable& table);
+
+// The same file written row by row (constant memory): the header at
+// construction, Add() per row, Commit() renames it into place (atomic; not
+// committed, nothing is written). WriteJointTable is this writer over the
+// table's rows, so both give the same bytes. Add() throws like
+// WriteJointTable for a bad row.
+class JointTableWriter {
+ public:
+  explicit JointTableWriter(const std::filesystem::path& file);
+  void Add(const JointTable::Row& row);
+  void Commit() { out_.Commit(); }
+  int rows() const { return rows_; }
+
+ private:
+  std::filesystem::path file_;
+  AtomicFileWriter out_;
+  std::string line_;
+  int rows_ = 0;
+  int last_frame_ = -1;
+};
 
 }  // namespace skelcap

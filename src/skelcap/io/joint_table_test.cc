@@ -162,5 +162,32 @@ TEST(JointTable, WriterRejectsBadTables) {
   EXPECT_FALSE(fs::exists(TmpFile("w_order.csv")));
 }
 
+TEST(JointTable, RowWriterStreamsAndAbandonedWriterLeavesNothing) {
+  const JointTable t = RandomTable(3, 300);  // ~250 kB: several buffer flushes
+  const fs::path file = TmpFile("row_writer.csv");
+  fs::remove(file);
+  {
+    JointTableWriter w(file);
+    for (const auto& row : t.rows) w.Add(row);
+    EXPECT_EQ(w.rows(), 300);
+    EXPECT_FALSE(fs::exists(file));  // visible only once committed
+    w.Commit();
+  }
+  const JointTable back = ReadJointTable(file);
+  ASSERT_EQ(back.rows.size(), t.rows.size());
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    EXPECT_EQ(back.rows[i].frame, t.rows[i].frame);
+    EXPECT_EQ(back.rows[i].joints.has_value(), t.rows[i].joints.has_value());
+  }
+  const fs::path bad = TmpFile("row_writer_bad.csv");
+  fs::remove(bad);
+  {
+    JointTableWriter w(bad);
+    w.Add(t.rows[1]);
+    EXPECT_THROW(w.Add(t.rows[0]), Error);  // frames must increase
+  }
+  EXPECT_FALSE(fs::exists(bad));
+}
+
 }  // namespace
 }  // namespace skelcap

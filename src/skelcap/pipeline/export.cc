@@ -1,5 +1,6 @@
 #include "skelcap/pipeline/export.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -65,63 +66,52 @@ Mat3 YUpFromZUp() {
   return c;
 }
 
-BvhMotion MotionFromPoses(const BodyModel& model, const std::vector<std::optional<Pose>>& poses,
-                          double fps) {
-  SKELCAP_REQUIRE(fps > 0.0 && std::isfinite(fps), "BVH export: frame rate must be > 0, got " << fps);
-  int first = -1;
-  for (size_t i = 0; i < poses.size(); ++i)
-    if (poses[i]) {
-      first = static_cast<int>(i);
-      break;
+// The export's hierarchy (a BvhMotion without frames) and the channel values
+// of one frame after another (the rotations unwrapped against the frame before).
+class BvhExportRows {
+ public:
+  explicit BvhExportRows(const BodyModel& body, double fps) : model(body) {
+    const Mat3 C = YUpFromZUp();
+    Kinematics rest;
+    model.Forward(Pose{}, &rest);
+    const JointPositions rest_joints = model.Joints(rest);
+    motion.frame_time_s = 1.0 / fps;
+    int channel = 0;
+    for (size_t k = 0; k < kExportJoints.size(); ++k) {
+      const ExportJoint& ej = kExportJoints[k];
+      BvhJoint j;
+      j.name = ej.name;
+      j.parent = ej.parent < 0 ? -1 : bvh_index[ej.parent];
+      const Vec3 parent_pos =
+          ej.parent < 0 ? Vec3::Zero() : rest_joints[kExportJoints[ej.parent].position];
+      j.offset = ej.parent < 0 ? Vec3::Zero() : Vec3(C * (rest_joints[ej.position] - parent_pos));
+      if (ej.parent < 0)
+        j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
+      for (BvhChannel c : {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation})
+        j.channels.push_back(c);
+      j.first_channel = channel;
+      channel += static_cast<int>(j.channels.size());
+      bvh_index[k] = static_cast<int>(motion.joints.size());
+      motion.joints.push_back(j);
+      if (ej.end_site >= 0) {
+        BvhJoint e;
+        e.name = std::string(ej.name) + "_End";
+        e.parent = bvh_index[k];
+        e.offset = C * (rest_joints[ej.end_site] - rest_joints[ej.position]);
+        e.end_site = true;
+        e.first_channel = channel;
+        motion.joints.push_back(e);
+      }
     }
-  SKELCAP_REQUIRE(first >= 0, "BVH export: no frame has a pose");
-  const Mat3 C = YUpFromZUp();
-
-  Kinematics rest;
-  model.Forward(Pose{}, &rest);
-  const JointPositions rest_joints = model.Joints(rest);
-
-  BvhMotion motion;
-  motion.frame_time_s = 1.0 / fps;
-  std::array<int, kExportJoints.size()> bvh_index{};
-  int channel = 0;
-  for (size_t k = 0; k < kExportJoints.size(); ++k) {
-    const ExportJoint& ej = kExportJoints[k];
-    BvhJoint j;
-    j.name = ej.name;
-    j.parent = ej.parent < 0 ? -1 : bvh_index[ej.parent];
-    const Vec3 parent_pos =
-        ej.parent < 0 ? Vec3::Zero() : rest_joints[kExportJoints[ej.parent].position];
-    j.offset = ej.parent < 0 ? Vec3::Zero() : Vec3(C * (rest_joints[ej.position] - parent_pos));
-    if (ej.parent < 0)
-      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
-    for (BvhChannel c : {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation})
-      j.channels.push_back(c);
-    j.first_channel = channel;
-    channel += static_cast<int>(j.channels.size());
-    bvh_index[k] = static_cast<int>(motion.joints.size());
-    motion.joints.push_back(j);
-    if (ej.end_site >= 0) {
-      BvhJoint e;
-      e.name = std::string(ej.name) + "_End";
-      e.parent = bvh_index[k];
-      e.offset = C * (rest_joints[ej.end_site] - rest_joints[ej.position]);
-      e.end_site = true;
-      e.first_channel = channel;
-      motion.joints.push_back(e);
-    }
+    motion.num_channels = channel;
+    previous.assign(kExportJoints.size(), Vec3::Zero());
+    row.resize(static_cast<size_t>(channel));
   }
-  motion.num_channels = channel;
 
-  const int n = static_cast<int>(poses.size());
-  motion.values.resize(static_cast<size_t>(n) * channel);
-  std::vector<Vec3> previous(kExportJoints.size(), Vec3::Zero());
-  const Pose* held = &*poses[first];
-  Kinematics kin;
-  for (int f = 0; f < n; ++f) {
-    if (poses[f]) held = &*poses[f];
-    model.Forward(*held, &kin);
-    double* row = &motion.values[static_cast<size_t>(f) * channel];
+  // The next frame's values (into `row`) for `pose`.
+  void Next(const Pose& pose) {
+    const Mat3 C = YUpFromZUp();
+    model.Forward(pose, &kin);
     for (size_t k = 0; k < kExportJoints.size(); ++k) {
       const ExportJoint& ej = kExportJoints[k];
       const BvhJoint& j = motion.joints[bvh_index[k]];
@@ -132,7 +122,7 @@ BvhMotion MotionFromPoses(const BodyModel& model, const std::vector<std::optiona
                                                  C.transpose());
       const Mat3 local = parent_R.transpose() * (C * R * C.transpose());
       Vec3 e = EulerZXY(local);
-      if (f > 0)
+      if (frames > 0)
         for (int a = 0; a < 3; ++a) e[a] = Unwrap(e[a], previous[k][a]);
       previous[k] = e;
       int c = j.first_channel;
@@ -146,8 +136,79 @@ BvhMotion MotionFromPoses(const BodyModel& model, const std::vector<std::optiona
       row[c++] = e[1] * kDeg;
       row[c++] = e[2] * kDeg;
     }
+    ++frames;
+  }
+
+  const BodyModel& model;
+  BvhMotion motion;  // hierarchy only
+  std::array<int, kExportJoints.size()> bvh_index{};
+  std::vector<Vec3> previous;
+  std::vector<double> row;
+  Kinematics kin;
+  int frames = 0;  // Next() calls so far
+};
+
+BvhMotion MotionFromPoses(const BodyModel& model, const std::vector<std::optional<Pose>>& poses,
+                          double fps) {
+  SKELCAP_REQUIRE(fps > 0.0 && std::isfinite(fps), "BVH export: frame rate must be > 0, got " << fps);
+  int first = -1;
+  for (size_t i = 0; i < poses.size(); ++i)
+    if (poses[i]) {
+      first = static_cast<int>(i);
+      break;
+    }
+  SKELCAP_REQUIRE(first >= 0, "BVH export: no frame has a pose");
+  BvhExportRows rows(model, fps);
+  BvhMotion motion = rows.motion;
+  const int n = static_cast<int>(poses.size());
+  const int channels = motion.num_channels;
+  motion.values.resize(static_cast<size_t>(n) * channels);
+  const Pose* held = &*poses[first];
+  for (int f = 0; f < n; ++f) {
+    if (poses[f]) held = &*poses[f];
+    rows.Next(*held);
+    std::copy(rows.row.begin(), rows.row.end(), motion.values.begin() + static_cast<ptrdiff_t>(f) * channels);
   }
   return motion;
+}
+
+BvhExportWriter::BvhExportWriter(const std::filesystem::path& path, const BodyModel& model, double fps,
+                                 int num_frames)
+    : out_(path), num_frames_(num_frames) {
+  SKELCAP_REQUIRE(fps > 0.0 && std::isfinite(fps),
+                  path.string() << ": BVH frame rate must be > 0, got " << fps);
+  SKELCAP_REQUIRE(num_frames >= 1, path.string() << ": a BVH export needs >= 1 frame, got " << num_frames);
+  rows_ = std::make_unique<BvhExportRows>(model, fps);
+  out_.Append(FormatBvhHeader(rows_->motion, num_frames));
+}
+
+BvhExportWriter::~BvhExportWriter() = default;
+
+void BvhExportWriter::Add(const std::optional<Pose>& pose) {
+  SKELCAP_REQUIRE(added_ < num_frames_, out_.path().string() << ": more than the announced " << num_frames_
+                                                             << " BVH frames");
+  ++added_;
+  if (pose) {
+    ++frames_with_pose_;
+    held_ = pose;
+  }
+  if (!held_) {
+    ++leading_without_pose_;  // written as copies of the first pose once it arrives
+    return;
+  }
+  for (; leading_without_pose_ > 0; --leading_without_pose_) {
+    rows_->Next(*held_);
+    out_.Append(FormatBvhFrame(rows_->row.data(), rows_->motion.num_channels));
+  }
+  rows_->Next(*held_);
+  out_.Append(FormatBvhFrame(rows_->row.data(), rows_->motion.num_channels));
+}
+
+void BvhExportWriter::Commit() {
+  SKELCAP_REQUIRE(added_ == num_frames_, out_.path().string() << ": " << added_ << " BVH frames added, "
+                                                              << num_frames_ << " announced");
+  SKELCAP_REQUIRE(frames_with_pose_ > 0, out_.path().string() << ": BVH export: no frame has a pose");
+  out_.Commit();
 }
 
 JointTable JointsFromExportedBvh(const BvhMotion& motion) {
@@ -176,17 +237,23 @@ JointTable JointsFromExportedBvh(const BvhMotion& motion) {
 }
 
 void WriteTrc(const std::filesystem::path& path, const JointTable& joints, double fps) {
+  const int n = static_cast<int>(joints.rows.size());
+  TrcWriter writer(path, fps, n, n > 0 ? joints.rows.front().frame : 0);
+  for (const auto& row : joints.rows) writer.Add(row);
+  writer.Commit();
+}
+
+TrcWriter::TrcWriter(const std::filesystem::path& path, double fps, int num_frames, int first_frame)
+    : path_(path), out_(path), fps_(fps), num_frames_(num_frames) {
   SKELCAP_REQUIRE(fps > 0.0 && std::isfinite(fps),
                   path.string() << ": TRC frame rate must be > 0, got " << fps);
-  const Mat3 C = YUpFromZUp();
+  SKELCAP_REQUIRE(num_frames >= 0, path.string() << ": negative TRC frame count " << num_frames);
   std::string out;
   char buf[128];
-  const int n = static_cast<int>(joints.rows.size());
   out += "PathFileType\t4\t(X/Y/Z)\t" + path.filename().string() + "\n";
   out += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
-  const int start = n > 0 ? joints.rows.front().frame + 1 : 1;
-  std::snprintf(buf, sizeof buf, "%g\t%g\t%d\t%d\tm\t%g\t%d\t%d\n", fps, fps, n,
-                static_cast<int>(kNumJoints), fps, start, n);
+  std::snprintf(buf, sizeof buf, "%g\t%g\t%d\t%d\tm\t%g\t%d\t%d\n", fps, fps, num_frames,
+                static_cast<int>(kNumJoints), fps, first_frame + 1, num_frames);
   out += buf;
   out += "Frame#\tTime";
   for (const char* name : kJointNames) out += std::string("\t") + name + "\t\t";
@@ -196,21 +263,34 @@ void WriteTrc(const std::filesystem::path& path, const JointTable& joints, doubl
     out += buf;
   }
   out += "\n\n";
-  for (const auto& row : joints.rows) {
-    std::snprintf(buf, sizeof buf, "%d\t%.6f", row.frame + 1, row.frame / fps);
-    out += buf;
-    for (int k = 0; k < kNumJoints; ++k) {
-      if (row.joints) {
-        const Vec3 p = C * (*row.joints)[k];
-        std::snprintf(buf, sizeof buf, "\t%.6f\t%.6f\t%.6f", p.x(), p.y(), p.z());
-        out += buf;
-      } else {
-        out += "\t\t\t";
-      }
+  out_.Append(out);
+}
+
+void TrcWriter::Add(const JointTable::Row& row) {
+  SKELCAP_REQUIRE(added_ < num_frames_, path_.string() << ": more than the announced " << num_frames_
+                                                       << " TRC rows");
+  ++added_;
+  const Mat3 C = YUpFromZUp();
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%d\t%.6f", row.frame + 1, row.frame / fps_);
+  line_ = buf;
+  for (int k = 0; k < kNumJoints; ++k) {
+    if (row.joints) {
+      const Vec3 p = C * (*row.joints)[k];
+      std::snprintf(buf, sizeof buf, "\t%.6f\t%.6f\t%.6f", p.x(), p.y(), p.z());
+      line_ += buf;
+    } else {
+      line_ += "\t\t\t";
     }
-    out += "\n";
   }
-  WriteFileAtomic(path, out);
+  line_ += "\n";
+  out_.Append(line_);
+}
+
+void TrcWriter::Commit() {
+  SKELCAP_REQUIRE(added_ == num_frames_, path_.string() << ": " << added_ << " TRC rows added, "
+                                                        << num_frames_ << " announced");
+  out_.Commit();
 }
 
 }  // namespace skelcap

@@ -112,5 +112,85 @@ TEST(ExportTest, TrcHasPose2SimLayoutAndYUpMetres) {
   EXPECT_EQ(lines[7], "2\t0.037037" + std::string(3 * kNumJoints, '\t'));
 }
 
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The frame-by-frame writer gives the bytes of the in-memory export, with
+// leading frames without a pose, inner gaps and a trailing gap.
+TEST(ExportTest, BvhWriterWritesTheBytesOfTheInMemoryExport) {
+  const std::filesystem::path dir = std::filesystem::path(SKELCAP_TEST_TMP_DIR) / "export_test";
+  std::filesystem::create_directories(dir);
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  auto poses = RandomPoses(40, 4);
+  for (int f : {0, 1, 2, 17, 18, 39}) poses[f].reset();
+  const std::filesystem::path path = dir / "writer.bvh";
+  {
+    BvhExportWriter writer(path, model, 27.0, static_cast<int>(poses.size()));
+    for (const auto& p : poses) writer.Add(p);
+    EXPECT_EQ(writer.frames_with_pose(), 34);
+    writer.Commit();
+  }
+  EXPECT_EQ(Slurp(path), FormatBvh(MotionFromPoses(model, poses, 27.0)));
+}
+
+TEST(ExportTest, BvhWriterRefusesWrongCountsAndNoPoseAndLeavesNothing) {
+  const std::filesystem::path dir = std::filesystem::path(SKELCAP_TEST_TMP_DIR) / "export_test_refuse";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const auto poses = RandomPoses(3, 5);
+  {
+    BvhExportWriter writer(dir / "short.bvh", model, 27.0, 4);
+    for (const auto& p : poses) writer.Add(p);
+    EXPECT_THROW(writer.Commit(), Error);
+  }
+  {
+    BvhExportWriter writer(dir / "long.bvh", model, 27.0, 2);
+    writer.Add(poses[0]);
+    writer.Add(poses[1]);
+    EXPECT_THROW(writer.Add(poses[2]), Error);
+  }
+  {
+    BvhExportWriter writer(dir / "none.bvh", model, 27.0, 2);
+    writer.Add(std::nullopt);
+    writer.Add(std::nullopt);
+    EXPECT_THROW(writer.Commit(), Error);
+  }
+  EXPECT_THROW(BvhExportWriter(dir / "fps.bvh", model, 0.0, 2), Error);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));  // no output, no temporary
+}
+
+TEST(ExportTest, TrcWriterChecksTheAnnouncedRowCount) {
+  const std::filesystem::path dir = std::filesystem::path(SKELCAP_TEST_TMP_DIR) / "export_test_trc";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  JointPositions p;
+  for (int k = 0; k < kNumJoints; ++k) p[k] = Vec3(0.1 * k, 0.2, 1.5);
+  {
+    TrcWriter writer(dir / "a.trc", 30.0, 2, 5);
+    writer.Add({5, p});
+    EXPECT_THROW(writer.Commit(), Error);
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  TrcWriter writer(dir / "a.trc", 30.0, 2, 5);
+  writer.Add({5, p});
+  writer.Add({6, std::nullopt});
+  EXPECT_THROW(writer.Add({7, p}), Error);
+  writer.Commit();
+  JointTable t;
+  t.rows.push_back({5, p});
+  t.rows.push_back({6, std::nullopt});
+  WriteTrc(dir / "b.trc", t, 30.0);
+  // Same bytes but for the file name on the first line.
+  std::string a = Slurp(dir / "a.trc"), b = Slurp(dir / "b.trc");
+  EXPECT_NE(a.find("\t30\t6\t2\n"), std::string::npos);  // starts at frame number 6 (1-based)
+  a.replace(a.find("a.trc"), 5, "b.trc");
+  EXPECT_EQ(a, b);
+}
+
 }  // namespace
 }  // namespace skelcap

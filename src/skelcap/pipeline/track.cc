@@ -553,8 +553,10 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
 
   CaptureSilhouettes silhouettes(&capture, options.silhouettes);
   TrackSummary summary;
-  std::vector<FrameRecord> records;
-  records.reserve(n);
+  // Frames in the journal. Nothing per frame is kept in memory: the summary
+  // and the exports are made from the journal at the end (constant memory on
+  // long runs).
+  int frames_done = 0;
 
   // A resumed run: the checkpoint, the journal cut back to it.
   std::optional<TrackerState> restored;
@@ -606,19 +608,22 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     } catch (const nlohmann::json::exception& e) {
       SKELCAP_THROW(checkpoint_path.string() << ": not a valid checkpoint: " << e.what());
     }
-    std::istringstream journal(Slurp(journal_path));
+    // Check the kept frames (they are read again at the end, for the exports).
+    std::ifstream journal(journal_path, std::ios::binary);
+    SKELCAP_REQUIRE(journal.good(), journal_path.string() << ": cannot read the journal");
     int line_no = 0;
     for (std::string line; std::getline(journal, line);) {
       ++line_no;
       try {
-        records.push_back(RecordFromJson(nlohmann::json::parse(line)));
+        RecordFromJson(nlohmann::json::parse(line));
       } catch (const std::exception& e) {
         SKELCAP_THROW(journal_path.string() << ": line " << line_no << ": " << e.what());
       }
     }
-    SKELCAP_REQUIRE(static_cast<int>(records.size()) == start - options.first_frame,
-                    journal_path.string() << ": " << records.size() << " frames, the checkpoint says "
+    SKELCAP_REQUIRE(line_no == start - options.first_frame,
+                    journal_path.string() << ": " << line_no << " frames, the checkpoint says "
                                           << start - options.first_frame);
+    frames_done = line_no;
     summary.resumed_from = start;
   } else {
     if (fs::exists(checkpoint_path))
@@ -726,8 +731,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       write_checkpoint(w.index + 1);
       since_checkpoint = 0;
     }
-    records.push_back(std::move(rec));
-    if (progress) progress(static_cast<int>(records.size()), n, records.back());
+    ++frames_done;
+    if (progress) progress(frames_done, n, rec);
   };
 
   if (options.threads == 1) {
@@ -770,68 +775,94 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     });
   }
 
-  // Summary.
-  std::vector<double> t_sil, t_hull, t_med, t_fit, t_total;
-  for (const FrameRecord& r : records) {
-    ++summary.frames;
-    ++summary.status_counts[static_cast<int>(r.track.status)];
-    const FrameStatus s = r.track.status;
-    if (s == FrameStatus::kSuspect || s == FrameStatus::kNoPoints) ++summary.lost_frames;
-    if (s == FrameStatus::kReinitialized || s == FrameStatus::kLimbRecovered) ++summary.reinitialized_frames;
-    if (s != FrameStatus::kTracked && !(s == FrameStatus::kInitialized && r.index == options.first_frame))
-      summary.flagged_frames.push_back(r.frame_number);
-    if (r.track.has_pose) ++summary.frames_with_pose;
-    if (r.hull_status == HullStatus::kFailed) ++summary.hull_failed_frames;
-    if (r.empty_silhouettes > 0 || r.full_silhouettes > 0 || r.border_silhouettes > 0 ||
-        r.point_groups > 1)
-      summary.input_flagged_frames.push_back(r.frame_number);
-    t_sil.push_back(r.times.silhouettes_ms);
-    t_hull.push_back(r.times.hull_ms);
-    t_med.push_back(r.times.medial_ms);
-    t_fit.push_back(r.times.fit_ms);
-    t_total.push_back(r.times.total_ms);
-  }
-  summary.silhouettes = Stats(t_sil);
-  summary.hull = Stats(t_hull);
-  summary.medial = Stats(t_med);
-  summary.fit = Stats(t_fit);
-  summary.total = Stats(t_total);
-  for (const std::string& w : silhouettes.warnings()) summary.warnings.push_back(w);
   summary.complete = stop == end;
+  for (const std::string& w : silhouettes.warnings()) summary.warnings.push_back(w);
+  if (summary.complete) journal.Close();
+
+  // Summary and exports, streamed from the journal: one frame at a time, so
+  // that memory does not grow with the length of the run (the timings, 40
+  // bytes a frame, are kept for their medians). Frames tracked before a
+  // resume come from the journal too; the journal's numbers read back to
+  // the same doubles, so a resumed run writes the same bytes.
+  std::optional<JointTableWriter> joints_out;
+  std::optional<TrcWriter> trc_out;
+  std::optional<BvhExportWriter> bvh_out;
+  if (summary.complete) {
+    joints_out.emplace(out_dir / "joints3d.csv");
+    trc_out.emplace(out_dir / "motion.trc", options.tracker.fps, frames_done,
+                    frames_done > 0 ? capture.FrameNumber(options.first_frame) : 0);
+    if (frames_done > 0) bvh_out.emplace(out_dir / "motion.bvh", model, options.tracker.fps, frames_done);
+  }
+  std::vector<double> t_sil, t_hull, t_med, t_fit, t_total;
+  for (auto* t : {&t_sil, &t_hull, &t_med, &t_fit, &t_total}) t->reserve(static_cast<size_t>(frames_done));
+  {
+    std::ifstream journal_in(journal_path, std::ios::binary);
+    SKELCAP_REQUIRE(journal_in.good(), journal_path.string() << ": cannot read the journal");
+    int line_no = 0;
+    for (std::string line; std::getline(journal_in, line);) {
+      ++line_no;
+      FrameRecord r;
+      try {
+        r = RecordFromJson(nlohmann::json::parse(line));
+      } catch (const std::exception& e) {
+        SKELCAP_THROW(journal_path.string() << ": line " << line_no << ": " << e.what());
+      }
+      ++summary.frames;
+      ++summary.status_counts[static_cast<int>(r.track.status)];
+      const FrameStatus s = r.track.status;
+      if (s == FrameStatus::kSuspect || s == FrameStatus::kNoPoints) ++summary.lost_frames;
+      if (s == FrameStatus::kReinitialized || s == FrameStatus::kLimbRecovered) ++summary.reinitialized_frames;
+      if (s != FrameStatus::kTracked && !(s == FrameStatus::kInitialized && r.index == options.first_frame))
+        summary.flagged_frames.push_back(r.frame_number);
+      if (r.track.has_pose) ++summary.frames_with_pose;
+      if (r.hull_status == HullStatus::kFailed) ++summary.hull_failed_frames;
+      if (r.empty_silhouettes > 0 || r.full_silhouettes > 0 || r.border_silhouettes > 0 ||
+          r.point_groups > 1)
+        summary.input_flagged_frames.push_back(r.frame_number);
+      t_sil.push_back(r.times.silhouettes_ms);
+      t_hull.push_back(r.times.hull_ms);
+      t_med.push_back(r.times.medial_ms);
+      t_fit.push_back(r.times.fit_ms);
+      t_total.push_back(r.times.total_ms);
+      if (summary.complete) {
+        JointTable::Row row;
+        row.frame = r.frame_number;
+        if (r.track.has_pose) row.joints = r.track.joints;
+        joints_out->Add(row);
+        trc_out->Add(row);
+        if (bvh_out) bvh_out->Add(r.track.has_pose ? std::optional<Pose>(Pose::FromParams(r.track.params)) : std::nullopt);
+      }
+      if (options.keep_records) summary.records.push_back(std::move(r));
+    }
+    SKELCAP_REQUIRE(line_no == frames_done, journal_path.string() << ": " << line_no << " frames, "
+                                                                  << frames_done << " were tracked");
+  }
+  summary.silhouettes = Stats(std::move(t_sil));
+  summary.hull = Stats(std::move(t_hull));
+  summary.medial = Stats(std::move(t_med));
+  summary.fit = Stats(std::move(t_fit));
+  summary.total = Stats(std::move(t_total));
   if (!summary.complete) {
     summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
-    summary.records = std::move(records);
     return summary;
   }
 
   // Final outputs, each atomic; poses.jsonl is the journal renamed. The
   // checkpoint goes last: a kill before that leaves a resumable run.
-  JointTable joints;
-  std::vector<std::optional<Pose>> poses;
-  joints.rows.reserve(records.size());
-  poses.reserve(records.size());
-  for (const FrameRecord& r : records) {
-    JointTable::Row row;
-    row.frame = r.frame_number;
-    if (r.track.has_pose) row.joints = r.track.joints;
-    joints.rows.push_back(row);
-    poses.push_back(r.track.has_pose ? std::optional<Pose>(Pose::FromParams(r.track.params)) : std::nullopt);
-  }
-  WriteJointTable(out_dir / "joints3d.csv", joints);
-  WriteTrc(out_dir / "motion.trc", joints, options.tracker.fps);
+  joints_out->Commit();
+  trc_out->Commit();
   if (summary.frames_with_pose > 0) {
-    WriteFileAtomic(out_dir / "motion.bvh", FormatBvh(MotionFromPoses(model, poses, options.tracker.fps)));
+    bvh_out->Commit();
   } else {
+    bvh_out.reset();  // its temporary is removed
     fs::remove(out_dir / "motion.bvh", ec);
     summary.warnings.push_back("no frame has a pose: motion.bvh was not written");
   }
-  journal.Close();
   DurableRename(journal_path, out_dir / "poses.jsonl");
   summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   summary.fps = summary.wall_s > 0 ? summary.frames / summary.wall_s : 0.0;
   WriteFileAtomic(out_dir / "report.json", summary.ToJson().dump(2) + "\n");
   fs::remove(checkpoint_path, ec);
-  summary.records = std::move(records);
   return summary;
 }
 

@@ -95,6 +95,10 @@ struct TrackOptions {
   // had been killed (journal and checkpoint written, no final outputs);
   // -1 = run to the end.
   int stop_after_frames = -1;
+  // Return every frame's record in TrackSummary::records (read back from the
+  // journal at the end). Off by default: a long run then holds nothing per
+  // frame in memory but 40 bytes of timings. Not a config key.
+  bool keep_records = false;
   void Check() const;
 };
 
@@ -161,9 +165,10 @@ struct TrackSummary {
   // and the checkpoint were written.
   bool complete = false;
   int resumed_from = -1;  // frame index a resumed run continued from; -1 = not resumed
-  // Every frame, in order. Frames tracked before a resume are read back from
-  // the journal: their segment_start/segment_end and fit counters that
-  // poses.jsonl does not hold are left at their defaults.
+  // Every frame, in order, with TrackOptions::keep_records (else empty). They
+  // are read back from the journal (poses.jsonl): the fields poses.jsonl does
+  // not hold (segment_start/segment_end, the tracker's check flags) are left
+  // at their defaults.
   std::vector<FrameRecord> records;
 
   nlohmann::json ToJson() const;  // report.json (format "skelcap-track-report", version 1)

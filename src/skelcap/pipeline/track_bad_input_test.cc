@@ -34,6 +34,7 @@ SynthOptions SmallWalk(int frames) {
 TrackOptions Options() {
   TrackOptions o;
   o.height_m = 1.75;
+  o.keep_records = true;  // the tests read the per-frame records
   return o;
 }
 

@@ -30,6 +30,7 @@ fs::path Root() { return fs::path(SKELCAP_TEST_TMP_DIR) / "track_recovery_test";
 TrackOptions Options() {
   TrackOptions o;
   o.height_m = 1.75;
+  o.keep_records = true;  // the tests read the per-frame records
   return o;
 }
 
