@@ -181,6 +181,10 @@ cv::FileStorage OpenStorage(const fs::path& file) {
     storage.open(file.string(), cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     SKELCAP_THROW(file.string() << ": cannot parse the file: " << e.msg);
+  } catch (const std::exception& e) {
+    // OpenCV 4.6's YAML parser lets std::length_error out on some damaged
+    // files (found by fuzz/calib_easymocap).
+    SKELCAP_THROW(file.string() << ": cannot parse the file: " << e.what());
   }
   SKELCAP_REQUIRE(storage.isOpened(), file.string() << ": cannot open the file");
   return storage;
