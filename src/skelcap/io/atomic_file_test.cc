@@ -8,17 +8,13 @@
 #include <stdexcept>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 
 namespace skelcap {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TmpDir(const std::string& name) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "io_atomic_file" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TmpDir(const std::string& name) { return test_util::FreshTmpDir("io_atomic_file", name); }
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -129,7 +125,8 @@ TEST(AtomicFileWriter, PiecesLargerAndSmallerThanTheBufferGiveTheWholeText) {
   {
     AtomicFileWriter w(dir / "out.txt", 16);
     for (int i = 0; i < 50; ++i) {
-      const std::string piece = std::string(static_cast<size_t>(i % 37), static_cast<char>('a' + i % 26)) + "\n";
+      const std::string piece =
+          std::string(static_cast<size_t>(i % 37), static_cast<char>('a' + i % 26)) + "\n";
       w.Append(piece);
       expected += piece;
       // Nothing visible before Commit().

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 #include "skelcap/io/capture.h"
 
 namespace skelcap {
@@ -14,10 +15,7 @@ namespace fs = std::filesystem;
 const fs::path kUu = fs::path(SKELCAP_TEST_DATA_DIR) / "real" / "uu-4cam";
 
 fs::path TmpDir(const std::string& name) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "io_calibration_convert" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return test_util::FreshTmpDir("io_calibration_convert", name);
 }
 
 // The conversion documented in data/real/uu-4cam/README.md.

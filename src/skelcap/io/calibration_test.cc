@@ -12,17 +12,13 @@
 #include <variant>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 
 namespace skelcap {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TmpDir(const std::string& name) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "io_calibration" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TmpDir(const std::string& name) { return test_util::FreshTmpDir("io_calibration", name); }
 
 // Cameras covering every distortion model, skew, and names that look like
 // numbers (YAML must keep them strings).

@@ -10,6 +10,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/calibration.h"
 #include "skelcap/io/joint_table.h"
@@ -20,12 +21,7 @@ namespace fs = std::filesystem;
 
 constexpr int kW = 32, kH = 24;
 
-fs::path TmpDir(const std::string& name) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "io_capture" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TmpDir(const std::string& name) { return test_util::FreshTmpDir("io_capture", name); }
 
 std::vector<Camera> TwoCameras() {
   std::vector<Camera> cams(2);
@@ -375,7 +371,8 @@ TEST(CaptureBadInput, TruncatedJpegAndPngAreErrorsNamingCameraFrameFile) {
   Capture cap = Capture::Open(dir);
   std::string m = ErrorOf([&] { cap.Image(1, 1); });
   EXPECT_TRUE(Contains(m, cut.string())) << m;
-  EXPECT_TRUE(Contains(m, "camera 'c1', frame 1: cannot read the image: the JPEG is truncated")) << m;
+  EXPECT_TRUE(Contains(m, "camera 'c1', frame 1: cannot read the image: the JPEG is truncated"))
+      << m;
   // A PNG mask cut short.
   const fs::path mask = dir / "mask" / "c0" / "000001.png";
   fs::resize_file(mask, fs::file_size(mask) / 2);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 #include "skelcap/io/calibration.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/synth/test_meshes.h"
@@ -16,12 +17,7 @@ namespace skelcap {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TmpDir(const std::string& name) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "synth" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TmpDir(const std::string& name) { return test_util::FreshTmpDir("synth", name); }
 
 std::string ReadBytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

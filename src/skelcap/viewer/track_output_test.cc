@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/testing/tmp_dir.h"
 #include "skelcap/io/joint_table.h"
 
 namespace skelcap {
@@ -15,10 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::path(SKELCAP_TEST_TMP_DIR) / "track_output_test" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return test_util::FreshTmpDir("track_output_test", name);
 }
 
 void WriteText(const fs::path& p, const std::string& text) {
