@@ -15,10 +15,9 @@
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
 #include "skelcap/medial/bone_distance.h"
+#include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/medial/medial_ply.h"
-#include "skelcap/medial/silhouette_inside.h"
-#include "skelcap/medial/surface_sampling.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 
 namespace skelcap::cli {
@@ -72,17 +71,10 @@ void Run(MedialArgs& a) {
                                                          << hull.message << ")");
   MedialAxisExtractor extractor(a.options);
   MedialPoints medial;
-  MedialSummary s;
-  if (hull.ok()) {
-    s = extractor.Extract(hull.mesh, &medial);
-  } else {
+  const HullMedialResult hm = ExtractHullMedial(hull, cameras, silhouettes, &extractor, &medial);
+  if (hm.source == HullMedialSource::kSilhouettes)
     std::printf("the hull mesh failed its check: inside test by the silhouettes\n");
-    SurfaceSampler sampler;
-    std::vector<Vec3> surface;
-    sampler.Sample(hull.mesh, a.options.sampling, &surface);
-    const SilhouetteInsideTest inside(cameras, silhouettes);
-    s = extractor.Extract(surface, inside, &medial);
-  }
+  const MedialSummary& s = hm.summary;
   std::printf("%s\n", s.BriefReport().c_str());
   WriteMedialPly(a.out, medial);
   std::printf("wrote %s (%zu points)\n", a.out.c_str(), medial.size());

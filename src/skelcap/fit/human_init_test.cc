@@ -13,8 +13,8 @@
 #include "skelcap/fit/tracker.h"
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
+#include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/medial_axis.h"
-#include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 #include "skelcap/synth/synth.h"
 
@@ -55,14 +55,7 @@ HumanFrame MakeHumanFrame(const std::string& motion, const std::string& name) {
   for (const Vec3& v : hull.mesh.vertices) frame.hull_top_m = std::max(frame.hull_top_m, v.z());
   MedialAxisExtractor extractor{MedialOptions{}};
   MedialPoints medial;
-  if (hull.ok()) {
-    extractor.Extract(hull.mesh, &medial);
-  } else {
-    SurfaceSampler sampler;
-    std::vector<Vec3> surface;
-    sampler.Sample(hull.mesh, MedialOptions{}.sampling, &surface);
-    extractor.Extract(surface, SilhouetteInsideTest(cameras, silhouettes), &medial);
-  }
+  ExtractHullMedial(hull, cameras, silhouettes, &extractor, &medial);
   frame.medial = medial.points;
   frame.truth = *capture.GroundTruth().rows.at(0).joints;
   return frame;

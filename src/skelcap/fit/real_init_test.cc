@@ -26,8 +26,8 @@
 #include "skelcap/fit/tracker.h"
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
+#include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/medial_axis.h"
-#include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 
 namespace skelcap {
@@ -63,14 +63,7 @@ std::vector<RealFrame> MakeRealFrames(const std::vector<int>& indices) {
     for (const Vec3& v : hull.mesh.vertices) frame.hull_top_m = std::max(frame.hull_top_m, v.z());
     MedialAxisExtractor extractor{MedialOptions{}};
     MedialPoints medial;
-    if (hull.ok()) {
-      extractor.Extract(hull.mesh, &medial);
-    } else {
-      SurfaceSampler sampler;
-      std::vector<Vec3> surface;
-      sampler.Sample(hull.mesh, MedialOptions{}.sampling, &surface);
-      extractor.Extract(surface, SilhouetteInsideTest(cameras, undistorted), &medial);
-    }
+    ExtractHullMedial(hull, cameras, undistorted, &extractor, &medial);
     frame.medial = medial.points;
     frames.push_back(std::move(frame));
   }

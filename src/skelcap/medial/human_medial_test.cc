@@ -11,8 +11,8 @@
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
 #include "skelcap/medial/bone_distance.h"
+#include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/medial_axis.h"
-#include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 #include "skelcap/synth/synth.h"
 
@@ -55,14 +55,7 @@ class HumanMedialTest : public ::testing::Test {
     EXPECT_FALSE(hull_->mesh.vertices.empty()) << hull_->message;
     MedialAxisExtractor extractor(options);
     MedialPoints medial;
-    if (hull_->ok()) {
-      extractor.Extract(hull_->mesh, &medial);
-    } else {
-      SurfaceSampler sampler;
-      std::vector<Vec3> surface;
-      sampler.Sample(hull_->mesh, options.sampling, &surface);
-      extractor.Extract(surface, SilhouetteInsideTest(*cameras_, *silhouettes_), &medial);
-    }
+    ExtractHullMedial(*hull_, *cameras_, *silhouettes_, &extractor, &medial);
     return MedialDistanceToBones(medial, *truth_, 0.03);
   }
 

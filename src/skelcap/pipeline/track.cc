@@ -25,6 +25,7 @@
 #include "skelcap/hull/voxel_carving.h"
 #include "skelcap/io/joint_table.h"
 #include "skelcap/medial/medial_ply.h"
+#include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/silhouette_inside.h"
 #include "skelcap/pipeline/export.h"
 #include "skelcap/pipeline/track_config.h"
@@ -81,18 +82,13 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
   w->hull = ComputeVisualHull(cameras, w->silhouettes, options.hull);
   w->hull_ms = MsSince(t0);
   t0 = Clock::now();
-  w->medial.clear();
-  w->medial_by_silhouettes = false;
-  if (w->hull.ok()) {
-    w->medial_summary = extractor->Extract(w->hull.mesh, &w->medial);
-  } else if (w->hull.status == HullStatus::kFailed && !w->hull.mesh.vertices.empty()) {
-    // The mesh failed its closed/manifold check, so a ray-parity test on it
-    // cannot be trusted; its vertices are still exact surface points. Test
-    // the Voronoi centres against the silhouettes instead (paper §3).
-    w->medial_by_silhouettes = true;
-    w->sampler.Sample(w->hull.mesh, options.medial.sampling, &w->surface_points);
-    const SilhouetteInsideTest inside(cameras, w->silhouettes);
-    w->medial_summary = extractor->Extract(w->surface_points, inside, &w->medial);
+  // A closed hull, or a failed mesh's exact vertices with the silhouette
+  // inside test (medial/hull_medial.h).
+  const HullMedialResult hm = ExtractHullMedial(w->hull, cameras, w->silhouettes, extractor,
+                                                &w->sampler, &w->surface_points, &w->medial);
+  w->medial_by_silhouettes = hm.source == HullMedialSource::kSilhouettes;
+  if (hm.source != HullMedialSource::kNone) {
+    w->medial_summary = hm.summary;
   } else if (w->hull.status == HullStatus::kFailed && options.fallback_voxel_m > 0.0 &&
              !w->hull.box.IsEmpty()) {
     // The exact hull failed without a usable mesh: carve voxels of the same
