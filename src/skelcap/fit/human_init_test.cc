@@ -17,6 +17,7 @@
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/synth/test_captures.h"
 
 namespace skelcap {
 namespace {
@@ -35,13 +36,7 @@ struct HumanFrame {
 HumanFrame MakeHumanFrame(const std::string& motion, const std::string& name) {
   const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "human_init_test" / name;
   fs::remove_all(dir);
-  SynthOptions o;
-  o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu" / motion;
-  o.actor.num_frames = 1;
-  o.write_images = false;
-  o.write_background = false;
-  o.threads = 1;
-  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir);
+  WriteSyntheticCapture(synth_test::MotionMasks(motion, 1, 0, 1), SKELCAP_TEST_DATA_DIR, dir);
   Capture capture = Capture::Open(dir);
   CaptureSilhouettes source(&capture, CaptureSilhouetteOptions{});
   const std::vector<Camera>& cameras = capture.cameras();

@@ -15,6 +15,7 @@
 #include "skelcap/medial/medial_axis.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/synth/test_captures.h"
 
 namespace skelcap {
 namespace {
@@ -26,13 +27,7 @@ class HumanMedialTest : public ::testing::Test {
   static void SetUpTestSuite() {
     const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "human_medial_test";
     fs::remove_all(dir);
-    SynthOptions o;
-    o.actor.motion_bvh = fs::path(SKELCAP_TEST_DATA_DIR) / "motions/cmu/104_22.bvh";
-    o.actor.num_frames = 1;
-    o.write_images = false;
-    o.write_background = false;
-    o.threads = 1;
-    WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir);
+    WriteSyntheticCapture(synth_test::WalkMasks(1, 0, 1), SKELCAP_TEST_DATA_DIR, dir);
     Capture capture = Capture::Open(dir);
     CaptureSilhouettes source(&capture, CaptureSilhouetteOptions{});
     cameras_ = new std::vector<Camera>(capture.cameras());
