@@ -29,14 +29,4 @@ inline SynthOptions WalkMasks(int frames, int first_frame = 40, int threads = 2)
   return MotionMasks("104_22.bvh", frames, first_frame, threads);
 }
 
-// The same at a quarter of the pixels (390x290) and `cameras` cameras: small
-// enough for a test to synthesize and track in a few seconds.
-inline SynthOptions SmallWalkMasks(int frames, int cameras = 4, int threads = 2) {
-  SynthOptions o = WalkMasks(frames, 40, threads);
-  o.rig.num_cameras = cameras;
-  o.rig.width = 390;
-  o.rig.height = 290;
-  return o;
-}
-
 }  // namespace skelcap::synth_test
