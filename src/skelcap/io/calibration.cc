@@ -666,7 +666,7 @@ std::pair<int, int> VideoSizeIn(const fs::path& dir) {
   }
   std::sort(videos.begin(), videos.end());
   for (const fs::path& v : videos) {
-    cv::VideoCapture cap(v.string());
+    cv::VideoCapture cap(v.string(), cv::CAP_FFMPEG);  // as io/capture.cc
     if (!cap.isOpened()) continue;
     const int w = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_WIDTH));
     const int h = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_HEIGHT));

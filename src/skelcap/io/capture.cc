@@ -21,6 +21,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Videos are decoded by OpenCV's FFmpeg backend only. With the default
+// (CAP_ANY) a file FFmpeg cannot open is handed to every other backend:
+// GStreamer (seconds per file), then gPhoto2, which scans the USB bus for
+// cameras (and leaks libusb's device list, an ASan report); and a different
+// backend could count a damaged file's frames differently.
+constexpr int kVideoBackend = cv::CAP_FFMPEG;
+
 const char* const kImageExts[] = {".png", ".jpg", ".jpeg"};
 const char* const kVideoExts[] = {".mp4", ".avi", ".mov", ".mkv"};
 
@@ -93,7 +100,7 @@ void RequireSameFrames(const fs::path& capture, const std::string& what,
 }
 
 int CountVideoFrames(const fs::path& video, bool decode) {
-  cv::VideoCapture cap(video.string());
+  cv::VideoCapture cap(video.string(), kVideoBackend);
   SKELCAP_REQUIRE(cap.isOpened(), video.string() << ": cannot open the video");
   if (!decode) return static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT));
   int n = 0;
@@ -319,7 +326,7 @@ Capture Capture::Open(const fs::path& dir, const CaptureOptions& options) {
       SKELCAP_REQUIRE(!video.empty(), dir.string() << ": camera '" << names[c] << "' has no video ("
                                                    << (dir / "videos" / names[c]).string()
                                                    << ".mp4 or .avi)");
-      cv::VideoCapture cap(video.string());
+      cv::VideoCapture cap(video.string(), kVideoBackend);
       SKELCAP_REQUIRE(cap.isOpened(),
                       video.string() << ": camera '" << names[c] << "': cannot open the video");
       CheckSize(s->cameras[c],
@@ -391,7 +398,7 @@ Capture Capture::Open(const fs::path& dir, const CaptureOptions& options) {
     if (cf.background.empty()) continue;
     ++sum.num_backgrounds;
     if (cf.background_is_video) {
-      cv::VideoCapture cap(cf.background.string());
+      cv::VideoCapture cap(cf.background.string(), kVideoBackend);
       SKELCAP_REQUIRE(cap.isOpened(), cf.background.string() << ": camera '" << names[c]
                                                              << "': cannot open the video");
       CheckSize(s->cameras[c],
@@ -504,7 +511,7 @@ cv::Mat Capture::Image(int f, int cam) {
   if (!vs.cap.isOpened() || f < vs.next) {
     // Seeking by CAP_PROP_POS_FRAMES is not frame-exact for every codec;
     // decoding forward from the start is.
-    vs.cap.open(cf.video.string());
+    vs.cap.open(cf.video.string(), kVideoBackend);
     vs.next = 0;
     SKELCAP_REQUIRE(vs.cap.isOpened(), cf.video.string() << ": camera '" << camera.name
                                                          << "': cannot reopen the video");
@@ -557,7 +564,7 @@ std::vector<cv::Mat> Capture::Background(int cam, int max_frames) const {
   std::vector<int> wanted;
   for (int k = 0; k < keep; ++k)
     wanted.push_back(static_cast<int>((static_cast<long long>(k) * n) / keep));
-  cv::VideoCapture cap(cf.background.string());
+  cv::VideoCapture cap(cf.background.string(), kVideoBackend);
   SKELCAP_REQUIRE(cap.isOpened(), cf.background.string()
                                       << ": camera '" << camera.name << "': cannot open the video");
   size_t w = 0;
