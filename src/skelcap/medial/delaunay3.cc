@@ -121,12 +121,15 @@ inline int InSphereF(const double* const q[4], const double* e, long long* exact
   const double clift = cx * cx + cy * cy + cz * cz, dlift = dx * dx + dy * dy + dz * dz;
   // Negative when e is inside the sphere of a positively oriented (a, b, c, d).
   const double det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
-  double m = std::max({std::abs(ax), std::abs(ay), std::abs(az), std::abs(bx), std::abs(by),
-                       std::abs(bz), std::abs(cx), std::abs(cy), std::abs(cz), std::abs(dx),
-                       std::abs(dy), std::abs(dz)});
-  if (m > 1e-40 && m < 1e40) {
-    const double m2 = m * m;
-    const double bound = kInSphereBound * 72.0 * m2 * m2 * m;
+  // A balanced tree of maxima (a chain of 11 would be this test's critical path).
+  const double m =
+      std::max(std::max(std::max(std::abs(ax), std::abs(ay)), std::max(std::abs(az), std::abs(bx))),
+               std::max(std::max(std::abs(by), std::abs(bz)), std::max(std::abs(cx), std::abs(cy))));
+  const double m2x = std::max(std::max(std::abs(cz), std::abs(dx)), std::max(std::abs(dy), std::abs(dz)));
+  const double mm = std::max(m, m2x);
+  if (mm > 1e-40 && mm < 1e40) {
+    const double m2 = mm * mm;
+    const double bound = kInSphereBound * 72.0 * m2 * m2 * mm;
     if (det > bound) return -1;
     if (det < -bound) return 1;
   }
@@ -196,11 +199,10 @@ int Delaunay3::InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3&
 size_t Delaunay3::BufferCapacityBytes() const {
   return pts_.capacity() * sizeof(P3) + input_index_.capacity() * sizeof(int) +
          keys_.capacity() * sizeof(uint64_t) + cells_.capacity() * sizeof(Cell) +
-         mark_.capacity() * sizeof(uint32_t) +
-         (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity() +
-          new_cells_.capacity() + new_apex_.capacity()) *
+         mark_.capacity() +
+         (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity()) *
              sizeof(int) +
-         vertex_seen_.capacity() * sizeof(uint32_t) + vertex_local_.capacity() * sizeof(int) +
+         star_.capacity() * sizeof(StarCell) + vertex_slot_.capacity() * sizeof(VertexSlot) +
          edge_face_.capacity() * sizeof(int) + inserted_.capacity() +
          tets_.capacity() * sizeof(std::array<int, 4>);
 }
@@ -290,53 +292,66 @@ struct EdgeTable {
 };
 constexpr EdgeTable kEdge;
 
+// kOthers[i]: the three positions other than i, ascending.
+constexpr int kOthers[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+
 }  // namespace
 
-void Delaunay3::LinkStar(std::span<const int> cells, std::span<const int> apex_pos) {
+void Delaunay3::BeginStar(size_t num_cells) {
   // The faces through the apex are named by their other, directed edge
   // (local ids of its two vertices in a small square table): first record
-  // every face, then read each face's twin. No search, no branch on whether
-  // the twin was seen yet.
+  // every face (AddStarCell), then read each face's twin (LinkStar). No
+  // search, no branch on whether the twin was seen yet.
   if (++vertex_stamp_ == 0) {
-    std::fill(vertex_seen_.begin(), vertex_seen_.end(), 0u);
+    for (VertexSlot& v : vertex_slot_) v.stamp = 0;
     vertex_stamp_ = 1;
   }
   // The star's cells correspond to the triangles of a closed surface (the
   // conflict region's boundary), which has #cells / 2 + 2 vertices.
-  const int max_local = static_cast<int>(cells.size() / 2) + 2;
-  if (max_local > edge_dim_) {
-    edge_dim_ = static_cast<int>(std::bit_ceil(static_cast<unsigned>(max_local)));
+  max_local_ = static_cast<int>(num_cells / 2) + 2;
+  if (max_local_ > edge_dim_) {
+    edge_dim_ = static_cast<int>(std::bit_ceil(static_cast<unsigned>(max_local_)));
     edge_face_.assign(static_cast<size_t>(edge_dim_) * edge_dim_, -1);
   }
-  const size_t dim = static_cast<size_t>(edge_dim_);
-  int num_local = 0;
-  auto local = [&](int v) {
-    const size_t slot = static_cast<size_t>(v + 1);
-    if (vertex_seen_[slot] != vertex_stamp_) {
-      vertex_seen_[slot] = vertex_stamp_;
-      vertex_local_[slot] = num_local++;
-    }
-    return static_cast<size_t>(vertex_local_[slot]);
-  };
-  for (size_t t = 0; t < cells.size(); ++t) {
-    const int c = cells[t], i = apex_pos[t];
-    const Cell& cell = cells_[c];
-    for (int k = 0; k < 4; ++k) {
-      if (k == i) continue;
-      const size_t la = local(cell.v[kEdge.a[i][k]]);
-      const size_t lb = local(cell.v[kEdge.b[i][k]]);
-      edge_face_[la * dim + lb] = c * 4 + k;
-    }
+  num_local_ = 0;
+  star_.clear();
+}
+
+void Delaunay3::AddStarCell(int c, int i) {
+  star_.emplace_back();
+  StarCell& sc = star_.back();
+  sc.cell = c;
+  sc.apex = i;
+  sc.l[i] = 0;
+  const Cell& cell = cells_[c];
+  const uint32_t stamp = vertex_stamp_;
+  for (int t = 0; t < 3; ++t) {
+    const int j = kOthers[i][t];
+    VertexSlot& slot = vertex_slot_[static_cast<size_t>(cell.v[j] + 1)];
+    // Branch-free: a vertex is new to this star for ~1 in 6 of its visits.
+    const bool fresh = slot.stamp != stamp;
+    const int local = fresh ? num_local_ : slot.local;
+    num_local_ += fresh;
+    slot.stamp = stamp;
+    slot.local = local;
+    sc.l[j] = local;
   }
-  SKELCAP_CHECK(num_local <= max_local);
-  for (size_t t = 0; t < cells.size(); ++t) {
-    const int c = cells[t], i = apex_pos[t];
-    Cell& cell = cells_[c];
-    for (int k = 0; k < 4; ++k) {
-      if (k == i) continue;
-      const int la = vertex_local_[cell.v[kEdge.a[i][k]] + 1];
-      const int lb = vertex_local_[cell.v[kEdge.b[i][k]] + 1];
-      cell.n[k] = edge_face_[lb * dim + la];
+  const size_t dim = static_cast<size_t>(edge_dim_);
+  for (int t = 0; t < 3; ++t) {
+    const int k = kOthers[i][t];
+    edge_face_[sc.l[kEdge.a[i][k]] * dim + sc.l[kEdge.b[i][k]]] = c * 4 + k;
+  }
+}
+
+void Delaunay3::LinkStar() {
+  SKELCAP_CHECK(num_local_ <= max_local_);
+  const size_t dim = static_cast<size_t>(edge_dim_);
+  for (const StarCell& sc : star_) {
+    Cell& cell = cells_[sc.cell];
+    const int i = sc.apex;
+    for (int t = 0; t < 3; ++t) {
+      const int k = kOthers[i][t];
+      cell.n[k] = edge_face_[sc.l[kEdge.b[i][k]] * dim + sc.l[kEdge.a[i][k]]];
     }
   }
 }
@@ -384,8 +399,7 @@ bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
   Cell& fc = cells_[f];
   fc = Cell{{0, i1, i2, i3}, {-1, -1, -1, -1}};
   if (OrientIds(0, i1, i2, i3, s) < 0) std::swap(cells_[f].v[0], cells_[f].v[1]);
-  new_cells_.clear();
-  new_apex_.clear();
+  BeginStar(4);
   for (int i = 0; i < 4; ++i) {
     const int g = NewCell();
     Cell gc = cells_[f];
@@ -396,10 +410,9 @@ bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
     gc.n[i] = f * 4 + i;
     cells_[g] = gc;
     cells_[f].n[i] = g * 4 + i;
-    new_cells_.push_back(g);
-    new_apex_.push_back(i);
+    AddStarCell(g, i);
   }
-  LinkStar(new_cells_, new_apex_);
+  LinkStar();
   inserted_[0] = inserted_[i1] = inserted_[i2] = inserted_[i3] = 1;
   last_cell_ = f;
   return true;
@@ -529,12 +542,13 @@ void Delaunay3::Insert(int p, Delaunay3Summary* s) {
       }
     }
   }
-  if (stamp_ >= (1u << 30)) {
-    std::fill(mark_.begin(), mark_.end(), 0u);
+  if (stamp_ >= 127) {
+    std::fill(mark_.begin(), mark_.end(), uint8_t{0});
     stamp_ = 0;
   }
   ++stamp_;
-  const uint32_t in_mark = 2 * stamp_, out_mark = 2 * stamp_ + 1;
+  const uint8_t in_mark = static_cast<uint8_t>(2 * stamp_);
+  const uint8_t out_mark = static_cast<uint8_t>(2 * stamp_ + 1);
   conflict_.clear();
   boundary_.clear();
   stack_.clear();
@@ -546,7 +560,7 @@ void Delaunay3::Insert(int p, Delaunay3Summary* s) {
     stack_.pop_back();
     for (int i = 0; i < 4; ++i) {
       const int nb = cells_[c].n[i] >> 2;
-      const uint32_t m = mark_[nb];
+      const uint8_t m = mark_[nb];
       if (m == in_mark) continue;
       if (m != out_mark) {
         if (InConflict(nb, p, s)) {
@@ -562,28 +576,24 @@ void Delaunay3::Insert(int p, Delaunay3Summary* s) {
   }
   // The star of p over the boundary of its conflict region. Conflict cells
   // are freed only afterwards, so their data stay readable.
-  new_cells_.clear();
-  new_apex_.clear();
+  BeginStar(boundary_.size());
   for (const int b : boundary_) {
     const int c = b >> 2, i = b & 3;
     const int nc = NewCell();
     Cell cell = cells_[c];
     cell.v[i] = p;
     const int outside = cell.n[i];
-    cell.n[0] = cell.n[1] = cell.n[2] = cell.n[3] = -1;
-    cell.n[i] = outside;
-    cells_[nc] = cell;
+    cells_[nc] = cell;  // n[k != i] are set by LinkStar
     cells_[outside >> 2].n[outside & 3] = nc * 4 + i;
-    new_cells_.push_back(nc);
-    new_apex_.push_back(i);
+    AddStarCell(nc, i);
   }
-  s->num_cells_created += static_cast<long long>(new_cells_.size());
-  LinkStar(new_cells_, new_apex_);
+  s->num_cells_created += static_cast<long long>(star_.size());
+  LinkStar();
   for (const int c : conflict_) {
     cells_[c].v[0] = kDead;
     free_.push_back(c);
   }
-  last_cell_ = new_cells_.back();
+  last_cell_ = star_.back().cell;
 }
 
 Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
@@ -601,9 +611,8 @@ Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
   SortPoints(points);
   const int n = static_cast<int>(pts_.size());
   inserted_.assign(n, 0);
-  if (vertex_seen_.size() < static_cast<size_t>(n) + 1) {
-    vertex_seen_.assign(n + 1, 0u);
-    vertex_local_.assign(n + 1, 0);
+  if (vertex_slot_.size() < static_cast<size_t>(n) + 1) {
+    vertex_slot_.assign(n + 1, VertexSlot{0, 0});
     vertex_stamp_ = 0;
   }
   if (!MakeFirstTetrahedron(&s)) {

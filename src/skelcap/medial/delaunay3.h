@@ -107,7 +107,11 @@ class Delaunay3 {
   bool PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s);
   bool CoplanarHullConflict(const int v[4], int inf_pos, int p, Delaunay3Summary* s);
   int NewCell();
-  void LinkStar(std::span<const int> cells, std::span<const int> apex_pos);
+  // The star of a new point: BeginStar(#cells), AddStarCell for each new cell
+  // (whose vertices and outer neighbour are set), then LinkStar.
+  void BeginStar(size_t num_cells);
+  void AddStarCell(int cell, int apex_pos);
+  void LinkStar();
   bool LexLess(int a, int b) const;
   int OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const;
 
@@ -116,15 +120,28 @@ class Delaunay3 {
   std::vector<int> input_index_;  // sorted id -> input index
   std::vector<uint64_t> keys_;
   std::vector<Cell> cells_;
-  std::vector<uint32_t> mark_;  // per cell: 2 * stamp = in conflict, 2 * stamp + 1 = not
+  // Per cell: 2 * stamp = in conflict, 2 * stamp + 1 = not (one byte, so the
+  // marks of ~16 k cells stay in L1; cleared when the stamp wraps).
+  std::vector<uint8_t> mark_;
   uint32_t stamp_ = 0;
   std::vector<int> free_;
-  std::vector<int> stack_, conflict_, boundary_, new_cells_, new_apex_;
-  // LinkStar: per vertex (id + 1, so the ghost vertex is 0) a local index
-  // valid when vertex_seen_ == vertex_stamp_; a local-id square table of faces.
-  std::vector<uint32_t> vertex_seen_;
-  std::vector<int> vertex_local_;
+  std::vector<int> stack_, conflict_, boundary_;
+  // The star being linked: each new cell, its apex position and the local ids
+  // of its other three vertices (l[apex] unused).
+  struct StarCell {
+    int cell, apex;
+    int l[4];
+  };
+  std::vector<StarCell> star_;
+  // Per vertex (id + 1, so the ghost vertex is 0) a local index valid when
+  // its stamp == vertex_stamp_; a local-id square table of faces.
+  struct VertexSlot {
+    uint32_t stamp;
+    int local;
+  };
+  std::vector<VertexSlot> vertex_slot_;
   uint32_t vertex_stamp_ = 0;
+  int num_local_ = 0, max_local_ = 0;
   std::vector<int> edge_face_;
   int edge_dim_ = 0;
   std::vector<uint8_t> inserted_;
