@@ -51,3 +51,14 @@ foreach(t IN LISTS SKELCAP_FUZZ_TARGETS)
     set_tests_properties(fuzz/${t} PROPERTIES TIMEOUT 120)
   endif()
 endforeach()
+
+# scripts/asan-subset.sh builds the test programs of its subset through this
+# one target: `cmake --build --target a b c` with Makefiles builds a, b and c
+# one after the other (one compile at a time for one-file tests), a target
+# depending on all of them builds them -j in parallel.
+set(SKELCAP_TARGET_GROUP "" CACHE STRING
+    "Targets built by the target skelcap_target_group (scripts/asan-subset.sh)")
+if(SKELCAP_TARGET_GROUP)
+  add_custom_target(skelcap_target_group)
+  add_dependencies(skelcap_target_group ${SKELCAP_TARGET_GROUP})
+endif()
