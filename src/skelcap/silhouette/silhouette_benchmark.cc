@@ -4,7 +4,11 @@
 //   build-*/bench/silhouette_benchmark --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <vector>
+
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "skelcap/silhouette/silhouette_extractor.h"
@@ -126,6 +130,40 @@ void BM_Extract(benchmark::State& state) {
   state.SetLabel(ForegroundMethodName(o.foreground.method));
 }
 BENCHMARK(BM_Extract)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// The tracking pipeline's path from a capture's mask file (exact masks, as in
+// `skelcap demo`): PNG decode (arg 1) or not (arg 0: the decoded mask given),
+// then SilhouetteFromMask (crack contours, simplification) at the defaults.
+// Arg 2 decodes the same mask written as a 1-bit (bilevel) PNG.
+void BM_FromMask(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  const bool decode = state.range(0) != 0;
+  std::vector<uchar> png;
+  if (state.range(0) == 2)
+    cv::imencode(".png", s.mask, png, {cv::IMWRITE_PNG_BILEVEL, 1});
+  else
+    cv::imencode(".png", s.mask, png);
+  const SilhouetteOptions o;
+  SilhouetteResult r;
+  cv::Mat mask = s.mask;
+  double decode_ms = 0, trace_ms = 0, simplify_ms = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (decode) mask = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+    decode_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    SilhouetteFromMask(mask, o, &r);
+    benchmark::DoNotOptimize(r.vertices);
+    trace_ms += r.cleanup_ms;
+    simplify_ms += r.simplify_ms;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["decode_ms"] = decode_ms / n;
+  state.counters["trace_ms"] = trace_ms / n;
+  state.counters["simplify_ms"] = simplify_ms / n;
+  state.counters["vertices"] = r.vertices;
+  state.counters["png_bytes"] = static_cast<double>(png.size());
+}
+BENCHMARK(BM_FromMask)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap

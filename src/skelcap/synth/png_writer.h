@@ -3,8 +3,12 @@
 // the compression itself on noisy 780x580 frames; here the filter is fixed
 // (SUB for colour, which suits smooth images with sensor noise; NONE for
 // binary masks, which RLE compresses best) and zlib runs at a fast level and
-// strategy. The output is a standard 8-bit PNG that any reader decodes to the
-// same pixels (tested against cv::imread). Measured in docs/results/render.md.
+// strategy. Binary masks (only 0 and 255) are written with 1 bit per pixel:
+// a reader decodes them to the same 0/255 pixels, about 6x faster than the
+// 8-bit file (silhouette_benchmark BM_FromMask: 0.3 vs 1.8 ms CPU per
+// 780x580 mask), which is the tracking pipeline's per-camera cost on masks.
+// The output is a standard PNG that any reader decodes to the same pixels
+// (tested against cv::imread). Measured in docs/results/render.md.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +27,10 @@ struct PngOptions {
   // Row filter: -1 = SUB for 3-channel images, NONE for 1-channel; else a
   // PNG filter type 0..4 (none, sub, up, average, Paeth) for every row.
   int filter = -1;
+  // Bits per grey pixel: 0 = 1 when the 1-channel image holds only 0 and 255
+  // (a mask), else 8; 1 (the image must be binary 0/255) or 8 to force.
+  // Colour images are always 8 bits per channel.
+  int grey_bit_depth = 0;
   void Check() const;
 };
 

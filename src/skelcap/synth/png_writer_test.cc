@@ -51,6 +51,55 @@ TEST(PngWriterTest, NonContinuousRoiIsWrittenRowByRow) {
   EXPECT_EQ(cv::norm(Decode(bytes), roi, cv::NORM_INF), 0);
 }
 
+// The bit depth is the IHDR byte at offset 24 (8-byte signature, chunk length
+// and type, width, height).
+int BitDepth(const std::vector<uint8_t>& bytes) { return bytes.size() > 24 ? bytes[24] : -1; }
+
+TEST(PngWriterTest, BinaryMasksAreWrittenOneBitAndDecodeToTheSamePixels) {
+  // Widths that are and are not a multiple of 8, a ROI (row stride != width).
+  cv::Mat big(61, 83, CV_8UC1, cv::Scalar(0));
+  cv::RNG rng(7);
+  for (int r = 0; r < big.rows; ++r)
+    for (int c = 0; c < big.cols; ++c)
+      if (rng.uniform(0, 3) == 0) big.at<uint8_t>(r, c) = 255;
+  big.at<uint8_t>(0, 0) = 255;
+  big.at<uint8_t>(60, 82) = 255;
+  for (const cv::Mat& mask : {big, big(cv::Rect(0, 0, 64, 10)), big(cv::Rect(3, 5, 13, 17))}) {
+    std::vector<uint8_t> bytes;
+    EncodePng(mask, PngOptions{}, &bytes);
+    EXPECT_EQ(BitDepth(bytes), 1) << mask.cols;
+    for (const int flags : {cv::IMREAD_UNCHANGED, cv::IMREAD_GRAYSCALE}) {
+      const cv::Mat g = cv::imdecode(bytes, flags);
+      ASSERT_EQ(g.type(), CV_8UC1) << mask.cols;
+      EXPECT_EQ(cv::norm(g, mask, cv::NORM_INF), 0) << mask.cols;
+    }
+    PngOptions eight;
+    eight.grey_bit_depth = 8;
+    EncodePng(mask, eight, &bytes);
+    EXPECT_EQ(BitDepth(bytes), 8);
+    EXPECT_EQ(cv::norm(Decode(bytes), mask, cv::NORM_INF), 0);
+  }
+  // A grey image with any other value stays 8-bit; forcing 1 bit refuses it.
+  cv::Mat grey = big.clone();
+  grey.at<uint8_t>(30, 30) = 128;
+  std::vector<uint8_t> bytes;
+  EncodePng(grey, PngOptions{}, &bytes);
+  EXPECT_EQ(BitDepth(bytes), 8);
+  EXPECT_EQ(cv::norm(Decode(bytes), grey, cv::NORM_INF), 0);
+  PngOptions one;
+  one.grey_bit_depth = 1;
+  EXPECT_THROW(EncodePng(grey, one, &bytes), Error);
+  EncodePng(big, one, &bytes);
+  EXPECT_EQ(BitDepth(bytes), 1);
+  // All-black and all-white masks.
+  for (const int v : {0, 255}) {
+    const cv::Mat flat(9, 11, CV_8UC1, cv::Scalar(v));
+    EncodePng(flat, PngOptions{}, &bytes);
+    EXPECT_EQ(BitDepth(bytes), 1);
+    EXPECT_EQ(cv::norm(Decode(bytes), flat, cv::NORM_INF), 0) << v;
+  }
+}
+
 TEST(PngWriterTest, RejectsOtherTypesAndOptions) {
   std::vector<uint8_t> bytes;
   EXPECT_THROW(EncodePng(cv::Mat(4, 4, CV_16UC1, cv::Scalar(0)), PngOptions{}, &bytes), Error);
@@ -60,6 +109,9 @@ TEST(PngWriterTest, RejectsOtherTypesAndOptions) {
   EXPECT_THROW(o.Check(), Error);
   o = {};
   o.filter = 5;
+  EXPECT_THROW(o.Check(), Error);
+  o = {};
+  o.grey_bit_depth = 4;
   EXPECT_THROW(o.Check(), Error);
 }
 
