@@ -19,7 +19,7 @@ const hull_test::WalkScenes& Walk() {
 
 // Argument: contour tolerance in hundredths of a pixel. Ten frames spread
 // over the walk, cycled. Counters per frame: hull size, lines computed
-// (plane pairs), det4 signs asked and exact (Mpzf) fallbacks.
+// (plane pairs) and culled before any computation, det4 signs asked and exact (Mpzf) fallbacks.
 void BM_WalkHull(benchmark::State& state) {
   const double tol = state.range(0) / 100.0;
   std::vector<hull_test::HumanScene> frames;
@@ -27,15 +27,20 @@ void BM_WalkHull(benchmark::State& state) {
     frames.push_back(Walk().Frame(f, tol));
   size_t i = 0;
   double verts = 0, faces = 0, contour = 0, n = 0, failed = 0;
-  double lines = 0, intervals = 0, det4 = 0, exact = 0;
+  double lines = 0, culled = 0, intervals = 0, det4 = 0, exact = 0;
+  double setup_ms = 0, faces_ms = 0, weld_ms = 0;
   for (auto _ : state) {
     const auto& sc = frames[i++ % frames.size()];
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
     failed += !r.ok();
     lines += r.num_lines;
+    culled += r.num_lines_culled;
     intervals += r.num_line_intervals;
     det4 += r.num_det4;
     exact += r.num_exact_predicates;
+    setup_ms += 1e3 * r.time_setup_s;
+    faces_ms += 1e3 * r.time_faces_s;
+    weld_ms += 1e3 * r.time_weld_s;
     verts += r.mesh.vertices.size();
     faces += r.mesh.faces.size();
     contour += sc.contour_vertices;
@@ -47,9 +52,15 @@ void BM_WalkHull(benchmark::State& state) {
   state.counters["contour_vertices"] = contour / n;
   state.counters["failed_fraction"] = failed / n;
   state.counters["lines"] = lines / n;
+  state.counters["culled"] = culled / n;
   state.counters["line_intervals"] = intervals / n;
   state.counters["det4"] = det4 / n;
   state.counters["exact"] = exact / n;
+  // Wall-clock phases of HullResult (setup: contours, planes, bins; faces:
+  // candidates and lines; weld: loops, triangulation, check).
+  state.counters["setup_ms"] = setup_ms / n;
+  state.counters["faces_ms"] = faces_ms / n;
+  state.counters["weld_ms"] = weld_ms / n;
 }
 // 30 iterations: every one of the ten frames three times, so that every run
 // (and every repetition) averages the same frames.

@@ -52,11 +52,12 @@ std::string HullResult::Report() const {
   char buf[512];
   std::snprintf(buf, sizeof(buf),
                 "hull: %s, %zu vertices, %zu faces, %d part(s), volume %.6g m^3, %d cone faces, "
-                "%d symbolic, %lld lines (%lld intervals, %lld segments), %lld det4, %lld exact; "
+                "%d symbolic, %lld lines (%lld culled, %lld intervals, %lld segments), %lld det4, "
+                "%lld exact; "
                 "%.3f ms (setup %.3f, faces %.3f, weld %.3f)%s%s",
                 HullStatusName(status), mesh.vertices.size(), mesh.faces.size(), num_parts,
                 mesh.Volume(), num_cone_faces, num_coincident_pieces, num_lines,
-                num_line_intervals, num_segments, num_det4, num_exact_predicates,
+                num_lines_culled, num_line_intervals, num_segments, num_det4, num_exact_predicates,
                 time_total_s * 1e3, time_setup_s * 1e3, time_faces_s * 1e3, time_weld_s * 1e3,
                 message.empty() ? "" : ": ", message.c_str());
   return buf;
@@ -307,11 +308,20 @@ class Builder {
   // Candidate contour edges of every other camera for face `pid` (edges whose
   // wedge may meet the face's region W), into cand_[camera].
   void FaceCandidates(int pid);
-  // The kept edges of the line a n b (a < b), emitted to both faces.
-  void ProcessLine(int a, int b);
+  // The kept edges of the line a n b (a < b), emitted to both faces;
+  // [s0, s1] bounds the axis coordinate (in the current face's W) of the
+  // line's points inside W and the partner's wedge.
+  void ProcessLine(int a, int b, double s0, double s1);
   // Exact inside test of the vertex (a, b, c) against camera j's cone; x is
   // its position. Returns 1 inside, 0 outside, -1 undecidable (*problem set).
   int VertexInCone(int j, int a, int b, int c, const Vec3& x, int src);
+  // Float even-odd count of x's projection in camera j's silhouette (0
+  // behind the camera); edges within tol px of the projection (the first 3
+  // in near[]) are counted in *num_near; *proj receives the projection.
+  int EvenOdd(int j, const Vec3& x, int src, double tol, int near[3], int* num_near,
+              Vec2* proj) const;
+  // EvenOdd's answer, or -1 when an edge is within tol px.
+  int FloatInside(int j, const Vec3& x, int src, double tol) const;
   void Assemble();
 
   // Predicates (plane_predicates.h), all on the stored coefficients.
@@ -362,6 +372,7 @@ class Builder {
   std::vector<int> shared_;   // box and near planes (constraints of every W)
   std::vector<char> complete_;  // per plane: its face searched every partner
   bool w_empty_ = false;         // the current face's W is empty (FaceCandidates)
+  int w_face_ = -1;              // the current face (FaceCandidates)
   std::vector<std::vector<FaceEdge>> face_edges_;  // per plane
   std::string problem_;
   // Scratch of ProcessLine.
@@ -395,6 +406,28 @@ class Builder {
   Vec3 w_axis3_;
   std::vector<Vec2> w_go_;
   std::vector<double> w_goff_;
+  // Per camera j, the parts of the current face's W that camera j's cone
+  // boundary cannot reach: the axis ranges of j's candidates (MayMeet bounds
+  // the axis coordinate of every point of a candidate's wedge inside W) are
+  // merged into disjoint ranges [lo, hi]; between two of them (a gap) the
+  // slab of W meets no wedge of camera j, so it is entirely inside or
+  // entirely outside j's cone, and one float even-odd test at a point of the
+  // slab far from every edge says which.
+  struct Gaps {
+    bool valid = false;
+    std::vector<double> lo, hi;       // merged ranges, sorted, disjoint
+    std::vector<signed char> status;  // per gap: kGapUnknown, or -1/0/1 as GapStatus
+  };
+  static constexpr signed char kGapUnknown = -2;
+  std::vector<Gaps> gaps_;
+  std::vector<std::pair<double, double>> gap_tmp_;
+  double w_s0_ = 0, w_s1_ = 0;  // axis range of W
+  // Camera j on the axis range [s0, s1] of the current face's W (margins
+  // included by the caller): 1 the slab is certainly inside j's cone, 0
+  // certainly outside, -1 not known (it meets a candidate's range).
+  int GapStatus(int j, double s0, double s1);
+  int ComputeGapStatus(int j, size_t gap);
+  void BuildGaps(int j, const std::vector<CandRange>& ranges);
 };
 
 bool Builder::Setup() {
@@ -531,6 +564,8 @@ void Builder::FaceCandidates(int pid) {
   }
   w_valid_ = false;
   w_empty_ = false;
+  w_face_ = pid;
+  for (Gaps& g : gaps_) g.valid = false;
   if (src < 0) return;  // box and near faces: every edge (rare: user box sides, near cuts)
   // W: a big square in the face's 2D frame clipped to the wedge, the box and
   // every near half-space; its image in camera k bounds the angular sector
@@ -583,6 +618,11 @@ void Builder::FaceCandidates(int pid) {
   w_origin_ = O, w_ax_ = A, w_ay_ = B;
   w_axis3_ = w_axis2_.x() * A + w_axis2_.y() * B;
   w_valid_ = true;
+  w_s0_ = 1e300, w_s1_ = -1e300;
+  for (const Vec2& v : W.v) {
+    const double sv = w_axis2_.dot(v);
+    w_s0_ = std::min(w_s0_, sv), w_s1_ = std::max(w_s1_, sv);
+  }
   // Outward unit normals of W's (CCW) edges: go.x <= goff inside.
   w_go_.clear();
   w_goff_.clear();
@@ -641,11 +681,14 @@ void Builder::FaceCandidates(int pid) {
   }
 }
 
-int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
+int Builder::EvenOdd(int j, const Vec3& x, int src, double tol, int near[3], int* num_near,
+                     Vec2* proj) const {
+  *num_near = 0;
   const CamData& cd = cams_[j];
   const Vec3 h = cd.P * x.homogeneous();
   if (!(h.z() > 0)) return 0;
   const Vec2 p(h.x() / h.z(), h.y() / h.z());
+  *proj = p;
   const PolarBins* pb = nullptr;
   if (src >= 0) {
     pb = &polar_[j * cams_.size() + src];
@@ -671,12 +714,7 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
     cend = cbeg + cd.slabs[s].size();
   }
   dir.normalize();
-  // Even-odd count along the ray p + s dir, s > 0. The answer is exact when p
-  // is farther than the tolerance from every edge (p is within ~1e-12 px of
-  // the true projection); else the planes of the edges near p decide.
-  const double tol = opt_.on_edge_tolerance_px;
   bool inside = false;
-  int near[3], num_near = 0;
   for (const int* it = cbeg; it != cend; ++it) {
     const CamData::Seg& sg = cd.segs[*it];
     const Vec2& pa = sg.a;
@@ -686,8 +724,8 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
     if (std::abs(sg.nrm.dot(p) - sg.off) <= 2 * tol) {
       const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
       if ((pa + t * ab - p).norm() <= tol) {
-        if (num_near < 3) near[num_near] = sg.plane;
-        ++num_near;
+        if (*num_near < 3) near[*num_near] = sg.plane;
+        ++*num_near;
       }
     }
     const double sa = Cross2(dir, pa - p), sb = Cross2(dir, pbb - p);
@@ -696,6 +734,25 @@ int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
       if ((y - p).dot(dir) > 0) inside = !inside;
     }
   }
+  return inside ? 1 : 0;
+}
+
+int Builder::FloatInside(int j, const Vec3& x, int src, double tol) const {
+  int near[3], num_near = 0;
+  Vec2 p;
+  const int in = EvenOdd(j, x, src, tol, near, &num_near, &p);
+  return num_near > 0 ? -1 : in;
+}
+
+int Builder::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src) {
+  const CamData& cd = cams_[j];
+  // Even-odd count along a ray from the projection p. The answer is exact
+  // when p is farther than the tolerance from every edge (p is within ~1e-12
+  // px of the true projection); else the planes of the edges near p decide.
+  const double tol = opt_.on_edge_tolerance_px;
+  int near[3], num_near = 0;
+  Vec2 p;
+  const bool inside = EvenOdd(j, x, src, tol, near, &num_near, &p) == 1;
   if (num_near == 0) return inside ? 1 : 0;
   const int sc = S3(a, b, c);
   auto in = [&](int q) { return Side(a, b, c, sc, q) < 0; };
@@ -773,7 +830,78 @@ bool Builder::MayMeet(int q, double* s0, double* s1) const {
   return true;
 }
 
-void Builder::ProcessLine(int a, int b) {
+void Builder::BuildGaps(int j, const std::vector<CandRange>& ranges) {
+  Gaps& g = gaps_[j];
+  g.valid = true;
+  g.lo.clear();
+  g.hi.clear();
+  gap_tmp_.clear();
+  for (const CandRange& r : ranges) gap_tmp_.push_back({r.s0, r.s1});
+  std::sort(gap_tmp_.begin(), gap_tmp_.end());
+  // Ranges widened by the interval margin of ProcessLine.
+  const double m = 1e-6 * box_.Diagonal();
+  for (const auto& r : gap_tmp_) {
+    if (!g.hi.empty() && r.first - m <= g.hi.back()) {
+      g.hi.back() = std::max(g.hi.back(), r.second + m);
+    } else {
+      g.lo.push_back(r.first - m);
+      g.hi.push_back(r.second + m);
+    }
+  }
+  g.status.assign(g.lo.size() + 1, kGapUnknown);
+}
+
+int Builder::GapStatus(int j, double s0, double s1) {
+  Gaps& g = gaps_[j];
+  if (!g.valid) return -1;
+  const size_t k = std::lower_bound(g.hi.begin(), g.hi.end(), s0) - g.hi.begin();
+  if (k < g.lo.size() && g.lo[k] <= s1) return -1;
+  signed char& st = g.status[k];
+  if (st == kGapUnknown) st = static_cast<signed char>(ComputeGapStatus(j, k));
+  return st;
+}
+
+int Builder::ComputeGapStatus(int j, size_t gap) {
+  const Gaps& g = gaps_[j];
+  const double left = gap == 0 ? w_s0_ : g.hi[gap - 1];
+  const double right = gap == g.lo.size() ? w_s1_ : g.lo[gap];
+  if (!(left < right)) return -1;
+  // The middle of W's cross-section at the gap's middle axis coordinate.
+  const double s = 0.5 * (left + right);
+  const Vec2 perp(-w_axis2_.y(), w_axis2_.x());
+  double t0 = 1e300, t1 = -1e300;
+  const auto& v = w_poly_.v;
+  const size_t nw = v.size();
+  for (size_t k = 0; k < nw; ++k) {
+    const Vec2& pa = v[k];
+    const Vec2& pb = v[(k + 1) % nw];
+    const double fa = w_axis2_.dot(pa) - s, fb = w_axis2_.dot(pb) - s;
+    if ((fa <= 0) == (fb <= 0)) continue;
+    const double t = perp.dot(pa + (fa / (fa - fb)) * (pb - pa));
+    t0 = std::min(t0, t), t1 = std::max(t1, t);
+  }
+  if (!(t0 <= t1)) return -1;
+  const Vec2 p = s * w_axis2_ + 0.5 * (t0 + t1) * perp;
+  const Vec3 x = w_origin_ + p.x() * w_ax_ + p.y() * w_ay_;
+  // Far from every edge of camera j (the slab meets none of their wedges),
+  // so the float even-odd count is exact; a point within 1e-6 px of an
+  // edge means the bounds above were not conservative: no decision.
+  return FloatInside(j, x, planes_[w_face_].camera, 1e-6);
+}
+
+void Builder::ProcessLine(int a, int b, double s0, double s1) {
+  const int ncam = static_cast<int>(cams_.size());
+  const int ca = planes_[a].ConeCamera(), cb = planes_[b].ConeCamera();
+  // A camera whose cone holds the whole range outside (a gap of W, see
+  // Gaps): nothing on this line is kept.
+  if (w_valid_ && s1 < 1e299) {
+    const double m = 1e-6 * box_.Diagonal();
+    for (int j = 0; j < ncam; ++j)
+      if (j != ca && j != cb && GapStatus(j, s0 - m, s1 + m) == 0) {
+        ++res_->num_lines_culled;
+        return;
+      }
+  }
   ++res_->num_lines;
   if (NormalsParallel(planes_[a].c, planes_[b].c)) return;
   cons_.clear();
@@ -859,8 +987,6 @@ void Builder::ProcessLine(int a, int b) {
 
   // Crossings with the other cameras' cone faces inside the interval, and
   // the inside status of every other camera at the interval's start.
-  const int ncam = static_cast<int>(cams_.size());
-  const int ca = planes_[a].ConeCamera(), cb = planes_[b].ConeCamera();
   const int src = ca >= 0 ? ca : cb;
   // The interval's ends from their homogeneous vertices when well
   // conditioned (|w| above a tenth of its magnitude bound: a few 1e-14 m),
@@ -885,6 +1011,15 @@ void Builder::ProcessLine(int a, int b) {
   for (int oj = 0; oj < ncam; ++oj) {
     const int j = cam_order_[oj];
     if (j == ca || j == cb) continue;
+    if (w_valid_) {
+      // The interval in a gap of camera j: no crossing, and the status known.
+      const int gs = GapStatus(j, std::min(sx_lo, sx_hi) - smargin, std::max(sx_lo, sx_hi) + smargin);
+      if (gs == 0) {
+        std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
+        return;
+      }
+      if (gs == 1) continue;  // status_[j] is 1 already
+    }
     const size_t cross_before = cross_.size();
     const CamData& cd = cams_[j];
     const Vec3 h0 = cd.P * xlo.homogeneous(), h1 = cd.P * xhi.homogeneous();
@@ -1395,6 +1530,7 @@ void Builder::Run() {
   std::iota(cam_order_.begin(), cam_order_.end(), 0);
   clong_.assign(n, {});
   cmaxlen_.assign(n, 0.0);
+  gaps_.assign(n, {});
   face_edges_.assign(planes_.size(), {});
   complete_.assign(planes_.size(), 0);
   for (int q = cams_[0].near_plane; q < static_cast<int>(planes_.size()); ++q) shared_.push_back(q);
@@ -1403,15 +1539,24 @@ void Builder::Run() {
 
   // Every face finds its candidate partner planes; every line (pair) is
   // computed once and hands its kept edges to both of its faces.
-  std::vector<int> partners;
+  // A partner plane and the axis range of its wedge inside W (MayMeet), or
+  // the whole line.
+  struct Partner {
+    int plane;
+    double s0, s1;
+  };
+  std::vector<Partner> partners;
   for (int pid = 0; pid < static_cast<int>(planes_.size()) && problem_.empty(); ++pid) {
     if (!active_[pid]) continue;
     FaceCandidates(pid);
     const Plane& pl = planes_[pid];
     partners.clear();
-    if (pl.kind == PlaneKind::kCone) partners.push_back(pl.prev), partners.push_back(pl.next);
+    if (pl.kind == PlaneKind::kCone) {
+      partners.push_back({pl.prev, -1e300, 1e300});
+      partners.push_back({pl.next, -1e300, 1e300});
+    }
     for (int q : shared_)
-      if (q != pid && active_[q]) partners.push_back(q);
+      if (q != pid && active_[q]) partners.push_back({q, -1e300, 1e300});
     for (int k = 0; k < n; ++k) {
       if (k == pl.ConeCamera()) continue;
       const CamData& cd = cams_[k];
@@ -1436,6 +1581,8 @@ void Builder::Run() {
           rng.push_back({s0, s1, ei});
         }
         c.resize(kept);
+        BuildGaps(k, rng);
+        for (const CandRange& r : rng) partners.push_back({plane_of(r.ei), r.s0, r.s1});
         // Ranges longer than twice the 3rd quartile are searched linearly.
         double cap = 1e300;
         if (rng.size() >= 8) {
@@ -1459,10 +1606,12 @@ void Builder::Run() {
                   [](const CandRange& x, const CandRange& y) { return x.s0 < y.s0; });
         cmaxlen_[k] = maxlen;
       }
+      if (w_valid_) continue;  // partners added above
       if (cand_all_[k]) {
-        for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei) partners.push_back(plane_of(ei));
+        for (int ei = 0; ei < static_cast<int>(cd.edges.size()); ++ei)
+          partners.push_back({plane_of(ei), -1e300, 1e300});
       } else {
-        for (int ei : cand_[k]) partners.push_back(plane_of(ei));
+        for (int ei : cand_[k]) partners.push_back({plane_of(ei), -1e300, 1e300});
       }
     }
     // Each line is computed by its lower face, unless that face (already
@@ -1470,9 +1619,10 @@ void Builder::Run() {
     // The partner tests of both faces are conservative (a pair whose exact
     // interval is not empty is a partner of both), so no line is missed.
     complete_[pid] = !w_empty_;
-    for (int q : partners) {
+    for (const Partner& pt : partners) {
+      const int q = pt.plane;
       if (q < pid && complete_[q]) continue;
-      ProcessLine(std::min(pid, q), std::max(pid, q));
+      ProcessLine(std::min(pid, q), std::max(pid, q), pt.s0, pt.s1);
       if (!problem_.empty()) break;
     }
   }

@@ -20,7 +20,13 @@
 //     edges in the angular sector of W around the epipole (polar bins).
 //     A float pre-test keeps the edges whose wedge can meet W (conservative:
 //     a pair whose exact interval is not empty is a partner of both faces)
-//     and records the range of each along W's axis.
+//     and records the range of each along W's axis. Per other camera, the
+//     merged ranges leave gaps: slabs of W that no wedge of that camera
+//     meets, so each lies entirely inside or entirely outside its cone (one
+//     float even-odd test far from every edge says which, computed lazily).
+//     A line whose range lies in an outside gap of some camera is culled
+//     before it is computed (it cannot carry output); a camera whose inside
+//     gap holds a line's interval needs no crossing search or inside test.
 //  3. Every line A ∩ B (a plane pair) is computed once, by its lower face,
 //     and its kept segments are handed to both faces A and B: the interval
 //     of the line inside W(A) ∩ W(B) (wedge sides first; the box and near
@@ -127,6 +133,7 @@ struct HullResult {
   // det4 signs asked, and predicates the float filter could not decide
   // (evaluated exactly).
   long long num_lines = 0;
+  long long num_lines_culled = 0;  // plane pairs skipped: outside a camera's cone (no line computed)
   long long num_line_intervals = 0;
   long long num_segments = 0;
   long long num_det4 = 0;
