@@ -105,7 +105,8 @@ int InSpherePermanent(const double* const q[4], const double* e, long long* exac
 
 // First stage: the determinant by the minors of (x, y), then (x, y, z),
 // weighted by the lifts; its permanent is at most 72 m^5 with m the largest
-// coordinate difference (24 terms, each <= 3 m^2 * m^3).
+// coordinate difference (24 terms, each <= 3 m^2 * m^3), so its error is at
+// most kInSphereBound * 72 m^5.
 inline int InSphereF(const double* const q[4], const double* e, long long* exact) {
   const double ax = q[0][0] - e[0], ay = q[0][1] - e[1], az = q[0][2] - e[2];
   const double bx = q[1][0] - e[0], by = q[1][1] - e[1], bz = q[1][2] - e[2];
@@ -121,17 +122,15 @@ inline int InSphereF(const double* const q[4], const double* e, long long* exact
   const double clift = cx * cx + cy * cy + cz * cz, dlift = dx * dx + dy * dy + dz * dz;
   // Negative when e is inside the sphere of a positively oriented (a, b, c, d).
   const double det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
-  // A balanced tree of maxima (a chain of 11 would be this test's critical path).
-  const double m =
-      std::max(std::max(std::max(std::abs(ax), std::abs(ay)), std::max(std::abs(az), std::abs(bx))),
-               std::max(std::max(std::abs(by), std::abs(bz)), std::max(std::abs(cx), std::abs(cy))));
-  const double m2x = std::max(std::max(std::abs(cz), std::abs(dx)), std::max(std::abs(dy), std::abs(dz)));
-  const double mm = std::max(m, m2x);
-  if (mm > 1e-40 && mm < 1e40) {
-    const double m2 = mm * mm;
-    const double bound = kInSphereBound * 72.0 * m2 * m2 * mm;
-    if (det > bound) return -1;
-    if (det < -bound) return 1;
+  // The bound from the largest lift L instead of the largest coordinate m:
+  // m^2 <= L (up to L's 4 roundings, covered by the factor 1.01), so
+  // 72 m^5 <= 72 L^2.5; compared squared, no square root. L in (1e-50, 1e50)
+  // keeps L^5 and det^2 finite and far from underflow (det^2 <= 5184 L^5).
+  const double lmax = std::max(std::max(alift, blift), std::max(clift, dlift));
+  if (lmax > 1e-50 && lmax < 1e50) {
+    constexpr double k = kInSphereBound * 72.0;
+    const double l2 = lmax * lmax;
+    if (det * det > (1.01 * k * k) * (l2 * l2 * lmax)) return det > 0 ? -1 : 1;
   }
   return InSpherePermanent(q, e, exact);
 }
@@ -580,10 +579,12 @@ void Delaunay3::Insert(int p, Delaunay3Summary* s) {
   for (const int b : boundary_) {
     const int c = b >> 2, i = b & 3;
     const int nc = NewCell();
-    Cell cell = cells_[c];
+    // Copy, then patch in place (patching a stack copy first stalls the
+    // 16-byte copy on store forwarding); n[k != i] are set by LinkStar.
+    Cell& cell = cells_[nc];
+    cell = cells_[c];
     cell.v[i] = p;
     const int outside = cell.n[i];
-    cells_[nc] = cell;  // n[k != i] are set by LinkStar
     cells_[outside >> 2].n[outside & 3] = nc * 4 + i;
     AddStarCell(nc, i);
   }
