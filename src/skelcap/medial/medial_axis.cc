@@ -24,10 +24,12 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 Vec3 ToVec3(const K::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
 
-bool LexLess(const Vec3& a, const Vec3& b) {
-  if (a.x() != b.x()) return a.x() < b.x();
-  if (a.y() != b.y()) return a.y() < b.y();
-  return a.z() < b.z();
+// Lexicographic (x, y, z) a < b as 0 / 1, without branches.
+inline int LexLessBranchFree(const Vec3& a, const Vec3& b) {
+  const int xl = a.x() < b.x(), xe = a.x() == b.x();
+  const int yl = a.y() < b.y(), ye = a.y() == b.y();
+  const int zl = a.z() < b.z();
+  return xl | (xe & (yl | (ye & zl)));
 }
 
 }  // namespace
@@ -122,8 +124,20 @@ void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, do
   ++s->num_tetrahedra;
   // Lexicographic vertex order: the same tetrahedron gives the same bits
   // whichever backend (and vertex order) it came from.
-  Vec3 q[4] = {q_any[0], q_any[1], q_any[2], q_any[3]};
-  std::sort(q, q + 4, LexLess);
+  // Sorted by ranks (the number of smaller vertices) from the six pairwise
+  // comparisons, without branches: the outcomes are random, and a branchy
+  // 4-element sort mispredicts several times per tetrahedron. Equal points
+  // (never in a triangulation) would be ordered by index, so the ranks are
+  // always a permutation.
+  int rank[4] = {0, 0, 0, 0};
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const int less = LexLessBranchFree(q_any[i], q_any[j]);
+      rank[j] += less;
+      rank[i] += 1 - less;
+    }
+  Vec3 q[4];
+  for (int i = 0; i < 4; ++i) q[rank[i]] = q_any[i];
   const Vec3& p0 = q[0];
   const Vec3 b = q[1] - p0;
   const Vec3 cc = q[2] - p0;
