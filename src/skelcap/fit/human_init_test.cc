@@ -3,6 +3,9 @@
 // (the chain of pipeline/track.cc), first frame of the standard walk and of
 // the kick, no hint. Without InitOptions::prefer_feet_forward the walk's
 // first frame started with the mirrored body (heading off by 172 degrees).
+// And frame 0 of the standard walk as `skelcap track` sees it (its medial
+// points kept in testdata/): without the angle prior of the candidates'
+// fits the right forearm folded up onto the upper arm.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,11 +13,14 @@
 #include <filesystem>
 
 #include "skelcap/body/skeleton_model.h"
+#include "skelcap/fit/pose_from_joints.h"
 #include "skelcap/fit/tracker.h"
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
+#include "skelcap/io/joint_table.h"
 #include "skelcap/medial/hull_medial.h"
 #include "skelcap/medial/medial_axis.h"
+#include "skelcap/medial/medial_ply.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 #include "skelcap/synth/synth.h"
 #include "skelcap/synth/test_captures.h"
@@ -87,11 +93,14 @@ void ExpectInitializedOnTheTruth(const HumanFrame& frame, const char* what) {
               what, frame.medial.size(), heading_error * 180.0 / M_PI, 1e3 * sum / kNumJoints,
               1e3 * worst, kJointNames[worst_joint]);
   EXPECT_LT(std::abs(heading_error), 20.0 * M_PI / 180.0) << what;
-  // Measured (08:50 UTC): walk 69.6 mm, worst 197 mm (the right arm folded
-  // wrongly; tracking recovers it); kick 37.0 mm, worst 70.5 mm. Before the
-  // feet-forward preference the walk started mirrored: 280 mm, worst 399 mm.
-  EXPECT_LT(sum / kNumJoints, 0.080) << what;
-  EXPECT_LT(worst, 0.250) << what;
+  // Measured (session 2): walk 69.6 mm, worst 197 mm (the right forearm
+  // across the torso); kick 37.0 mm, worst 70.5 mm. Before the feet-forward
+  // preference the walk started mirrored: 280 mm, worst 399 mm. Session 4,
+  // with the forearms kept out of the torso (torso_clearance_fraction): walk
+  // 38.4 mm, worst 62.8 mm; kick 36.7, worst 70.8 mm; with the candidates'
+  // angle prior but no clearance the walk's right wrist was 191 mm off.
+  EXPECT_LT(sum / kNumJoints, 0.060) << what;
+  EXPECT_LT(worst, 0.150) << what;
 }
 
 TEST(HumanInitTest, FirstFrameOfTheWalkStartsFacingTheRightWay) {
@@ -100,6 +109,80 @@ TEST(HumanInitTest, FirstFrameOfTheWalkStartsFacingTheRightWay) {
 
 TEST(HumanInitTest, FirstFrameOfTheKickStartsFacingTheRightWay) {
   ExpectInitializedOnTheTruth(MakeHumanFrame("10_06.bvh", "kick"), "kick frame 0");
+}
+
+// Frame 0 of the standard walk (`skelcap synth`, 6 cameras, exact masks) as
+// `skelcap track` saw it on 2026-12-13 (--save-medial: 958 points; the lower
+// half of the right forearm touches the hip and has almost no points). The
+// model height is varied around track's estimate (1.735 m) so that the start
+// does not hang on one exact value. Measured (14:00 UTC): worst joint 87-91
+// mm (a wrist) at every height with the angle prior; without it
+// (InitOptions::fit.angle_prior_sigma_rad = 0) the right wrist was 266 mm off
+// at 1.70 m, 104 at 1.72, 377 at 1.735 (the forearm folded up onto the upper
+// arm), 93 at 1.75, 89 at 1.77.
+TEST(HumanInitTest, TrackedWalkFrame0StartsWithTheRightForearmDown) {
+  // The fixture sits next to this source file.
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const std::vector<Vec3> points = ReadMedialPly(dir / "walk_track_frame0_medial.ply").points;
+  const JointTable truth_table = ReadJointTable(dir / "walk_frame0_joints3d.csv");
+  ASSERT_EQ(points.size(), 958u);
+  const JointPositions truth = *truth_table.rows.at(0).joints;
+  for (double height : {1.70, 1.72, 1.735, 1.75, 1.77}) {
+    const BodyModel model(ModelSpec::Default(), height);
+    Pose pose = InitializePose(model, points, InitOptions()).pose;
+    PoseFitter fitter(&model);
+    fitter.Fit(points, FitOptions(), &pose);  // what Tracker::Step does after the start
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const JointPositions j = model.Joints(kin);
+    double worst = 0.0;
+    int worst_joint = 0;
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double e = (j[k] - truth[k]).norm();
+      if (e > worst) {
+        worst = e;
+        worst_joint = k;
+      }
+    }
+    std::printf("height %.3f m: worst %.1f mm (%s)\n", height, 1e3 * worst,
+                kJointNames[worst_joint]);
+    EXPECT_LT(worst, 0.120) << "height " << height << ": " << kJointNames[worst_joint];
+  }
+}
+
+// The "initialize from the truth" experiment on the same frame: the truth
+// joints mapped into the model (PoseFromJoints) and fitted as a candidate
+// is, and then as Tracker::Step fits it, explain the points worse than the
+// folded forearm the start found without the angle prior: the wrong start
+// is the data (the lower right forearm has almost no points) and the model
+// (a forearm folded onto its upper arm doubles their density), not the
+// search. Measured (15:00 UTC): truth -0.7899 nats/point (right wrist 105
+// mm), folded -0.7294 (right wrist 377 mm), with the prior -0.7375 (89 mm).
+TEST(HumanInitTest, OnTheTrackedWalkFrame0TheFoldedForearmIsMoreLikelyThanTheTruth) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const std::vector<Vec3> points = ReadMedialPly(dir / "walk_track_frame0_medial.ply").points;
+  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  PoseFitter fitter(&model);
+  auto r_wrist_error = [&](const Pose& pose) {
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    return (model.Joints(kin)[kRWrist] - truth[kRWrist]).norm();
+  };
+  const PoseFromJointsResult ik = PoseFromJoints(model, truth);
+  EXPECT_LT(ik.rms_error_m, 0.02);
+  Pose from_truth = ik.pose;
+  fitter.Fit(points, InitOptions::DefaultFit(), &from_truth);
+  const double truth_ll = fitter.Fit(points, FitOptions(), &from_truth).log_likelihood;
+  InitOptions no_prior;
+  no_prior.fit.angle_prior_sigma_rad = 0.0;
+  Pose folded = InitializePose(model, points, no_prior).pose;
+  const double folded_ll = fitter.Fit(points, FitOptions(), &folded).log_likelihood;
+  std::printf("from the truth: %.4f nats/point, right wrist %.1f mm; folded: %.4f, %.1f mm\n",
+              truth_ll, 1e3 * r_wrist_error(from_truth), folded_ll, 1e3 * r_wrist_error(folded));
+  EXPECT_LT(r_wrist_error(from_truth), 0.120);
+  EXPECT_GT(r_wrist_error(folded), 0.300);
+  EXPECT_GT(folded_ll, truth_ll);
 }
 
 }  // namespace

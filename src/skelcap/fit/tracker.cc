@@ -110,11 +110,13 @@ std::array<bool, kNumSegments> WeakSegments(const BodyModel& model, const FitSum
 
 // Re-seeds every limb chain with a weak segment in `seeds` directions (a cone
 // around the rest direction for the proximal joint, the distal joint
-// straight) and keeps the most likely fit. Returns the number of fits.
+// straight; with_rest adds the rest direction itself) and keeps the most
+// likely fit. Returns the number of fits.
 int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Vec3>& points,
                 const FitOptions& options, int seeds, const std::array<bool, kNumSegments>& weak,
                 Pose* pose, FitSummary* fit,
-                const std::function<bool(const Pose&)>& acceptable = nullptr) {
+                const std::function<bool(const Pose&)>& acceptable = nullptr,
+                bool with_rest = false) {
   int tried = 0;
   for (const Chain& chain : kChains) {
     const bool bad = weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
@@ -122,9 +124,10 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
     const Vec3 rest = model.spec().segments[chain.proximal].rest_direction;
     const Vec3 side = rest.unitOrthogonal();
     const Pose base = *pose;
-    for (int i = 0; i < seeds; ++i) {
+    bool pose_ok = !acceptable || acceptable(*pose);
+    for (int i = with_rest ? -1 : 0; i < seeds; ++i) {
       const double az = 2.0 * M_PI * i / seeds;
-      const double tilt = chain.distal < 0 ? 0.2 : 0.6;
+      const double tilt = i < 0 ? 0.0 : chain.distal < 0 ? 0.2 : 0.6;
       const Vec3 dir = (std::cos(tilt) * rest +
                         std::sin(tilt) * (std::cos(az) * side + std::sin(az) * rest.cross(side)))
                            .normalized();
@@ -137,9 +140,12 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
       }
       const FitSummary f = fitter->Fit(points, options, &seed);
       ++tried;
-      if (f.log_likelihood > fit->log_likelihood && (!acceptable || acceptable(seed))) {
+      // An acceptable seed beats an unacceptable pose; then the likelihood.
+      const bool seed_ok = !acceptable || acceptable(seed);
+      if (seed_ok && (!pose_ok || f.log_likelihood > fit->log_likelihood)) {
         *pose = seed;
         *fit = f;
+        pose_ok = true;
       }
     }
   }
@@ -154,6 +160,13 @@ FitOptions InitOptions::DefaultFit() {
   fit.lm_iterations_per_m_step = 2;
   fit.anneal_start_scale = 5.0;
   fit.anneal_iterations = 10;
+  // Each candidate keeps near its posture: on frame 0 of the standard walk
+  // the right forearm's lower half has almost no medial points (it touches
+  // the hip), and without this pull the arms-down candidates folded that
+  // forearm up onto the upper arm (wrist 377 mm off), a pose the points
+  // explain better than the truth's (docs/results/fit.md, session 4).
+  // Standing candidates only (InitOptions::seated_angle_prior).
+  fit.angle_prior_sigma_rad = 1.0;
   return fit;
 }
 
@@ -161,6 +174,8 @@ void InitOptions::Check() const {
   SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
   SKELCAP_REQUIRE(limb_seeds >= 1, "InitOptions.limb_seeds must be >= 1");
   SKELCAP_REQUIRE(min_foot_points >= 1, "InitOptions.min_foot_points must be >= 1");
+  SKELCAP_REQUIRE(torso_clearance_fraction >= 0 && torso_clearance_fraction < 0.2,
+                  "InitOptions.torso_clearance_fraction must be in [0, 0.2)");
   SKELCAP_REQUIRE(seated_thigh_forward > 0 && seated_thigh_forward <= 1,
                   "InitOptions.seated_thigh_forward must be in (0, 1]");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
@@ -217,9 +232,29 @@ double ThighsForward(const BodyModel& model, const Pose& pose) {
   return least;
 }
 
+bool ArmInsideTorso(const BodyModel& model, const Pose& pose, double clearance_m) {
+  if (clearance_m <= 0) return false;
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const Vec3 a = kin.start[kSpine];
+  const Vec3 d = kin.end[kSpine] - a;
+  const double dd = std::max(d.squaredNorm(), 1e-12);
+  constexpr int kSamples = 8;
+  for (int fore : {kLForearm, kRForearm}) {
+    for (int i = 0; i <= kSamples; ++i) {
+      const Vec3 p = kin.start[fore] + (kin.end[fore] - kin.start[fore]) * (double(i) / kSamples);
+      const double u = std::clamp((p - a).dot(d) / dd, 0.0, 1.0);
+      if ((p - a - u * d).norm() < clearance_m) return true;
+    }
+  }
+  return false;
+}
+
 InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
                           const InitOptions& options) {
   options.Check();
+  const double clearance_m = options.torso_clearance_fraction * model.height_m();
+  auto clear = [&](const Pose& pose) { return !ArmInsideTorso(model, pose, clearance_m); };
   const auto t0 = Clock::now();
   InitResult best;
   if (points.empty()) {
@@ -262,8 +297,11 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
     return n >= options.min_foot_points && offset > 0.0;
   };
   PoseFitter fitter(&model);
+  FitOptions seated_fit = options.fit;
+  seated_fit.angle_prior_sigma_rad = 0.0;
   bool have = false;
   bool best_forward = false;  // the best candidate faces forward
+  bool best_clear = false;    // and keeps its forearms out of the torso
   // Standing arms down / raised, then seated (hands on the lap) at each height.
   struct Kind {
     bool seated;
@@ -282,7 +320,8 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       const double back = kind.seated ? seated_back_m : 0.0;
       const Vec3 pelvis(centre.x() - back * fwd.x(), centre.y() - back * fwd.y(), kind.pelvis_z);
       Pose pose = CandidatePose(model, pelvis, heading, kind.arms_raised, kind.seated);
-      const FitSummary fit = fitter.Fit(points, options.fit, &pose);
+      const FitSummary fit = fitter.Fit(
+          points, kind.seated && !options.seated_angle_prior ? seated_fit : options.fit, &pose);
       ++best.num_candidates;
       if (fit.status == FitSummary::Status::kTooFewPoints) {
         best.fit = fit;
@@ -290,12 +329,17 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
         return best;
       }
       const bool forward = faces_forward(pose);
-      // Feet forward beats feet backward or unknown; then the likelihood.
+      const bool is_clear = clear(pose);
+      // Feet forward beats feet backward or unknown; then forearms out of
+      // the torso; then the likelihood.
       if (!have || forward > best_forward ||
-          (forward == best_forward && fit.log_likelihood > best.fit.log_likelihood)) {
+          (forward == best_forward &&
+           (is_clear > best_clear ||
+            (is_clear == best_clear && fit.log_likelihood > best.fit.log_likelihood)))) {
         best.pose = pose;
         best.fit = fit;
         best_forward = forward;
+        best_clear = is_clear;
         have = true;
       }
     }
@@ -305,10 +349,22 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       WeakSegments(model, best.fit, options.min_limb_support, options.min_support_ratio);
   // A re-seeded limb must not turn the winner away from forward (a thigh
   // re-seeded downwards on the real seated capture did).
-  std::function<bool(const Pose&)> keeps_forward = nullptr;
-  if (best_forward) keeps_forward = faces_forward;
+  // Nor push a forearm into the torso (or keep it there: a re-seed that
+  // takes it out is accepted even if less likely).
+  std::function<bool(const Pose&)> keeps_forward = [&](const Pose& pose) {
+    return (!best_forward || faces_forward(pose)) && clear(pose);
+  };
   best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
                                      &best.pose, &best.fit, keeps_forward);
+  // Per-limb local search: every arm and leg re-seeded with the rest fixed
+  // (the candidates move all limbs together, so one limb can end in a wrong
+  // basin that another candidate's limb avoided).
+  if (options.local_search) {
+    std::array<bool, kNumSegments> all{};
+    for (int s : {kLUpperArm, kRUpperArm, kLThigh, kRThigh}) all[s] = true;
+    best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, all,
+                                       &best.pose, &best.fit, keeps_forward, true);
+  }
   best.total_ms = Ms(t0, Clock::now());
   return best;
 }

@@ -60,7 +60,26 @@ struct InitOptions {
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)
   int limb_seeds = 6;              // >= 1
-  FitOptions fit = DefaultFit();   // fit of each candidate (wide annealing, more rounds)
+  // Then every arm and leg (not only the weak ones) is re-seeded limb_seeds
+  // + 1 ways (the rest direction and a cone around it) with the rest of the
+  // body fixed, keeping what is more likely. Off: on the walk's first frames
+  // it found more likely but wrong arms (right wrist 63 -> 252 mm on frame 0
+  // of the test capture, 83 -> 88 mm on frame 40; docs/results/fit.md).
+  bool local_search = false;
+  // A forearm closer than this fraction of the height to the spine segment
+  // is inside the torso (a pose the medial points of the torso sheet can
+  // make likely: frame 0 of the walk's test capture put the right wrist on
+  // the pelvis). Such candidates lose to any that are clear. 0 disables;
+  // [0, 0.2). 0.055 = 9.6 cm at 1.75 m; the truth forearms of the walk stay
+  // >= 16 cm away.
+  double torso_clearance_fraction = 0.055;
+  // Fit of each candidate: wide annealing, more rounds, and the joint angles
+  // pulled towards the candidate's posture (angle_prior_sigma_rad 1 rad).
+  FitOptions fit = DefaultFit();
+  // Use that prior on the seated candidates too. Off: on the real seated
+  // capture (fit/real_init_test, frame 0) it held a thigh out of its
+  // silhouettes (0.36 of it inside >= 3, against 0.91 without).
+  bool seated_angle_prior = false;
   static FitOptions DefaultFit();
   void Check() const;
 };
@@ -81,6 +100,11 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
 // not null) receives the number of such points; 0 points give 0.
 double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
                          int* count = nullptr);
+
+// True if a sample of a forearm (elbow to wrist) lies closer than
+// clearance_m to the spine segment (InitOptions::torso_clearance_fraction).
+// clearance_m <= 0 gives false.
+bool ArmInsideTorso(const BodyModel& model, const Pose& pose, double clearance_m);
 
 // The smaller of the two thighs' forward components (along the body x axis)
 // as a fraction of the thigh length: 1 = both thighs horizontal forward.
