@@ -219,6 +219,90 @@ void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double e
   }
 }
 
+// A contour vertex may also lie on an edge of another contour (or on a
+// non-adjacent edge of its own), strictly between the edge's ends: Douglas-
+// Peucker keeps pixel corners, so a simplified outer boundary can pass
+// exactly through the corner of a hole inside it. The cones then touch along
+// the vertex's viewing ray, and the rounded plane of the edge leaves the
+// vertex on either side of it by ~1e-16: when outside, the hole pokes out of
+// the silhouette by that much, its cone faces there are no longer on the
+// silhouette's boundary, and a face receives loops that cross. Such a vertex
+// is moved by kSeparationPx away from the edge, to the side where its two
+// neighbours lie (the side its contour occupies; contours do not cross), so
+// that the contours no longer touch. Edges that overlap along a line (a 1 px
+// hole whose side lies on the simplified outer boundary) are separated the
+// same way: the end points of each that lie inside the other move off it,
+// leaving a 1e-7 px sliver. Returns the number of vertices moved.
+int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
+  auto& cs = *contours;
+  Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
+  size_t num_edges = 0;
+  for (const auto& c : cs) {
+    num_edges += c.size();
+    for (const Vec2& p : c) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  }
+  if (num_edges == 0) return 0;
+  // Edges binned on a uniform grid by their bounding boxes (widened by the
+  // contact distance); each vertex is tested against the edges of its cell.
+  const double touch = kSeparationPx;
+  const double cell = std::max({(hi - lo).maxCoeff() / 64.0, 1e-6});
+  const int nx = static_cast<int>((hi.x() - lo.x()) / cell) + 1;
+  const int ny = static_cast<int>((hi.y() - lo.y()) / cell) + 1;
+  auto cx = [&](double x) { return std::clamp(static_cast<int>((x - lo.x()) / cell), 0, nx - 1); };
+  auto cy = [&](double y) { return std::clamp(static_cast<int>((y - lo.y()) / cell), 0, ny - 1); };
+  std::vector<std::pair<int, int>> items;  // (cell, edge), edge = contour << 20 | index
+  for (size_t c = 0; c < cs.size(); ++c)
+    for (size_t i = 0; i < cs[c].size(); ++i) {
+      const Vec2& a = cs[c][i];
+      const Vec2& b = cs[c][(i + 1) % cs[c].size()];
+      for (int y = cy(std::min(a.y(), b.y()) - touch); y <= cy(std::max(a.y(), b.y()) + touch); ++y)
+        for (int x = cx(std::min(a.x(), b.x()) - touch); x <= cx(std::max(a.x(), b.x()) + touch); ++x)
+          items.push_back({y * nx + x, static_cast<int>((c << 20) | i)});
+    }
+  std::sort(items.begin(), items.end());
+  std::vector<std::vector<Vec2>> moved = cs;
+  int num_moved = 0;
+  for (size_t c = 0; c < cs.size(); ++c) {
+    const size_t n = cs[c].size();
+    for (size_t i = 0; i < n; ++i) {
+      const Vec2& v = cs[c][i];
+      const int key = cy(v.y()) * nx + cx(v.x());
+      auto it = std::lower_bound(items.begin(), items.end(), std::make_pair(key, -1));
+      for (; it != items.end() && it->first == key; ++it) {
+        const size_t ec = static_cast<size_t>(it->second) >> 20;
+        const size_t ei = static_cast<size_t>(it->second) & ((1u << 20) - 1);
+        const size_t m = cs[ec].size();
+        if (ec == c && (ei == i || (ei + 1) % m == i)) continue;  // its own edges
+        const Vec2& a = cs[ec][ei];
+        const Vec2& b = cs[ec][(ei + 1) % m];
+        const Vec2 ab = b - a;
+        const double len = ab.norm();
+        if (len <= 2 * touch) continue;
+        const Vec2 nrm(-ab.y() / len, ab.x() / len);
+        const double dist = nrm.dot(v - a);
+        const double t = ab.dot(v - a) / (len * len);
+        // Strictly inside the edge (an end point in contact is a touching
+        // vertex pair, SeparateTouchingVertices) and within the contact distance.
+        if (std::abs(dist) >= touch || t * len <= touch || (1 - t) * len <= touch) continue;
+        const double sp = nrm.dot(cs[c][(i + n - 1) % n] - a);
+        const double sn = nrm.dot(cs[c][(i + 1) % n] - a);
+        // The side of the edge the contour occupies at v: where its
+        // neighbours lie; a neighbour on the edge's line (two edges that
+        // overlap along a line) does not vote; neighbours on both sides
+        // (contours that cross) leave v where it is.
+        const int cp = sp > touch ? 1 : sp < -touch ? -1 : 0;
+        const int cn = sn > touch ? 1 : sn < -touch ? -1 : 0;
+        if (cp * cn < 0 || cp + cn == 0) continue;
+        moved[c][i] = v + ((cp + cn > 0 ? touch : -touch) - dist) * nrm;
+        ++num_moved;
+        break;
+      }
+    }
+  }
+  cs.swap(moved);
+  return num_moved;
+}
+
 // A half-plane g.x + h <= 0 in plane coordinates, with the id of its plane.
 struct HalfPlane2 {
   Vec2 g;
@@ -452,6 +536,11 @@ bool Builder::Setup() {
       cd.orig_index.push_back(std::move(orig));
     }
     if (cd.contours.empty()) return false;
+    // Contacts of a vertex with another edge first: the nesting probe below
+    // is an edge midpoint, which must not lie on another contour's edge (an
+    // edge that overlaps another along a line would have its even-odd depth
+    // undefined and its orientation flipped).
+    SeparateVerticesOnEdges(&cd.contours);
     // Orientation by nesting (even-odd, as the inside tests count): a contour
     // inside an even number of others is an outer boundary (positive area),
     // else a hole. Simplification can flip a thin hole's orientation; the

@@ -145,6 +145,52 @@ TEST(VisualHull, StandardWalkFramesAreClosedManifoldAndExact) {
   EXPECT_GE(voxel_checks, 2);
 }
 
+// Smallest distance from a contour vertex to the interior of another edge
+// (another contour's, or a non-adjacent one of its own), over every camera.
+double MinVertexToOtherEdgePx(const std::vector<Silhouette>& sils) {
+  double best = 1e300;
+  for (const Silhouette& s : sils)
+    for (size_t c = 0; c < s.contours.size(); ++c)
+      for (size_t i = 0; i < s.contours[c].points.size(); ++i) {
+        const Vec2& v = s.contours[c].points[i];
+        for (size_t d = 0; d < s.contours.size(); ++d) {
+          const auto& q = s.contours[d].points;
+          for (size_t j = 0; j < q.size(); ++j) {
+            if (d == c && (j == i || (j + 1) % q.size() == i)) continue;
+            const Vec2 a = q[j], ab = q[(j + 1) % q.size()] - a;
+            const double t = ab.dot(v - a) / ab.squaredNorm();
+            if (t <= 1e-6 || t >= 1 - 1e-6) continue;
+            best = std::min(best, (a + t * ab - v).norm());
+          }
+        }
+      }
+  return best;
+}
+
+TEST(VisualHull, CoarseContourThroughTheCornerOfAHole) {
+  // Walk frame 287 at 1.5 and 2 px: Douglas-Peucker makes camera 4's outer
+  // boundary pass exactly through a corner of a 1x2 px hole (the corner is
+  // the midpoint of the simplified edge). The rounded plane of that edge left
+  // the corner outside it by ~1e-16 (the hole poking out of the silhouette),
+  // and face 128 received crossing loops ("the loops of a face cross") until
+  // the hull moved such vertices 1e-7 px off the edge (SeparateVerticesOnEdges).
+  static const hull_test::WalkScenes walk(SKELCAP_TEST_DATA_DIR);
+  for (double tol : {1.5, 2.0}) {
+    const auto sc = walk.Frame(287, tol);
+    // The input really has the contact this test is about.
+    ASSERT_LT(MinVertexToOtherEdgePx(sc.silhouettes), 1e-9) << tol << " px";
+    const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
+    SCOPED_TRACE(r.Report());
+    ASSERT_TRUE(r.ok()) << tol << " px";
+    EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+    EXPECT_GT(r.mesh.Volume(), 0.03);
+    EXPECT_LT(hull_test::MaxVertexPlaneDistance(r.mesh, sc.cameras, sc.silhouettes), 1e-8);
+    for (size_t k = 0; k < sc.cameras.size(); ++k)
+      EXPECT_GE(hull_test::ProjectionIoU(r.mesh, sc.cameras[k], sc.silhouettes[k]), 0.97)
+          << "camera " << k;
+  }
+}
+
 TEST(VisualHull, SyntheticHumanSixCameras) {
   // The CapsuleWalker stick figure of synth, rendered and traced.
   for (int frame : {0, 8, 16, 24, 32}) {
