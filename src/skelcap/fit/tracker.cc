@@ -84,11 +84,15 @@ struct Chain {
   int proximal;
   int distal;  // -1 for the head
 };
-constexpr std::array<Chain, 5> kChains = {{{kHeadSegment, -1},
-                                           {kLUpperArm, kLForearm},
-                                           {kRUpperArm, kRForearm},
-                                           {kLThigh, kLShin},
-                                           {kRThigh, kRShin}}};
+constexpr std::array<Chain, kNumLimbChains> kChains = {{{kHeadSegment, -1},
+                                                        {kLUpperArm, kLForearm},
+                                                        {kRUpperArm, kRForearm},
+                                                        {kLThigh, kLShin},
+                                                        {kRThigh, kRShin}}};
+
+bool ChainWeak(const Chain& chain, const std::array<bool, kNumSegments>& weak) {
+  return weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
+}
 
 // Head and limb segments whose support is below min_support points, or
 // whose support per metre is below ratio x the median over head and limbs
@@ -119,8 +123,7 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
                 bool with_rest = false) {
   int tried = 0;
   for (const Chain& chain : kChains) {
-    const bool bad = weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
-    if (!bad) continue;
+    if (!ChainWeak(chain, weak)) continue;
     const Vec3 rest = model.spec().segments[chain.proximal].rest_direction;
     const Vec3 side = rest.unitOrthogonal();
     const Pose base = *pose;
@@ -384,6 +387,7 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(max_root_speed_mps >= 0, "TrackerOptions.max_root_speed_mps must be >= 0");
   SKELCAP_REQUIRE(max_joint_speed_mps >= 0, "TrackerOptions.max_joint_speed_mps must be >= 0");
   SKELCAP_REQUIRE(limb_seeds >= 1, "TrackerOptions.limb_seeds must be >= 1");
+  SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
 }
 
 const char* FrameStatusName(FrameStatus s) {
@@ -423,6 +427,7 @@ void Tracker::Reset() {
   initialized_ = false;
   have_before_last_ = false;
   recent_ll_.clear();
+  limb_wait_.fill(0);
 }
 
 TrackerState Tracker::state() const {
@@ -436,6 +441,7 @@ TrackerState Tracker::state() const {
   st.frames_since_pose = frames_since_pose_;
   st.last_joints = last_joints_;
   st.recent_log_likelihoods = recent_ll_;
+  st.limb_wait = limb_wait_;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -457,6 +463,10 @@ void Tracker::Restore(const TrackerState& st) {
   frames_since_pose_ = st.frames_since_pose;
   last_joints_ = st.last_joints;
   recent_ll_ = st.recent_log_likelihoods;
+  for (int w : st.limb_wait) {
+    SKELCAP_REQUIRE(w >= 0, "tracker state: a limb wait is negative (" << w << ")");
+  }
+  limb_wait_ = st.limb_wait;
 }
 
 Pose Tracker::Predict() {
@@ -527,10 +537,11 @@ void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const Fit
   }
 }
 
-bool Tracker::RecoverLimbs(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
+                           const std::array<bool, kNumSegments>& limbs, Pose* pose, FitSummary* fit,
                            TrackResult* result) {
-  const int tried = ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds,
-                                result->unsupported, pose, fit);
+  const int tried =
+      ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds, limbs, pose, fit);
   result->candidates_tried += tried;
   return tried > 0;
 }
@@ -566,16 +577,41 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
     const bool limb_bad =
         std::any_of(result.unsupported.begin(), result.unsupported.end(), [](bool b) { return b; });
     if (options_.reinitialize && limb_bad && !result.low_likelihood && !result.too_fast) {
-      const double before = fit.log_likelihood;
-      RecoverLimbs(points, &pose, &fit, &result);
-      Check(points, pose, fit, &result);
-      const bool still = std::any_of(result.unsupported.begin(), result.unsupported.end(),
-                                     [](bool b) { return b; });
-      if (fit.log_likelihood > before && !still) {
-        result.status = FrameStatus::kLimbRecovered;
-        result.message = "a limb lost its points and was re-seeded";
+      // Back-off: chains that failed a re-seed lately wait their turn.
+      std::array<bool, kNumSegments> reseed = result.unsupported;
+      std::array<bool, kNumLimbChains> chain_reseeded{};
+      bool any_reseed = false;
+      for (int c = 0; c < kNumLimbChains; ++c) {
+        const Chain& chain = kChains[c];
+        const bool weak = ChainWeak(chain, result.unsupported);
+        if (weak && limb_wait_[c] > 0) {
+          --limb_wait_[c];
+          reseed[chain.proximal] = false;
+          if (chain.distal >= 0) reseed[chain.distal] = false;
+        } else if (weak) {
+          chain_reseeded[c] = true;
+          any_reseed = true;
+        }
+      }
+      if (any_reseed) {
+        const double before = fit.log_likelihood;
+        RecoverLimbs(points, reseed, &pose, &fit, &result);
+        Check(points, pose, fit, &result);
+        const bool still = std::any_of(result.unsupported.begin(), result.unsupported.end(),
+                                       [](bool b) { return b; });
+        for (int c = 0; c < kNumLimbChains; ++c) {
+          if (chain_reseeded[c] && ChainWeak(kChains[c], result.unsupported)) {
+            limb_wait_[c] = options_.limb_retry_frames;
+          }
+        }
+        if (fit.log_likelihood > before && !still) {
+          result.status = FrameStatus::kLimbRecovered;
+          result.message = "a limb lost its points and was re-seeded";
+        } else {
+          result.message = "a limb has no supporting points";
+        }
       } else {
-        result.message = "a limb has no supporting points";
+        result.message = "a limb has no supporting points (re-seed backed off)";
       }
     }
     if (options_.reinitialize && (result.low_likelihood || result.too_fast)) {
@@ -604,6 +640,15 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
   }
   result.fit = fit;
   Fill(pose, &result);
+  // A limb whose support is back may be re-seeded at once when it is lost
+  // again; a fresh start forgets the waits.
+  for (int c = 0; c < kNumLimbChains; ++c) {
+    if (result.status == FrameStatus::kInitialized ||
+        result.status == FrameStatus::kReinitialized ||
+        !ChainWeak(kChains[c], result.unsupported)) {
+      limb_wait_[c] = 0;
+    }
+  }
   // Constant velocity only between two consecutive well-tracked frames.
   const bool good =
       result.status == FrameStatus::kTracked || result.status == FrameStatus::kLimbRecovered;

@@ -142,8 +142,18 @@ struct TrackerOptions {
   double max_joint_speed_mps = 15.0;  // any joint's speed; >= 0
   bool reinitialize = true;           // re-initialize flagged frames (else only flag)
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
+  // Back-off: a limb whose re-seed did not bring its support back is not
+  // re-seeded again for this many frames (a limb hidden in the hull, or the
+  // chair of the real capture, made every frame re-seed it: fit 300 ms per
+  // frame on data/real/uu-4cam); it is retried sooner when its support
+  // returns. 0 = re-seed on every frame; >= 0.
+  int limb_retry_frames = 10;
   void Check() const;
 };
+
+// Limb chains of the local re-initialization: head, left arm, right arm,
+// left leg, right leg (TrackerState::limb_wait).
+inline constexpr int kNumLimbChains = 5;
 
 enum class FrameStatus {
   kNotRun,
@@ -190,7 +200,9 @@ struct TrackerState {
   int frames_since_pose = 1;
   JointPositions last_joints{};
   std::vector<double> recent_log_likelihoods;  // the running-median window, oldest first
-  std::string rng;                             // std::mt19937 state (operator<< text)
+  // Frames each limb chain still waits before its next re-seed (back-off).
+  std::array<int, kNumLimbChains> limb_wait{};
+  std::string rng;  // std::mt19937 state (operator<< text)
 };
 
 class Tracker {
@@ -210,8 +222,8 @@ class Tracker {
   Pose Predict();
   void Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
              TrackResult* result) const;
-  bool RecoverLimbs(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
-                    TrackResult* result);
+  bool RecoverLimbs(const std::vector<Vec3>& points, const std::array<bool, kNumSegments>& limbs,
+                    Pose* pose, FitSummary* fit, TrackResult* result);
   void Fill(const Pose& pose, TrackResult* result) const;
 
   BodyModel model_;
@@ -227,6 +239,7 @@ class Tracker {
   JointPositions last_joints_{};
   const std::vector<Vec3>* current_points_ = nullptr;  // valid during Step()
   std::vector<double> recent_ll_;
+  std::array<int, kNumLimbChains> limb_wait_{};
 };
 
 }  // namespace skelcap

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <memory>
 #include <random>
 
 #include "skelcap/core/error.h"
@@ -220,6 +221,70 @@ TEST(TrackerTest, AMissingLimbIsFlagged) {
   const TrackResult r = tracker.Step(points);
   EXPECT_TRUE(r.unsupported[kLForearm]) << r.fit.segment_support[kLForearm];
   EXPECT_FALSE(r.unsupported[kRForearm]);
+}
+
+// Back-off (TrackerOptions::limb_retry_frames): a forearm with no points for
+// 14 frames is re-seeded, then left alone while it waits, instead of being
+// re-seeded on every frame; the wait is part of the checkpoint state, so a
+// tracker restored mid-way gives the same results.
+std::vector<TrackResult> TrackWithoutLeftForearm(const BodyModel& model,
+                                                 const TrackerOptions& options, int frames,
+                                                 int restore_at = -1) {
+  std::unique_ptr<Tracker> tracker = std::make_unique<Tracker>(model, options);
+  std::mt19937 rng(4);
+  const WalkOptions walk;
+  std::vector<TrackResult> results;
+  for (int f = 0; f < frames; ++f) {
+    if (f == restore_at) {
+      const TrackerState st = tracker->state();
+      tracker = std::make_unique<Tracker>(model, options);
+      tracker->Restore(st);
+    }
+    const Pose truth = SyntheticWalkPose(model, walk, f);
+    Kinematics kin;
+    model.Forward(truth, &kin);
+    std::vector<Vec3> points;
+    for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), &rng)) {
+      const Vec3 e = kin.tip[kLForearm] - kin.start[kLForearm];
+      const double u = std::clamp((x - kin.start[kLForearm]).dot(e) / e.squaredNorm(), 0.0, 1.0);
+      if (f == 0 || (x - kin.start[kLForearm] - u * e).norm() > 0.08) points.push_back(x);
+    }
+    results.push_back(tracker->Step(points));
+  }
+  return results;
+}
+
+int FramesWithReseeds(const std::vector<TrackResult>& results) {
+  int n = 0;
+  for (const TrackResult& r : results) n += r.frame > 0 && r.candidates_tried > 0;
+  return n;
+}
+
+TEST(TrackerTest, AnUnsupportedLimbBacksOffBetweenReseeds) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  TrackerOptions every_frame;
+  every_frame.limb_retry_frames = 0;
+  const auto eager = TrackWithoutLeftForearm(model, every_frame, 15);
+  TrackerOptions backoff;  // limb_retry_frames = 10
+  const auto patient = TrackWithoutLeftForearm(model, backoff, 15);
+  std::printf("frames re-seeding the left arm: every frame %d, back-off %d of 14\n",
+              FramesWithReseeds(eager), FramesWithReseeds(patient));
+  EXPECT_GE(FramesWithReseeds(eager), 10);
+  EXPECT_LE(FramesWithReseeds(patient), 3);
+  EXPECT_GE(FramesWithReseeds(patient), 1);
+  // The arm stays unsupported on most frames (so the back-off is what stops
+  // the re-seeds; measured: 12 of 14 re-seeded without it).
+  int unsupported = 0;
+  for (int f = 1; f < 15; ++f) {
+    unsupported += patient[f].unsupported[kLForearm] || patient[f].unsupported[kLUpperArm];
+  }
+  EXPECT_GE(unsupported, 10);
+  // Restored from a checkpoint mid-wait: identical results.
+  const auto resumed = TrackWithoutLeftForearm(model, backoff, 15, 4);
+  for (int f = 0; f < 15; ++f) {
+    EXPECT_EQ(resumed[f].candidates_tried, patient[f].candidates_tried) << f;
+    EXPECT_EQ(resumed[f].params, patient[f].params) << f;
+  }
 }
 
 TEST(TrackerTest, PredictionModesAllTrack) {
