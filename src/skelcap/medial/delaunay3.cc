@@ -197,8 +197,7 @@ int Delaunay3::InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3&
 
 size_t Delaunay3::BufferCapacityBytes() const {
   return pts_.capacity() * sizeof(P3) + input_index_.capacity() * sizeof(int) +
-         keys_.capacity() * sizeof(uint64_t) + cells_.capacity() * sizeof(Cell) +
-         mark_.capacity() +
+         keys_.capacity() * sizeof(uint64_t) + cells_.capacity() * sizeof(Cell) + mark_.capacity() +
          (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity()) *
              sizeof(int) +
          star_.capacity() * sizeof(StarCell) + vertex_slot_.capacity() * sizeof(VertexSlot) +

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
-#include <string>
 #include <filesystem>
+#include <string>
 
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
@@ -105,8 +105,9 @@ std::string MissReport(const MedialPoints& medial, const JointPositions& joints)
   std::string out;
   char line[160];
   for (int k = 0; k < kNumBones; ++k) {
-    std::snprintf(line, sizeof(line), "  %-12s misses: %4d past %-10s %4d past %-10s %4d alongside\n",
-                  kBoneNames[k], past_a[k], kJointNames[kBoneJoints[k][0]], past_b[k],
+    std::snprintf(line, sizeof(line),
+                  "  %-12s misses: %4d past %-10s %4d past %-10s %4d alongside\n", kBoneNames[k],
+                  past_a[k], kJointNames[kBoneJoints[k][0]], past_b[k],
                   kJointNames[kBoneJoints[k][1]], alongside[k]);
     out += line;
   }
@@ -164,8 +165,8 @@ TEST_F(HumanMedialTest, TheExactBodyMeshSeparatesTheHullFromTheShape) {
   std::printf("exact body mesh: %s\npoints within 3 cm of the true bones:\n%s%s",
               summary.BriefReport().c_str(), exact.Report().c_str(),
               MissReport(medial, joints).c_str());
-  std::printf("visual hull (the same frame): %.1f %% of %d points\n",
-              100.0 * hull.FractionWithin(), hull.num_points);
+  std::printf("visual hull (the same frame): %.1f %% of %d points\n", 100.0 * hull.FractionWithin(),
+              hull.num_points);
   ASSERT_EQ(summary.status, MedialStatus::kOk) << summary.message;
   for (const char* limb : {"l_upper_arm", "l_forearm", "r_upper_arm", "r_forearm", "l_thigh",
                            "l_shin", "r_thigh", "r_shin"}) {
