@@ -428,6 +428,7 @@ void Tracker::Reset() {
   have_before_last_ = false;
   recent_ll_.clear();
   limb_wait_.fill(0);
+  limb_failures_.fill(0);
 }
 
 TrackerState Tracker::state() const {
@@ -442,6 +443,7 @@ TrackerState Tracker::state() const {
   st.last_joints = last_joints_;
   st.recent_log_likelihoods = recent_ll_;
   st.limb_wait = limb_wait_;
+  st.limb_failures = limb_failures_;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -463,10 +465,12 @@ void Tracker::Restore(const TrackerState& st) {
   frames_since_pose_ = st.frames_since_pose;
   last_joints_ = st.last_joints;
   recent_ll_ = st.recent_log_likelihoods;
-  for (int w : st.limb_wait) {
-    SKELCAP_REQUIRE(w >= 0, "tracker state: a limb wait is negative (" << w << ")");
+  for (int c = 0; c < kNumLimbChains; ++c) {
+    SKELCAP_REQUIRE(st.limb_wait[c] >= 0 && st.limb_failures[c] >= 0,
+                    "tracker state: a limb wait or failure count is negative");
   }
   limb_wait_ = st.limb_wait;
+  limb_failures_ = st.limb_failures;
 }
 
 Pose Tracker::Predict() {
@@ -601,7 +605,9 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
                                        [](bool b) { return b; });
         for (int c = 0; c < kNumLimbChains; ++c) {
           if (chain_reseeded[c] && ChainWeak(kChains[c], result.unsupported)) {
-            limb_wait_[c] = options_.limb_retry_frames;
+            limb_failures_[c] = std::min(limb_failures_[c] + 1, 30);
+            limb_wait_[c] =
+                std::min((1 << (limb_failures_[c] - 1)) - 1, options_.limb_retry_frames);
           }
         }
         if (fit.log_likelihood > before && !still) {
@@ -647,6 +653,7 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
         result.status == FrameStatus::kReinitialized ||
         !ChainWeak(kChains[c], result.unsupported)) {
       limb_wait_[c] = 0;
+      limb_failures_[c] = 0;
     }
   }
   // Constant velocity only between two consecutive well-tracked frames.

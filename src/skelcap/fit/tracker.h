@@ -142,11 +142,14 @@ struct TrackerOptions {
   double max_joint_speed_mps = 15.0;  // any joint's speed; >= 0
   bool reinitialize = true;           // re-initialize flagged frames (else only flag)
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
-  // Back-off: a limb whose re-seed did not bring its support back is not
-  // re-seeded again for this many frames (a limb hidden in the hull, or the
-  // chair of the real capture, made every frame re-seed it: fit 300 ms per
-  // frame on data/real/uu-4cam); it is retried sooner when its support
-  // returns. 0 = re-seed on every frame; >= 0.
+  // Back-off: after the n-th failed re-seed in a row (the limb still
+  // unsupported), a limb waits min(2^(n-1) - 1, limb_retry_frames) frames
+  // before the next one (0, 1, 3, 7, then 10): a limb hidden in the hull,
+  // or the chair of the real capture, made every frame re-seed it (fit 300
+  // ms per frame on data/real/uu-4cam), while on the walk a second or third
+  // try a frame later often brings an arm back (a fixed 10-frame wait kept
+  // a wrong right arm on frames 21-58). The count and the wait restart when
+  // the limb's support returns. 0 = re-seed on every frame; >= 0.
   int limb_retry_frames = 10;
   void Check() const;
 };
@@ -202,7 +205,8 @@ struct TrackerState {
   std::vector<double> recent_log_likelihoods;  // the running-median window, oldest first
   // Frames each limb chain still waits before its next re-seed (back-off).
   std::array<int, kNumLimbChains> limb_wait{};
-  std::string rng;  // std::mt19937 state (operator<< text)
+  std::array<int, kNumLimbChains> limb_failures{};  // failed re-seeds in a row
+  std::string rng;                                  // std::mt19937 state (operator<< text)
 };
 
 class Tracker {
@@ -240,6 +244,7 @@ class Tracker {
   const std::vector<Vec3>* current_points_ = nullptr;  // valid during Step()
   std::vector<double> recent_ll_;
   std::array<int, kNumLimbChains> limb_wait_{};
+  std::array<int, kNumLimbChains> limb_failures_{};
 };
 
 }  // namespace skelcap

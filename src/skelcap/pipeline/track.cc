@@ -290,6 +290,7 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"last_joints", JointsJson(st.last_joints)},
           {"recent_log_likelihoods", st.recent_log_likelihoods},
           {"limb_wait", st.limb_wait},
+          {"limb_failures", st.limb_failures},
           {"rng", st.rng}};
 }
 
@@ -305,11 +306,13 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   st.last_joints = JointsFromJson(j.at("last_joints"));
   for (const auto& v : j.at("recent_log_likelihoods")) st.recent_log_likelihoods.push_back(JsonDouble(v));
   st.rng = j.at("rng").get<std::string>();
-  if (j.contains("limb_wait")) {  // absent in checkpoints written before the back-off
-    const auto& w = j.at("limb_wait");
-    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_wait.size(),
-                    "limb_wait: expected " << st.limb_wait.size() << " integers");
-    for (size_t c = 0; c < st.limb_wait.size(); ++c) st.limb_wait[c] = w[c].get<int>();
+  // Absent in checkpoints written before the back-off.
+  for (auto [key, out] : {std::pair{"limb_wait", &st.limb_wait}, {"limb_failures", &st.limb_failures}}) {
+    if (!j.contains(key)) continue;
+    const auto& w = j.at(key);
+    SKELCAP_REQUIRE(w.is_array() && w.size() == out->size(),
+                    key << ": expected " << out->size() << " integers");
+    for (size_t c = 0; c < out->size(); ++c) (*out)[c] = w[c].get<int>();
   }
   return st;
 }
