@@ -5,7 +5,11 @@
 # (fuzz/corpus/<x>/) and the kept findings (fuzz/regressions/<x>/) through it,
 # so that CI runs them with any compiler.
 # With SKELCAP_FUZZ=ON (clang, see scripts/fuzz.sh): each target is also a
-# libFuzzer program build/fuzz/<x>_fuzz.
+# libFuzzer program build/fuzz/<x>_fuzz. SKELCAP_FUZZ_FLAGS (the sanitizer and
+# coverage flags) go on the fuzz programs and on the libraries holding the
+# parsers (core, io, body); the stages linked only for the option checks of
+# the track config (silhouette, hull, medial, fit: CGAL and Ceres) are built
+# with the plain CMAKE_CXX_FLAGS, which keeps their clang build short.
 
 set(SKELCAP_FUZZ_TARGETS
     bvh calib_easymocap calib_toml calib_xml joint_table model_toml track_config medial_ply)
@@ -14,7 +18,12 @@ function(skelcap_fuzz_deps target out)
   if(target STREQUAL "model_toml")
     set(${out} skelcap_body PARENT_SCOPE)
   elseif(target STREQUAL "track_config")
-    set(${out} skelcap_pipeline PARENT_SCOPE)
+    # The config parser and TrackOptions::Check without the tracking loop;
+    # the stages below hold the sub-options' Check().
+    set(${out} ${PROJECT_SOURCE_DIR}/src/skelcap/pipeline/track_config.cc
+        ${PROJECT_SOURCE_DIR}/src/skelcap/pipeline/track_options.cc
+        skelcap_fit skelcap_medial skelcap_hull skelcap_silhouette skelcap_body skelcap_io skelcap_core
+        tomlplusplus::tomlplusplus PARENT_SCOPE)
   elseif(target STREQUAL "medial_ply")
     # Only the PLY reader of the medial stage: no CGAL to build for it.
     set(${out} ${PROJECT_SOURCE_DIR}/src/skelcap/medial/medial_ply.cc skelcap_io PARENT_SCOPE)
@@ -22,6 +31,15 @@ function(skelcap_fuzz_deps target out)
     set(${out} skelcap_io PARENT_SCOPE)
   endif()
 endfunction()
+
+set(SKELCAP_FUZZ_FLAGS "" CACHE STRING
+    "Compile flags of the fuzz programs and the parser libraries (scripts/fuzz.sh)")
+if(SKELCAP_FUZZ)
+  separate_arguments(fuzz_flags UNIX_COMMAND "${SKELCAP_FUZZ_FLAGS}")
+  foreach(lib skelcap_core skelcap_io skelcap_body)
+    target_compile_options(${lib} PRIVATE ${fuzz_flags})
+  endforeach()
+endif()
 
 foreach(t IN LISTS SKELCAP_FUZZ_TARGETS)
   skelcap_fuzz_deps(${t} deps)
@@ -37,6 +55,7 @@ foreach(t IN LISTS SKELCAP_FUZZ_TARGETS)
   if(SKELCAP_FUZZ)
     add_executable(${t}_fuzz ${t}_fuzz.cc ${srcs})
     target_link_libraries(${t}_fuzz PRIVATE skelcap_build_flags ${libs})
+    target_compile_options(${t}_fuzz PRIVATE ${fuzz_flags})
     target_link_options(${t}_fuzz PRIVATE -fsanitize=fuzzer)
     target_include_directories(${t}_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
   elseif(SKELCAP_BUILD_TESTS)

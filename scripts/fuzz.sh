@@ -4,7 +4,9 @@
 #   scripts/fuzz.sh [-t SECONDS] [-j JOBS] [TARGET ...]
 #
 # Builds build-fuzz/ with clang (-fsanitize=fuzzer-no-link,address,undefined
-# on every library, -fsanitize=fuzzer on the targets), then runs each target
+# on the fuzz programs and the parser libraries core, io, body, -fsanitize=fuzzer
+# on the programs; the stages track_config links only for its option checks are
+# built -O0 without instrumentation, fuzz/CMakeLists.txt), then runs each target
 # (default: all of fuzz/CMakeLists.txt) for SECONDS (default 60) on a working
 # corpus seeded from fuzz/corpus/<target>/. Prints runs and time per target.
 # Crashing inputs are copied to fuzz/regressions/<target>/: fix the parser,
@@ -31,8 +33,11 @@ command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found" >&2; exit 1
 
 build=build-fuzz
 flags="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g -O1"
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
-  -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+# Build type None: no -O3 from Release; the instrumented targets get -O1 from
+# SKELCAP_FUZZ_FLAGS, the others -O0.
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_CXX_FLAGS="-O0" -DSKELCAP_FUZZ_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DSKELCAP_FUZZ=ON -DSKELCAP_BUILD_TESTS=OFF >/dev/null
 cmake --build "$build" -j"$jobs" --target "${targets[@]/%/_fuzz}"
 

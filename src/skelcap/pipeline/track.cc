@@ -452,26 +452,6 @@ void DurableRename(const std::filesystem::path& from, const std::filesystem::pat
 
 }  // namespace
 
-void TrackOptions::Check() const {
-  silhouettes.Check();
-  hull.Check();
-  medial.Check();
-  tracker.Check();
-  SKELCAP_REQUIRE(height_m == 0.0 || (height_m > 0.5 && height_m < 2.5),
-                  "track: height must be 0 (estimate) or in (0.5, 2.5) m, got " << height_m);
-  SKELCAP_REQUIRE(fallback_voxel_m == 0.0 || (fallback_voxel_m >= 0.005 && fallback_voxel_m <= 0.1),
-                  "track: fallback_voxel_m must be 0 (off) or in [0.005, 0.1] m, got "
-                      << fallback_voxel_m);
-  SKELCAP_REQUIRE(height_frames >= 1, "track: height_frames must be >= 1, got " << height_frames);
-  SKELCAP_REQUIRE(first_frame >= 0, "track: first frame must be >= 0, got " << first_frame);
-  SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,
-                  "track: number of frames must be -1 (all) or >= 1, got " << num_frames);
-  SKELCAP_REQUIRE(threads >= 1, "track: threads must be >= 1, got " << threads);
-  SKELCAP_REQUIRE(segment_length_error >= 0.0 && segment_length_error <= 0.9,
-                  "track: segment_length_error must be in [0, 0.9], got " << segment_length_error);
-  SKELCAP_REQUIRE(segment_length_seed >= 0, "track: segment_length_seed must be >= 0, got " << segment_length_seed);
-}
-
 nlohmann::json TrackSummary::ToJson() const {
   nlohmann::json j;
   j["format"] = "skelcap-track-report";

@@ -75,6 +75,24 @@ TEST(TrackConfigTest, BadConfigsNameTheFileAndKey) {
   EXPECT_EQ(ErrorOf("[medial]\nmin_radius_m = 0\n"), "");
 }
 
+TEST(TrackConfigTest, OutOfRangeTrackValuesNameTheFileAndOption) {
+  // Each of these was accepted before and went wrong only while tracking
+  // (a zero cell divides by zero in the several-bodies check; checkpoint_every
+  // <= 0 never wrote a checkpoint).
+  EXPECT_NE(ErrorOf("[track]\ngroup_cell_m = 0\n").find("cfg.toml: track: group_cell_m must be in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[track]\ngroup_cell_m = -0.1\n").find("group_cell_m"), std::string::npos);
+  EXPECT_NE(ErrorOf("[track]\ngroup_min_fraction = 0\n").find("cfg.toml: track: group_min_fraction"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[track]\ngroup_min_fraction = 0.7\n").find("group_min_fraction"), std::string::npos);
+  EXPECT_NE(ErrorOf("[track]\ncheckpoint_every = 0\n").find("cfg.toml: track: checkpoint_every must be >= 1"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[track]\nthreads = 0\n").find("cfg.toml: track: threads must be >= 1, got 0"),
+            std::string::npos);
+  // The bounds themselves are accepted.
+  EXPECT_EQ(ErrorOf("[track]\ngroup_cell_m = 1.0\ngroup_min_fraction = 0.5\ncheckpoint_every = 1\n"), "");
+}
+
 TEST(TrackConfigTest, TextSettersRejectGarbage) {
   TrackOptions o;
   for (ConfigEntry& e : TrackConfigEntries(&o)) {
