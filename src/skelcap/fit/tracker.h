@@ -150,7 +150,11 @@ struct TrackerOptions {
   // try a frame later often brings an arm back (a fixed 10-frame wait kept
   // a wrong right arm on frames 21-58). The count and the wait restart when
   // the limb's support returns. 0 = re-seed on every frame; >= 0.
-  int limb_retry_frames = 10;
+  // Default 0: with 10 (or 3) the kick (CMU 10_06, 129 frames) lost both
+  // legs on frames 82-108 (67.6 mm, max 813 mm; 0: 47.9 mm, max 690 mm);
+  // for a capture with a chair or a hidden limb, 10 cuts the fit from 81 to
+  // 7 ms per frame (median, data/real/uu-4cam frames 0-59).
+  int limb_retry_frames = 0;
   void Check() const;
 };
 

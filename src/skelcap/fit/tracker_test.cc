@@ -265,7 +265,8 @@ TEST(TrackerTest, AnUnsupportedLimbBacksOffBetweenReseeds) {
   TrackerOptions every_frame;
   every_frame.limb_retry_frames = 0;
   const auto eager = TrackWithoutLeftForearm(model, every_frame, 15);
-  TrackerOptions backoff;  // limb_retry_frames = 10: waits 0, 1, 3, 7
+  TrackerOptions backoff;  // waits 0, 1, 3, 7
+  backoff.limb_retry_frames = 10;
   const auto patient = TrackWithoutLeftForearm(model, backoff, 15);
   std::printf("frames re-seeding the left arm: every frame %d, back-off %d of 14\n",
               FramesWithReseeds(eager), FramesWithReseeds(patient));

@@ -229,6 +229,9 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "max_root_speed_mps", &t.max_root_speed_mps, "pelvis speed limit, m/s; 0 = no check");
   b.Double("tracker", "max_joint_speed_mps", &t.max_joint_speed_mps, "joint speed limit, m/s; 0 = no check");
   b.Bool("tracker", "reinitialize", &t.reinitialize, "re-initialize flagged frames");
+  b.Int("tracker", "limb_seeds", &t.limb_seeds, "directions tried per unsupported limb");
+  b.Int("tracker", "limb_retry_frames", &t.limb_retry_frames,
+        "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
   b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
   return entries;
 }
