@@ -24,6 +24,22 @@ JointPositions TruthJoints(const BodyModel& model, const Pose& pose) {
   return model.Joints(kin);
 }
 
+// Medial points sampled on `truth` without those within 8 cm of the left
+// forearm (an arm lost in the hull).
+std::vector<Vec3> PointsWithoutLeftForearm(const BodyModel& model, const Pose& truth,
+                                           std::mt19937* rng) {
+  Kinematics kin;
+  model.Forward(truth, &kin);
+  const Vec3 a = kin.start[kLForearm];
+  const Vec3 e = kin.tip[kLForearm] - a;
+  std::vector<Vec3> points;
+  for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), rng)) {
+    const double u = std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    if ((x - a - u * e).norm() > 0.08) points.push_back(x);
+  }
+  return points;
+}
+
 TEST(TrackerTest, StartsByItselfAndTracksAWalk) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   Tracker tracker(model, TrackerOptions());
@@ -209,16 +225,8 @@ TEST(TrackerTest, AMissingLimbIsFlagged) {
   tracker.Step(
       SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), PointSamplingOptions(), &rng));
   // Drop every point near the left forearm (an arm lost in the hull).
-  const Pose truth = SyntheticWalkPose(model, walk, 1);
-  Kinematics kin;
-  model.Forward(truth, &kin);
-  std::vector<Vec3> points;
-  for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), &rng)) {
-    const Vec3 e = kin.tip[kLForearm] - kin.start[kLForearm];
-    const double u = std::clamp((x - kin.start[kLForearm]).dot(e) / e.squaredNorm(), 0.0, 1.0);
-    if ((x - kin.start[kLForearm] - u * e).norm() > 0.08) points.push_back(x);
-  }
-  const TrackResult r = tracker.Step(points);
+  const TrackResult r =
+      tracker.Step(PointsWithoutLeftForearm(model, SyntheticWalkPose(model, walk, 1), &rng));
   EXPECT_TRUE(r.unsupported[kLForearm]) << r.fit.segment_support[kLForearm];
   EXPECT_FALSE(r.unsupported[kRForearm]);
 }
@@ -241,15 +249,9 @@ std::vector<TrackResult> TrackWithoutLeftForearm(const BodyModel& model,
       tracker->Restore(st);
     }
     const Pose truth = SyntheticWalkPose(model, walk, f);
-    Kinematics kin;
-    model.Forward(truth, &kin);
-    std::vector<Vec3> points;
-    for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), &rng)) {
-      const Vec3 e = kin.tip[kLForearm] - kin.start[kLForearm];
-      const double u = std::clamp((x - kin.start[kLForearm]).dot(e) / e.squaredNorm(), 0.0, 1.0);
-      if (f == 0 || (x - kin.start[kLForearm] - u * e).norm() > 0.08) points.push_back(x);
-    }
-    results.push_back(tracker->Step(points));
+    results.push_back(tracker->Step(
+        f == 0 ? SampleMedialPoints(model, truth, PointSamplingOptions(), &rng)
+               : PointsWithoutLeftForearm(model, truth, &rng)));
   }
   return results;
 }
