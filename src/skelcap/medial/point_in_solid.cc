@@ -13,9 +13,26 @@ namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
-int Orient2(double ax, double ay, double bx, double by, double px, double py) {
+int Orient2Exact(double ax, double ay, double bx, double by, double px, double py) {
   return static_cast<int>(
       K::Orientation_2()(K::Point_2(ax, ay), K::Point_2(bx, by), K::Point_2(px, py)));
+}
+
+// Sign of (b - a) x (p - a), filtered: the double evaluation is within
+// 3.4e-16 (|l| + |r|) of the exact value (Shewchuk's ccwerrboundA: the two
+// differences of each product, the products and the subtraction each round
+// once); the bound 1e-15 keeps a factor of ~3. Uncertain or tiny (possible
+// underflow) cases go to CGAL's exact predicate. Inlined in the crossing
+// test, it avoids a call into CGAL's static filter per edge.
+inline int Orient2(double ax, double ay, double bx, double by, double px, double py) {
+  const double l = (bx - ax) * (py - ay), r = (by - ay) * (px - ax);
+  const double det = l - r, perm = std::abs(l) + std::abs(r);
+  if (perm > 1e-250) {
+    const double bound = 1e-15 * perm;
+    if (det > bound) return 1;
+    if (det < -bound) return -1;
+  }
+  return Orient2Exact(ax, ay, bx, by, px, py);
 }
 
 int Orient3(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p) {
