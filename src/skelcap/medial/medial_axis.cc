@@ -9,6 +9,11 @@
 #include <cmath>
 #include <cstdio>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define SKELCAP_MEDIAL_AVX 1
+#endif
+
 #include "skelcap/core/error.h"
 
 namespace skelcap {
@@ -31,6 +36,135 @@ inline int LexLessBranchFree(const Vec3& a, const Vec3& b) {
   const int zl = a.z() < b.z();
   return xl | (xe & (yl | (ye & zl)));
 }
+
+// The circumcentres of 4 tetrahedra at once (one per lane of 4 doubles),
+// with exactly the operations of MedialAxisExtractor::AddCandidate in the
+// same order and without contraction into FMAs: every IEEE operation (+, -,
+// *, /, sqrt) is correctly rounded lane by lane, so the results are
+// bit-identical to the scalar code's (medial_axis_test's own-vs-CGAL
+// identity test compares this path with the scalar one used for CGAL's
+// tetrahedra). AVX only (4-wide double arithmetic, no FMA), chosen at run
+// time: the build is baseline x86-64.
+struct CentreLanes {
+  double px[4], py[4], pz[4];  // lexicographically first vertex
+  double rx[4], ry[4], rz[4];  // circumcentre - first vertex
+  double r2[4], min_cos[4];
+  int not_degenerate, radius_ok, angle_ok;  // lane bit masks
+};
+
+#ifdef SKELCAP_MEDIAL_AVX
+bool CpuHasAvx() {
+  static const bool has = __builtin_cpu_supports("avx");
+  return has;
+}
+
+#define SKELCAP_AVX_INLINE __attribute__((target("avx"), always_inline)) inline
+SKELCAP_AVX_INLINE __m256d Mul(__m256d a, __m256d b) { return _mm256_mul_pd(a, b); }
+SKELCAP_AVX_INLINE __m256d Add(__m256d a, __m256d b) { return _mm256_add_pd(a, b); }
+SKELCAP_AVX_INLINE __m256d Sub(__m256d a, __m256d b) { return _mm256_sub_pd(a, b); }
+// (a . e) as Eigen's dot of two 3-vectors: (ax ex + ay ey) + az ez.
+SKELCAP_AVX_INLINE __m256d Dot(__m256d ax, __m256d ay, __m256d az, __m256d ex, __m256d ey,
+                               __m256d ez) {
+  return Add(Add(Mul(ax, ex), Mul(ay, ey)), Mul(az, ez));
+}
+// v[0] where m0, else v[1] where m1, else v[2] where m2, else v[3].
+// Bitwise selects (GCC 12 scalarizes _mm256_blendv_pd of a folded compare
+// inside a target("avx") function).
+SKELCAP_AVX_INLINE __m256d Select(__m256d m, __m256d a, __m256d b) {
+  return _mm256_or_pd(_mm256_and_pd(m, a), _mm256_andnot_pd(m, b));
+}
+SKELCAP_AVX_INLINE __m256d Pick(const __m256d* v, __m256d m0, __m256d m1, __m256d m2) {
+  return Select(m0, v[0], Select(m1, v[1], Select(m2, v[2], v[3])));
+}
+// std::min(m, e) as std::min({...}) takes it: e only when strictly smaller.
+SKELCAP_AVX_INLINE __m256d Min(__m256d m, __m256d e) {
+  return Select(_mm256_cmp_pd(e, m, _CMP_LT_OQ), e, m);
+}
+
+__attribute__((target("avx"))) void CentresAvx(const Vec3* const q[4][4], double ratio,
+                                               double r2_min, double cos_min, CentreLanes* out) {
+  __m256d x[4], y[4], z[4];
+  for (int i = 0; i < 4; ++i) {
+    x[i] = _mm256_set_pd(q[3][i]->x(), q[2][i]->x(), q[1][i]->x(), q[0][i]->x());
+    y[i] = _mm256_set_pd(q[3][i]->y(), q[2][i]->y(), q[1][i]->y(), q[0][i]->y());
+    z[i] = _mm256_set_pd(q[3][i]->z(), q[2][i]->z(), q[1][i]->z(), q[0][i]->z());
+  }
+  // Ranks from the 6 lexicographic comparisons, then the sorted vertices by
+  // selects.
+  const __m256d one = _mm256_set1_pd(1.0);
+  __m256d rank[4] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(),
+                     _mm256_setzero_pd()};
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const __m256d xl = _mm256_cmp_pd(x[i], x[j], _CMP_LT_OQ);
+      const __m256d xe = _mm256_cmp_pd(x[i], x[j], _CMP_EQ_OQ);
+      const __m256d yl = _mm256_cmp_pd(y[i], y[j], _CMP_LT_OQ);
+      const __m256d ye = _mm256_cmp_pd(y[i], y[j], _CMP_EQ_OQ);
+      const __m256d zl = _mm256_cmp_pd(z[i], z[j], _CMP_LT_OQ);
+      const __m256d less =
+          _mm256_or_pd(xl, _mm256_and_pd(xe, _mm256_or_pd(yl, _mm256_and_pd(ye, zl))));
+      rank[j] = _mm256_add_pd(rank[j], _mm256_and_pd(less, one));
+      rank[i] = _mm256_add_pd(rank[i], _mm256_andnot_pd(less, one));
+    }
+  __m256d sx[4], sy[4], sz[4];
+  for (int r = 0; r < 4; ++r) {
+    const __m256d rr = _mm256_set1_pd(r);
+    const __m256d m0 = _mm256_cmp_pd(rank[0], rr, _CMP_EQ_OQ);
+    const __m256d m1 = _mm256_cmp_pd(rank[1], rr, _CMP_EQ_OQ);
+    const __m256d m2 = _mm256_cmp_pd(rank[2], rr, _CMP_EQ_OQ);
+    sx[r] = Pick(x, m0, m1, m2);
+    sy[r] = Pick(y, m0, m1, m2);
+    sz[r] = Pick(z, m0, m1, m2);
+  }
+  const __m256d bx = _mm256_sub_pd(sx[1], sx[0]), by = _mm256_sub_pd(sy[1], sy[0]),
+                bz = _mm256_sub_pd(sz[1], sz[0]);
+  const __m256d cx = _mm256_sub_pd(sx[2], sx[0]), cy = _mm256_sub_pd(sy[2], sy[0]),
+                cz = _mm256_sub_pd(sz[2], sz[0]);
+  const __m256d dx = _mm256_sub_pd(sx[3], sx[0]), dy = _mm256_sub_pd(sy[3], sy[0]),
+                dz = _mm256_sub_pd(sz[3], sz[0]);
+  const __m256d ux = Sub(Mul(cy, dz), Mul(cz, dy)), uy = Sub(Mul(cz, dx), Mul(cx, dz)),
+                uz = Sub(Mul(cx, dy), Mul(cy, dx));
+  const __m256d vx = Sub(Mul(dy, bz), Mul(dz, by)), vy = Sub(Mul(dz, bx), Mul(dx, bz)),
+                vz = Sub(Mul(dx, by), Mul(dy, bx));
+  const __m256d wx = Sub(Mul(by, cz), Mul(bz, cy)), wy = Sub(Mul(bz, cx), Mul(bx, cz)),
+                wz = Sub(Mul(bx, cy), Mul(by, cx));
+  const __m256d det = Dot(bx, by, bz, ux, uy, uz);
+  const __m256d b2 = Dot(bx, by, bz, bx, by, bz);
+  const __m256d c2 = Dot(cx, cy, cz, cx, cy, cz);
+  const __m256d d2 = Dot(dx, dy, dz, dx, dy, dz);
+  const __m256d scale = _mm256_sqrt_pd(Mul(Mul(b2, c2), d2));
+  const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
+  out->not_degenerate =
+      _mm256_movemask_pd(_mm256_cmp_pd(abs_det, Mul(_mm256_set1_pd(ratio), scale), _CMP_GT_OQ));
+  const __m256d det2 = Mul(_mm256_set1_pd(2.0), det);
+  const __m256d rx = _mm256_div_pd(Add(Add(Mul(b2, ux), Mul(c2, vx)), Mul(d2, wx)), det2);
+  const __m256d ry = _mm256_div_pd(Add(Add(Mul(b2, uy), Mul(c2, vy)), Mul(d2, wy)), det2);
+  const __m256d rz = _mm256_div_pd(Add(Add(Mul(b2, uz), Mul(c2, vz)), Mul(d2, wz)), det2);
+  const __m256d r2 = Dot(rx, ry, rz, rx, ry, rz);
+  out->radius_ok = _mm256_movemask_pd(_mm256_cmp_pd(r2, _mm256_set1_pd(r2_min), _CMP_GT_OQ));
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d v0x = Sub(zero, rx), v0y = Sub(zero, ry), v0z = Sub(zero, rz);
+  const __m256d v1x = Sub(bx, rx), v1y = Sub(by, ry), v1z = Sub(bz, rz);
+  const __m256d v2x = Sub(cx, rx), v2y = Sub(cy, ry), v2z = Sub(cz, rz);
+  const __m256d v3x = Sub(dx, rx), v3y = Sub(dy, ry), v3z = Sub(dz, rz);
+  __m256d m = Dot(v0x, v0y, v0z, v1x, v1y, v1z);
+  m = Min(m, Dot(v0x, v0y, v0z, v2x, v2y, v2z));
+  m = Min(m, Dot(v0x, v0y, v0z, v3x, v3y, v3z));
+  m = Min(m, Dot(v1x, v1y, v1z, v2x, v2y, v2z));
+  m = Min(m, Dot(v1x, v1y, v1z, v3x, v3y, v3z));
+  m = Min(m, Dot(v2x, v2y, v2z, v3x, v3y, v3z));
+  const __m256d min_cos = _mm256_div_pd(m, r2);
+  out->angle_ok = _mm256_movemask_pd(_mm256_cmp_pd(min_cos, _mm256_set1_pd(cos_min), _CMP_LT_OQ));
+  _mm256_storeu_pd(out->px, sx[0]);
+  _mm256_storeu_pd(out->py, sy[0]);
+  _mm256_storeu_pd(out->pz, sz[0]);
+  _mm256_storeu_pd(out->rx, rx);
+  _mm256_storeu_pd(out->ry, ry);
+  _mm256_storeu_pd(out->rz, rz);
+  _mm256_storeu_pd(out->r2, r2);
+  _mm256_storeu_pd(out->min_cos, min_cos);
+}
+#endif
 
 }  // namespace
 
@@ -139,12 +273,18 @@ void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, do
   Vec3 q[4];
   for (int i = 0; i < 4; ++i) q[rank[i]] = q_any[i];
   const Vec3& p0 = q[0];
-  const Vec3 b = q[1] - p0;
-  const Vec3 cc = q[2] - p0;
-  const Vec3 d = q[3] - p0;
-  const Vec3 cxd = cc.cross(d);
-  const double det = b.dot(cxd);
-  const double scale = std::sqrt(b.squaredNorm() * cc.squaredNorm() * d.squaredNorm());
+  const double bx = q[1].x() - p0.x(), by = q[1].y() - p0.y(), bz = q[1].z() - p0.z();
+  const double cx = q[2].x() - p0.x(), cy = q[2].y() - p0.y(), cz = q[2].z() - p0.z();
+  const double dx = q[3].x() - p0.x(), dy = q[3].y() - p0.y(), dz = q[3].z() - p0.z();
+  // c x d, d x b, b x c (Eigen's order of operations, written out).
+  const double ux = cy * dz - cz * dy, uy = cz * dx - cx * dz, uz = cx * dy - cy * dx;
+  const double vx = dy * bz - dz * by, vy = dz * bx - dx * bz, vz = dx * by - dy * bx;
+  const double wx = by * cz - bz * cy, wy = bz * cx - bx * cz, wz = bx * cy - by * cx;
+  const double det = (bx * ux + by * uy) + bz * uz;
+  const double b2 = (bx * bx + by * by) + bz * bz;
+  const double c2 = (cx * cx + cy * cy) + cz * cz;
+  const double d2 = (dx * dx + dy * dy) + dz * dz;
+  const double scale = std::sqrt(b2 * c2 * d2);
   if (!(std::abs(det) > options_.degenerate_volume_ratio * scale)) {
     ++s->num_degenerate;
     return;
@@ -152,19 +292,29 @@ void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, do
   // rho^2 > r_min^2 and, with unit vectors u_i = (P_i - C) / rho, theta >
   // theta_min <=> min_{i<j} u_i . u_j < cos(theta_min): no sqrt or acos for
   // the tetrahedra that are pruned.
-  const Vec3 rel =
-      (b.squaredNorm() * cxd + cc.squaredNorm() * d.cross(b) + d.squaredNorm() * b.cross(cc)) /
-      (2.0 * det);
-  const double r2 = rel.squaredNorm();
+  const double det2 = 2.0 * det;
+  const double rx = (b2 * ux + c2 * vx + d2 * wx) / det2;
+  const double ry = (b2 * uy + c2 * vy + d2 * wy) / det2;
+  const double rz = (b2 * uz + c2 * vz + d2 * wz) / det2;
+  const double r2 = (rx * rx + ry * ry) + rz * rz;
   if (!(r2 > r2_min)) return;
   ++s->num_after_radius;
   // Vectors from C to the four vertices.
-  const Vec3 v[4] = {-rel, b - rel, cc - rel, d - rel};
-  const double min_dot = std::min({v[0].dot(v[1]), v[0].dot(v[2]), v[0].dot(v[3]), v[1].dot(v[2]),
-                                   v[1].dot(v[3]), v[2].dot(v[3])});
+  const double v0x = -rx, v0y = -ry, v0z = -rz;
+  const double v1x = bx - rx, v1y = by - ry, v1z = bz - rz;
+  const double v2x = cx - rx, v2y = cy - ry, v2z = cz - rz;
+  const double v3x = dx - rx, v3y = dy - ry, v3z = dz - rz;
+  auto dot = [](double ax, double ay, double az, double bx, double by, double bz) {
+    return (ax * bx + ay * by) + az * bz;
+  };
+  const double min_dot =
+      std::min({dot(v0x, v0y, v0z, v1x, v1y, v1z), dot(v0x, v0y, v0z, v2x, v2y, v2z),
+                dot(v0x, v0y, v0z, v3x, v3y, v3z), dot(v1x, v1y, v1z, v2x, v2y, v2z),
+                dot(v1x, v1y, v1z, v3x, v3y, v3z), dot(v2x, v2y, v2z, v3x, v3y, v3z)});
   const double min_cos = min_dot / r2;
   if (!(min_cos < cos_min)) return;
   ++s->num_after_angle;
+  const Vec3 rel(rx, ry, rz);
   candidates_.push_back(p0 + rel);
   candidate_radius_.push_back(std::sqrt(r2));
   candidate_min_cos_.push_back(min_cos);
@@ -194,7 +344,36 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
     t1 = Clock::now();
     s.num_delaunay_vertices = d.num_vertices;
     dimension = d.dimension;
-    for (const auto& t : own_delaunay_.tetrahedra()) {
+    const auto& tets = own_delaunay_.tetrahedra();
+    size_t k = 0;
+#ifdef SKELCAP_MEDIAL_AVX
+    if (CpuHasAvx()) {
+      for (; k + 4 <= tets.size(); k += 4) {
+        const Vec3* q[4][4];
+        for (int l = 0; l < 4; ++l)
+          for (int i = 0; i < 4; ++i) q[l][i] = &surface_points[tets[k + l][i]];
+        CentreLanes c;
+        CentresAvx(q, options_.degenerate_volume_ratio, r2_min, cos_min, &c);
+        // The counters and candidates lane by lane, in the scalar order.
+        for (int l = 0; l < 4; ++l) {
+          ++s.num_tetrahedra;
+          if (!(c.not_degenerate >> l & 1)) {
+            ++s.num_degenerate;
+            continue;
+          }
+          if (!(c.radius_ok >> l & 1)) continue;
+          ++s.num_after_radius;
+          if (!(c.angle_ok >> l & 1)) continue;
+          ++s.num_after_angle;
+          candidates_.push_back(Vec3(c.px[l], c.py[l], c.pz[l]) + Vec3(c.rx[l], c.ry[l], c.rz[l]));
+          candidate_radius_.push_back(std::sqrt(c.r2[l]));
+          candidate_min_cos_.push_back(c.min_cos[l]);
+        }
+      }
+    }
+#endif
+    for (; k < tets.size(); ++k) {
+      const auto& t = tets[k];
       const Vec3 q[4] = {surface_points[t[0]], surface_points[t[1]], surface_points[t[2]],
                          surface_points[t[3]]};
       AddCandidate(q, r2_min, cos_min, &s);
