@@ -72,6 +72,9 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 double Cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
+// A full and a half turn of the pseudo-angle (AngleOf below).
+constexpr double kTurn = 4.0, kHalfTurn = 2.0;
+
 enum class PlaneKind : uint8_t { kCone, kBox, kNear };
 
 // A plane n.X + d = 0 with n the unit outward normal of the solid it bounds,
@@ -131,25 +134,36 @@ struct CamData {
 struct PolarBins {
   bool valid = false;
   Vec2 e;           // epipole (finite)
-  double a0 = 0;    // angle of the range start
-  double span = 0;  // range width, (0, 2 pi]
+  double a0 = 0;    // pseudo-angle (AngleOf) of the range start
+  double span = 0;  // range width, (0, kTurn]
   int nbins = 0;
   std::vector<int> start, items;
   // Bin of an absolute angle, or -1 outside the range.
   int Bin(double angle) const {
     double r = angle - a0;
-    r -= 2 * M_PI * std::floor(r / (2 * M_PI));
+    r -= kTurn * std::floor(r / kTurn);
     if (r > span) return -1;
     return std::min(nbins - 1, static_cast<int>(r / span * nbins));
   }
 };
 
+// Angles around an epipole are pseudo-angles: the "diamond angle" of v, a
+// strictly increasing function of atan2(v.y, v.x) (mod a full turn) with
+// values in [0, 4) (a full turn is kTurn = 4, a half turn kHalfTurn = 2:
+// the opposite direction is exactly 2 further), computed with one division
+// instead of atan2. Its derivative against the true angle lies in [1/2, 1],
+// so a pad of x radians is covered by a pad of x pseudo-angle units.
+double AngleOf(const Vec2& v) {
+  const double x = v.x(), y = v.y();
+  if (x == 0 && y == 0) return 0.0;
+  if (y >= 0) return x >= 0 ? y / (x + y) : 1.0 - x / (y - x);
+  return x < 0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
+}
+// a wrapped into [-kHalfTurn, kHalfTurn).
 double WrapPi(double a) {
-  a -= 2 * M_PI * std::floor((a + M_PI) / (2 * M_PI));
+  a -= kTurn * std::floor((a + kHalfTurn) / kTurn);
   return a;
 }
-
-double AngleOf(const Vec2& v) { return std::atan2(v.y(), v.x()); }
 
 
 // Removes duplicate points, collinear points and zero-width spikes (a point
@@ -316,12 +330,14 @@ struct Poly2 {
   std::vector<int> label;
 };
 
-void ClipConvex(const HalfPlane2& hp, Poly2* poly) {
+// Clips *poly to the half-plane; *scratch is reused storage (no allocation
+// once the buffers have grown), swapped with *poly.
+void ClipConvex(const HalfPlane2& hp, Poly2* poly, Poly2* scratch) {
   const size_t n = poly->v.size();
   if (n == 0) return;
-  Poly2 out;
-  out.v.reserve(n + 1);
-  out.label.reserve(n + 1);
+  Poly2& out = *scratch;
+  out.v.clear();
+  out.label.clear();
   for (size_t k = 0; k < n; ++k) {
     const Vec2& a = poly->v[k];
     const Vec2& b = poly->v[(k + 1) % n];
@@ -340,7 +356,7 @@ void ClipConvex(const HalfPlane2& hp, Poly2* poly) {
     }
   }
   if (out.v.size() < 3) out.v.clear(), out.label.clear();
-  *poly = std::move(out);
+  std::swap(*poly, out);
 }
 
 uint64_t PackKey(int a, int b, int c) {
@@ -469,7 +485,7 @@ class Builder {
   std::vector<int> cam_order_;
   // W of the current face in its 2D frame (FaceCandidates), for MayMeet.
   bool w_valid_ = false;
-  Poly2 w_poly_;
+  Poly2 w_poly_, w_scratch_;
   Vec3 w_origin_, w_ax_, w_ay_;
   // Float pre-test: can the wedge of cone plane q meet W of the current
   // face? False only when it misses by far more than rounding.
@@ -506,6 +522,7 @@ class Builder {
   std::vector<Gaps> gaps_;
   std::vector<std::pair<double, double>> gap_tmp_;
   double w_s0_ = 0, w_s1_ = 0;  // axis range of W
+  double w_margin_ = 0;         // MayMeet's margin, 1e-7 of the box diagonal
   // Camera j on the axis range [s0, s1] of the current face's W (margins
   // included by the caller): 1 the slab is certainly inside j's cone, 0
   // certainly outside, -1 not known (it meets a candidate's range).
@@ -669,9 +686,9 @@ void Builder::FaceCandidates(int pid) {
     return {Vec2(q.n().dot(A), q.n().dot(B)), q.n().dot(O) + q.c[3], id};
   };
   const double R = 2 * box_.Diagonal() + (O - centre).norm();
-  Poly2 W;
-  W.v = {Vec2(-R, -R), Vec2(R, -R), Vec2(R, R), Vec2(-R, R)};
-  W.label = {-1, -1, -1, -1};
+  Poly2& W = w_poly_;
+  W.v.assign({Vec2(-R, -R), Vec2(R, -R), Vec2(R, R), Vec2(-R, R)});
+  W.label.assign({-1, -1, -1, -1});
   {
     const Vec3& C = cams_[src].centre;
     const Vec2 c2((C - O).dot(A), (C - O).dot(B));
@@ -680,10 +697,10 @@ void Builder::FaceCandidates(int pid) {
     if (!w_axis2_.allFinite()) w_axis2_ = Vec2(1, 0);
     Vec2 gp(-dp.y(), dp.x());
     if (gp.dot(dq) > 0) gp = -gp;
-    ClipConvex({gp, -gp.dot(c2), pl.prev}, &W);
+    ClipConvex({gp, -gp.dot(c2), pl.prev}, &W, &w_scratch_);
     Vec2 gq(-dq.y(), dq.x());
     if (gq.dot(dp) > 0) gq = -gq;
-    ClipConvex({gq, -gq.dot(c2), pl.next}, &W);
+    ClipConvex({gq, -gq.dot(c2), pl.next}, &W, &w_scratch_);
   }
   for (int q : shared_) {
     if (W.v.empty()) break;
@@ -693,7 +710,7 @@ void Builder::FaceCandidates(int pid) {
       continue;
     }
     // Slightly enlarged (1e-9 of the box) so that the sector stays conservative.
-    ClipConvex({hp.g, hp.h - 1e-9 * box_.Diagonal() * hp.g.norm(), q}, &W);
+    ClipConvex({hp.g, hp.h - 1e-9 * box_.Diagonal() * hp.g.norm(), q}, &W, &w_scratch_);
   }
   if (W.v.empty()) {
     // The wedge misses the box (up to rounding): no edge on this face is
@@ -703,10 +720,10 @@ void Builder::FaceCandidates(int pid) {
     return;
   }
   const int nw = static_cast<int>(W.v.size());
-  w_poly_ = W;
   w_origin_ = O, w_ax_ = A, w_ay_ = B;
   w_axis3_ = w_axis2_.x() * A + w_axis2_.y() * B;
   w_valid_ = true;
+  w_margin_ = 1e-7 * box_.Diagonal();
   w_s0_ = 1e300, w_s1_ = -1e300;
   for (const Vec2& v : W.v) {
     const double sv = w_axis2_.dot(v);
@@ -746,12 +763,12 @@ void Builder::FaceCandidates(int pid) {
       const double dlt = WrapPi(ang - a0);
       lo = std::min(lo, dlt), hi = std::max(hi, dlt);
     }
-    if (!okp || hi - lo >= M_PI - 1e-3) continue;
+    if (!okp || hi - lo >= kHalfTurn - 1e-3) continue;
     cand_all_[k] = false;
     // Range relative to the bins' start, padded by a bin.
     const double w = pb->span / pb->nbins;
     double r0 = a0 + lo - pb->a0;
-    r0 -= 2 * M_PI * std::floor(r0 / (2 * M_PI));
+    r0 -= kTurn * std::floor(r0 / kTurn);
     const double r1 = r0 + (hi - lo);
     ++stamp_id_;
     auto visit = [&](double from, double to) {
@@ -763,9 +780,9 @@ void Builder::FaceCandidates(int pid) {
           if (stamp_[k][ei] != stamp_id_) stamp_[k][ei] = stamp_id_, cand_[k].push_back(ei);
         }
     };
-    if (r0 <= pb->span + w || r1 >= 2 * M_PI) {
+    if (r0 <= pb->span + w || r1 >= kTurn) {
       visit(r0, r1);
-      if (r1 >= 2 * M_PI) visit(0, r1 - 2 * M_PI);
+      if (r1 >= kTurn) visit(0, r1 - kTurn);
     }
   }
 }
@@ -877,19 +894,22 @@ bool Builder::MayMeet(int q, double* s0, double* s1) const {
   const Vec3& O = w_origin_;
   const Vec3& A = w_ax_;
   const Vec3& B = w_ay_;
-  const double margin = 1e-7 * box_.Diagonal();
+  const double margin = w_margin_;
+  // The trace of plane q in W's frame: q.Eval(O + x A + y B) = g.(x, y) + h.
+  const Vec2 g(qp.n().dot(A), qp.n().dot(B));
+  const double h = qp.n().dot(O) + qp.c[3];
   {
     // Plane q leaves every vertex of W on one side: its wedge cannot meet W.
+    // (Rounding of g.v + h against q.Eval(x) is ~1e-16 m, far below the
+    // 1e-7 box-diagonal margin of this conservative test.)
     int below = 0, above = 0;
-    for (const Vec3& x : w3_) {
-      const double f = qp.Eval(x);
+    for (const Vec2& v : w_poly_.v) {
+      const double f = g.dot(v) + h;
       below += f < margin;
       above += f > -margin;
     }
     if (below == 0 || above == 0) return false;
   }
-  const Vec2 g(qp.n().dot(A), qp.n().dot(B));
-  const double h = qp.n().dot(O) + qp.c[3];
   const double gn = g.norm();
   if (gn < 1e-6) return true;  // nearly parallel planes: the exact test decides
   const Vec2 dir = Vec2(-g.y(), g.x()) / gn;
@@ -1366,6 +1386,7 @@ void TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
 void Builder::Assemble() {
   HullMesh& mesh = res_->mesh;
   std::unordered_map<uint64_t, int> out_id;
+  out_id.reserve(2 * res_->num_segments + 16);
   auto emit_vertex = [&](uint64_t key) {
     auto it = out_id.find(key);
     if (it != out_id.end()) return it->second;
@@ -1382,10 +1403,33 @@ void Builder::Assemble() {
   std::vector<FaceEdge> es;
   std::vector<uint64_t> heads;
   std::vector<char> used;
+  std::vector<int> lv, owner;
+  std::vector<size_t> ls;
+  std::vector<double> area;
+  std::vector<Vec2> poly;
+  Vec3 origin, ax, ay;
+  // Position of mesh vertex v in the current face's 2D frame.
+  auto UV = [&](int v) {
+    const Vec3 d = mesh.vertices[v] - origin;
+    return Vec2(d.dot(ax), d.dot(ay));
+  };
+  auto SignedLoopArea = [&](size_t l) {
+    poly.clear();
+    for (size_t k = ls[l]; k < ls[l + 1]; ++k) poly.push_back(UV(lv[k]));
+    return SignedArea(poly);
+  };
   for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
     const std::vector<FaceEdge>& edges = face_edges_[pid];
     if (edges.empty()) continue;
     const Plane& pl = planes_[pid];
+    {
+      // 2D frame of the plane (ax x ay = n) for areas and triangulation.
+      const Vec3 n = pl.n();
+      origin = centre - pl.Eval(centre) * n;
+      const Vec3 t = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+      ax = (t - t.dot(n) * n).normalized();
+      ay = n.cross(ax);
+    }
     char buf[200];
     bool bad = false;
     // The face's edges sorted by their tail; every vertex must have one
@@ -1403,18 +1447,18 @@ void Builder::Assemble() {
       Problem(buf);
       continue;
     }
-    // Loops of vertex ids.
+    // Loops of vertex ids, flat: loop l is lv[ls[l] .. ls[l+1]).
     used.assign(es.size(), 0);
-    std::vector<std::vector<int>> loops;
+    lv.clear();
+    ls.assign(1, 0);
     for (size_t first = 0; first < es.size() && !bad; ++first) {
       if (used[first]) continue;
       const uint64_t start = es[first].a;
-      std::vector<int> loop;
       size_t cur = first;
       bool closed = false;
       while (true) {
         used[cur] = 1;
-        loop.push_back(emit_vertex(es[cur].a));
+        lv.push_back(emit_vertex(es[cur].a));
         const uint64_t to = es[cur].b;
         if (to == start) {
           closed = true;
@@ -1431,59 +1475,56 @@ void Builder::Assemble() {
         bad = true;
         break;
       }
-      loops.push_back(std::move(loop));
+      ls.push_back(lv.size());
     }
     if (bad) continue;
+    const size_t num_loops = ls.size() - 1;
     ++res_->num_planes_with_faces;
     const ConeFaceLabel label = LabelOf(pl);
     if (pl.kind != PlaneKind::kCone) ++res_->num_box_faces;
-    // 2D frame of the plane (ax x ay = n) for areas and triangulation.
-    const Vec3 n = pl.n();
-    const Vec3 origin = centre - pl.Eval(centre) * n;
-    const Vec3 t = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
-    const Vec3 ax = (t - t.dot(n) * n).normalized();
-    const Vec3 ay = n.cross(ax);
-    std::unordered_map<int, Vec2> uv;
-    for (const auto& l : loops)
-      for (int v : l) {
-        const Vec3 d = mesh.vertices[v] - origin;
-        uv.emplace(v, Vec2(d.dot(ax), d.dot(ay)));
-      }
-    // Outer loops (positive area) and holes.
-    std::vector<double> area(loops.size());
-    for (size_t l = 0; l < loops.size(); ++l) {
-      std::vector<Vec2> poly;
-      for (int v : loops[l]) poly.push_back(uv.at(v));
-      area[l] = SignedArea(poly);
+    if (num_loops == 1) {
+      // One loop (nearly every face): no hole to assign, emitted as it is
+      // whatever the sign of its float area (a sliver face's may be wrong).
+      if (SignedLoopArea(0) < 0) ++res_->num_sliver_faces;
+      mesh.faces.emplace_back(lv.begin(), lv.end());
+      mesh.face_labels.push_back(label);
+      continue;
     }
-    std::vector<int> owner(loops.size(), -1);
-    for (size_t h = 0; h < loops.size(); ++h) {
+    // Outer loops (positive area) and holes.
+    area.resize(num_loops);
+    for (size_t l = 0; l < num_loops; ++l) area[l] = SignedLoopArea(l);
+    owner.assign(num_loops, -1);
+    for (size_t h = 0; h < num_loops; ++h) {
       if (area[h] >= 0) continue;
-      const Vec2 probe = 0.5 * (uv.at(loops[h][0]) + uv.at(loops[h][1]));
+      const Vec2 probe = 0.5 * (UV(lv[ls[h]]) + UV(lv[ls[h] + 1]));
       double best = 1e300;
-      for (size_t o = 0; o < loops.size(); ++o) {
+      for (size_t o = 0; o < num_loops; ++o) {
         if (area[o] <= 0 || area[o] >= best) continue;
-        Silhouette s;
-        s.contours.resize(1);
-        for (int v : loops[o]) s.contours[0].points.push_back(uv.at(v));
-        if (Contains(s, probe)) best = area[o], owner[h] = static_cast<int>(o);
+        Silhouette sil;
+        sil.contours.resize(1);
+        for (size_t k = ls[o]; k < ls[o + 1]; ++k) sil.contours[0].points.push_back(UV(lv[k]));
+        if (Contains(sil, probe)) best = area[o], owner[h] = static_cast<int>(o);
       }
       // A negative loop in no outer loop is a sliver face (exact planes that
       // nearly coincide) whose float area has the wrong sign: its vertex
       // order comes from the exact topology, so it is emitted as it is.
       if (owner[h] < 0) area[h] = 0, ++res_->num_sliver_faces;
     }
-    for (size_t o = 0; o < loops.size(); ++o) {
+    for (size_t o = 0; o < num_loops; ++o) {
       if (area[o] < 0) continue;
-      std::vector<std::vector<int>> group{loops[o]};
-      for (size_t h = 0; h < loops.size(); ++h)
-        if (owner[h] == static_cast<int>(o)) group.push_back(loops[h]);
+      auto loop = [&](size_t l) { return std::vector<int>(lv.begin() + ls[l], lv.begin() + ls[l + 1]); };
+      std::vector<std::vector<int>> group{loop(o)};
+      for (size_t h = 0; h < num_loops; ++h)
+        if (owner[h] == static_cast<int>(o)) group.push_back(loop(h));
       if (group.size() == 1) {
-        mesh.faces.push_back(loops[o]);
+        mesh.faces.push_back(std::move(group[0]));
         mesh.face_labels.push_back(label);
         continue;
       }
       ++res_->num_holed_faces;
+      std::unordered_map<int, Vec2> uv;
+      for (const auto& l : group)
+        for (int v : l) uv.emplace(v, UV(v));
       std::vector<std::array<int, 3>> tris;
       TriangulateWithHoles(group, uv, &tris);
       for (const auto& tr : tris) {
@@ -1559,12 +1600,12 @@ void Builder::Run() {
           ang += d;
           total += d;
         }
-        if (std::abs(total) > M_PI) winds = true;
+        if (std::abs(total) > kHalfTurn) winds = true;
       }
-      const double pad = 1e-6;  // rad: covers points within the on-edge tolerance
-      if (winds || hi - lo + 2 * pad >= 2 * M_PI - 1e-6) {
-        pb.a0 = -M_PI;
-        pb.span = 2 * M_PI;
+      const double pad = 1e-6;  // (pseudo-angle units, >= radians) covers points within the on-edge tolerance
+      if (winds || hi - lo + 2 * pad >= kTurn - 1e-6) {
+        pb.a0 = 0;
+        pb.span = kTurn;
       } else {
         pb.a0 = ref + lo - pad;
         pb.span = hi - lo + 2 * pad;
@@ -1585,14 +1626,14 @@ void Builder::Run() {
         }
         // Angular arc (< pi) from a to b, widened by the on-edge tolerance.
         double ra = AngleOf(a) - pb.a0;
-        ra -= 2 * M_PI * std::floor(ra / (2 * M_PI));
+        ra -= kTurn * std::floor(ra / kTurn);
         const double d = WrapPi(AngleOf(b) - AngleOf(a));
         const double epad = 2 * opt_.on_edge_tolerance_px / std::min(la, lb) + 1e-12;
         double r0 = ra + std::min(0.0, d) - epad, r1 = ra + std::max(0.0, d) + epad;
-        if (pb.span < 2 * M_PI && r0 > pb.span + 1) r0 -= 2 * M_PI, r1 -= 2 * M_PI;
+        if (pb.span < kTurn && r0 > pb.span + 1) r0 -= kTurn, r1 -= kTurn;
         const double wbin = pb.span / pb.nbins;
         int b0 = static_cast<int>(std::floor(r0 / wbin)), b1 = static_cast<int>(std::floor(r1 / wbin));
-        if (pb.span < 2 * M_PI) {
+        if (pb.span < kTurn) {
           b0 = std::clamp(b0, 0, pb.nbins - 1), b1 = std::clamp(b1, 0, pb.nbins - 1);
         } else if (b1 - b0 >= pb.nbins) {
           b0 = 0, b1 = pb.nbins - 1;
@@ -1649,7 +1690,7 @@ void Builder::Run() {
     for (int k = 0; k < n; ++k) {
       if (k == pl.ConeCamera()) continue;
       const CamData& cd = cams_[k];
-      auto plane_of = [&](int ei) { return cd.first_plane[cd.edges[ei].first] + cd.edges[ei].second; };
+      auto plane_of = [&](int ei) { return cd.segs[ei].plane; };
       if (w_valid_) {
         // Keep the edges whose wedge can meet W: they are this face's
         // partners and the only crossings its lines can have in camera k.
