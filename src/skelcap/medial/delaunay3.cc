@@ -139,23 +139,22 @@ inline int InSphereF(const double* const q[4], const double* e, long long* exact
 // transposed-axes formulation, AIP Conf. Proc. 707, 2004).
 uint64_t HilbertIndex(uint32_t x[3], int bits) {
   const uint32_t top = 1u << (bits - 1);
+  // Branch-free (the bit tests are random: a branch mispredicts about every
+  // other time). Per axis i: bit q set -> invert the low bits of x[0], else
+  // exchange the low bits of x[0] and x[i] (a no-op for i = 0).
   for (uint32_t q = top; q > 1; q >>= 1) {
     const uint32_t p = q - 1;
     for (int i = 0; i < 3; ++i) {
-      if (x[i] & q) {
-        x[0] ^= p;
-      } else {
-        const uint32_t t = (x[0] ^ x[i]) & p;
-        x[0] ^= t;
-        x[i] ^= t;
-      }
+      const uint32_t set = 0u - ((x[i] & q) != 0);
+      const uint32_t t = (x[0] ^ x[i]) & p & ~set;
+      x[0] ^= (p & set) | t;
+      x[i] ^= t;
     }
   }
   x[1] ^= x[0];
   x[2] ^= x[1];
   uint32_t t = 0;
-  for (uint32_t q = top; q > 1; q >>= 1)
-    if (x[2] & q) t ^= q - 1;
+  for (uint32_t q = top; q > 1; q >>= 1) t ^= (q - 1) & (0u - ((x[2] & q) != 0));
   for (int i = 0; i < 3; ++i) x[i] ^= t;
   uint64_t h = 0;
   for (int b = bits - 1; b >= 0; --b)
