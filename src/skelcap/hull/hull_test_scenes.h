@@ -259,7 +259,9 @@ class WalkScenes {
   }
   int NumFrames() const { return actor_->NumFrames(); }
   const std::vector<Camera>& cameras() const { return cameras_; }
-  HumanScene Frame(int frame, double tolerance_px = 0.7) const {
+  // keep_contours_disjoint: SilhouetteOptions' (false = plain per-contour
+  // Douglas-Peucker, whose polygons may cross or touch at >= 1 px).
+  HumanScene Frame(int frame, double tolerance_px = 0.7, bool keep_contours_disjoint = true) const {
     HumanScene sc;
     sc.cameras = cameras_;
     std::vector<Vec3> verts;
@@ -268,6 +270,7 @@ class WalkScenes {
     ro.z_buffer = false;
     SilhouetteOptions so;
     so.simplify_tolerance_px = tolerance_px;
+    so.keep_contours_disjoint = keep_contours_disjoint;
     for (const Camera& cam : cameras_) {
       RasterBuffers buf;
       buf.Reset(cam.width, cam.height, false);

@@ -176,7 +176,10 @@ TEST(VisualHull, CoarseContourThroughTheCornerOfAHole) {
   // the hull moved such vertices 1e-7 px off the edge (SeparateVerticesOnEdges).
   static const hull_test::WalkScenes walk(SKELCAP_TEST_DATA_DIR);
   for (double tol : {1.5, 2.0}) {
-    const auto sc = walk.Frame(287, tol);
+    // Plain Douglas-Peucker: the silhouette stage's default now keeps contours
+    // from touching (SilhouetteOptions::keep_contours_disjoint), which removes
+    // this contact from its output; the hull must still cope with it.
+    const auto sc = walk.Frame(287, tol, /*keep_contours_disjoint=*/false);
     // The input really has the contact this test is about.
     ASSERT_LT(MinVertexToOtherEdgePx(sc.silhouettes), 1e-9) << tol << " px";
     const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);

@@ -171,6 +171,9 @@ TEST_F(TrackRecoveryTest, GarbageMasksForFiveFramesThenBack) {
 TEST_F(TrackRecoveryTest, VoxelFallbackWhenTheHullFailsWithoutAMesh) {
   TrackOptions o = Options();
   o.silhouettes.silhouette.simplify_tolerance_px = 2.0;
+  // Plain per-contour Douglas-Peucker: its crossing contours are what breaks
+  // the hull (the default disjoint simplification does not).
+  o.silhouettes.silhouette.keep_contours_disjoint = false;
   const TrackSummary with = TrackCapture(Root() / "capture", Root() / "fallback_on", o);
   o.fallback_voxel_m = 0.0;
   const TrackSummary without = TrackCapture(Root() / "capture", Root() / "fallback_off", o);

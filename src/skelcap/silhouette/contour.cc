@@ -155,46 +155,25 @@ void FillCrackContour(const CrackContour& contour, uint8_t value, cv::Mat* mask,
   }
 }
 
-std::vector<Vec2> SimplifyClosedPolygon(const std::vector<Vec2>& polygon, double tolerance_px,
-                                        std::vector<int>* scratch) {
-  SKELCAP_REQUIRE(tolerance_px > 0.0 && std::isfinite(tolerance_px),
-                  "SimplifyClosedPolygon: tolerance_px must be > 0, got " << tolerance_px);
-  const int n = static_cast<int>(polygon.size());
-  if (n <= 3) return polygon;
-  // Split the ring at vertex 0 and the vertex farthest from it; simplify both
-  // chains. Index n stands for vertex 0 again.
-  int far = 0;
-  double far_d2 = -1.0;
-  for (int i = 1; i < n; ++i) {
-    const double d2 = (polygon[i] - polygon[0]).squaredNorm();
-    if (d2 > far_d2) {
-      far_d2 = d2;
-      far = i;
-    }
-  }
-  auto at = [&](int i) -> const Vec2& { return polygon[i == n ? 0 : i]; };
-  std::vector<int> local;
-  std::vector<int>& stack = scratch ? *scratch : local;
-  stack.clear();
-  std::vector<char> keep(n + 1, 0);
-  keep[0] = keep[far] = keep[n] = 1;
+void DouglasPeuckerChain(const Vec2* ring, int n, int a, int b, double tolerance_px, char* keep,
+                         std::vector<int>* stack) {
+  auto at = [&](int i) -> const Vec2& { return ring[i == n ? 0 : i]; };
   const double tol2 = tolerance_px * tolerance_px;
-  stack.push_back(0);
-  stack.push_back(far);
-  stack.push_back(far);
-  stack.push_back(n);
-  while (!stack.empty()) {
-    const int b = stack.back();
-    stack.pop_back();
-    const int a = stack.back();
-    stack.pop_back();
-    if (b - a < 2) continue;
-    const Vec2& pa = at(a);
-    const Vec2 ab = at(b) - pa;
+  const size_t base = stack->size();
+  stack->push_back(a);
+  stack->push_back(b);
+  while (stack->size() > base) {
+    const int hi = stack->back();
+    stack->pop_back();
+    const int lo = stack->back();
+    stack->pop_back();
+    if (hi - lo < 2) continue;
+    const Vec2& pa = at(lo);
+    const Vec2 ab = at(hi) - pa;
     const double len2 = ab.squaredNorm();
     int best = -1;
     double best_d2 = tol2;
-    for (int i = a + 1; i < b; ++i) {
+    for (int i = lo + 1; i < hi; ++i) {
       const Vec2 ap = at(i) - pa;
       double d2;
       if (len2 > 0.0) {
@@ -210,11 +189,42 @@ std::vector<Vec2> SimplifyClosedPolygon(const std::vector<Vec2>& polygon, double
     }
     if (best < 0) continue;
     keep[best] = 1;
-    stack.push_back(a);
-    stack.push_back(best);
-    stack.push_back(best);
-    stack.push_back(b);
+    stack->push_back(lo);
+    stack->push_back(best);
+    stack->push_back(best);
+    stack->push_back(hi);
   }
+}
+
+int FarthestRingVertex(const Vec2* ring, int n) {
+  int far = 0;
+  double far_d2 = -1.0;
+  for (int i = 1; i < n; ++i) {
+    const double d2 = (ring[i] - ring[0]).squaredNorm();
+    if (d2 > far_d2) {
+      far_d2 = d2;
+      far = i;
+    }
+  }
+  return far;
+}
+
+std::vector<Vec2> SimplifyClosedPolygon(const std::vector<Vec2>& polygon, double tolerance_px,
+                                        std::vector<int>* scratch) {
+  SKELCAP_REQUIRE(tolerance_px > 0.0 && std::isfinite(tolerance_px),
+                  "SimplifyClosedPolygon: tolerance_px must be > 0, got " << tolerance_px);
+  const int n = static_cast<int>(polygon.size());
+  if (n <= 3) return polygon;
+  // Split the ring at vertex 0 and the vertex farthest from it; simplify both
+  // chains. Index n stands for vertex 0 again.
+  const int far = FarthestRingVertex(polygon.data(), n);
+  std::vector<int> local;
+  std::vector<int>& stack = scratch ? *scratch : local;
+  stack.clear();
+  std::vector<char> keep(n + 1, 0);
+  keep[0] = keep[far] = keep[n] = 1;
+  DouglasPeuckerChain(polygon.data(), n, 0, far, tolerance_px, keep.data(), &stack);
+  DouglasPeuckerChain(polygon.data(), n, far, n, tolerance_px, keep.data(), &stack);
   std::vector<Vec2> out;
   for (int i = 0; i < n; ++i)
     if (keep[i]) out.push_back(polygon[i]);

@@ -75,6 +75,18 @@ void FillCrackContour(const CrackContour& contour, uint8_t value, cv::Mat* mask,
 std::vector<Vec2> SimplifyClosedPolygon(const std::vector<Vec2>& polygon, double tolerance_px,
                                         std::vector<int>* scratch = nullptr);
 
+// The two building blocks of SimplifyClosedPolygon, shared with
+// SimplifyCrackContours (contour_simplify.h) so that both give the same
+// vertices. `ring` has n vertices; chain index n stands for vertex 0 again.
+// DouglasPeuckerChain sets keep[i] = 1 for the vertices a < i < b that
+// Douglas-Peucker keeps on the chain a..b (a < b <= n) at `tolerance_px`;
+// `stack` is scratch (left as it was found). FarthestRingVertex is the
+// vertex farthest from vertex 0 (the first one on ties), where the ring is
+// split into two chains.
+void DouglasPeuckerChain(const Vec2* ring, int n, int a, int b, double tolerance_px, char* keep,
+                         std::vector<int>* stack);
+int FarthestRingVertex(const Vec2* ring, int n);
+
 // Perimeter of a closed polygon (pixels).
 double Perimeter(const std::vector<Vec2>& polygon);
 

@@ -69,10 +69,11 @@ std::string Where(const std::string& camera, int frame) {
 
 // Simplified polygons, counters and status from the final crack contours.
 void Finish(const std::vector<CrackContour>& contours, cv::Size size,
-            const SilhouetteOptions& options, const std::string& where, std::vector<int>* scratch,
-            SilhouetteResult* result) {
+            const SilhouetteOptions& options, const std::string& where,
+            ContourSimplifyWorkspace* workspace, SilhouetteResult* result) {
   result->silhouette.contours.clear();
   result->vertices = 0;
+  result->rejected_shortcuts = 0;
   result->touches_border = false;
   result->components = result->holes = 0;
   int64_t twice = 0;
@@ -87,12 +88,20 @@ void Finish(const std::vector<CrackContour>& contours, cv::Size size,
         }
       }
     }
-    Contour contour = c.ToContour();
-    if (options.simplify_tolerance_px > 0.0)
-      contour.points =
-          SimplifyClosedPolygon(contour.points, options.simplify_tolerance_px, scratch);
-    result->vertices += static_cast<int>(contour.points.size());
-    result->silhouette.contours.push_back(std::move(contour));
+  }
+  if (options.simplify_tolerance_px > 0.0) {
+    ContourSimplifyOptions so;
+    so.tolerance_px = options.simplify_tolerance_px;
+    so.keep_disjoint = options.keep_contours_disjoint;
+    const ContourSimplifyStats stats =
+        SimplifyCrackContours(contours, so, &result->silhouette.contours, workspace);
+    result->vertices = stats.vertices;
+    result->rejected_shortcuts = stats.rejected_shortcuts;
+  } else {
+    for (const CrackContour& c : contours) {
+      result->silhouette.contours.push_back(c.ToContour());
+      result->vertices += static_cast<int>(c.corners.size());
+    }
   }
   result->foreground_px = twice / 2;
   const double fraction =
@@ -159,7 +168,7 @@ void SilhouetteExtractor::Extract(const cv::Mat& image_bgr, int frame, Silhouett
   const CleanupStats stats = CleanupMask(raw_, options_.cleanup, &cleanup_, &contours_);
   cleanup_.Mask().copyTo(result->mask);
   const auto t2 = Clock::now();
-  Finish(contours_, image_bgr.size(), options_, where, &dp_scratch_, result);
+  Finish(contours_, image_bgr.size(), options_, where, &simplify_, result);
   const auto t3 = Clock::now();
   SKELCAP_CHECK(result->foreground_px == stats.foreground_px);
   result->from_mask_file = false;

@@ -19,6 +19,7 @@
 #include "skelcap/core/polygon.h"
 #include "skelcap/silhouette/background_model.h"
 #include "skelcap/silhouette/cleanup.h"
+#include "skelcap/silhouette/contour_simplify.h"
 #include "skelcap/silhouette/foreground.h"
 
 namespace skelcap {
@@ -30,6 +31,11 @@ struct SilhouetteOptions {
   // Douglas-Peucker tolerance of the contour polygons, pixels (>= 0; 0 keeps
   // the exact crack polygons, which have a vertex at every boundary turn).
   double simplify_tolerance_px = 0.7;
+  // Keep the simplified contours of the camera simple and mutually disjoint
+  // (SimplifyCrackContours, contour_simplify.h): a Douglas-Peucker shortcut
+  // that would cross or touch another contour segment is rejected. Same
+  // polygons as plain Douglas-Peucker whenever those are already disjoint.
+  bool keep_contours_disjoint = true;
   // A silhouette covering at least this fraction of the image is flagged
   // kFull (in (0, 1]).
   double full_fraction = 0.9;
@@ -68,6 +74,7 @@ struct SilhouetteResult {
   int removed_components = 0;   // small components erased
   int filled_holes = 0;         // small holes filled
   int vertices = 0;             // total polygon vertices after simplification
+  int rejected_shortcuts = 0;   // simplified segments split because they met another contour
   bool touches_border = false;  // some contour runs along the image border
 
   // Timings, milliseconds (wall clock of this thread).
@@ -121,7 +128,7 @@ class SilhouetteExtractor {
   cv::Mat update_bg_;
   CleanupWorkspace cleanup_;
   std::vector<CrackContour> contours_;
-  std::vector<int> dp_scratch_;
+  ContourSimplifyWorkspace simplify_;
 };
 
 }  // namespace skelcap

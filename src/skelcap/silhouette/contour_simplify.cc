@@ -1,0 +1,382 @@
+#include "skelcap/silhouette/contour_simplify.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+
+void ContourSimplifyOptions::Check() const {
+  SKELCAP_REQUIRE(tolerance_px > 0.0 && std::isfinite(tolerance_px),
+                  "ContourSimplifyOptions: tolerance_px must be > 0, got " << tolerance_px);
+  SKELCAP_REQUIRE(grid_cell_px >= 2 && grid_cell_px <= 1024,
+                  "ContourSimplifyOptions: grid_cell_px must be in [2, 1024], got "
+                      << grid_cell_px);
+}
+
+namespace {
+
+using Segment = ContourSimplifyWorkspace::Segment;
+
+// Exact predicates on integer crack corners (|coordinates| < 2^30: products
+// fit in int64).
+int64_t Cross(const cv::Point& a, const cv::Point& b) {
+  return static_cast<int64_t>(a.x) * b.y - static_cast<int64_t>(a.y) * b.x;
+}
+int64_t Dot(const cv::Point& a, const cv::Point& b) {
+  return static_cast<int64_t>(a.x) * b.x + static_cast<int64_t>(a.y) * b.y;
+}
+int Orient(const cv::Point& a, const cv::Point& b, const cv::Point& c) {
+  const int64_t v = Cross(b - a, c - a);
+  return (v > 0) - (v < 0);
+}
+// c is collinear with a, b: is it on the closed segment ab?
+bool WithinBox(const cv::Point& a, const cv::Point& b, const cv::Point& c) {
+  return std::min(a.x, b.x) <= c.x && c.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= c.y &&
+         c.y <= std::max(a.y, b.y);
+}
+
+// Do the closed segments pq and ru meet anywhere they are not allowed to?
+// Allowed: one shared endpoint and nothing else (the vertex of two adjacent
+// segments, or a corner shared by two boundary passes; whether such passes
+// cross is decided separately, by SharedCornerCrosses).
+bool SegmentsConflict(const cv::Point& p, const cv::Point& q, const cv::Point& r,
+                      const cv::Point& u) {
+  if (std::max(p.x, q.x) < std::min(r.x, u.x) || std::max(r.x, u.x) < std::min(p.x, q.x) ||
+      std::max(p.y, q.y) < std::min(r.y, u.y) || std::max(r.y, u.y) < std::min(p.y, q.y))
+    return false;
+  const bool pr = p == r, pu = p == u, qr = q == r, qu = q == u;
+  const int shared = pr + pu + qr + qu;
+  if (shared >= 2) return true;  // the same segment twice
+  if (shared == 1) {
+    // Two segments from a common point meet elsewhere only if they run
+    // along the same ray.
+    const cv::Point x = (pr || pu) ? p : q;
+    const cv::Point y = (pr || pu) ? q : p;
+    const cv::Point z = (pr || qr) ? u : r;
+    return Cross(y - x, z - x) == 0 && Dot(y - x, z - x) > 0;
+  }
+  const int o1 = Orient(p, q, r), o2 = Orient(p, q, u);
+  const int o3 = Orient(r, u, p), o4 = Orient(r, u, q);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  return (o1 == 0 && WithinBox(p, q, r)) || (o2 == 0 && WithinBox(p, q, u)) ||
+         (o3 == 0 && WithinBox(r, u, p)) || (o4 == 0 && WithinBox(r, u, q));
+}
+
+// Angular order around a corner: is the angle from `ref` to u (turning
+// towards +cross) smaller than the angle from `ref` to v? Angles in (0, 2pi);
+// u and v are not along `ref`.
+int Half(const cv::Point& ref, const cv::Point& v) {
+  const int64_t c = Cross(ref, v);
+  return c > 0 ? 0 : 1;  // c == 0 here means the opposite direction (angle pi)
+}
+bool AngleBefore(const cv::Point& ref, const cv::Point& u, const cv::Point& v) {
+  const int hu = Half(ref, u), hv = Half(ref, v);
+  if (hu != hv) return hu < hv;
+  return Cross(u, v) > 0;
+}
+
+// Two boundary passes through one corner, each given by the directions to
+// its previous and next vertex (four distinct rays): do they cross there?
+bool SharedCornerCrosses(const cv::Point& a1, const cv::Point& b1, const cv::Point& a2,
+                         const cv::Point& b2) {
+  return AngleBefore(a1, a2, b1) != AngleBefore(a1, b2, b1);
+}
+
+class Repairer {
+ public:
+  Repairer(const std::vector<CrackContour>& contours, const ContourSimplifyOptions& options,
+           ContourSimplifyWorkspace* ws, ContourSimplifyStats* stats)
+      : contours_(contours), options_(options), ws_(*ws), stats_(*stats) {}
+
+  void Run() {
+    BuildGrid();
+    ws_.segments.clear();
+    ws_.stamp.clear();
+    ws_.worklist.clear();
+    for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
+      const int n = Size(k);
+      const char* keep = Keep(k);
+      int a = 0;
+      for (int i = 1; i <= n; ++i)
+        if (keep[i]) {
+          AddSegment(k, a, i);
+          a = i;
+        }
+    }
+    for (;;) {
+      while (!ws_.worklist.empty()) {
+        const int s = ws_.worklist.back();
+        ws_.worklist.pop_back();
+        CheckSegment(s);
+      }
+      if (!RepairSharedCorners()) break;
+    }
+  }
+
+ private:
+  int Size(int k) const { return static_cast<int>(contours_[k].corners.size()); }
+  char* Keep(int k) { return ws_.keep.data() + ws_.first[k] + k; }
+  const Vec2* Ring(int k) const { return ws_.points.data() + ws_.first[k]; }
+  const cv::Point& Corner(int k, int i) const {
+    const int n = Size(k);
+    return contours_[k].corners[i == n ? 0 : i];
+  }
+
+  void BuildGrid() {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool any = false;
+    for (const CrackContour& c : contours_)
+      for (const cv::Point& p : c.corners) {
+        if (!any) {
+          x0 = x1 = p.x;
+          y0 = y1 = p.y;
+          any = true;
+        }
+        x0 = std::min(x0, p.x);
+        x1 = std::max(x1, p.x);
+        y0 = std::min(y0, p.y);
+        y1 = std::max(y1, p.y);
+      }
+    cell_ = options_.grid_cell_px;
+    gx0_ = x0;
+    gy0_ = y0;
+    cols_ = (x1 - x0) / cell_ + 1;
+    rows_ = (y1 - y0) / cell_ + 1;
+    const size_t cells = static_cast<size_t>(cols_) * rows_;
+    if (ws_.grid.size() < cells) ws_.grid.resize(cells);
+    for (size_t i = 0; i < cells; ++i) ws_.grid[i].clear();
+    query_ = 0;
+  }
+
+  template <typename F>
+  void ForCells(const cv::Point& p, const cv::Point& q, F&& f) {
+    const int c0 = (std::min(p.x, q.x) - gx0_) / cell_, c1 = (std::max(p.x, q.x) - gx0_) / cell_;
+    const int r0 = (std::min(p.y, q.y) - gy0_) / cell_, r1 = (std::max(p.y, q.y) - gy0_) / cell_;
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) f(ws_.grid[static_cast<size_t>(r) * cols_ + c]);
+  }
+
+  void AddSegment(int k, int a, int b) {
+    const cv::Point p = Corner(k, a), q = Corner(k, b);
+    if (p == q) {
+      // A chain that returns to its start (around a diagonal pixel corner)
+      // must not collapse to a point: split it at once.
+      const int id = static_cast<int>(ws_.segments.size());
+      ws_.segments.push_back({k, a, b, false});
+      ws_.stamp.push_back(0);
+      ++stats_.rejected_shortcuts;
+      SplitChain(id);
+      return;
+    }
+    const int id = static_cast<int>(ws_.segments.size());
+    ws_.segments.push_back({k, a, b, true});
+    ws_.stamp.push_back(0);
+    ForCells(p, q, [id](std::vector<int>& cell) { cell.push_back(id); });
+    ws_.worklist.push_back(id);
+  }
+
+  // Keeps the farthest vertex of the segment's chain and re-simplifies both
+  // halves with the tolerance; the new segments go to the worklist.
+  void SplitChain(int id) {
+    const Segment seg = ws_.segments[id];
+    ws_.segments[id].alive = false;
+    const int k = seg.contour, n = Size(k);
+    const Vec2* ring = Ring(k);
+    auto at = [&](int i) -> const Vec2& { return ring[i == n ? 0 : i]; };
+    const Vec2& pa = at(seg.a);
+    const Vec2 ab = at(seg.b) - pa;
+    const double len2 = ab.squaredNorm();
+    int best = seg.a + 1;
+    double best_d2 = -1.0;
+    for (int i = seg.a + 1; i < seg.b; ++i) {
+      const Vec2 ap = at(i) - pa;
+      const double t = len2 > 0.0 ? std::clamp(ap.dot(ab) / len2, 0.0, 1.0) : 0.0;
+      const double d2 = (ap - t * ab).squaredNorm();
+      if (d2 > best_d2) {
+        best_d2 = d2;
+        best = i;
+      }
+    }
+    char* keep = Keep(k);
+    keep[best] = 1;
+    DouglasPeuckerChain(ring, n, seg.a, best, options_.tolerance_px, keep, &ws_.stack);
+    DouglasPeuckerChain(ring, n, best, seg.b, options_.tolerance_px, keep, &ws_.stack);
+    int a = seg.a;
+    for (int i = seg.a + 1; i <= seg.b; ++i)
+      if (keep[i]) {
+        AddSegment(k, a, i);
+        a = i;
+      }
+  }
+
+  void CheckSegment(int s) {
+    if (!ws_.segments[s].alive) return;
+    const Segment seg = ws_.segments[s];
+    const cv::Point p = Corner(seg.contour, seg.a), q = Corner(seg.contour, seg.b);
+    ++query_;
+    ws_.candidates.clear();
+    ForCells(p, q, [&](const std::vector<int>& cell) {
+      for (const int t : cell) {
+        if (t == s || ws_.stamp[t] == query_ || !ws_.segments[t].alive) continue;
+        ws_.stamp[t] = query_;
+        ws_.candidates.push_back(t);
+      }
+    });
+    // Candidates in creation order: the result does not depend on the grid.
+    std::sort(ws_.candidates.begin(), ws_.candidates.end());
+    for (size_t j = 0; j < ws_.candidates.size(); ++j) {
+      const int t = ws_.candidates[j];
+      if (!ws_.segments[t].alive) continue;
+      const Segment other = ws_.segments[t];
+      if (!SegmentsConflict(p, q, Corner(other.contour, other.a), Corner(other.contour, other.b)))
+        continue;
+      const int span_s = seg.b - seg.a, span_t = other.b - other.a;
+      int victim = span_s >= span_t ? s : t;
+      if (ws_.segments[victim].b - ws_.segments[victim].a < 2) victim = victim == s ? t : s;
+      if (ws_.segments[victim].b - ws_.segments[victim].a < 2) {
+        ++stats_.unresolved;  // two traced edges meet: not a crack contour set
+        continue;
+      }
+      ++stats_.rejected_shortcuts;
+      SplitChain(victim);
+      if (victim == s) return;
+    }
+  }
+
+  // Finds the corners kept by two boundary passes and splits the segments
+  // around those where the passes cross. Returns whether anything was split.
+  bool RepairSharedCorners() {
+    auto& keys = ws_.vertex_keys;
+    keys.clear();
+    for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
+      const char* keep = Keep(k);
+      for (int i = 0; i < Size(k); ++i)
+        if (keep[i]) {
+          const cv::Point& p = contours_[k].corners[i];
+          keys.push_back((static_cast<int64_t>(p.y) << 32 | static_cast<uint32_t>(p.x)));
+        }
+    }
+    std::sort(keys.begin(), keys.end());
+    stats_.shared_corners = 0;
+    for (size_t i = 0; i + 1 < keys.size(); ++i) {
+      if (keys[i] != keys[i + 1] || (i > 0 && keys[i - 1] == keys[i])) continue;
+      const cv::Point x(static_cast<int>(static_cast<uint32_t>(keys[i] & 0xffffffff)),
+                        static_cast<int>(keys[i] >> 32));
+      // The passes through x: (contour, index, previous kept, next kept).
+      struct Pass {
+        int k, i, prev, next;
+      };
+      std::vector<Pass> passes;
+      for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
+        const int n = Size(k);
+        const char* keep = Keep(k);
+        for (int j = 0; j < n; ++j) {
+          if (!keep[j] || contours_[k].corners[j] != x) continue;
+          int prev = j == 0 ? n - 1 : j - 1;
+          while (!keep[prev]) prev = prev == 0 ? n - 1 : prev - 1;
+          int next = j + 1;
+          while (!keep[next]) ++next;
+          passes.push_back({k, j, prev, next});
+        }
+      }
+      stats_.shared_corners += static_cast<int>(passes.size());
+      for (size_t u = 0; u < passes.size(); ++u)
+        for (size_t v = u + 1; v < passes.size(); ++v) {
+          const Pass& p1 = passes[u];
+          const Pass& p2 = passes[v];
+          if (!SharedCornerCrosses(Corner(p1.k, p1.prev) - x, Corner(p1.k, p1.next) - x,
+                                   Corner(p2.k, p2.prev) - x, Corner(p2.k, p2.next) - x))
+            continue;
+          bool any = false;
+          for (const Pass* p : {&p1, &p2}) {
+            const int n = Size(p->k);
+            for (Segment& seg : ws_.segments) {
+              if (!seg.alive || seg.contour != p->k || seg.b - seg.a < 2) continue;
+              if (seg.a == p->i || seg.b == (p->i == 0 ? n : p->i)) {
+                ++stats_.rejected_shortcuts;
+                SplitChain(static_cast<int>(&seg - ws_.segments.data()));
+                any = true;
+                break;  // segments may have been reallocated
+              }
+            }
+          }
+          if (any) return true;  // indices changed: recheck everything from the worklist
+          ++stats_.unresolved;
+        }
+    }
+    return false;
+  }
+
+  const std::vector<CrackContour>& contours_;
+  const ContourSimplifyOptions& options_;
+  ContourSimplifyWorkspace& ws_;
+  ContourSimplifyStats& stats_;
+  int cell_ = 16, gx0_ = 0, gy0_ = 0, cols_ = 1, rows_ = 1;
+  int query_ = 0;
+};
+
+}  // namespace
+
+ContourSimplifyStats SimplifyCrackContours(const std::vector<CrackContour>& contours,
+                                           const ContourSimplifyOptions& options,
+                                           std::vector<Contour>* out,
+                                           ContourSimplifyWorkspace* workspace) {
+  options.Check();
+  ContourSimplifyWorkspace local;
+  ContourSimplifyWorkspace& ws = workspace ? *workspace : local;
+  ContourSimplifyStats stats;
+  const int m = static_cast<int>(contours.size());
+
+  // Pixel coordinates and plain Douglas-Peucker (the same calls as
+  // SimplifyClosedPolygon, so the same vertices).
+  ws.first.resize(m + 1);
+  ws.first[0] = 0;
+  for (int k = 0; k < m; ++k)
+    ws.first[k + 1] = ws.first[k] + static_cast<int>(contours[k].corners.size());
+  ws.points.resize(ws.first[m]);
+  ws.keep.assign(ws.first[m] + m, 0);
+  ws.stack.clear();
+  int plain = 0;
+  for (int k = 0; k < m; ++k) {
+    const auto& q = contours[k].corners;
+    const int n = static_cast<int>(q.size());
+    SKELCAP_CHECK(n >= 1);
+    Vec2* ring = ws.points.data() + ws.first[k];
+    for (int i = 0; i < n; ++i) ring[i] = Vec2(q[i].x - 0.5, q[i].y - 0.5);
+    char* keep = ws.keep.data() + ws.first[k] + k;
+    int kept = n;
+    if (n > 3) {
+      const int far = FarthestRingVertex(ring, n);
+      keep[0] = keep[far] = keep[n] = 1;
+      DouglasPeuckerChain(ring, n, 0, far, options.tolerance_px, keep, &ws.stack);
+      DouglasPeuckerChain(ring, n, far, n, options.tolerance_px, keep, &ws.stack);
+      kept = static_cast<int>(std::count(keep, keep + n, 1));
+    }
+    if (kept < 3 || n <= 3) {
+      std::fill(keep, keep + n + 1, 1);
+      kept = n;
+    }
+    plain += kept;
+  }
+
+  if (options.keep_disjoint && m > 0) Repairer(contours, options, &ws, &stats).Run();
+
+  out->clear();
+  out->resize(m);
+  for (int k = 0; k < m; ++k) {
+    const int n = static_cast<int>(contours[k].corners.size());
+    const Vec2* ring = ws.points.data() + ws.first[k];
+    const char* keep = ws.keep.data() + ws.first[k] + k;
+    Contour& c = (*out)[k];
+    c.is_hole = contours[k].is_hole();
+    for (int i = 0; i < n; ++i)
+      if (keep[i]) c.points.push_back(ring[i]);
+    stats.vertices += static_cast<int>(c.points.size());
+  }
+  stats.added_vertices = stats.vertices - plain;
+  return stats;
+}
+
+}  // namespace skelcap
