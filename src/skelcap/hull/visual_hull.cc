@@ -473,7 +473,8 @@ class Builder {
   std::vector<char> complete_;  // per plane: its face searched every partner
   bool w_empty_ = false;         // the current face's W is empty (FaceCandidates)
   int w_face_ = -1;              // the current face (FaceCandidates)
-  std::vector<std::vector<FaceEdge>> face_edges_;  // per plane
+  // The edges every face received, in emission order: (plane, edge).
+  std::vector<std::pair<int, FaceEdge>> face_edges_;
   std::string problem_;
   // Scratch of ProcessLine.
   std::vector<Constraint> cons_;
@@ -483,6 +484,7 @@ class Builder {
   std::vector<Vec3> w3_;
   std::vector<double> lens_;
   std::vector<int> cam_order_;
+  std::vector<int> cull_order_;
   // W of the current face in its 2D frame (FaceCandidates), for MayMeet.
   bool w_valid_ = false;
   Poly2 w_poly_, w_scratch_;
@@ -520,9 +522,9 @@ class Builder {
   };
   static constexpr signed char kGapUnknown = -2;
   std::vector<Gaps> gaps_;
-  std::vector<std::pair<double, double>> gap_tmp_;
   double w_s0_ = 0, w_s1_ = 0;  // axis range of W
   double w_margin_ = 0;         // MayMeet's margin, 1e-7 of the box diagonal
+  double line_margin_ = 0;      // axis margin of lines and gaps, 1e-6 of the box diagonal
   // Camera j on the axis range [s0, s1] of the current face's W (margins
   // included by the caller): 1 the slab is certainly inside j's cone, 0
   // certainly outside, -1 not known (it meets a candidate's range).
@@ -944,17 +946,15 @@ void Builder::BuildGaps(int j, const std::vector<CandRange>& ranges) {
   g.valid = true;
   g.lo.clear();
   g.hi.clear();
-  gap_tmp_.clear();
-  for (const CandRange& r : ranges) gap_tmp_.push_back({r.s0, r.s1});
-  std::sort(gap_tmp_.begin(), gap_tmp_.end());
-  // Ranges widened by the interval margin of ProcessLine.
-  const double m = 1e-6 * box_.Diagonal();
-  for (const auto& r : gap_tmp_) {
-    if (!g.hi.empty() && r.first - m <= g.hi.back()) {
-      g.hi.back() = std::max(g.hi.back(), r.second + m);
+  // Ranges sorted by start (the caller's order), widened by the interval
+  // margin of ProcessLine, merged into their union.
+  const double m = line_margin_;
+  for (const CandRange& r : ranges) {
+    if (!g.hi.empty() && r.s0 - m <= g.hi.back()) {
+      g.hi.back() = std::max(g.hi.back(), r.s1 + m);
     } else {
-      g.lo.push_back(r.first - m);
-      g.hi.push_back(r.second + m);
+      g.lo.push_back(r.s0 - m);
+      g.hi.push_back(r.s1 + m);
     }
   }
   g.status.assign(g.lo.size() + 1, kGapUnknown);
@@ -1003,13 +1003,18 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   const int ca = planes_[a].ConeCamera(), cb = planes_[b].ConeCamera();
   // A camera whose cone holds the whole range outside (a gap of W, see
   // Gaps): nothing on this line is kept.
+  // Cameras in the order of cull_order_ (the camera that culled the last
+  // line first): the set of culled lines does not depend on the order.
   if (w_valid_ && s1 < 1e299) {
-    const double m = 1e-6 * box_.Diagonal();
-    for (int j = 0; j < ncam; ++j)
+    const double m = line_margin_;
+    for (int oj = 0; oj < ncam; ++oj) {
+      const int j = cull_order_[oj];
       if (j != ca && j != cb && GapStatus(j, s0 - m, s1 + m) == 0) {
+        std::rotate(cull_order_.begin(), cull_order_.begin() + oj, cull_order_.begin() + oj + 1);
         ++res_->num_lines_culled;
         return;
       }
+    }
   }
   ++res_->num_lines;
   if (NormalsParallel(planes_[a].c, planes_[b].c)) return;
@@ -1112,7 +1117,7 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   // Axis coordinates of the interval's ends in the current face's frame.
   const double sx_lo = w_valid_ ? (xlo - w_origin_).dot(w_axis3_) : 0.0;
   const double sx_hi = w_valid_ ? (xhi - w_origin_).dot(w_axis3_) : 0.0;
-  const double smargin = 1e-6 * box_.Diagonal();
+  const double smargin = line_margin_;
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
   // Cameras in the order of cam_order_ (the camera that last rejected a
   // whole line first): a line that lies outside one camera with no crossing
@@ -1174,7 +1179,11 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
         if (it->s1 >= from) test(it->ei);
       for (int ei : clong_[j]) test(ei);
     }
-    const int st = VertexInCone(j, a, b, lo, xlo, src);
+    // The status at the interval's start: from a gap of camera j when the
+    // start lies in one (the slab is entirely inside or outside j's cone,
+    // the same test that culls lines), else the vertex's own inside test.
+    int st = w_valid_ ? GapStatus(j, sx_lo - smargin, sx_lo + smargin) : -1;
+    if (st < 0) st = VertexInCone(j, a, b, lo, xlo, src);
     if (st < 0) return;
     if (st == 0 && cross_.size() == cross_before) {
       // Outside camera j on the whole interval.
@@ -1191,8 +1200,8 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
     ++res_->num_segments;
     const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
-    face_edges_[a].push_back(in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx});
-    face_edges_[b].push_back(in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky});
+    face_edges_.push_back({a, in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx}});
+    face_edges_.push_back({b, in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky}});
   };
   int from = lo;
   for (const Crossing& c : cross_) {
@@ -1418,9 +1427,18 @@ void Builder::Assemble() {
     for (size_t k = ls[l]; k < ls[l + 1]; ++k) poly.push_back(UV(lv[k]));
     return SignedArea(poly);
   };
+  // The received edges grouped by plane (counting sort, CSR):
+  // plane p has edges[first[p] .. first[p+1]).
+  std::vector<int> first(planes_.size() + 1, 0);
+  for (const auto& pe : face_edges_) ++first[pe.first + 1];
+  for (size_t p = 0; p < planes_.size(); ++p) first[p + 1] += first[p];
+  std::vector<FaceEdge> edges(face_edges_.size());
+  {
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (const auto& pe : face_edges_) edges[fill[pe.first]++] = pe.second;
+  }
   for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
-    const std::vector<FaceEdge>& edges = face_edges_[pid];
-    if (edges.empty()) continue;
+    if (first[pid] == first[pid + 1]) continue;
     const Plane& pl = planes_[pid];
     {
       // 2D frame of the plane (ax x ay = n) for areas and triangulation.
@@ -1434,7 +1452,7 @@ void Builder::Assemble() {
     bool bad = false;
     // The face's edges sorted by their tail; every vertex must have one
     // edge out and one edge in.
-    es.assign(edges.begin(), edges.end());
+    es.assign(edges.begin() + first[pid], edges.begin() + first[pid + 1]);
     std::sort(es.begin(), es.end(), [](const FaceEdge& x, const FaceEdge& y) { return x.a < y.a; });
     heads.clear();
     for (const FaceEdge& e : es) heads.push_back(e.b);
@@ -1658,10 +1676,12 @@ void Builder::Run() {
   crng_.assign(n, {});
   cam_order_.resize(n);
   std::iota(cam_order_.begin(), cam_order_.end(), 0);
+  cull_order_ = cam_order_;
+  line_margin_ = 1e-6 * box_.Diagonal();
   clong_.assign(n, {});
   cmaxlen_.assign(n, 0.0);
   gaps_.assign(n, {});
-  face_edges_.assign(planes_.size(), {});
+  face_edges_.clear();
   complete_.assign(planes_.size(), 0);
   for (int q = cams_[0].near_plane; q < static_cast<int>(planes_.size()); ++q) shared_.push_back(q);
   const auto t1 = Clock::now();
@@ -1711,6 +1731,10 @@ void Builder::Run() {
           rng.push_back({s0, s1, ei});
         }
         c.resize(kept);
+        // Sorted by start once: for the gaps (their union) and the crossing
+        // search (short ranges, the order kept when the long ones leave).
+        std::sort(rng.begin(), rng.end(),
+                  [](const CandRange& x, const CandRange& y) { return x.s0 < y.s0; });
         BuildGaps(k, rng);
         for (const CandRange& r : rng) partners.push_back({plane_of(r.ei), r.s0, r.s1});
         // Ranges longer than twice the 3rd quartile are searched linearly.
@@ -1732,8 +1756,6 @@ void Builder::Run() {
           }
         }
         rng.resize(short_n);
-        std::sort(rng.begin(), rng.end(),
-                  [](const CandRange& x, const CandRange& y) { return x.s0 < y.s0; });
         cmaxlen_[k] = maxlen;
       }
       if (w_valid_) continue;  // partners added above
