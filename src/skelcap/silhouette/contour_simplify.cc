@@ -95,6 +95,7 @@ class Repairer {
     ws_.segments.clear();
     ws_.stamp.clear();
     ws_.worklist.clear();
+    ws_.corner_passes.clear();
     for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
       const int n = Size(k);
       const char* keep = Keep(k);
@@ -164,14 +165,14 @@ class Repairer {
       // A chain that returns to its start (around a diagonal pixel corner)
       // must not collapse to a point: split it at once.
       const int id = static_cast<int>(ws_.segments.size());
-      ws_.segments.push_back({k, a, b, false});
+      ws_.segments.push_back({k, a, b, false, p, q});
       ws_.stamp.push_back(0);
       ++stats_.rejected_shortcuts;
       SplitChain(id);
       return;
     }
     const int id = static_cast<int>(ws_.segments.size());
-    ws_.segments.push_back({k, a, b, true});
+    ws_.segments.push_back({k, a, b, true, p, q});
     ws_.stamp.push_back(0);
     ForCells(p, q, [id](std::vector<int>& cell) { cell.push_back(id); });
     ws_.worklist.push_back(id);
@@ -211,27 +212,52 @@ class Repairer {
       }
   }
 
+  // Two segments that may touch only at one common endpoint: if that
+  // endpoint is a different vertex (a second boundary pass through the same
+  // corner), remember both passes for RepairSharedCorners.
+  void RecordSharedCorner(const Segment& s, const Segment& t) {
+    const cv::Point &p = s.p, &q = s.q, &r = t.p, &u = t.q;
+    int is = -1, it = -1;
+    if (p == r) is = s.a, it = t.a;
+    else if (p == u) is = s.a, it = t.b;
+    else if (q == r) is = s.b, it = t.a;
+    else if (q == u) is = s.b, it = t.b;
+    if (is < 0) return;
+    const int ns = Size(s.contour), nt = Size(t.contour);
+    if (is == ns) is = 0;
+    if (it == nt) it = 0;
+    if (s.contour == t.contour && is == it) return;  // adjacent segments of one polygon
+    const int64_t key = static_cast<int64_t>(p == r || p == u ? p.y : q.y) << 32 |
+                        static_cast<uint32_t>(p == r || p == u ? p.x : q.x);
+    ws_.corner_passes.push_back({key, s.contour, is});
+    ws_.corner_passes.push_back({key, t.contour, it});
+  }
+
   void CheckSegment(int s) {
     if (!ws_.segments[s].alive) return;
     const Segment seg = ws_.segments[s];
-    const cv::Point p = Corner(seg.contour, seg.a), q = Corner(seg.contour, seg.b);
+    const cv::Point p = seg.p, q = seg.q;
     ++query_;
-    ws_.candidates.clear();
+    ws_.conflicts.clear();
     ForCells(p, q, [&](const std::vector<int>& cell) {
       for (const int t : cell) {
-        if (t == s || ws_.stamp[t] == query_ || !ws_.segments[t].alive) continue;
+        if (t == s || ws_.stamp[t] == query_) continue;
         ws_.stamp[t] = query_;
-        ws_.candidates.push_back(t);
+        const Segment& other = ws_.segments[t];
+        if (!other.alive) continue;
+        if (SegmentsConflict(p, q, other.p, other.q))
+          ws_.conflicts.push_back(t);
+        else
+          RecordSharedCorner(seg, other);
       }
     });
-    // Candidates in creation order: the result does not depend on the grid.
-    std::sort(ws_.candidates.begin(), ws_.candidates.end());
-    for (size_t j = 0; j < ws_.candidates.size(); ++j) {
-      const int t = ws_.candidates[j];
+    if (ws_.conflicts.empty()) return;
+    // Conflicts in creation order: the result does not depend on the grid.
+    std::sort(ws_.conflicts.begin(), ws_.conflicts.end());
+    for (const int t : ws_.conflicts) {
       if (!ws_.segments[t].alive) continue;
       const Segment other = ws_.segments[t];
-      if (!SegmentsConflict(p, q, Corner(other.contour, other.a), Corner(other.contour, other.b)))
-        continue;
+      if (!SegmentsConflict(p, q, other.p, other.q)) continue;  // can change only if t died
       const int span_s = seg.b - seg.a, span_t = other.b - other.a;
       int victim = span_s >= span_t ? s : t;
       if (ws_.segments[victim].b - ws_.segments[victim].a < 2) victim = victim == s ? t : s;
@@ -245,69 +271,77 @@ class Repairer {
     }
   }
 
-  // Finds the corners kept by two boundary passes and splits the segments
-  // around those where the passes cross. Returns whether anything was split.
+  // The corners kept by two boundary passes were recorded by CheckSegment
+  // (two segments of different passes sharing an endpoint). Splits the
+  // segments around those where the passes cross. Returns whether anything
+  // was split.
   bool RepairSharedCorners() {
-    auto& keys = ws_.vertex_keys;
-    keys.clear();
-    for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
-      const char* keep = Keep(k);
-      for (int i = 0; i < Size(k); ++i)
-        if (keep[i]) {
-          const cv::Point& p = contours_[k].corners[i];
-          keys.push_back((static_cast<int64_t>(p.y) << 32 | static_cast<uint32_t>(p.x)));
-        }
-    }
-    std::sort(keys.begin(), keys.end());
-    stats_.shared_corners = 0;
-    for (size_t i = 0; i + 1 < keys.size(); ++i) {
-      if (keys[i] != keys[i + 1] || (i > 0 && keys[i - 1] == keys[i])) continue;
-      const cv::Point x(static_cast<int>(static_cast<uint32_t>(keys[i] & 0xffffffff)),
-                        static_cast<int>(keys[i] >> 32));
-      // The passes through x: (contour, index, previous kept, next kept).
-      struct Pass {
-        int k, i, prev, next;
-      };
-      std::vector<Pass> passes;
-      for (int k = 0; k < static_cast<int>(contours_.size()); ++k) {
-        const int n = Size(k);
+    auto& cp = ws_.corner_passes;
+    std::sort(cp.begin(), cp.end());
+    cp.erase(std::unique(cp.begin(), cp.end()), cp.end());
+    stats_.shared_corners = static_cast<int>(cp.size());
+    for (size_t g = 0; g < cp.size();) {
+      size_t e = g + 1;
+      while (e < cp.size() && cp[e].key == cp[g].key) ++e;
+      passes_.clear();
+      for (size_t j = g; j < e; ++j) {
+        const int k = cp[j].contour, i = cp[j].index, n = Size(k);
         const char* keep = Keep(k);
-        for (int j = 0; j < n; ++j) {
-          if (!keep[j] || contours_[k].corners[j] != x) continue;
-          int prev = j == 0 ? n - 1 : j - 1;
-          while (!keep[prev]) prev = prev == 0 ? n - 1 : prev - 1;
-          int next = j + 1;
-          while (!keep[next]) ++next;
-          passes.push_back({k, j, prev, next});
-        }
+        int prev = i == 0 ? n - 1 : i - 1;
+        while (!keep[prev]) prev = prev == 0 ? n - 1 : prev - 1;
+        int next = i + 1;
+        while (!keep[next]) ++next;
+        passes_.push_back({k, i, prev, next});
       }
-      stats_.shared_corners += static_cast<int>(passes.size());
-      for (size_t u = 0; u < passes.size(); ++u)
-        for (size_t v = u + 1; v < passes.size(); ++v) {
-          const Pass& p1 = passes[u];
-          const Pass& p2 = passes[v];
+      const cv::Point x = Corner(cp[g].contour, cp[g].index);
+      g = e;
+      for (size_t u = 0; u < passes_.size(); ++u)
+        for (size_t v = u + 1; v < passes_.size(); ++v) {
+          const auto& p1 = passes_[u];
+          const auto& p2 = passes_[v];
           if (!SharedCornerCrosses(Corner(p1.k, p1.prev) - x, Corner(p1.k, p1.next) - x,
                                    Corner(p2.k, p2.prev) - x, Corner(p2.k, p2.next) - x))
             continue;
-          bool any = false;
-          for (const Pass* p : {&p1, &p2}) {
-            const int n = Size(p->k);
-            for (Segment& seg : ws_.segments) {
-              if (!seg.alive || seg.contour != p->k || seg.b - seg.a < 2) continue;
-              if (seg.a == p->i || seg.b == (p->i == 0 ? n : p->i)) {
-                ++stats_.rejected_shortcuts;
-                SplitChain(static_cast<int>(&seg - ws_.segments.data()));
-                any = true;
-                break;  // segments may have been reallocated
+          // Split the longest splittable segment at the corner.
+          int victim = -1, victim_span = 1;
+          for (const auto& p : {p1, p2}) {
+            const int n = Size(p.k);
+            for (const int id : {FindSegment(p.k, p.prev, p.i == 0 ? n : p.i),
+                                 FindSegment(p.k, p.i, p.next)}) {
+              const int span = id < 0 ? 0 : ws_.segments[id].b - ws_.segments[id].a;
+              if (span > victim_span) {
+                victim = id;
+                victim_span = span;
               }
             }
           }
-          if (any) return true;  // indices changed: recheck everything from the worklist
-          ++stats_.unresolved;
+          if (victim < 0) {
+            ++stats_.unresolved;
+            continue;
+          }
+          ++stats_.rejected_shortcuts;
+          SplitChain(victim);
+          return true;  // the worklist checks the new segments, then this runs again
         }
     }
     return false;
   }
+
+  // The alive segment of contour k from chain index a to b (b may be n), or -1.
+  int FindSegment(int k, int a, int b) const {
+    const int n = Size(k);
+    if (b < a) b = n;  // the closing segment ends at vertex 0 = index n
+    for (int id = static_cast<int>(ws_.segments.size()) - 1; id >= 0; --id) {
+      const Segment& s = ws_.segments[id];
+      if (s.alive && s.contour == k && s.a == a && s.b == b) return id;
+    }
+    return -1;
+  }
+
+  struct PassAtCorner {
+    int k, i, prev, next;
+  };
+  std::vector<PassAtCorner> passes_;
 
   const std::vector<CrackContour>& contours_;
   const ContourSimplifyOptions& options_;

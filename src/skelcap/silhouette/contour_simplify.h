@@ -65,6 +65,7 @@ struct ContourSimplifyWorkspace {
     int contour;
     int a, b;  // chain indices in [0, n] of that contour (n = vertex 0 again)
     bool alive;
+    cv::Point p, q;  // the corners at a and b
   };
   std::vector<Vec2> points;         // pixel coordinates of the current contour
   std::vector<int> first;           // per contour: offset of its keep flags
@@ -74,8 +75,18 @@ struct ContourSimplifyWorkspace {
   std::vector<int> worklist;        // segments to check
   std::vector<std::vector<int>> grid;
   std::vector<int> stamp;           // per segment: last query that saw it
-  std::vector<int> candidates;
-  std::vector<int64_t> vertex_keys;  // shared-corner search
+  std::vector<int> conflicts;
+  struct CornerPass {
+    int64_t key;  // the corner's coordinates
+    int contour, index;
+    bool operator<(const CornerPass& o) const {
+      return key != o.key ? key < o.key : contour != o.contour ? contour < o.contour : index < o.index;
+    }
+    bool operator==(const CornerPass& o) const {
+      return key == o.key && contour == o.contour && index == o.index;
+    }
+  };
+  std::vector<CornerPass> corner_passes;  // kept corners met by a non-adjacent segment
 };
 
 // Simplifies every contour of `contours` (the traced crack contours of one

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "skelcap/silhouette/contour_simplify.h"
 #include "skelcap/silhouette/silhouette_extractor.h"
 #include "skelcap/silhouette/toy_scene.h"
 
@@ -130,6 +131,36 @@ void BM_Extract(benchmark::State& state) {
   state.SetLabel(ForegroundMethodName(o.foreground.method));
 }
 BENCHMARK(BM_Extract)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// The contour simplification alone on the toy frame's traced contours:
+// tolerance = arg 0 / 10 px; arg 1 = 1: disjoint (SimplifyCrackContours, the
+// default), 0: plain per-contour Douglas-Peucker (the same call with the
+// repair off); arg 2 = grid cell, px.
+void BM_Simplify(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  std::vector<CrackContour> cracks;
+  TraceCrackContours(s.mask, &cracks);
+  ContourSimplifyOptions o;
+  o.tolerance_px = static_cast<double>(state.range(0)) / 10.0;
+  o.keep_disjoint = state.range(1) != 0;
+  o.grid_cell_px = static_cast<int>(state.range(2));
+  ContourSimplifyWorkspace ws;
+  std::vector<Contour> out;
+  ContourSimplifyStats st;
+  for (auto _ : state) {
+    st = SimplifyCrackContours(cracks, o, &out, &ws);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["vertices"] = st.vertices;
+  state.counters["rejected"] = st.rejected_shortcuts;
+  state.SetLabel(o.keep_disjoint ? "disjoint" : "plain");
+}
+BENCHMARK(BM_Simplify)
+    ->ArgsProduct({{7, 10, 15, 20}, {0, 1}, {16}})
+    ->Args({7, 1, 4})
+    ->Args({7, 1, 8})
+    ->Args({7, 1, 32})
+    ->Unit(benchmark::kMicrosecond);
 
 // The tracking pipeline's path from a capture's mask file (exact masks, as in
 // `skelcap demo`): PNG decode (arg 1) or not (arg 0: the decoded mask given),
