@@ -55,6 +55,7 @@ version = 1
 name = "menier2006"
 default_height_m = 1.75
 ankle_height_fraction = 0.044
+head_joint_fraction = [0.913, 0.362]
 
 [[segment]]
 name = "spine"
@@ -290,6 +291,15 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
   spec.name = root["name"].value_or(std::string("unnamed"));
   spec.default_height_m = root["default_height_m"].value_or(1.75);
   spec.ankle_height_fraction = root["ankle_height_fraction"].value_or(0.044);
+  if (const toml::array* hj = root["head_joint_fraction"].as_array()) {
+    SKELCAP_REQUIRE(hj->size() == 2 && (*hj)[0].is_number() && (*hj)[1].is_number(),
+                    source_name << ": key 'head_joint_fraction' must be [along, forward]");
+    spec.head_joint_fraction = {(*hj)[0].value_or(1.0), (*hj)[1].value_or(0.0)};
+  } else {
+    SKELCAP_REQUIRE(!root.contains("head_joint_fraction"),
+                    source_name << ": key 'head_joint_fraction' must be an array [along, forward]");
+    spec.head_joint_fraction = {1.0, 0.0};
+  }
   const toml::array* segs = root["segment"].as_array();
   SKELCAP_REQUIRE(segs != nullptr && segs->size() == kNumSegments,
                   source_name << ": expected " << kNumSegments << " [[segment]] tables");
@@ -343,6 +353,10 @@ void ModelSpec::Check() const {
                   "body model '" << name << "': default_height_m must be in (0.5, 2.5) m");
   SKELCAP_REQUIRE(ankle_height_fraction > 0.0 && ankle_height_fraction < 0.2,
                   "body model '" << name << "': ankle_height_fraction must be in (0, 0.2)");
+  for (double f : head_joint_fraction) {
+    SKELCAP_REQUIRE(std::isfinite(f) && f > -2.0 && f < 2.0,
+                    "body model '" << name << "': head_joint_fraction values must be in (-2, 2)");
+  }
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentSpec& seg = segments[s];
     const std::string where = "body model '" + name + "': segment '" + seg.name + "'";
@@ -385,6 +399,15 @@ BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), heig
     const SegmentSpec& seg = spec_.segments[s];
     length_m_[s] = seg.length_fraction * height_m;
     attach_offset_m_[s] = seg.attach_offset_fraction * height_m;
+    if (s == kHeadSegment) {
+      // Along the rest direction d0 and towards the front perpendicular to it
+      // (body x without its d0 component; none if the head points along x).
+      const Vec3 d0 = seg.rest_direction;
+      Vec3 front = Vec3::UnitX() - d0.x() * d0;
+      front = front.norm() > 1e-9 ? Vec3(front.normalized()) : Vec3::Zero();
+      head_joint_offset_m_ = length_m_[s] * (spec_.head_joint_fraction[0] * d0 +
+                                             spec_.head_joint_fraction[1] * front);
+    }
     segment_joint_[s] = seg.has_joint ? joint++ : -1;
     if (seg.has_joint) {
       SKELCAP_CHECK(kJointSegment[segment_joint_[s]] == s);
@@ -472,7 +495,7 @@ JointPositions BodyModel::Joints(const Kinematics& kin) const {
   JointPositions j;
   j[kPelvis] = 0.5 * (kin.start[kHips] + kin.end[kHips]);
   j[kNeck] = kin.end[kSpine];
-  j[kHead] = kin.end[kHeadSegment];
+  j[kHead] = kin.start[kHeadSegment] + kin.rotation[kHeadSegment] * head_joint_offset_m_;
   j[kLShoulder] = kin.start[kShoulders];
   j[kRShoulder] = kin.end[kShoulders];
   j[kLElbow] = kin.end[kLUpperArm];

@@ -135,6 +135,14 @@ struct ModelSpec {
   // fraction of the body height, (0, 0.2): the standing pelvis height is
   // thigh + shin + this.
   double ankle_height_fraction = 0.044;
+  // Where the "head" joint of the table (core/joints.h) sits in the head
+  // segment's frame, as fractions of the head length: along the segment's
+  // direction and perpendicular to it towards the body's front (model file
+  // key head_joint_fraction = [along, forward]). [1, 0] = the segment end.
+  // The head's medial points lie on the skull's axis, behind and above the
+  // MakeHuman head joint: measured on the synthetic walk, [0.91, 0.36]
+  // (docs/MODEL.md, docs/results/fit.md). Each in (-2, 2).
+  std::array<double, 2> head_joint_fraction = {0.913, 0.362};
   std::array<SegmentSpec, kNumSegments> segments;
 
   // The paper's model with Drillis-Contini / Winter length ratios (built in).
@@ -205,10 +213,14 @@ class BodyModel {
 
   // The 15-joint table (core/joints.h) from the segment ends:
   //   pelvis = hips bar midpoint (= root origin), neck = spine end,
-  //   head = head end, l/r_shoulder = shoulders start/end, l/r_hip = hips
+  //   head = the point head_joint_offset() of the head segment's frame
+  //   (ModelSpec::head_joint_fraction), l/r_shoulder = shoulders start/end, l/r_hip = hips
   //   start/end, elbows/knees = upper arm/thigh ends, wrists/ankles =
   //   forearm/shin ends (the joint, not the extended tip).
   JointPositions Joints(const Kinematics& kin) const;
+  // The head joint's offset from the head segment's start, in the body frame
+  // at rest (metres); at a pose it turns with kin.rotation[kHeadSegment].
+  const Vec3& head_joint_offset_m() const { return head_joint_offset_m_; }
 
  private:
   ModelSpec spec_;
@@ -218,6 +230,7 @@ class BodyModel {
   std::array<std::vector<int>, kNumSegments> ancestor_joints_;
   std::array<Mat3, kNumSegments> joint_frame_;  // C = [a b d0]
   std::array<Vec3, kNumSegments> attach_offset_m_{};  // parent frame at rest, metres
+  Vec3 head_joint_offset_m_ = Vec3::Zero();
 };
 
 // Chain rule from tangent to rotation-vector parameters:

@@ -173,6 +173,7 @@ TEST(SkeletonModelTest, DefaultTomlRoundTripsThroughTheParser) {
     EXPECT_EQ(a.segments[s].length_fraction, b.segments[s].length_fraction);
     EXPECT_EQ(a.segments[s].alpha_limits, b.segments[s].alpha_limits);
   }
+  EXPECT_EQ(a.head_joint_fraction, b.head_joint_fraction);
 }
 
 void ExpectErrorContains(const std::string& text, const std::string& needle) {
@@ -208,6 +209,35 @@ TEST(SkeletonModelTest, BadModelFilesNameTheProblem) {
   ExpectErrorContains("format = [", "model.toml: invalid TOML");
   EXPECT_THROW(BodyModel(ModelSpec::Default(), 3.0), Error);
   EXPECT_THROW(ModelSpec::FromTomlFile("/nonexistent/model.toml"), Error);
+}
+
+// The head joint of the table is a point of the head segment's frame
+// (ModelSpec::head_joint_fraction = [along, forward] of the head length); a
+// model file without the key keeps it at the segment's end.
+TEST(SkeletonModelTest, HeadJointIsAPointOfTheHeadFrame) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const double len = model.length_m(kHeadSegment);
+  const Vec3 d0 = model.spec().segments[kHeadSegment].rest_direction;
+  const Vec3 front = (Vec3::UnitX() - d0.x() * d0).normalized();
+  Pose pose;
+  pose.angles[0] = 0.3;   // neck alpha
+  pose.angles[1] = -0.2;  // neck beta
+  pose.world_from_body.rotation = Eigen::AngleAxisd(0.7, Vec3(0.1, 0.2, 1.0).normalized()).toRotationMatrix();
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const Vec3 head = model.Joints(kin)[kHead];
+  const Vec3 local = kin.rotation[kHeadSegment].transpose() * (head - kin.start[kHeadSegment]);
+  EXPECT_NEAR(local.dot(d0), 0.913 * len, 1e-12);
+  EXPECT_NEAR(local.dot(front), 0.362 * len, 1e-12);
+  EXPECT_NEAR(local.dot(d0.cross(front)), 0.0, 1e-12);
+  // Without the key: the segment's end.
+  const std::string no_key = Replace(ModelSpec::DefaultToml(), "head_joint_fraction = [0.913, 0.362]\n", "");
+  const BodyModel old(ModelSpec::FromTomlString(no_key, "old.toml"), 1.75);
+  old.Forward(pose, &kin);
+  EXPECT_LT((old.Joints(kin)[kHead] - kin.end[kHeadSegment]).norm(), 1e-12);
+  ExpectErrorContains(Replace(ModelSpec::DefaultToml(), "head_joint_fraction = [0.913, 0.362]",
+                              "head_joint_fraction = [0.9]"),
+                      "model.toml: key 'head_joint_fraction'");
 }
 
 }  // namespace

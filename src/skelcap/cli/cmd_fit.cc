@@ -57,6 +57,9 @@ void BindFitOptions(CLI::App* cmd, FitOptions* fit) {
       ->capture_default_str();
   cmd->add_option("--limit-sigma", fit->limit_sigma_rad, "Joint-limit penalty width (rad, 0 = off)")
       ->capture_default_str();
+  cmd->add_option("--floor-contact", fit->floor_contact_sigma_m,
+                  "Sigma of the lower ankle at the ankle height above z = 0 (m, 0 = off)")
+      ->capture_default_str();
 }
 
 LmBackend ParseBackend(const std::string& s) {

@@ -185,5 +185,57 @@ TEST(HumanInitTest, OnTheTrackedWalkFrame0TheFoldedForearmIsMoreLikelyThanTheTru
   EXPECT_GT(folded_ll, truth_ll);
 }
 
+double MeanVerticalError(const BodyModel& model, const Pose& pose, const JointPositions& truth) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const JointPositions j = model.Joints(kin);
+  double sum = 0.0;
+  for (int k = 0; k < kNumJoints; ++k) sum += j[k].z() - truth[k].z();
+  return sum / kNumJoints;
+}
+
+// Frame 384 of the standard walk as `skelcap track` saw it at the start of
+// session 5 (--save-medial, 904 points), and the pose the tracker had there:
+// the whole body 58 mm too low (every joint 35-78 mm), a pose the points
+// hardly distinguish from the right one (the long segments are nearly
+// vertical, and a shin reaching through the floor costs nothing). Fitted
+// again from that pose (head joint then = the head segment's end, so mapped
+// into the model with a few mm of error), without the floor contact the body
+// stays 58 mm low; with it (FitOptions::floor_contact_sigma_m = 0.01) 41 mm.
+// From the truth it stays within 2 mm, and the head joint (head_joint_fraction)
+// within 19 mm of the truth's (44 mm as the head segment's end).
+TEST(HumanInitTest, OnTheTrackedWalkFrame384TheFloorContactLiftsTheSunkenBody) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const std::vector<Vec3> points = ReadMedialPly(dir / "walk_track_frame384_medial.ply").points;
+  ASSERT_EQ(points.size(), 904u);
+  const JointPositions truth =
+      *ReadJointTable(dir / "walk_frame384_joints3d.csv").rows.at(0).joints;
+  const JointPositions tracked =
+      *ReadJointTable(dir / "walk_frame384_tracked_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  PoseFitter fitter(&model);
+  const Pose sunken = PoseFromJoints(model, tracked).pose;
+  FitOptions no_floor;
+  no_floor.floor_contact_sigma_m = 0.0;
+  Pose without = sunken, with = sunken;
+  fitter.Fit(points, no_floor, &without);
+  fitter.Fit(points, FitOptions(), &with);
+  const double dz_without = MeanVerticalError(model, without, truth);
+  const double dz_with = MeanVerticalError(model, with, truth);
+  Pose from_truth = PoseFromJoints(model, truth).pose;
+  fitter.Fit(points, FitOptions(), &from_truth);
+  const double dz_truth = MeanVerticalError(model, from_truth, truth);
+  Kinematics kin;
+  model.Forward(from_truth, &kin);
+  const double head_error = (model.Joints(kin)[kHead] - truth[kHead]).norm();
+  std::printf("mean z error: from the sunken pose %.1f mm without the floor, %.1f with; "
+              "from the truth %.1f mm, head %.1f mm\n",
+              1e3 * dz_without, 1e3 * dz_with, 1e3 * dz_truth, 1e3 * head_error);
+  EXPECT_LT(dz_without, -0.050);  // the failure the floor contact removes
+  EXPECT_GT(dz_with, -0.048);
+  EXPECT_LT(std::abs(dz_truth), 0.010);
+  EXPECT_LT(head_error, 0.030);
+}
+
 }  // namespace
 }  // namespace skelcap

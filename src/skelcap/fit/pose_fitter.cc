@@ -130,6 +130,7 @@ void FitOptions::Check() const {
   SKELCAP_REQUIRE(outlier_range_m > 0, "FitOptions.outlier_range_m must be > 0");
   SKELCAP_REQUIRE(limit_sigma_rad >= 0, "FitOptions.limit_sigma_rad must be >= 0");
   SKELCAP_REQUIRE(angle_prior_sigma_rad >= 0, "FitOptions.angle_prior_sigma_rad must be >= 0");
+  SKELCAP_REQUIRE(floor_contact_sigma_m >= 0, "FitOptions.floor_contact_sigma_m must be >= 0");
   SKELCAP_REQUIRE(min_points >= 1, "FitOptions.min_points must be >= 1");
   lm.Check();
 }
@@ -197,6 +198,10 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
   SkeletonProblem problem(model_, &points, &pairs_, options.limit_sigma_rad);
   if (options.angle_prior_sigma_rad > 0) {
     problem.SetAnglePrior(pose->angles, options.angle_prior_sigma_rad);
+  }
+  if (options.floor_contact_sigma_m > 0) {
+    problem.SetFloorContact(model_->spec().ankle_height_fraction * model_->height_m(),
+                            options.floor_contact_sigma_m);
   }
   DenseLmOptions lm_options = options.lm;
   lm_options.max_iterations = options.lm_iterations_per_m_step;

@@ -52,6 +52,13 @@ struct FitOptions {
   // Pull of the joint angles towards the initial guess (a temporal prior when
   // tracking, rad); 0 disables.
   double angle_prior_sigma_rad = 0.0;
+  // Floor contact (m): the lower ankle is pulled to the model's ankle height
+  // above z = 0 with this sigma (fit/skeleton_problem.h): the medial points
+  // alone leave the body's height nearly free. 0 disables (a capture whose
+  // floor is not z = 0, or a jump); >= 0. Measured on the synthetic walk
+  // (docs/results/fit.md, session 5): the common vertical error's sd over
+  // frames 27 -> 20 mm, MPJPE 36.0 -> 31.9 mm.
+  double floor_contact_sigma_m = 0.01;
   LmBackend backend = LmBackend::kDenseLm;
   DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
   int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1

@@ -9,14 +9,15 @@ namespace skelcap {
 namespace {
 
 // The segment end each of the 15 joints is (BodyModel::Joints); the pelvis
-// is the midpoint of the hips bar and is handled apart.
+// (the midpoint of the hips bar) and the head (a point of the head segment's
+// frame, ModelSpec::head_joint_fraction) are handled apart.
 struct JointEnd {
   int joint;
   int segment;
   bool at_end;
 };
 constexpr JointEnd kJointEnds[] = {
-    {kNeck, kSpine, true},          {kHead, kHeadSegment, true}, {kLShoulder, kShoulders, false},
+    {kNeck, kSpine, true},          {kLShoulder, kShoulders, false},
     {kRShoulder, kShoulders, true}, {kLElbow, kLUpperArm, true}, {kLWrist, kLForearm, true},
     {kRElbow, kRUpperArm, true},    {kRWrist, kRForearm, true},  {kLHip, kHips, false},
     {kRHip, kHips, true},           {kLKnee, kLThigh, true},     {kLAnkle, kLShin, true},
@@ -83,6 +84,9 @@ Eigen::Matrix<double, 3 * kNumJoints, 1> Residuals(
     std::array<PointJacobian, kNumSegments> js, je;
     for (int s = 0; s < kNumSegments; ++s) model.SegmentEndJacobians(kin, s, &js[s], &je[s]);
     J->block<3, kNumPoseParams>(3 * kPelvis, 0) = 0.5 * (js[kHips] + je[kHips]);
+    PointJacobian jh;
+    model.PointJacobianTangent(kin, kHeadSegment, m[kHead], &jh);
+    J->block<3, kNumPoseParams>(3 * kHead, 0) = jh;
     for (const JointEnd& e : kJointEnds) {
       J->block<3, kNumPoseParams>(3 * e.joint, 0) = e.at_end ? je[e.segment] : js[e.segment];
     }

@@ -87,6 +87,30 @@ void SkeletonProblem::SetAnglePrior(const JointAngles& mean, double sigma_rad) {
   prior_sigma_ = sigma_rad;
 }
 
+void SkeletonProblem::SetFloorContact(double ankle_height_m, double sigma_m) {
+  floor_height_m_ = ankle_height_m;
+  floor_sigma_ = sigma_m;
+}
+
+double SkeletonProblem::FloorResidual(const Kinematics& kin,
+                                      const Eigen::Ref<const Eigen::VectorXd>& y,
+                                      Eigen::Matrix<double, 1, kNumPoseParams>* row) const {
+  if (floor_sigma_ <= 0) {
+    if (row != nullptr) row->setZero();
+    return 0.0;
+  }
+  const int shin = kin.end[kLShin].z() <= kin.end[kRShin].z() ? kLShin : kRShin;
+  const double r = (kin.end[shin].z() - floor_height_m_) / floor_sigma_;
+  if (row != nullptr) {
+    PointJacobian j_start, j_end;
+    model_->SegmentEndJacobians(kin, shin, &j_start, &j_end);
+    *row = j_end.row(2) / floor_sigma_;
+    // Tangent rotation R Exp(e) -> anchored delta: d e = Jr(delta) d delta.
+    row->segment<3>(3) = row->segment<3>(3) * RightJacobianSO3(y.segment<3>(3));
+  }
+  return r;
+}
+
 Eigen::VectorXd SkeletonProblem::AnchorVector() const {
   Eigen::VectorXd y(kNumPoseParams);
   y.segment<3>(0) = anchor_translation_;
@@ -104,7 +128,7 @@ Pose SkeletonProblem::PoseAt(const Eigen::VectorXd& y) const {
 }
 
 int SkeletonProblem::NumResiduals() const {
-  return static_cast<int>(pairs_->size()) + 2 * kNumJointAngles;
+  return static_cast<int>(pairs_->size()) + 2 * kNumJointAngles + 1;
 }
 
 bool SkeletonProblem::Cost(const Eigen::VectorXd& y, double* cost) {
@@ -129,6 +153,8 @@ bool SkeletonProblem::Cost(const Eigen::VectorXd& y, double* cost) {
       sum += r * r;
     }
   }
+  const double rf = FloorResidual(kin, y, nullptr);
+  sum += rf * rf;
   *cost = 0.5 * sum;
   return std::isfinite(*cost);
 }
@@ -177,6 +203,13 @@ bool SkeletonProblem::Linearize(const Eigen::VectorXd& y, double* cost, Eigen::M
   }
   // Rows list their indices in increasing order, so h is upper triangular.
   h.triangularView<Eigen::StrictlyLower>() = h.transpose();
+  if (floor_sigma_ > 0) {
+    Eigen::Matrix<double, 1, kNumPoseParams> frow;
+    const double rf = FloorResidual(kin, y, &frow);
+    sum += rf * rf;
+    h.noalias() += frow.transpose() * frow;
+    g.noalias() += frow.transpose() * rf;
+  }
   *jtj = h;
   *jtr = g;
   *cost = 0.5 * sum;
@@ -219,6 +252,12 @@ void SkeletonProblem::Evaluate(const double* y_ptr, double* residuals, double* j
       residuals[rp] = (angle - prior_mean_[i]) / prior_sigma_;
       if (jacobian != nullptr) jacobian[rp * kNumPoseParams + 6 + i] = 1.0 / prior_sigma_;
     }
+  }
+  const int rf = num_pairs + 2 * kNumJointAngles;
+  Eigen::Matrix<double, 1, kNumPoseParams> frow;
+  residuals[rf] = FloorResidual(kin, y, jacobian != nullptr ? &frow : nullptr);
+  if (jacobian != nullptr) {
+    for (int c = 0; c < kNumPoseParams; ++c) jacobian[rf * kNumPoseParams + c] = frow[c];
   }
 }
 

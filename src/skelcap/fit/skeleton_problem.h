@@ -4,6 +4,14 @@
 //   F(y) = sum_pairs w_ij d(X_i, s_j(y))^2 / (2 sigma_j^2)       (data)
 //        + sum_angles 0.5 (excess over the joint limits / limit_sigma)^2
 //        + sum_angles 0.5 ((angle - prior) / prior_sigma)^2       (optional)
+//        + 0.5 ((z of the lower ankle - ankle height) / floor_sigma)^2  (optional)
+//
+// The last term is the floor contact (FitOptions::floor_contact_sigma_m):
+// one foot on the floor (z = 0), i.e. the lower of the two ankle joints at
+// the model's ankle height. The medial points hardly fix the body's height:
+// its long segments are nearly vertical, and a distance primitive costs
+// nothing where it reaches past its points (a shin through the floor), so
+// without it the whole body floated 30-60 mm up or down on the walk.
 //
 // d(X, s) is the distance from the point to the segment's distance primitive
 // start -> tip (Kinematics). Each data residual is the scalar
@@ -44,12 +52,16 @@ class SkeletonProblem : public DenseLmProblem {
   void SetAnchor(const Pose& pose);
   // An angle prior (e.g. the previous frame's angles); sigma <= 0 disables.
   void SetAnglePrior(const JointAngles& mean, double sigma_rad);
+  // Floor contact: the lower ankle (end of l_shin / r_shin) pulled to z =
+  // ankle_height_m with sigma_m; sigma <= 0 disables.
+  void SetFloorContact(double ankle_height_m, double sigma_m);
   // y at the anchor: (t, 0, angles).
   Eigen::VectorXd AnchorVector() const;
   Pose PoseAt(const Eigen::VectorXd& y) const;
 
   int NumParameters() const override { return kNumPoseParams; }
-  // Data pairs + 18 limit residuals + 18 prior residuals (zero when off).
+  // Data pairs + 18 limit residuals + 18 prior residuals + 1 floor residual
+  // (zero when off).
   int NumResiduals() const;
   bool Cost(const Eigen::VectorXd& y, double* cost) override;
   bool Linearize(const Eigen::VectorXd& y, double* cost, Eigen::MatrixXd* jtj,
@@ -60,6 +72,10 @@ class SkeletonProblem : public DenseLmProblem {
   void Evaluate(const double* y, double* residuals, double* jacobian) const;
 
  private:
+  // The floor residual at kin and, if row != nullptr, its Jacobian w.r.t. y.
+  double FloorResidual(const Kinematics& kin, const Eigen::Ref<const Eigen::VectorXd>& y,
+                       Eigen::Matrix<double, 1, kNumPoseParams>* row) const;
+
   const BodyModel* model_;
   const std::vector<Vec3>* points_;
   const std::vector<PointSegmentPair>* pairs_;
@@ -69,6 +85,8 @@ class SkeletonProblem : public DenseLmProblem {
   JointAngles anchor_angles_ = JointAngles::Zero();
   JointAngles prior_mean_ = JointAngles::Zero();
   double prior_sigma_ = 0.0;
+  double floor_height_m_ = 0.0;
+  double floor_sigma_ = 0.0;
   std::array<double, kNumJointAngles> lo_{}, hi_{};
 };
 

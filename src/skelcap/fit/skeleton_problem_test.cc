@@ -50,6 +50,7 @@ TEST(SkeletonProblemTest, JacobianMatchesFiniteDifferences) {
     MakeFixture(&rng, &f);
     SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
     problem.SetAnglePrior(JointAngles::Constant(0.1), 0.3);
+    problem.SetFloorContact(0.08, 0.02);  // the last residual: the lower ankle's height
     problem.SetAnchor(f.pose);
     Eigen::VectorXd y = problem.AnchorVector();
     y.segment<3>(3) = Vec3(0.2, -0.3, 0.1);  // away from the anchor: Jr(delta) != I
@@ -79,6 +80,7 @@ TEST(SkeletonProblemTest, NormalEquationsAgreeWithTheDenseJacobian) {
   MakeFixture(&rng, &f);
   SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
   problem.SetAnglePrior(JointAngles::Constant(-0.2), 0.5);
+  problem.SetFloorContact(0.07, 0.01);
   problem.SetAnchor(f.pose);
   Eigen::VectorXd y = problem.AnchorVector();
   y.segment<3>(3) = Vec3(-0.1, 0.05, 0.3);
@@ -108,10 +110,30 @@ TEST(SkeletonProblemTest, PoseAtTheAnchorIsTheAnchor) {
   const Pose back = problem.PoseAt(problem.AnchorVector());
   EXPECT_LT((back.world_from_body.rotation - f.pose.world_from_body.rotation).norm(), 1e-15);
   EXPECT_EQ(back.angles, f.pose.angles);
-  // Limits off: only data residuals contribute.
+  // Limits, prior and floor off: only data residuals contribute.
   Eigen::VectorXd r(problem.NumResiduals());
   problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
-  EXPECT_EQ(r.tail(2 * kNumJointAngles).norm(), 0.0);
+  EXPECT_EQ(r.tail(2 * kNumJointAngles + 1).norm(), 0.0);
+}
+
+// The floor residual is the LOWER ankle's height over the ankle height, in
+// units of its sigma.
+TEST(SkeletonProblemTest, FloorContactPullsTheLowerAnkle) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const std::vector<Vec3> points;
+  const std::vector<PointSegmentPair> pairs;
+  SkeletonProblem problem(&model, &points, &pairs, 0.0);
+  Pose pose;
+  pose.world_from_body.translation = Vec3(0.3, -0.2, model.rest_pelvis_height_m() - 0.05);
+  pose.angles[2 * 6] = 0.8;  // l_knee flexed: the left ankle rises
+  problem.SetAnchor(pose);
+  problem.SetFloorContact(0.044 * 1.75, 0.01);
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  ASSERT_LT(kin.end[kRShin].z(), kin.end[kLShin].z());
+  Eigen::VectorXd r(problem.NumResiduals());
+  problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
+  EXPECT_NEAR(r[problem.NumResiduals() - 1], -5.0, 1e-9);  // the body 5 cm low
 }
 
 }  // namespace

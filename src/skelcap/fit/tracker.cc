@@ -163,6 +163,9 @@ FitOptions InitOptions::DefaultFit() {
   fit.lm_iterations_per_m_step = 2;
   fit.anneal_start_scale = 5.0;
   fit.anneal_iterations = 10;
+  // The candidates are fitted without the floor contact (as measured in
+  // session 4); the tracker's own fit of the winner has it.
+  fit.floor_contact_sigma_m = 0.0;
   // Each candidate keeps near its posture: on frame 0 of the standard walk
   // the right forearm's lower half has almost no medial points (it touches
   // the hip), and without this pull the arms-down candidates folded that

@@ -214,6 +214,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Choice("fit", "backend", &f.backend, {{"dense", LmBackend::kDenseLm}, {"ceres", LmBackend::kCeres}},
            "Levenberg-Marquardt implementation");
   b.Int("fit", "min_points", &f.min_points, "fewer medial points: no fit for the frame");
+  b.Double("fit", "floor_contact_sigma_m", &f.floor_contact_sigma_m,
+           "the lower ankle pulled to the ankle height above z = 0, metres; 0 = off");
   // [tracker]
   TrackerOptions& t = o->tracker;
   b.Choice("tracker", "prediction", &t.prediction,
