@@ -1,5 +1,6 @@
 #include "skelcap/medial/delaunay3.h"
 
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -199,6 +200,46 @@ TEST(Delaunay3, PredicatesAreConsistentOnNearDegenerateInput) {
   }
   EXPECT_EQ(checked, 3000 * 24);
   EXPECT_GT(zeros, 0);  // some are exactly coplanar: the exact path decided them
+}
+
+TEST(Delaunay3, OrientAgreesWithCgalOnPointsWithinRoundingOfAPlane) {
+  // Points on a triangle of a body-sized mesh, off its plane by rounding only
+  // (as the resampled surface points): the double filter leaves these to the
+  // long double stage and, when that is undecided too, to Mpzf. Every sign
+  // must be CGAL's exact one, and all three outcomes must occur.
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  auto cgal = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    return static_cast<int>(
+        K::Orientation_3()(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
+                           K::Point_3(c.x(), c.y(), c.z()), K::Point_3(d.x(), d.y(), d.z())));
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.9, 0.9), w(0.0, 1.0);
+  int count[3] = {0, 0, 0};
+  for (int trial = 0; trial < 20000; ++trial) {
+    // Odd trials: coordinates on a 2^-40 grid and integer weights, so that d
+    // is exactly on the plane (the 0 outcome) while the products need more
+    // than long double's 64 bits: a stage trusted beyond its error bound
+    // would give a sign here.
+    const bool exact = trial % 2 == 1;
+    auto r = [&](double x) { return exact ? std::round(0x1p40 * x) / 0x1p40 : x; };
+    const Vec3 a = Vec3(u(rng), u(rng), 0.9 + u(rng)).unaryExpr(r);
+    const Vec3 b = (a + 0.05 * Vec3(u(rng), u(rng), u(rng))).unaryExpr(r);
+    const Vec3 c = (a + 0.05 * Vec3(u(rng), u(rng), u(rng))).unaryExpr(r);
+    double s = w(rng), t = (1.0 - s) * w(rng);
+    if (exact) {
+      s = std::floor(5 * s) - 2;
+      t = std::floor(5 * w(rng)) - 2;
+    }
+    const Vec3 d = a + s * (b - a) + t * (c - a);
+    const int o = Delaunay3::Orient(a, b, c, d);
+    ASSERT_EQ(o, cgal(a, b, c, d)) << "trial " << trial;
+    ASSERT_EQ(Delaunay3::Orient(d, a, b, c), -o) << "trial " << trial;
+    ++count[o + 1];
+  }
+  EXPECT_GT(count[0], 100);
+  EXPECT_GT(count[1], 100);
+  EXPECT_GT(count[2], 100);
 }
 
 TEST(Delaunay3, RandomPointsGiveCgalsTetrahedra) {
