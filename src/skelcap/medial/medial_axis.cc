@@ -54,7 +54,8 @@ struct CentreLanes {
 
 #ifdef SKELCAP_MEDIAL_AVX
 bool CpuHasAvx() {
-  static const bool has = __builtin_cpu_supports("avx");
+  // __builtin_cpu_init: safe even if first called from a static initializer.
+  static const bool has = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
   return has;
 }
 
