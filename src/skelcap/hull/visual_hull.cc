@@ -927,13 +927,16 @@ bool Builder::MayMeet(int q, double* s0, double* s1) const {
       t0 = std::max(t0, tc);
     return t0 <= t1;
   };
-  for (size_t j = 0; j < w_go_.size(); ++j)
-    if (!clip(w_go_[j].dot(p0) - w_goff_[j], w_go_[j].dot(dir))) return false;
+  // q's wedge sides first (two clips that reject most misses), then W's
+  // edges; the clipped range is the same in any order (max/min of the same
+  // bounds).
   const Vec3 P0 = O + p0.x() * A + p0.y() * B, D = dir.x() * A + dir.y() * B;
   const Vec3& Ck = cams_[qp.camera].centre;
   const Vec3& mp = qp.side_p;
   const Vec3& mq = qp.side_q;
   if (!clip(-mp.dot(P0 - Ck), -mp.dot(D)) || !clip(-mq.dot(P0 - Ck), -mq.dot(D))) return false;
+  for (size_t j = 0; j < w_go_.size(); ++j)
+    if (!clip(w_go_[j].dot(p0) - w_goff_[j], w_go_[j].dot(dir))) return false;
   // W is bounded, so t0 and t1 are finite here.
   const double a0 = w_axis2_.dot(p0), ad = w_axis2_.dot(dir);
   *s0 = std::min(a0 + t0 * ad, a0 + t1 * ad);
@@ -963,8 +966,16 @@ void Builder::BuildGaps(int j, const std::vector<CandRange>& ranges) {
 int Builder::GapStatus(int j, double s0, double s1) {
   Gaps& g = gaps_[j];
   if (!g.valid) return -1;
-  const size_t k = std::lower_bound(g.hi.begin(), g.hi.end(), s0) - g.hi.begin();
-  if (k < g.lo.size() && g.lo[k] <= s1) return -1;
+  // The first merged range that ends at or after s0 (std::lower_bound on hi;
+  // a linear scan for the few ranges of a face).
+  const size_t n = g.hi.size();
+  size_t k = 0;
+  if (n <= 16) {
+    while (k < n && g.hi[k] < s0) ++k;
+  } else {
+    k = std::lower_bound(g.hi.begin(), g.hi.end(), s0) - g.hi.begin();
+  }
+  if (k < n && g.lo[k] <= s1) return -1;
   signed char& st = g.status[k];
   if (st == kGapUnknown) st = static_cast<signed char>(ComputeGapStatus(j, k));
   return st;
