@@ -1355,23 +1355,33 @@ using CdtVb = CGAL::Triangulation_vertex_base_with_info_2<int, CdtK>;
 using CdtFb = CGAL::Constrained_triangulation_face_base_2<
     CdtK, CGAL::Triangulation_face_base_with_info_2<CdtFaceInfo, CdtK>>;
 using CdtTds = CGAL::Triangulation_data_structure_2<CdtVb, CdtFb>;
-using Cdt = CGAL::Constrained_Delaunay_triangulation_2<CdtK, CdtTds, CGAL::Exact_predicates_tag>;
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<CdtK, CdtTds,
+                                                       CGAL::No_constraint_intersection_requiring_constructions_tag>;
 
 // Triangulates one face with holes (loops of vertex ids, 2D positions `uv`);
-// appends CCW triangles.
-void TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
+// appends CCW triangles. Returns nullptr, or what went wrong (nothing
+// appended): two constraints cross, or two vertices coincide in 2D.
+const char* TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
                           const std::unordered_map<int, Vec2>& uv,
                           std::vector<std::array<int, 3>>* tris) {
   Cdt cdt;
-  for (const auto& loop : loops) {
-    std::vector<Cdt::Vertex_handle> vh;
-    for (int v : loop) {
-      const Vec2& p = uv.at(v);
-      auto h = cdt.insert(CdtK::Point_2(p.x(), p.y()));
-      h->info() = v;
-      vh.push_back(h);
+  try {
+    for (const auto& loop : loops) {
+      std::vector<Cdt::Vertex_handle> vh;
+      for (int v : loop) {
+        const Vec2& p = uv.at(v);
+        const size_t before = cdt.number_of_vertices();
+        auto h = cdt.insert(CdtK::Point_2(p.x(), p.y()));
+        // Two vertices of the face at the same rounded 2D position: their
+        // edge would be a constraint from a vertex to itself.
+        if (cdt.number_of_vertices() == before) return "two vertices of a face coincide in its plane";
+        h->info() = v;
+        vh.push_back(h);
+      }
+      for (size_t k = 0; k < vh.size(); ++k) cdt.insert_constraint(vh[k], vh[(k + 1) % vh.size()]);
     }
-    for (size_t k = 0; k < vh.size(); ++k) cdt.insert_constraint(vh[k], vh[(k + 1) % vh.size()]);
+  } catch (const Cdt::Intersection_of_constraints_exception&) {
+    return "the loops of a face cross";
   }
   // Nesting levels by flood fill from the infinite face.
   std::vector<Cdt::Face_handle> stack, border{cdt.infinite_face()};
@@ -1400,8 +1410,8 @@ void TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
     if (f->info().nesting % 2 == 1)
       tris->push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
   }
+  return nullptr;
 }
-
 
 void Builder::Assemble() {
   HullMesh& mesh = res_->mesh;
@@ -1555,7 +1565,11 @@ void Builder::Assemble() {
       for (const auto& l : group)
         for (int v : l) uv.emplace(v, UV(v));
       std::vector<std::array<int, 3>> tris;
-      TriangulateWithHoles(group, uv, &tris);
+      if (const char* why = TriangulateWithHoles(group, uv, &tris)) {
+        std::snprintf(buf, sizeof(buf), "plane %d: %s", pid, why);
+        Problem(buf);
+        continue;
+      }
       for (const auto& tr : tris) {
         // A vertex the triangulation added (loops crossing after rounding)
         // is not a hull vertex: report instead of emitting a broken face.
