@@ -106,6 +106,7 @@ class Repairer {
           a = i;
         }
     }
+    initial_ = false;
     for (;;) {
       while (!ws_.worklist.empty()) {
         const int s = ws_.worklist.back();
@@ -175,7 +176,12 @@ class Repairer {
     ws_.segments.push_back({k, a, b, true, p, q});
     ws_.stamp.push_back(0);
     ForCells(p, q, [id](std::vector<int>& cell) { cell.push_back(id); });
-    ws_.worklist.push_back(id);
+    // The initial traced edges (chains of one edge) are not checked from
+    // their side: two traced edges never meet (nor cross at a shared
+    // corner), so a conflict of one involves a shortcut, whose own check
+    // finds it. Every segment made later by a split is checked: it may meet
+    // a shortcut that was checked before it existed.
+    if (b - a >= 2 || !initial_) ws_.worklist.push_back(id);
   }
 
   // Keeps the farthest vertex of the segment's chain and re-simplifies both
@@ -349,6 +355,7 @@ class Repairer {
   ContourSimplifyStats& stats_;
   int cell_ = 16, gx0_ = 0, gy0_ = 0, cols_ = 1, rows_ = 1;
   int query_ = 0;
+  bool initial_ = true;  // making the segments of plain Douglas-Peucker
 };
 
 }  // namespace

@@ -54,7 +54,7 @@ struct ContourSimplifyStats {
   int vertices = 0;            // vertices of the output polygons
   int rejected_shortcuts = 0;  // segments split because they met another one
   int added_vertices = 0;      // vertices kept beyond plain Douglas-Peucker
-  int shared_corners = 0;      // output vertices shared by two boundary passes
+  int shared_corners = 0;      // passes through corners shared with a shortcut's pass (checked)
   int unresolved = 0;          // conflicts between unsplittable (traced) edges: 0 for
                                // crack contours; > 0 only for inconsistent input
 };

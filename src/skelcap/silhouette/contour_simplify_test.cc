@@ -383,7 +383,9 @@ TEST(ContourSimplify, SilhouetteFromMaskUsesIt) {
 // the default 6-camera ring): frame 304 is the frame whose 1 px contours broke
 // the hull (camera 1: an outer edge crossing both edges of a hole,
 // docs/results/hull.md); frame 287 had an outer boundary through the corner
-// of a hole at 1.5 and 2 px.
+// of a hole at 1.5 and 2 px; frame 409 camera 2 at 2 px caught a first
+// version of the "check only shortcuts" speed-up that skipped the traced
+// edges made by a split (they can meet a shortcut checked before them).
 TEST(ContourSimplify, WalkFramesAtCoarseTolerances) {
   ActorOptions ao;
   ao.motion_bvh = std::string(SKELCAP_TEST_DATA_DIR) + "/motions/cmu/104_22.bvh";
@@ -393,7 +395,7 @@ TEST(ContourSimplify, WalkFramesAtCoarseTolerances) {
       MakeCameraRing(CameraRigOptions{}, SweptVolume(seq, SynthOptions{}.volume_margin_m));
   ASSERT_EQ(cams.size(), 6u);
   int plain_broken = 0;
-  for (int frame : {287, 304}) {
+  for (int frame : {287, 304, 409}) {
     std::vector<Vec3> verts;
     actor.Pose(frame, &verts, nullptr);
     for (size_t c = 0; c < cams.size(); ++c) {
