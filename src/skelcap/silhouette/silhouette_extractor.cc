@@ -134,12 +134,20 @@ void SilhouetteFromMask(const cv::Mat& mask, const SilhouetteOptions& options,
   *result = SilhouetteResult();
   result->from_mask_file = true;
   cv::compare(mask, 0, result->mask, cv::CMP_NE);
-  std::vector<CrackContour> contours;
-  TraceCrackContours(result->mask, &contours);
+  // Buffers kept per thread: the padded mask and the visited flags are
+  // image-sized (above malloc's mmap threshold), and allocating them per call
+  // cost page faults on every camera frame.
+  struct Buffers {
+    CrackTraceWorkspace trace;
+    std::vector<CrackContour> contours;
+    ContourSimplifyWorkspace simplify;
+  };
+  thread_local Buffers buffers;
+  TraceCrackContours(result->mask, &buffers.contours, &buffers.trace);
   result->raw_foreground_px = cv::countNonZero(result->mask);
   const auto t1 = Clock::now();
   result->cleanup_ms = Ms(t0, t1);
-  Finish(contours, mask.size(), options, "", nullptr, result);
+  Finish(buffers.contours, mask.size(), options, "", &buffers.simplify, result);
   const auto t2 = Clock::now();
   result->simplify_ms = Ms(t1, t2);
   result->total_ms = Ms(t0, t2);
