@@ -15,7 +15,7 @@
 
 namespace skelcap {
 
-class Camera;
+struct Camera;
 
 struct Contour {
   std::vector<Vec2> points;
