@@ -34,7 +34,15 @@ struct CleanupOptions {
   // other views carve away. On the walk from colour images (frames 0-99) the
   // opening cost recall 0.9962 -> 0.9999 (docs/results/silhouette.md).
   int open_radius_px = 0;
-  int close_radius_px = 1;
+  // No closing by default either: a 3x3 closing also bridges the 1-2 px
+  // gaps between an arm and the torso or between the legs, which the
+  // visual hull needs to carve them apart (walk frame 76 from colour
+  // images: precision 0.973 in cam00 with it, 0.998 without). Tracked from
+  // colour images (docs/results/silhouette.md, session 5), closing 1 -> 0:
+  // standard walk 52.9 -> 34.9 mm (414 frames), a second walk (synth seed 7,
+  // 200 frames) 51.0 -> 36.9 mm, the kick 50.1 -> 47.1 mm; IoU against the
+  // exact masks 0.9906 -> 0.9982 on the kick's 774 camera frames.
+  int close_radius_px = 0;
   // Components with filled area < this fraction of the largest are removed
   // (in [0, 1); 0 keeps every component). A hand seen from the front is
   // about 2% of the body's silhouette, so it stays.

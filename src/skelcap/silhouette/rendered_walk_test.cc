@@ -3,8 +3,10 @@
 // sensor noise), against the exact masks rendered with it. Frame 76 is the
 // worst frame of camera cam05 on walk frames 0-99 before the fixes below
 // (docs/results/silhouette.md). The visual hull intersects the cones of all
-// views, so a part missing in one view is missing from the hull: recall (the
-// fraction of the true silhouette found) matters far more than precision.
+// views, so a part missing in one view is missing from the hull; and pixels
+// added between two limbs keep the hull from carving them apart: both recall
+// and precision matter (closing 1 -> 0 took the walk tracked from colour
+// images from 52.9 to 34.9 mm; docs/results/silhouette.md).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,7 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Scores {
-  double min_recall = 1.0, min_iou = 1.0;
+  double min_recall = 1.0, min_precision = 1.0, min_iou = 1.0;
 };
 
 // Recall and IoU of every camera of `capture` (frame 0) computed with `options`.
@@ -32,12 +34,15 @@ Scores Score(Capture* capture, const CaptureSilhouetteOptions& options) {
   for (int c = 0; c < capture->num_cameras(); ++c) {
     const SilhouetteResult r = sil.Get(0, c);
     const cv::Mat truth = capture->Mask(0, c);
-    const double recall = static_cast<double>(cv::countNonZero(r.mask & truth)) /
-                          std::max(1, cv::countNonZero(truth));
+    const double found = cv::countNonZero(r.mask & truth);
+    const double recall = found / std::max(1, cv::countNonZero(truth));
+    const double precision = found / std::max(1, cv::countNonZero(r.mask));
     const double iou = MaskIoU(r.mask, truth);
     s.min_recall = std::min(s.min_recall, recall);
+    s.min_precision = std::min(s.min_precision, precision);
     s.min_iou = std::min(s.min_iou, iou);
-    std::printf("%s: recall %.4f, IoU %.4f\n", capture->cameras()[c].name.c_str(), recall, iou);
+    std::printf("%s: recall %.4f, precision %.4f, IoU %.4f\n", capture->cameras()[c].name.c_str(), recall,
+                precision, iou);
   }
   return s;
 }
@@ -72,9 +77,24 @@ CaptureSilhouetteOptions FromImages() {
 TEST_F(RenderedWalkTest, DefaultsFindNearlyAllOfTheBodyInEveryCamera) {
   Capture capture = Capture::Open(*dir_);
   const Scores s = Score(&capture, FromImages());
-  // With the former 3x3 opening: 0.987 (cam05).
-  EXPECT_GE(s.min_recall, 0.998);
-  EXPECT_GE(s.min_iou, 0.97);
+  // With the former 3x3 opening: 0.987 (cam05). Without the former 3x3
+  // closing cam00 and cam05 lose ~0.9 % (speckle at the shaded face's edge),
+  // which the tracking does not feel (see the header comment).
+  EXPECT_GE(s.min_recall, 0.99);
+  EXPECT_GE(s.min_precision, 0.997);  // with the former 3x3 closing: 0.9915 (cam05)
+  EXPECT_GE(s.min_iou, 0.985);
+}
+
+// A 3x3 closing fills the gaps between limbs and the concave corners of the
+// outline: min precision 0.9976 -> 0.9915, min IoU 0.9950 -> 0.9911 here (on
+// the bench's render of the same frame, cam00: 2.7 % extra pixels).
+TEST_F(RenderedWalkTest, NoClosingAddsNothingBetweenLimbs) {
+  Capture capture = Capture::Open(*dir_);
+  CaptureSilhouetteOptions closed = FromImages();
+  closed.silhouette.cleanup.close_radius_px = 1;
+  const Scores defaults = Score(&capture, FromImages()), with_closing = Score(&capture, closed);
+  EXPECT_GT(defaults.min_precision, with_closing.min_precision + 0.004);
+  EXPECT_GT(defaults.min_iou, with_closing.min_iou + 0.002);
 }
 
 // A 3x3 opening erases fingers and the thin edges of the shoes (1-2 px wide);
