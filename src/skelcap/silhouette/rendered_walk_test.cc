@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -74,6 +75,13 @@ CaptureSilhouetteOptions FromImages() {
   return o;
 }
 
+// Scores with the defaults, and with the defaults after `change` to the clean-up.
+std::pair<Scores, Scores> DefaultsAndChanged(Capture* capture, void (*change)(CleanupOptions*)) {
+  CaptureSilhouetteOptions changed = FromImages();
+  change(&changed.silhouette.cleanup);
+  return {Score(capture, FromImages()), Score(capture, changed)};
+}
+
 TEST_F(RenderedWalkTest, DefaultsFindNearlyAllOfTheBodyInEveryCamera) {
   Capture capture = Capture::Open(*dir_);
   const Scores s = Score(&capture, FromImages());
@@ -90,9 +98,8 @@ TEST_F(RenderedWalkTest, DefaultsFindNearlyAllOfTheBodyInEveryCamera) {
 // the bench's render of the same frame, cam00: 2.7 % extra pixels).
 TEST_F(RenderedWalkTest, NoClosingAddsNothingBetweenLimbs) {
   Capture capture = Capture::Open(*dir_);
-  CaptureSilhouetteOptions closed = FromImages();
-  closed.silhouette.cleanup.close_radius_px = 1;
-  const Scores defaults = Score(&capture, FromImages()), with_closing = Score(&capture, closed);
+  const auto [defaults, with_closing] =
+      DefaultsAndChanged(&capture, [](CleanupOptions* c) { c->close_radius_px = 1; });
   EXPECT_GT(defaults.min_precision, with_closing.min_precision + 0.004);
   EXPECT_GT(defaults.min_iou, with_closing.min_iou + 0.002);
 }
@@ -101,10 +108,9 @@ TEST_F(RenderedWalkTest, NoClosingAddsNothingBetweenLimbs) {
 // the component filter already removes isolated speckle.
 TEST_F(RenderedWalkTest, NoOpeningKeepsThinParts) {
   Capture capture = Capture::Open(*dir_);
-  CaptureSilhouetteOptions opened = FromImages();
-  opened.silhouette.cleanup.open_radius_px = 1;
-  const Scores with = Score(&capture, FromImages()), without = Score(&capture, opened);
-  EXPECT_GT(with.min_recall, without.min_recall + 0.005);
+  const auto [defaults, with_opening] =
+      DefaultsAndChanged(&capture, [](CleanupOptions* c) { c->open_radius_px = 1; });
+  EXPECT_GT(defaults.min_recall, with_opening.min_recall + 0.005);
 }
 
 }  // namespace
