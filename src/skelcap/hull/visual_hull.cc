@@ -1362,8 +1362,8 @@ using Cdt = CGAL::Constrained_Delaunay_triangulation_2<CdtK, CdtTds,
 // appends CCW triangles. Returns nullptr, or what went wrong (nothing
 // appended): two constraints cross, or two vertices coincide in 2D.
 const char* TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
-                          const std::unordered_map<int, Vec2>& uv,
-                          std::vector<std::array<int, 3>>* tris) {
+                                 const std::unordered_map<int, Vec2>& uv,
+                                 std::vector<std::array<int, 3>>* tris) {
   Cdt cdt;
   try {
     for (const auto& loop : loops) {
@@ -1570,14 +1570,9 @@ void Builder::Assemble() {
         Problem(buf);
         continue;
       }
+      // Every triangle corner is a hull vertex: the triangulation adds no
+      // vertex (crossing constraints throw, coincident vertices are refused).
       for (const auto& tr : tris) {
-        // A vertex the triangulation added (loops crossing after rounding)
-        // is not a hull vertex: report instead of emitting a broken face.
-        if (!uv.count(tr[0]) || !uv.count(tr[1]) || !uv.count(tr[2])) {
-          std::snprintf(buf, sizeof(buf), "plane %d: the loops of a face cross", pid);
-          Problem(buf);
-          break;
-        }
         mesh.faces.push_back({tr[0], tr[1], tr[2]});
         mesh.face_labels.push_back(label);
       }
