@@ -34,53 +34,45 @@ int OrientExact(const double* a, const double* b, const double* c, const double*
   return static_cast<int>(det.sign());
 }
 
-// The orientation determinant in long double (x87: 64-bit significands on
-// x86-64 Linux), between the double filter and Mpzf: the resampled surface
-// points lie within rounding of their face's plane, so ~2500 orientation
-// tests per frame (5871 points) are below the double filter's bound, and
-// Mpzf costs ~0.5 us each. The same forward error analysis with u = 2^-64
-// gives 7u (4e-19) of the permanent; the bound 20 LDBL_EPSILON (2.2e-18)
-// keeps a factor of > 5. Where long double is double, this stage is as
-// undecided as the double filter and everything goes to Mpzf.
-int OrientExtendedOrExact(const double* a, const double* b, const double* c, const double* d) {
-  using L = long double;
-  constexpr L kBound = 20 * std::numeric_limits<L>::epsilon();
-  const L bx = L(b[0]) - a[0], by = L(b[1]) - a[1], bz = L(b[2]) - a[2];
-  const L cx = L(c[0]) - a[0], cy = L(c[1]) - a[1], cz = L(c[2]) - a[2];
-  const L dx = L(d[0]) - a[0], dy = L(d[1]) - a[1], dz = L(d[2]) - a[2];
-  const L cydz = cy * dz, czdy = cz * dy, czdx = cz * dx, cxdz = cx * dz, cxdy = cx * dy,
+// Filtered orientation in precision T: the sign of the determinant when the
+// evaluation in T decides it (|det| > bound_factor x its permanent, the
+// forward error bound), else 0 (undecided).
+template <typename T>
+inline int OrientFilter(const double* a, const double* b, const double* c, const double* d,
+                        T bound_factor) {
+  const T bx = T(b[0]) - a[0], by = T(b[1]) - a[1], bz = T(b[2]) - a[2];
+  const T cx = T(c[0]) - a[0], cy = T(c[1]) - a[1], cz = T(c[2]) - a[2];
+  const T dx = T(d[0]) - a[0], dy = T(d[1]) - a[1], dz = T(d[2]) - a[2];
+  const T cydz = cy * dz, czdy = cz * dy, czdx = cz * dx, cxdz = cx * dz, cxdy = cx * dy,
           cydx = cy * dx;
-  const L det = bx * (cydz - czdy) + by * (czdx - cxdz) + bz * (cxdy - cydx);
-  const L perm = std::abs(bx) * (std::abs(cydz) + std::abs(czdy)) +
+  const T det = bx * (cydz - czdy) + by * (czdx - cxdz) + bz * (cxdy - cydx);
+  const T perm = std::abs(bx) * (std::abs(cydz) + std::abs(czdy)) +
                  std::abs(by) * (std::abs(czdx) + std::abs(cxdz)) +
                  std::abs(bz) * (std::abs(cxdy) + std::abs(cydx));
-  if (perm > L(kTinyPermanent)) {
-    const L bound = kBound * perm;
+  if (perm > T(kTinyPermanent)) {
+    const T bound = bound_factor * perm;
     if (det > bound) return 1;
     if (det < -bound) return -1;
   }
-  return OrientExact(a, b, c, d);
+  return 0;
 }
 
-// Sign of (b - a) . ((c - a) x (d - a)).
+// Sign of (b - a) . ((c - a) x (d - a)): the double filter, then the same
+// determinant in long double (x87: 64-bit significands on x86-64 Linux),
+// then Mpzf. The resampled surface points lie within rounding of their
+// face's plane, so ~2500 orientation tests per frame (5871 points) are below
+// the double filter's bound, and Mpzf costs ~0.5 us each. The same forward
+// error analysis with u = 2^-64 gives 7u (4e-19) of the permanent; the bound
+// 20 LDBL_EPSILON (2.2e-18) keeps a factor of > 5. Where long double is
+// double, that stage is as undecided as the double filter and everything
+// goes to Mpzf.
 inline int OrientF(const double* a, const double* b, const double* c, const double* d,
                    long long* exact) {
-  const double bx = b[0] - a[0], by = b[1] - a[1], bz = b[2] - a[2];
-  const double cx = c[0] - a[0], cy = c[1] - a[1], cz = c[2] - a[2];
-  const double dx = d[0] - a[0], dy = d[1] - a[1], dz = d[2] - a[2];
-  const double cydz = cy * dz, czdy = cz * dy, czdx = cz * dx, cxdz = cx * dz, cxdy = cx * dy,
-               cydx = cy * dx;
-  const double det = bx * (cydz - czdy) + by * (czdx - cxdz) + bz * (cxdy - cydx);
-  const double perm = std::abs(bx) * (std::abs(cydz) + std::abs(czdy)) +
-                      std::abs(by) * (std::abs(czdx) + std::abs(cxdz)) +
-                      std::abs(bz) * (std::abs(cxdy) + std::abs(cydx));
-  const double bound = kOrientBound * perm;
-  if (perm > kTinyPermanent) {
-    if (det > bound) return 1;
-    if (det < -bound) return -1;
-  }
+  if (const int s = OrientFilter<double>(a, b, c, d, kOrientBound)) return s;
   ++*exact;  // counts the tests the double filter leaves undecided
-  return OrientExtendedOrExact(a, b, c, d);
+  using L = long double;
+  if (const int s = OrientFilter<L>(a, b, c, d, 20 * std::numeric_limits<L>::epsilon())) return s;
+  return OrientExact(a, b, c, d);
 }
 
 // The lifted determinant: rows (q_i - e, |q_i - e|^2), i = 0..3, expanded by
