@@ -155,9 +155,33 @@ void FillCrackContour(const CrackContour& contour, uint8_t value, cv::Mat* mask,
   }
 }
 
+int FarthestFromChord(const Vec2* ring, int n, int a, int b, double* d2_out) {
+  auto at = [&](int i) -> const Vec2& { return ring[i == n ? 0 : i]; };
+  const Vec2& pa = at(a);
+  const Vec2 ab = at(b) - pa;
+  const double len2 = ab.squaredNorm();
+  int best = -1;
+  double best_d2 = -1.0;
+  for (int i = a + 1; i < b; ++i) {
+    const Vec2 ap = at(i) - pa;
+    double d2;
+    if (len2 > 0.0) {
+      const double t = std::clamp(ap.dot(ab) / len2, 0.0, 1.0);
+      d2 = (ap - t * ab).squaredNorm();
+    } else {
+      d2 = ap.squaredNorm();
+    }
+    if (d2 > best_d2) {
+      best_d2 = d2;
+      best = i;
+    }
+  }
+  *d2_out = best_d2;
+  return best;
+}
+
 void DouglasPeuckerChain(const Vec2* ring, int n, int a, int b, double tolerance_px, char* keep,
                          std::vector<int>* stack) {
-  auto at = [&](int i) -> const Vec2& { return ring[i == n ? 0 : i]; };
   const double tol2 = tolerance_px * tolerance_px;
   const size_t base = stack->size();
   stack->push_back(a);
@@ -168,26 +192,9 @@ void DouglasPeuckerChain(const Vec2* ring, int n, int a, int b, double tolerance
     const int lo = stack->back();
     stack->pop_back();
     if (hi - lo < 2) continue;
-    const Vec2& pa = at(lo);
-    const Vec2 ab = at(hi) - pa;
-    const double len2 = ab.squaredNorm();
-    int best = -1;
-    double best_d2 = tol2;
-    for (int i = lo + 1; i < hi; ++i) {
-      const Vec2 ap = at(i) - pa;
-      double d2;
-      if (len2 > 0.0) {
-        const double t = std::clamp(ap.dot(ab) / len2, 0.0, 1.0);
-        d2 = (ap - t * ab).squaredNorm();
-      } else {
-        d2 = ap.squaredNorm();
-      }
-      if (d2 > best_d2) {
-        best_d2 = d2;
-        best = i;
-      }
-    }
-    if (best < 0) continue;
+    double d2;
+    const int best = FarthestFromChord(ring, n, lo, hi, &d2);
+    if (d2 <= tol2) continue;
     keep[best] = 1;
     stack->push_back(lo);
     stack->push_back(best);

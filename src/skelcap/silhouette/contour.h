@@ -82,10 +82,14 @@ std::vector<Vec2> SimplifyClosedPolygon(const std::vector<Vec2>& polygon, double
 // Douglas-Peucker keeps on the chain a..b (a < b <= n) at `tolerance_px`;
 // `stack` is scratch (left as it was found). FarthestRingVertex is the
 // vertex farthest from vertex 0 (the first one on ties), where the ring is
-// split into two chains.
+// split into two chains. FarthestFromChord is the vertex a < i < b farthest
+// from the segment between chain vertices a and b (the first one on ties;
+// b - a >= 2), its squared distance in *d2: the split point of
+// Douglas-Peucker.
 void DouglasPeuckerChain(const Vec2* ring, int n, int a, int b, double tolerance_px, char* keep,
                          std::vector<int>* stack);
 int FarthestRingVertex(const Vec2* ring, int n);
+int FarthestFromChord(const Vec2* ring, int n, int a, int b, double* d2);
 
 // Perimeter of a closed polygon (pixels).
 double Perimeter(const std::vector<Vec2>& polygon);

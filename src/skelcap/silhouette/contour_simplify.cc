@@ -191,21 +191,8 @@ class Repairer {
     ws_.segments[id].alive = false;
     const int k = seg.contour, n = Size(k);
     const Vec2* ring = Ring(k);
-    auto at = [&](int i) -> const Vec2& { return ring[i == n ? 0 : i]; };
-    const Vec2& pa = at(seg.a);
-    const Vec2 ab = at(seg.b) - pa;
-    const double len2 = ab.squaredNorm();
-    int best = seg.a + 1;
-    double best_d2 = -1.0;
-    for (int i = seg.a + 1; i < seg.b; ++i) {
-      const Vec2 ap = at(i) - pa;
-      const double t = len2 > 0.0 ? std::clamp(ap.dot(ab) / len2, 0.0, 1.0) : 0.0;
-      const double d2 = (ap - t * ab).squaredNorm();
-      if (d2 > best_d2) {
-        best_d2 = d2;
-        best = i;
-      }
-    }
+    double d2;
+    const int best = FarthestFromChord(ring, n, seg.a, seg.b, &d2);
     char* keep = Keep(k);
     keep[best] = 1;
     DouglasPeuckerChain(ring, n, seg.a, best, options_.tolerance_px, keep, &ws_.stack);
