@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
@@ -55,7 +56,14 @@ struct CentreLanes {
 #ifdef SKELCAP_MEDIAL_AVX
 bool CpuHasAvx() {
   // __builtin_cpu_init: safe even if first called from a static initializer.
-  static const bool has = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
+  // SKELCAP_MEDIAL_NO_AVX=1 in the environment forces the scalar fallback
+  // (to run a whole test suite or the pipeline on the path of CPUs without AVX).
+  static const bool has = [] {
+    const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
+    if (no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx") != 0;
+  }();
   return has;
 }
 
@@ -348,7 +356,8 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
     const auto& tets = own_delaunay_.tetrahedra();
     size_t k = 0;
 #ifdef SKELCAP_MEDIAL_AVX
-    if (CpuHasAvx()) {
+    if (options_.use_avx && CpuHasAvx()) {
+      s.centres_avx = true;
       for (; k + 4 <= tets.size(); k += 4) {
         const Vec3* q[4][4];
         for (int l = 0; l < 4; ++l)

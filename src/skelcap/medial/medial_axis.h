@@ -61,6 +61,12 @@ struct MedialOptions {
   double degenerate_volume_ratio = 1e-9;
   // Triangulation used (see DelaunayBackend).
   DelaunayBackend delaunay = DelaunayBackend::kOwn;
+  // With the own triangulation on x86-64: the circumcentres of 4 tetrahedra
+  // at once with AVX when the CPU has it (checked at run time). false forces
+  // the scalar code, the fallback of CPUs without AVX. Both give bit-identical
+  // results (tested); the environment variable SKELCAP_MEDIAL_NO_AVX=1 (read
+  // once per process) forces the scalar code too.
+  bool use_avx = true;
   // Throws skelcap::Error naming the option that is out of range.
   void Check() const;
 };
@@ -92,6 +98,7 @@ struct MedialSummary {
   MedialStatus status = MedialStatus::kNotRun;
   std::string message = "not run";
   DelaunayBackend delaunay = DelaunayBackend::kOwn;  // the triangulation used
+  bool centres_avx = false;  // the circumcentres went through the AVX kernel
   // Counters, in pipeline order; each is the number left after that step.
   int num_surface_points = 0;     // points given to the triangulation
   int num_delaunay_vertices = 0;  // after duplicate points were merged

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string_view>
 #include <map>
 #include <set>
 #include <tuple>
@@ -363,6 +366,75 @@ TEST(MedialAxis, OwnAndCgalDelaunayGiveIdenticalResults) {
   MedialAxisExtractor(cgal_options).Extract(surface, CapsuleUnionInside(caps), &cgal);
   EXPECT_GT(own.size(), 100u);
   EXPECT_EQ(AsSet(own), AsSet(cgal));
+}
+
+// The AVX circumcentre kernel and its scalar fallback (the path of CPUs
+// without AVX) on the same own tetrahedra: every output bit-identical, in
+// order, and the same counters. Pruning off and every centre inside, so each
+// tetrahedron's centre, radius and angle is compared (not only the survivors).
+TEST(MedialAxis, AvxCentresAndScalarFallbackAreBitIdentical) {
+  class AllInside : public InsideTest {
+   public:
+    void Classify(std::span<const Vec3>, std::span<uint8_t> inside) const override {
+      for (uint8_t& f : inside) f = 1;
+    }
+  };
+  const auto caps = testing::StickFigureCapsules();
+  std::vector<std::pair<const char*, std::vector<Vec3>>> sets;
+  sets.push_back({"stick figure", SampleCapsuleUnion(caps, 0.025)});
+  SurfaceSampler sampler;
+  std::vector<Vec3> box;
+  sampler.Sample(testing::MakeBoxHull(Vec3(-0.3, -0.2, -0.06), Vec3(0.3, 0.2, 0.06)),
+                 SurfaceSamplingOptions{.spacing_m = 0.015}, &box);
+  sets.push_back({"box", box});
+  sets.push_back({"sphere", testing::MakeUvSphereHull(0.3, 16, 24, Vec3(0.2, -0.1, 1.2)).vertices});
+  std::vector<Vec3> grid;  // many flat tetrahedra (the degenerate branch)
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j)
+      for (int k = 0; k < 5; ++k) grid.emplace_back(0.1 * i, 0.1 * j, 0.1 * k);
+  sets.push_back({"grid", grid});
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
+  const bool expect_avx = __builtin_cpu_supports("avx") &&
+                          !(no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0');
+#else
+  const bool expect_avx = false;
+#endif
+  const AllInside all;
+  for (const bool prune : {false, true}) {
+    for (const auto& [name, points] : sets) {
+      MedialOptions options;
+      if (!prune) options.min_radius_m = options.min_bisector_angle_rad = 0.0;
+      // Slivers (the surface samples give many) count as flat: the kernel's
+      // degenerate lanes are compared too.
+      if (prune) options.degenerate_volume_ratio = 1e-3;
+      MedialOptions scalar = options;
+      scalar.use_avx = false;
+      MedialPoints a, b;
+      const MedialSummary sa = MedialAxisExtractor(options).Extract(points, all, &a);
+      const MedialSummary sb = MedialAxisExtractor(scalar).Extract(points, all, &b);
+      EXPECT_EQ(sa.centres_avx, expect_avx) << name;
+      EXPECT_FALSE(sb.centres_avx) << name;
+      ASSERT_EQ(sa.num_tetrahedra, sb.num_tetrahedra) << name;
+      EXPECT_GT(sa.num_tetrahedra, 100) << name;
+      EXPECT_EQ(sa.num_degenerate, sb.num_degenerate) << name;
+      EXPECT_EQ(sa.num_after_radius, sb.num_after_radius) << name;
+      EXPECT_EQ(sa.num_after_angle, sb.num_after_angle) << name;
+      ASSERT_EQ(a.size(), b.size()) << name;
+      if (!prune) {
+        EXPECT_EQ(static_cast<int>(a.size()), sa.num_tetrahedra - sa.num_degenerate) << name;
+      } else if (std::string_view(name) != "grid") {
+        EXPECT_GT(sa.num_degenerate, 0) << name;
+      }
+      size_t differ = 0;
+      for (size_t i = 0; i < a.size(); ++i)
+        differ += std::memcmp(a.points[i].data(), b.points[i].data(), sizeof(Vec3)) != 0 ||
+                  std::memcmp(&a.radius_m[i], &b.radius_m[i], sizeof(double)) != 0 ||
+                  std::memcmp(&a.bisector_angle_rad[i], &b.bisector_angle_rad[i],
+                              sizeof(double)) != 0;
+      EXPECT_EQ(differ, 0u) << name << (prune ? ", pruned" : ", all centres");
+    }
+  }
 }
 
 }  // namespace
