@@ -471,74 +471,24 @@ JointTable FrameRange(const JointTable& table, int lo, int hi) {
   return out;
 }
 
-// Bone directions, independent of the model's lengths: the model-size
-// experiment makes every joint position wrong by the length error even when
-// the pose is right, so "a joint > 100 mm off" flags every frame there. A
-// frame is "off by direction" when one of the 10 bones (pelvis-neck,
-// neck-head, upper arms, forearms, thighs, shins) points more than
-// kBoneThresholdDeg away from the truth, or the frame has no pose: the
-// closest to the paper's by-eye "partially mistracked".
-constexpr double kBoneThresholdDeg = 30.0;
-constexpr std::array<std::array<int, 2>, 10> kBones = {{{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10},
-                                                        {10, 11}, {12, 13}, {13, 14}}};
-
-struct DirectionStats {
-  int frames = 0;        // truth frames with an estimate
-  int off_frames = 0;    // a bone > kBoneThresholdDeg off, or no pose
-  double mean_deg = 0.0;  // mean bone angle error over the frames with a pose
-};
-
-DirectionStats BoneDirections(const JointTable& pred, const JointTable& truth) {
-  std::map<int, const JointPositions*> by_frame;
-  for (const JointTable::Row& r : pred.rows)
-    if (r.joints) by_frame[r.frame] = &*r.joints;
-  DirectionStats d;
-  double sum = 0.0;
-  int n = 0;
-  for (const JointTable::Row& t : truth.rows) {
-    if (!t.joints) continue;
-    ++d.frames;
-    auto it = by_frame.find(t.frame);
-    if (it == by_frame.end()) {
-      ++d.off_frames;
-      continue;
-    }
-    double worst = 0.0;
-    for (const auto& [a, b] : kBones) {
-      const Vec3 u = (*it->second)[b] - (*it->second)[a];
-      const Vec3 v = (*t.joints)[b] - (*t.joints)[a];
-      const double deg = std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / M_PI;
-      worst = std::max(worst, deg);
-      sum += deg;
-      ++n;
-    }
-    if (worst > kBoneThresholdDeg) ++d.off_frames;
-  }
-  d.mean_deg = n > 0 ? sum / n : 0.0;
-  return d;
-}
-
 struct RunResult {
   bool ok = false;
   std::string error;
   json report;         // report.json
   EvalResult eval;     // over the run's frames
-  DirectionStats dirs;  // the same frames
   double wall_s = 0.0;  // of the process; 0 when cached
   bool cached = false;
 };
 
 // Evaluates the run's joints3d.csv on the frames [lo, hi) of the truth
 // (hi = -1: every frame the run tracked).
-EvalResult EvaluateRun(const RunJob& run, const CaptureJob& capture, int lo, int hi,
-                       DirectionStats* dirs = nullptr) {
+EvalResult EvaluateRun(const RunJob& run, const CaptureJob& capture, int lo, int hi) {
   const JointTable pred = ReadJointTable(run.dir / "joints3d.csv");
   const JointTable truth = ReadJointTable(capture.dir / "gt" / "joints3d.csv");
   if (hi < 0) {
     hi = run.num_frames > 0 ? run.first_frame + run.num_frames : std::numeric_limits<int>::max();
   }
   const JointTable p = FrameRange(pred, lo, hi), t = FrameRange(truth, lo, hi);
-  if (dirs != nullptr) *dirs = BoneDirections(p, t);
   return EvaluateJoints(p, t);
 }
 
@@ -617,11 +567,15 @@ class Report {
     const EvalResult& e = r->eval;
     return "| " + label + " | " + std::to_string(e.truth_frames) + " | " + Mm(e.mpjpe_m) + " | " + Mm(e.median_m) +
            " | " + Pct(e.pck.size() > 1 ? e.pck[1] : 0.0) + " | " + Mistracked(e) + " | " +
-           Off(r->dirs) + " | " + std::to_string(Lost(*r)) + " / " + std::to_string(Reinit(*r)) + " | " +
+           Off(e) + " | " + std::to_string(Lost(*r)) + " / " + std::to_string(Reinit(*r)) + " | " +
            std::to_string(HullFailed(*r)) + " |\n";
   }
-  static std::string Off(const DirectionStats& d) {
-    return std::to_string(d.off_frames) + " / " + std::to_string(d.frames) + " (mean " + Fixed(d.mean_deg, 1) + "°)";
+  // Frames with a bone more than 30° off the truth's direction (eval/metrics.h:
+  // independent of the model's lengths, the closest to the paper's by-eye
+  // "partially mistracked"), or without a pose.
+  static std::string Off(const EvalResult& e) {
+    return std::to_string(e.bone_off_frames) + " / " + std::to_string(e.truth_frames) + " (mean " +
+           Fixed(e.mean_bone_rad * 180.0 / M_PI, 1) + "°)";
   }
   static std::string RowHeader(const std::string& first) {
     return "| " + first +
@@ -722,9 +676,8 @@ class Report {
           "seed | MPJPE mm (mean over seeds) | lost per seed |\n|---|---|---|---|---|---|---|\n";
     // 0 %: the walk run on the same frames.
     if (const RunResult* w = Get("walk")) {
-      DirectionStats d;
-      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
-      md << "| 0 % | - | " << d.off_frames << " (of " << d.frames << ") | " << d.off_frames << " | "
+      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
+      md << "| 0 % | - | " << e.bone_off_frames << " (of " << e.truth_frames << ") | " << e.bone_off_frames << " | "
          << Mistracked(e) << " | " << Mm(e.mpjpe_m) << " | (whole walk: " << Lost(*w) << ") |\n";
     } else {
       md << "| 0 % | " << Missing("walk") << " | | | | | |\n";
@@ -737,8 +690,8 @@ class Report {
         const std::string id = "size" + Percent(err) + "_seed" + std::to_string(s);
         const RunResult* r = Get(id);
         per_seed += (s > 1 ? ", " : "") + (r ? std::to_string(r->eval.mistracked_frames) : Missing(id));
-        per_seed_dir += (s > 1 ? ", " : "") + (r ? std::to_string(r->dirs.off_frames) : Missing(id));
-        if (r) sum_off += r->dirs.off_frames;
+        per_seed_dir += (s > 1 ? ", " : "") + (r ? std::to_string(r->eval.bone_off_frames) : Missing(id));
+        if (r) sum_off += r->eval.bone_off_frames;
         lost += (s > 1 ? ", " : "") + (r ? std::to_string(Lost(*r)) : std::string("-"));
         if (r) {
           sum_mis += r->eval.mistracked_frames;
@@ -758,12 +711,11 @@ class Report {
     md << "## 4. Noisy silhouettes and colour images\n\n";
     md << RowHeader("input");
     if (Get("walk")) {
-      DirectionStats d;
-      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
+      const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
       const RunResult* w = Get("walk");
       md << "| exact masks, frames 0-" << o_.subset_frames - 1 << " | " << e.truth_frames << " | " << Mm(e.mpjpe_m)
          << " | " << Mm(e.median_m) << " | " << Pct(e.pck.size() > 1 ? e.pck[1] : 0.0) << " | " << Mistracked(e)
-         << " | " << Off(d) << " | (whole walk: " << Lost(*w) << " / " << Reinit(*w) << ") | (whole walk: " << HullFailed(*w) << ") |\n";
+         << " | " << Off(e) << " | (whole walk: " << Lost(*w) << " / " << Reinit(*w) << ") | (whole walk: " << HullFailed(*w) << ") |\n";
     }
     for (const NoiseLevel& n : ActiveNoise(o_)) md << RowOf(std::string("noisy masks: ") + n.what, n.id);
     if (plan_.Run("walk_images"))
@@ -778,8 +730,7 @@ class Report {
           "1000 particles did not help)\n\n";
     md << "| capture | prediction | frames | MPJPE mm | a joint > 100 mm | a bone > 30° off | lost / re-init | fit ms "
           "median | fit ms p95 |\n|---|---|---|---|---|---|---|---|---|\n";
-    auto row = [&](const std::string& cap, const std::string& pred, const std::string& id, const EvalResult* e_over,
-                   const DirectionStats* d_over) {
+    auto row = [&](const std::string& cap, const std::string& pred, const std::string& id, const EvalResult* e_over) {
       const RunResult* r = Get(id);
       if (r == nullptr) {
         md << "| " << cap << " | " << pred << " | " << Missing(id) << " | | | | | | |\n";
@@ -787,22 +738,21 @@ class Report {
       }
       const EvalResult& e = e_over ? *e_over : r->eval;
       md << "| " << cap << " | " << pred << " | " << e.truth_frames << " | " << Mm(e.mpjpe_m) << " | "
-         << Mistracked(e) << " | " << Off(d_over ? *d_over : r->dirs) << " | " << Lost(*r) << " / " << Reinit(*r) << " | " << Fixed(StageMs(*r, "fit", "median_ms"), 1)
+         << Mistracked(e) << " | " << Off(e) << " | " << Lost(*r) << " / " << Reinit(*r) << " | " << Fixed(StageMs(*r, "fit", "median_ms"), 1)
          << " | " << Fixed(StageMs(*r, "fit", "p95_ms"), 1) << " |\n";
     };
     if (o_.kick) {
-      for (const std::string& p : KickPredictions(o_)) row("kick 27 fps", p, "kick27_" + p, nullptr, nullptr);
-      for (const std::string& p : KickPredictions(o_)) row("kick 13.5 fps", p, "kick13_" + p, nullptr, nullptr);
+      for (const std::string& p : KickPredictions(o_)) row("kick 27 fps", p, "kick27_" + p, nullptr);
+      for (const std::string& p : KickPredictions(o_)) row("kick 13.5 fps", p, "kick13_" + p, nullptr);
     }
     if (o_.predictions_on_walk) {
       const std::string range = "walk 0-" + std::to_string(o_.subset_frames - 1);
       if (Get("walk")) {
-        DirectionStats d;
-        const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames, &d);
-        row(range, "previous", "walk", &e, &d);
+        const EvalResult e = EvaluateRun(*plan_.Run("walk"), plan_.Capture("walk"), 0, o_.subset_frames);
+        row(range, "previous", "walk", &e);
       }
       for (const std::string& p : {std::string("constant_velocity"), std::string("particle_filter")})
-        row(range, p, "walk_" + p, nullptr, nullptr);
+        row(range, p, "walk_" + p, nullptr);
     }
     md << "\nfit times of the previous-pose rows on the walk are over the whole walk run.\n\n";
   }
@@ -890,7 +840,7 @@ int RunBench(const BenchOptions& o) {
       res.report = json::parse(ReadText(r.dir / "report.json"));
       SKELCAP_REQUIRE(res.report.value("format", "") == "skelcap-track-report",
                       (r.dir / "report.json").string() << ": not a skelcap track report");
-      res.eval = EvaluateRun(r, plan.Capture(r.capture_id), r.first_frame, -1, &res.dirs);
+      res.eval = EvaluateRun(r, plan.Capture(r.capture_id), r.first_frame, -1);
       WriteFileAtomic(r.dir / "eval.json", res.eval.ToJson().dump(2) + "\n");
       const int expected = r.num_frames > 0 ? r.num_frames : res.report.value("frames", -1);
       SKELCAP_REQUIRE(res.eval.truth_frames == expected && res.report.value("frames", -1) == expected,

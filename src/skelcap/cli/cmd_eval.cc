@@ -1,5 +1,7 @@
 // `skelcap eval <pred joints3d.csv> <gt joints3d.csv>`: MPJPE overall and per
-// joint, median, PCK, mistracked and worst frames.
+// joint, median, PCK, mistracked frames by position and by bone direction,
+// worst frames.
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -17,6 +19,7 @@ struct EvalArgs {
   bool json = false;
   std::string json_out;
   EvalOptions options;
+  double bone_off_deg = 30.0;
 };
 
 void Setup(CLI::App& app) {
@@ -30,12 +33,18 @@ void Setup(CLI::App& app) {
   cmd->add_option("--mistrack-m", args->options.mistrack_threshold_m,
                   "A frame is mistracked when a joint is farther than this (metres)")
       ->capture_default_str();
+  cmd->add_option("--bone-off-deg", args->bone_off_deg,
+                  "A frame is off by direction when a bone points farther than this from the truth's (degrees)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
   cmd->add_option("--worst", args->options.num_worst_frames, "How many worst frames to list")
       ->capture_default_str();
   cmd->callback([args] {
     const JointTable pred = ReadJointTable(args->predicted);
     const JointTable truth = ReadJointTable(args->truth);
-    const EvalResult r = EvaluateJoints(pred, truth, args->options);
+    EvalOptions options = args->options;
+    options.bone_threshold_rad = args->bone_off_deg * M_PI / 180.0;
+    const EvalResult r = EvaluateJoints(pred, truth, options);
     if (args->json) {
       std::printf("%s\n", r.ToJson().dump(2).c_str());
     } else {

@@ -16,7 +16,14 @@ void EvalOptions::Check() const {
                   "eval: mistrack threshold must be > 0 m, got " << mistrack_threshold_m);
   for (double t : pck_thresholds_m)
     SKELCAP_REQUIRE(t > 0.0 && std::isfinite(t), "eval: PCK threshold must be > 0 m, got " << t);
+  SKELCAP_REQUIRE(bone_threshold_rad > 0.0 && bone_threshold_rad <= M_PI,
+                  "eval: bone direction threshold must be in (0, pi] rad, got " << bone_threshold_rad);
   SKELCAP_REQUIRE(num_worst_frames >= 0, "eval: number of worst frames must be >= 0");
+}
+
+double BoneAngle(const Vec3& a, const Vec3& b) {
+  if (a.squaredNorm() == 0.0 || b.squaredNorm() == 0.0) return 0.0;
+  return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
 EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
@@ -28,6 +35,9 @@ EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
 
   EvalResult r;
   r.pck_thresholds_m = options.pck_thresholds_m;
+  r.mistrack_threshold_m = options.mistrack_threshold_m;
+  r.bone_threshold_rad = options.bone_threshold_rad;
+  std::array<double, kNumEvalBones> bone_sum{};
   r.pck.assign(options.pck_thresholds_m.size(), 0.0);
   std::array<double, kNumJoints> joint_sum{};
   std::vector<double> all_errors;
@@ -38,6 +48,7 @@ EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
     if (it == pred_by_frame.end()) {
       ++r.missing_frames;
       r.mistracked_frame_ids.push_back(row.frame);
+      r.bone_off_frame_ids.push_back(row.frame);
       continue;
     }
     ++r.compared_frames;
@@ -55,18 +66,38 @@ EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
       for (size_t k = 0; k < r.pck.size(); ++k)
         if (e <= options.pck_thresholds_m[k]) r.pck[k] += 1.0;
     }
+    const JointPositions& p = *it->second;
+    const JointPositions& t = *row.joints;
+    for (int b = 0; b < kNumEvalBones; ++b) {
+      const auto [j0, j1] = kEvalBones[b];
+      const double a = BoneAngle(p[j1] - p[j0], t[j1] - t[j0]);
+      bone_sum[b] += a;
+      if (a > fe.max_bone_rad) {
+        fe.max_bone_rad = a;
+        fe.worst_bone = b;
+      }
+    }
     if (fe.max_m > options.mistrack_threshold_m) r.mistracked_frame_ids.push_back(row.frame);
+    if (fe.max_bone_rad > options.bone_threshold_rad) r.bone_off_frame_ids.push_back(row.frame);
     r.per_frame.push_back(fe);
   }
   SKELCAP_REQUIRE(r.truth_frames > 0, "eval: the truth table has no frame with joints");
   std::sort(r.mistracked_frame_ids.begin(), r.mistracked_frame_ids.end());
   r.mistracked_frames = static_cast<int>(r.mistracked_frame_ids.size());
+  std::sort(r.bone_off_frame_ids.begin(), r.bone_off_frame_ids.end());
+  r.bone_off_frames = static_cast<int>(r.bone_off_frame_ids.size());
   if (r.compared_frames > 0) {
     const double n = static_cast<double>(all_errors.size());
     double sum = 0.0;
     for (double e : all_errors) sum += e;
     r.mpjpe_m = sum / n;
     for (int j = 0; j < kNumJoints; ++j) r.per_joint_mpjpe_m[j] = joint_sum[j] / r.compared_frames;
+    double all_bones = 0.0;
+    for (int b = 0; b < kNumEvalBones; ++b) {
+      r.per_bone_mean_rad[b] = bone_sum[b] / r.compared_frames;
+      all_bones += bone_sum[b];
+    }
+    r.mean_bone_rad = all_bones / (static_cast<double>(r.compared_frames) * kNumEvalBones);
     for (double& p : r.pck) p /= n;
     std::vector<double> sorted = all_errors;
     std::sort(sorted.begin(), sorted.end());
@@ -95,18 +126,29 @@ std::string EvalResult::Report() const {
     std::snprintf(buf, sizeof buf, "PCK@%.0fmm %.1f %%\n", pck_thresholds_m[k] * 1e3, pck[k] * 100);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "mistracked frames: %d of %d\n", mistracked_frames, truth_frames);
+  std::snprintf(buf, sizeof buf, "mistracked frames (a joint > %.0f mm): %d of %d\n",
+                mistrack_threshold_m * 1e3, mistracked_frames, truth_frames);
+  os << buf;
+  std::snprintf(buf, sizeof buf, "frames with a bone > %.0f deg off: %d of %d (mean bone error %.1f deg)\n",
+                bone_threshold_rad * 180.0 / M_PI, bone_off_frames, truth_frames,
+                mean_bone_rad * 180.0 / M_PI);
   os << buf;
   os << "per joint (mm):\n";
   for (int j = 0; j < kNumJoints; ++j) {
     std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", kJointNames[j], per_joint_mpjpe_m[j] * 1e3);
     os << buf;
   }
+  os << "per bone (mean direction error, deg):\n";
+  for (int b = 0; b < kNumEvalBones; ++b) {
+    std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", kEvalBoneNames[b], per_bone_mean_rad[b] * 180.0 / M_PI);
+    os << buf;
+  }
   if (!worst_frames.empty()) {
-    os << "worst frames (mean / max mm, worst joint):\n";
+    os << "worst frames (mean / max mm, worst joint; worst bone deg):\n";
     for (const FrameError& f : worst_frames) {
-      std::snprintf(buf, sizeof buf, "  %6d %7.1f %7.1f %s\n", f.frame, f.mean_m * 1e3,
-                    f.max_m * 1e3, f.worst_joint >= 0 ? kJointNames[f.worst_joint] : "-");
+      std::snprintf(buf, sizeof buf, "  %6d %7.1f %7.1f %-11s %6.1f %s\n", f.frame, f.mean_m * 1e3,
+                    f.max_m * 1e3, f.worst_joint >= 0 ? kJointNames[f.worst_joint] : "-",
+                    f.max_bone_rad * 180.0 / M_PI, f.worst_bone >= 0 ? kEvalBoneNames[f.worst_bone] : "-");
       os << buf;
     }
   }
@@ -135,12 +177,21 @@ nlohmann::json EvalResult::ToJson() const {
   j["pck"] = pck_j;
   j["mistracked_frames"] = mistracked_frames;
   j["mistracked_frame_ids"] = mistracked_frame_ids;
+  j["bone_threshold_deg"] = bone_threshold_rad * 180.0 / M_PI;
+  j["bone_off_frames"] = bone_off_frames;
+  j["bone_off_frame_ids"] = bone_off_frame_ids;
+  j["mean_bone_deg"] = mean_bone_rad * 180.0 / M_PI;
+  nlohmann::json per_bone = nlohmann::json::object();
+  for (int b = 0; b < kNumEvalBones; ++b) per_bone[kEvalBoneNames[b]] = per_bone_mean_rad[b] * 180.0 / M_PI;
+  j["per_bone_deg"] = per_bone;
   nlohmann::json worst = nlohmann::json::array();
   for (const FrameError& f : worst_frames)
     worst.push_back({{"frame", f.frame},
                      {"mean_mm", f.mean_m * 1e3},
                      {"max_mm", f.max_m * 1e3},
-                     {"worst_joint", f.worst_joint >= 0 ? kJointNames[f.worst_joint] : ""}});
+                     {"worst_joint", f.worst_joint >= 0 ? kJointNames[f.worst_joint] : ""},
+                     {"max_bone_deg", f.max_bone_rad * 180.0 / M_PI},
+                     {"worst_bone", f.worst_bone >= 0 ? kEvalBoneNames[f.worst_bone] : ""}});
   j["worst_frames"] = worst;
   return j;
 }

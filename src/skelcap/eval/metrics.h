@@ -4,6 +4,13 @@
 // missing or has no estimate counts as "missing"; it is also mistracked
 // (a frame without a pose is not a tracked frame). Truth frames without an
 // estimate are skipped.
+//
+// Two mistracking counts: by position (a joint farther than a distance from
+// the truth) and by direction (a bone pointing farther than an angle from the
+// truth's). The second does not depend on the bones' lengths: with a model
+// whose segments are 20 % too short every joint is off by centimetres even
+// when the pose is right, so the model-size experiment (paper §5) is judged
+// by direction, the closest to the paper's by-eye "partially mistracked".
 #pragma once
 
 #include <array>
@@ -22,16 +29,44 @@ struct EvalOptions {
   double mistrack_threshold_m = 0.100;
   // PCK thresholds, metres, each > 0 (percentage of joints closer than t).
   std::vector<double> pck_thresholds_m = {0.050, 0.100, 0.150};
+  // A frame is mistracked by direction when any of the kEvalBones points
+  // farther than this from the truth's bone, radians; in (0, pi].
+  double bone_threshold_rad = 30.0 * 3.14159265358979323846 / 180.0;
   // How many of the worst frames to list; >= 0.
   int num_worst_frames = 10;
   void Check() const;
 };
+
+// The bones compared by direction: pelvis-neck, neck-head, upper arms,
+// forearms, thighs, shins (the model's segments that a joint drives, and the
+// spine; the shoulder and hip bars are fixed to the root).
+inline constexpr int kNumEvalBones = 10;
+inline constexpr std::array<std::array<Joint, 2>, kNumEvalBones> kEvalBones = {{
+    {kPelvis, kNeck},
+    {kNeck, kHead},
+    {kLShoulder, kLElbow},
+    {kLElbow, kLWrist},
+    {kRShoulder, kRElbow},
+    {kRElbow, kRWrist},
+    {kLHip, kLKnee},
+    {kLKnee, kLAnkle},
+    {kRHip, kRKnee},
+    {kRKnee, kRAnkle},
+}};
+inline constexpr std::array<const char*, kNumEvalBones> kEvalBoneNames = {
+    "spine",     "head",    "l_upper_arm", "l_forearm", "r_upper_arm",
+    "r_forearm", "l_thigh", "l_shin",      "r_thigh",   "r_shin"};
+
+// Angle between two bone vectors, radians in [0, pi]; 0 when either is zero.
+double BoneAngle(const Vec3& a, const Vec3& b);
 
 struct FrameError {
   int frame = 0;
   double mean_m = 0.0;  // mean joint error in this frame
   double max_m = 0.0;   // largest joint error
   int worst_joint = -1;  // Joint index of max_m
+  double max_bone_rad = 0.0;  // largest bone direction error
+  int worst_bone = -1;        // kEvalBones index of max_bone_rad
 };
 
 struct EvalResult {
@@ -44,8 +79,16 @@ struct EvalResult {
   std::array<double, kNumJoints> per_joint_mpjpe_m{};
   std::vector<double> pck;  // fraction in [0, 1] per EvalOptions::pck_thresholds_m
   std::vector<double> pck_thresholds_m;
+  double mistrack_threshold_m = 0.0;
   int mistracked_frames = 0;            // includes missing frames
   std::vector<int> mistracked_frame_ids;  // ascending
+  // By direction: frames with a bone farther than bone_threshold_rad from the
+  // truth's, including missing frames; mean angle per bone over compared frames.
+  double bone_threshold_rad = 0.0;
+  int bone_off_frames = 0;
+  std::vector<int> bone_off_frame_ids;  // ascending
+  double mean_bone_rad = 0.0;           // over every bone of every compared frame
+  std::array<double, kNumEvalBones> per_bone_mean_rad{};
   std::vector<FrameError> worst_frames;   // by mean error, worst first
   std::vector<FrameError> per_frame;      // every compared frame, in frame order
 

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "skelcap/core/error.h"
@@ -80,6 +83,43 @@ TEST(MetricsTest, JsonAndReportCarryTheFigures) {
   EXPECT_NE(r.Report().find("MPJPE 10.0 mm"), std::string::npos);
 }
 
+// A skeleton scaled about the pelvis has every joint off by centimetres but
+// every bone pointing the right way; a forearm turned by 40 degrees is off by
+// direction whatever its length error.
+TEST(MetricsTest, BoneDirectionsIgnoreLengthsAndCatchATurnedBone) {
+  const JointTable truth = Table(4);
+  JointTable pred = truth;
+  for (auto& row : pred.rows) {
+    const Vec3 pelvis = (*row.joints)[kPelvis];
+    for (auto& p : *row.joints) p = pelvis + 0.8 * (p - pelvis);  // every bone 20 % short
+  }
+  // Frame 2: the right forearm turned by 40 degrees about its elbow (in the x-z plane).
+  JointPositions& f2 = *pred.rows[2].joints;
+  const Vec3 forearm = f2[kRWrist] - f2[kRElbow];
+  const double a = 40.0 * M_PI / 180.0;
+  const Eigen::AngleAxisd turn(a, forearm.cross(Vec3::UnitY()).normalized());
+  f2[kRWrist] = f2[kRElbow] + turn * forearm;
+  pred.rows[3].joints.reset();  // no pose: off by direction too
+  const EvalResult r = EvaluateJoints(pred, truth);
+  EXPECT_EQ(r.mistracked_frames, 4);  // 20 % shorter bones move the joints > 100 mm
+  EXPECT_EQ(r.bone_off_frame_ids, (std::vector<int>{2, 3}));
+  EXPECT_EQ(r.bone_off_frames, 2);
+  ASSERT_EQ(r.per_frame.size(), 3u);
+  EXPECT_NEAR(r.per_frame[0].max_bone_rad, 0.0, 1e-7);
+  EXPECT_NEAR(r.per_frame[2].max_bone_rad, a, 1e-9);
+  EXPECT_EQ(r.per_frame[2].worst_bone, 5);  // r_forearm
+  EXPECT_NEAR(r.per_bone_mean_rad[5], a / 3.0, 1e-9);
+  EXPECT_NEAR(r.mean_bone_rad, a / 30.0, 1e-9);
+  // A looser threshold lets the 40-degree forearm pass.
+  EvalOptions loose;
+  loose.bone_threshold_rad = 45.0 * M_PI / 180.0;
+  EXPECT_EQ(EvaluateJoints(pred, truth, loose).bone_off_frame_ids, std::vector<int>{3});
+  const nlohmann::json j = r.ToJson();
+  EXPECT_EQ(j["bone_off_frames"].get<int>(), 2);
+  EXPECT_NEAR(j["per_bone_deg"]["r_forearm"].get<double>(), 40.0 / 3.0, 1e-9);
+  EXPECT_NE(r.Report().find("frames with a bone > 30 deg off: 2 of 4"), std::string::npos);
+}
+
 TEST(MetricsTest, BadOptionsAndEmptyTruthThrow) {
   const JointTable truth = Table(2);
   EvalOptions bad;
@@ -87,6 +127,9 @@ TEST(MetricsTest, BadOptionsAndEmptyTruthThrow) {
   EXPECT_THROW(EvaluateJoints(truth, truth, bad), Error);
   bad = {};
   bad.pck_thresholds_m = {-1.0};
+  EXPECT_THROW(EvaluateJoints(truth, truth, bad), Error);
+  bad = {};
+  bad.bone_threshold_rad = 0.0;
   EXPECT_THROW(EvaluateJoints(truth, truth, bad), Error);
   EXPECT_THROW(EvaluateJoints(truth, JointTable{}, {}), Error);
 }
