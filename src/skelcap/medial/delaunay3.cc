@@ -286,6 +286,14 @@ int Delaunay3::NewCell() {
   return static_cast<int>(cells_.size()) - 1;
 }
 
+void Delaunay3::ReserveCells(size_t n) {
+  const size_t need = cells_.size() + n;
+  if (need > cells_.capacity()) {
+    cells_.reserve(2 * need);
+    mark_.reserve(2 * need);
+  }
+}
+
 namespace {
 
 // kOutward[k]: the vertex positions of face k (opposite vertex k) of a
@@ -315,63 +323,81 @@ constexpr int kOthers[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
 
 }  // namespace
 
-void Delaunay3::BeginStar(size_t num_cells) {
+struct Delaunay3::StarLinker {
+  Cell* cells;
+  VertexSlot* slot;
+  uint32_t stamp;
+  int num_local, max_local;
+  int* edge;
+  size_t dim;
+  StarCell* star;
+  int size;
+
+  // Records new cell c, its apex (the new point) at position i.
+  inline void Add(int c, int i) {
+    StarCell& sc = star[size++];
+    sc.cell = c;
+    sc.apex = i;
+    sc.l[i] = 0;
+    const Cell& cell = cells[c];
+    for (int t = 0; t < 3; ++t) {
+      const int j = kOthers[i][t];
+      VertexSlot& vs = slot[static_cast<size_t>(cell.v[j] + 1)];
+      // Branch-free: a vertex is new to this star for ~1 in 6 of its visits.
+      const bool fresh = vs.stamp != stamp;
+      const int local = fresh ? num_local : vs.local;
+      num_local += fresh;
+      vs.stamp = stamp;
+      vs.local = local;
+      sc.l[j] = local;
+    }
+    for (int t = 0; t < 3; ++t) {
+      const int k = kOthers[i][t];
+      edge[sc.l[kEdge.a[i][k]] * dim + sc.l[kEdge.b[i][k]]] = c * 4 + k;
+    }
+  }
+
+  // Sets every new cell's neighbours through the apex: each face's twin.
+  inline void Link() const {
+    SKELCAP_CHECK(num_local <= max_local);
+    for (int m = 0; m < size; ++m) {
+      const StarCell& sc = star[m];
+      Cell& cell = cells[sc.cell];
+      const int i = sc.apex;
+      for (int t = 0; t < 3; ++t) {
+        const int k = kOthers[i][t];
+        cell.n[k] = edge[sc.l[kEdge.b[i][k]] * dim + sc.l[kEdge.a[i][k]]];
+      }
+    }
+  }
+};
+
+Delaunay3::StarLinker Delaunay3::BeginStar(size_t num_cells) {
   // The faces through the apex are named by their other, directed edge
   // (local ids of its two vertices in a small square table): first record
-  // every face (AddStarCell), then read each face's twin (LinkStar). No
-  // search, no branch on whether the twin was seen yet.
+  // every face (Add), then read each face's twin (Link). No search, no branch
+  // on whether the twin was seen yet.
   if (++vertex_stamp_ == 0) {
     for (VertexSlot& v : vertex_slot_) v.stamp = 0;
     vertex_stamp_ = 1;
   }
   // The star's cells correspond to the triangles of a closed surface (the
   // conflict region's boundary), which has #cells / 2 + 2 vertices.
-  max_local_ = static_cast<int>(num_cells / 2) + 2;
-  if (max_local_ > edge_dim_) {
-    edge_dim_ = static_cast<int>(std::bit_ceil(static_cast<unsigned>(max_local_)));
+  const int max_local = static_cast<int>(num_cells / 2) + 2;
+  if (max_local > edge_dim_) {
+    edge_dim_ = static_cast<int>(std::bit_ceil(static_cast<unsigned>(max_local)));
     edge_face_.assign(static_cast<size_t>(edge_dim_) * edge_dim_, -1);
   }
-  num_local_ = 0;
-  star_.clear();
-}
-
-void Delaunay3::AddStarCell(int c, int i) {
-  star_.emplace_back();
-  StarCell& sc = star_.back();
-  sc.cell = c;
-  sc.apex = i;
-  sc.l[i] = 0;
-  const Cell& cell = cells_[c];
-  const uint32_t stamp = vertex_stamp_;
-  for (int t = 0; t < 3; ++t) {
-    const int j = kOthers[i][t];
-    VertexSlot& slot = vertex_slot_[static_cast<size_t>(cell.v[j] + 1)];
-    // Branch-free: a vertex is new to this star for ~1 in 6 of its visits.
-    const bool fresh = slot.stamp != stamp;
-    const int local = fresh ? num_local_ : slot.local;
-    num_local_ += fresh;
-    slot.stamp = stamp;
-    slot.local = local;
-    sc.l[j] = local;
-  }
-  const size_t dim = static_cast<size_t>(edge_dim_);
-  for (int t = 0; t < 3; ++t) {
-    const int k = kOthers[i][t];
-    edge_face_[sc.l[kEdge.a[i][k]] * dim + sc.l[kEdge.b[i][k]]] = c * 4 + k;
-  }
-}
-
-void Delaunay3::LinkStar() {
-  SKELCAP_CHECK(num_local_ <= max_local_);
-  const size_t dim = static_cast<size_t>(edge_dim_);
-  for (const StarCell& sc : star_) {
-    Cell& cell = cells_[sc.cell];
-    const int i = sc.apex;
-    for (int t = 0; t < 3; ++t) {
-      const int k = kOthers[i][t];
-      cell.n[k] = edge_face_[sc.l[kEdge.b[i][k]] * dim + sc.l[kEdge.a[i][k]]];
-    }
-  }
+  if (star_.size() < num_cells) star_.resize(std::max(num_cells, 2 * star_.size()));
+  return StarLinker{cells_.data(),
+                    vertex_slot_.data(),
+                    vertex_stamp_,
+                    0,
+                    max_local,
+                    edge_face_.data(),
+                    static_cast<size_t>(edge_dim_),
+                    star_.data(),
+                    0};
 }
 
 bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
@@ -413,11 +439,12 @@ bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
     return false;
   }
   s->dimension = 3;
+  ReserveCells(5);
   const int f = NewCell();
   Cell& fc = cells_[f];
   fc = Cell{{0, i1, i2, i3}, {-1, -1, -1, -1}};
   if (OrientIds(0, i1, i2, i3, s) < 0) std::swap(cells_[f].v[0], cells_[f].v[1]);
-  BeginStar(4);
+  StarLinker star = BeginStar(4);
   for (int i = 0; i < 4; ++i) {
     const int g = NewCell();
     Cell gc = cells_[f];
@@ -428,9 +455,9 @@ bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
     gc.n[i] = f * 4 + i;
     cells_[g] = gc;
     cells_[f].n[i] = g * 4 + i;
-    AddStarCell(g, i);
+    star.Add(g, i);
   }
-  LinkStar();
+  star.Link();
   inserted_[0] = inserted_[i1] = inserted_[i2] = inserted_[i3] = 1;
   last_cell_ = f;
   return true;
@@ -527,7 +554,6 @@ bool Delaunay3::CoplanarHullConflict(const int v[4], int inf_pos, int p, Delauna
 }
 
 bool Delaunay3::InConflict(int c, int p, Delaunay3Summary* s) {
-  ++s->num_conflict_tests;
   const Cell& cell = cells_[c];
   const double* pp = &pts_[p].x;
   if ((cell.v[0] | cell.v[1] | cell.v[2] | cell.v[3]) >= 0) {
@@ -567,53 +593,81 @@ void Delaunay3::Insert(int p, Delaunay3Summary* s) {
   ++stamp_;
   const uint8_t in_mark = static_cast<uint8_t>(2 * stamp_);
   const uint8_t out_mark = static_cast<uint8_t>(2 * stamp_ + 1);
-  conflict_.clear();
-  boundary_.clear();
-  stack_.clear();
-  mark_[c0] = in_mark;
-  conflict_.push_back(c0);
-  stack_.push_back(c0);
-  while (!stack_.empty()) {
-    const int c = stack_.back();
-    stack_.pop_back();
+  // The search works on local copies of the members (the byte-sized mark
+  // stores may alias anything, which would reload every member after each).
+  const Cell* const cells = cells_.data();
+  uint8_t* const mark = mark_.data();
+  int *stack = stack_.data(), *conflict = conflict_.data(), *boundary = boundary_.data();
+  size_t num_stack = 0, num_conflict = 0, num_boundary = 0;
+  auto append = [](std::vector<int>& buffer, int*& data, size_t& size, int x) {
+    if (size == buffer.size()) [[unlikely]] {
+      buffer.resize(std::max<size_t>(64, 2 * buffer.size()));
+      data = buffer.data();
+    }
+    data[size++] = x;
+  };
+  long long num_tests = 0;
+  mark[c0] = in_mark;
+  append(conflict_, conflict, num_conflict, c0);
+  append(stack_, stack, num_stack, c0);
+  while (num_stack > 0) {
+    const int c = stack[--num_stack];
+    // The 4 neighbours are distinct cells: their tests are independent, so
+    // all are done before any result is branched on.
+    int nbs[4];
+    uint8_t ms[4];
     for (int i = 0; i < 4; ++i) {
-      const int nb = cells_[c].n[i] >> 2;
-      const uint8_t m = mark_[nb];
-      if (m == in_mark) continue;
-      if (m != out_mark) {
-        if (InConflict(nb, p, s)) {
-          mark_[nb] = in_mark;
-          conflict_.push_back(nb);
-          stack_.push_back(nb);
-          continue;
-        }
-        mark_[nb] = out_mark;
+      nbs[i] = cells[c].n[i] >> 2;
+      ms[i] = mark[nbs[i]];
+    }
+    for (int i = 0; i < 4; ++i) {
+      if (ms[i] != in_mark && ms[i] != out_mark) {
+        ++num_tests;
+        ms[i] = InConflict(nbs[i], p, s) ? in_mark : out_mark;
       }
-      boundary_.push_back(c * 4 + i);
+    }
+    for (int i = 0; i < 4; ++i) {
+      const int nb = nbs[i];
+      if (ms[i] == in_mark) {
+        if (mark[nb] == in_mark) continue;
+        // Its neighbours are tested soon (a stack): start loading them.
+        for (int j = 0; j < 4; ++j) __builtin_prefetch(&cells[cells[nb].n[j] >> 2]);
+        mark[nb] = in_mark;
+        append(conflict_, conflict, num_conflict, nb);
+        append(stack_, stack, num_stack, nb);
+        continue;
+      }
+      mark[nb] = out_mark;
+      append(boundary_, boundary, num_boundary, c * 4 + i);
     }
   }
+  s->num_conflict_tests += num_tests;
   // The star of p over the boundary of its conflict region. Conflict cells
   // are freed only afterwards, so their data stay readable.
-  BeginStar(boundary_.size());
-  for (const int b : boundary_) {
+  ReserveCells(num_boundary);
+  StarLinker star = BeginStar(num_boundary);
+  Cell* const out = cells_.data();
+  for (size_t k = 0; k < num_boundary; ++k) {
+    const int b = boundary[k];
     const int c = b >> 2, i = b & 3;
     const int nc = NewCell();
     // Copy, then patch in place (patching a stack copy first stalls the
-    // 16-byte copy on store forwarding); n[k != i] are set by LinkStar.
-    Cell& cell = cells_[nc];
-    cell = cells_[c];
+    // 16-byte copy on store forwarding); n[k != i] are set by Link.
+    Cell& cell = out[nc];
+    cell = out[c];
     cell.v[i] = p;
     const int outside = cell.n[i];
-    cells_[outside >> 2].n[outside & 3] = nc * 4 + i;
-    AddStarCell(nc, i);
+    out[outside >> 2].n[outside & 3] = nc * 4 + i;
+    star.Add(nc, i);
   }
-  s->num_cells_created += static_cast<long long>(star_.size());
-  LinkStar();
-  for (const int c : conflict_) {
-    cells_[c].v[0] = kDead;
+  s->num_cells_created += static_cast<long long>(num_boundary);
+  star.Link();
+  for (size_t k = 0; k < num_conflict; ++k) {
+    const int c = conflict[k];
+    out[c].v[0] = kDead;
     free_.push_back(c);
   }
-  last_cell_ = star_.back().cell;
+  last_cell_ = star.star[star.size - 1].cell;
 }
 
 Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {

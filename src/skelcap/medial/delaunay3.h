@@ -89,10 +89,13 @@ class Delaunay3 {
   static int InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const Vec3& e);
 
  private:
-  struct P3 {
+  // Points and cells aligned to their size, so that none straddles two
+  // cache lines (a large vector's storage from malloc starts 16 bytes past a
+  // page: half of 32-byte records would straddle).
+  struct alignas(32) P3 {
     double x, y, z;
   };
-  struct Cell {
+  struct alignas(32) Cell {
     int v[4];  // vertex ids (sorted order), kInfinite for the ghost vertex, v[0] = kDead if free
     int n[4];  // neighbour across face i (opposite v[i]) as cell * 4 + face index in that cell
   };
@@ -106,12 +109,16 @@ class Delaunay3 {
   bool InConflict(int cell, int p, Delaunay3Summary* s);
   bool PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s);
   bool CoplanarHullConflict(const int v[4], int inf_pos, int p, Delaunay3Summary* s);
+  // A free cell (the free list's last, else a new one). Reallocates cells_
+  // unless ReserveCells(n) was called for the n cells made since.
   int NewCell();
-  // The star of a new point: BeginStar(#cells), AddStarCell for each new cell
-  // (whose vertices and outer neighbour are set), then LinkStar.
-  void BeginStar(size_t num_cells);
-  void AddStarCell(int cell, int apex_pos);
-  void LinkStar();
+  void ReserveCells(size_t n);
+  // The star of a new point: star = BeginStar(#cells), star.Add for each new
+  // cell (whose vertices and outer neighbour are set), then star.Link(). The
+  // linker holds working copies of the members it touches (so the loops keep
+  // them in registers); the cells must not move in between (ReserveCells).
+  struct StarLinker;
+  StarLinker BeginStar(size_t num_cells);
   bool LexLess(int a, int b) const;
   int OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const;
 
@@ -125,6 +132,8 @@ class Delaunay3 {
   std::vector<uint8_t> mark_;
   uint32_t stamp_ = 0;
   std::vector<int> free_;
+  // Search buffers, used as raw arrays: their size is their capacity (grown
+  // by doubling, never shrunk), the entries in use are counted locally.
   std::vector<int> stack_, conflict_, boundary_;
   // The star being linked: each new cell, its apex position and the local ids
   // of its other three vertices (l[apex] unused).
@@ -141,7 +150,6 @@ class Delaunay3 {
   };
   std::vector<VertexSlot> vertex_slot_;
   uint32_t vertex_stamp_ = 0;
-  int num_local_ = 0, max_local_ = 0;
   std::vector<int> edge_face_;
   int edge_dim_ = 0;
   std::vector<uint8_t> inserted_;
