@@ -131,6 +131,8 @@ void FitOptions::Check() const {
   SKELCAP_REQUIRE(limit_sigma_rad >= 0, "FitOptions.limit_sigma_rad must be >= 0");
   SKELCAP_REQUIRE(angle_prior_sigma_rad >= 0, "FitOptions.angle_prior_sigma_rad must be >= 0");
   SKELCAP_REQUIRE(floor_contact_sigma_m >= 0, "FitOptions.floor_contact_sigma_m must be >= 0");
+  SKELCAP_REQUIRE(std::isfinite(floor_contact_offset_m),
+                  "FitOptions.floor_contact_offset_m must be finite");
   SKELCAP_REQUIRE(min_points >= 1, "FitOptions.min_points must be >= 1");
   lm.Check();
 }
@@ -200,8 +202,9 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
     problem.SetAnglePrior(pose->angles, options.angle_prior_sigma_rad);
   }
   if (options.floor_contact_sigma_m > 0) {
-    problem.SetFloorContact(model_->spec().ankle_height_fraction * model_->height_m(),
-                            options.floor_contact_sigma_m);
+    problem.SetFloorContact(
+        model_->spec().ankle_height_fraction * model_->height_m() + options.floor_contact_offset_m,
+        options.floor_contact_sigma_m);
   }
   DenseLmOptions lm_options = options.lm;
   lm_options.max_iterations = options.lm_iterations_per_m_step;

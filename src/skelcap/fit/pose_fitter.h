@@ -59,6 +59,10 @@ struct FitOptions {
   // (docs/results/fit.md, session 5): the common vertical error's sd over
   // frames 27 -> 20 mm, MPJPE 36.0 -> 31.9 mm.
   double floor_contact_sigma_m = 0.01;
+  // Added to the floor contact's target (the model's ankle height), m; any
+  // finite value. The tracker lowers it for a model that stands taller than
+  // the person (TrackerOptions::floor_from_top); 0 = the model's own.
+  double floor_contact_offset_m = 0.0;
   LmBackend backend = LmBackend::kDenseLm;
   DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
   int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1

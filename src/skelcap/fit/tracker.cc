@@ -375,6 +375,22 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   return best;
 }
 
+double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points) {
+  if (points.size() < 50) return 0.0;
+  std::vector<double> z(points.size());
+  for (size_t i = 0; i < points.size(); ++i) z[i] = points[i].z();
+  const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + k, z.end());
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const double ext = model.spec().segments[kHeadSegment].extension_fraction;
+  const Vec3 head_top =
+      kin.start[kHeadSegment] + (1.0 + ext) * (kin.end[kHeadSegment] - kin.start[kHeadSegment]);
+  const double ankle = std::min(kin.end[kLShin].z(), kin.end[kRShin].z());
+  const double ankle_height = model.spec().ankle_height_fraction * model.height_m();
+  return (head_top.z() - ankle) - (z[k] - ankle_height);
+}
+
 void TrackerOptions::Check() const {
   fit.Check();
   init.Check();
@@ -391,6 +407,8 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(max_joint_speed_mps >= 0, "TrackerOptions.max_joint_speed_mps must be >= 0");
   SKELCAP_REQUIRE(limb_seeds >= 1, "TrackerOptions.limb_seeds must be >= 1");
   SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
+  SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
+                  "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
 }
 
 const char* FrameStatusName(FrameStatus s) {
@@ -447,6 +465,7 @@ TrackerState Tracker::state() const {
   st.recent_log_likelihoods = recent_ll_;
   st.limb_wait = limb_wait_;
   st.limb_failures = limb_failures_;
+  st.floor_offset_m = options_.fit.floor_contact_offset_m;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -472,8 +491,10 @@ void Tracker::Restore(const TrackerState& st) {
     SKELCAP_REQUIRE(st.limb_wait[c] >= 0 && st.limb_failures[c] >= 0,
                     "tracker state: a limb wait or failure count is negative");
   }
+  SKELCAP_REQUIRE(std::isfinite(st.floor_offset_m), "tracker state: the floor offset is not finite");
   limb_wait_ = st.limb_wait;
   limb_failures_ = st.limb_failures;
+  options_.fit.floor_contact_offset_m = st.floor_offset_m;
 }
 
 Pose Tracker::Predict() {
@@ -553,6 +574,22 @@ bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
   return tried > 0;
 }
 
+TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m) {
+  SKELCAP_REQUIRE(radii_m.size() == points.size(),
+                  "Tracker::Step: " + std::to_string(radii_m.size()) + " point radii for " +
+                      std::to_string(points.size()) + " points");
+  fitter_.SetPointRadii(&radii_m);
+  TrackResult result;
+  try {
+    result = Step(points);
+  } catch (...) {
+    fitter_.SetPointRadii(nullptr);
+    throw;
+  }
+  fitter_.SetPointRadii(nullptr);
+  return result;
+}
+
 TrackResult Tracker::Step(const std::vector<Vec3>& points) {
   const auto t0 = Clock::now();
   TrackResult result;
@@ -570,10 +607,25 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
   if (!initialized_) {
     const InitResult init = InitializePose(model_, points, options_.init);
     pose = init.pose;
+    // The initial pose is fitted without the floor contact: how much taller
+    // than the person the model stands in it sets the track's floor offset.
+    options_.fit.floor_contact_offset_m = 0.0;
+    if (options_.floor_from_top && options_.fit.floor_contact_sigma_m > 0) {
+      const double excess = StatureExcess(model_, pose, points);
+      if (excess > options_.floor_from_top_tolerance_m) {
+        options_.fit.floor_contact_offset_m = -excess;
+      }
+    }
     fit = fitter_.Fit(points, options_.fit, &pose);  // same units as the running median
     result.candidates_tried = init.num_candidates;
     result.status = FrameStatus::kInitialized;
     result.message = "automatic initialization, best of " + std::to_string(init.num_candidates);
+    if (options_.fit.floor_contact_offset_m != 0.0) {
+      std::ostringstream os;
+      os << "; the model stands " << std::lround(-1000.0 * options_.fit.floor_contact_offset_m)
+         << " mm taller than the points: floor contact offset";
+      result.message += os.str();
+    }
     Check(points, pose, fit, &result);
   } else {
     pose = Predict();
@@ -648,6 +700,7 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
     }
   }
   result.fit = fit;
+  result.floor_offset_m = options_.fit.floor_contact_offset_m;
   Fill(pose, &result);
   // A limb whose support is back may be re-seeded at once when it is lost
   // again; a fresh start forgets the waits.

@@ -155,8 +155,35 @@ struct TrackerOptions {
   // for a capture with a chair or a hidden limb, 10 cuts the fit from 81 to
   // 7 ms per frame (median, data/real/uu-4cam frames 0-59).
   int limb_retry_frames = 0;
+  // A model of the wrong proportions (paper §5: segment lengths 20 % off)
+  // cannot both stand on the floor and reach the head's points: with a
+  // spine too long and the feet held on the floor (FitOptions::
+  // floor_contact_sigma_m) the neck ends at the chin and the head folds
+  // forward (walk, 20 % error, seeds 2 and 4: the head > 30 degrees off on
+  // 85 and 66 of 100 frames). With floor_from_top, the initialization
+  // measures how much taller the model stands in its first pose than the
+  // points (StatureExcess); if more than floor_from_top_tolerance_m, the
+  // floor contact's target is lowered by that much for the rest of the
+  // track (FitOptions::floor_contact_offset_m): the body hangs from its
+  // head's points, the feet pass through the floor, and every bone keeps
+  // its direction. A model that stands shorter is left on the floor (its
+  // head stretches up, no bone turns), and so is one of the right size: the
+  // measure depends on how the head's points spread (the right model
+  // measures -80 to -20 mm on the walk's frames 0, 100, 200, 300 and the
+  // kick's frame 0, +50 to +65 mm on fit/synthetic_points' walk), hence the
+  // tolerance; docs/results/size.md. >= 0.
+  bool floor_from_top = true;
+  double floor_from_top_tolerance_m = 0.08;
   void Check() const;
 };
+
+// How much taller (m) the model stands at `pose` than the person the points
+// show: the height of the head primitive's far end (its end plus the head's
+// extension) above the lower ankle, minus the height of the points' top
+// (99th percentile of z) above the model's ankle height over the floor
+// (z = 0). A pose's vertical position does not matter. Fewer than 50 points
+// give 0.
+double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points);
 
 // Limb chains of the local re-initialization: head, left arm, right arm,
 // left leg, right leg (TrackerState::limb_wait).
@@ -189,6 +216,7 @@ struct TrackResult {
   bool low_likelihood = false;
   bool too_fast = false;
   double running_median_log_likelihood = 0.0;
+  double floor_offset_m = 0.0;  // floor contact offset in use (TrackerOptions::floor_from_top)
   int candidates_tried = 0;  // fits beyond the first (re-initialization)
   double total_ms = 0.0;
   std::string BriefReport() const;
@@ -210,6 +238,7 @@ struct TrackerState {
   // Frames each limb chain still waits before its next re-seed (back-off).
   std::array<int, kNumLimbChains> limb_wait{};
   std::array<int, kNumLimbChains> limb_failures{};  // failed re-seeds in a row
+  double floor_offset_m = 0.0;  // of the floor contact (TrackerOptions::floor_from_top)
   std::string rng;                                  // std::mt19937 state (operator<< text)
 };
 
@@ -219,6 +248,9 @@ class Tracker {
   Tracker(const BodyModel& model, const TrackerOptions& options);
 
   TrackResult Step(const std::vector<Vec3>& points);
+  // The same with the points' medial ball radii (m, one per point), which the
+  // tracking fits' limb rescue uses (FitOptions::limb_rescue_min_points).
+  TrackResult Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m);
   // Forgets the track; the next Step initializes.
   void Reset();
   const BodyModel& model() const { return model_; }
@@ -249,6 +281,7 @@ class Tracker {
   std::vector<double> recent_ll_;
   std::array<int, kNumLimbChains> limb_wait_{};
   std::array<int, kNumLimbChains> limb_failures_{};
+  // options_.fit.floor_contact_offset_m is the track's (floor_from_top).
 };
 
 }  // namespace skelcap

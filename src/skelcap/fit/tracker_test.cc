@@ -322,6 +322,95 @@ TEST(TrackerTest, EstimatesHeightFromAStandingPerson) {
   EXPECT_EQ(EstimateHeightFromPoints(std::vector<Vec3>(10, Vec3::Zero())), 0.0);
 }
 
+double BoneAngleDeg(const JointPositions& a, const JointPositions& b, int from, int to) {
+  const Vec3 u = a[to] - a[from];
+  const Vec3 v = b[to] - b[from];
+  return std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / M_PI;
+}
+
+// The default model with the spine `factor` times its length.
+ModelSpec LongerSpine(double factor) {
+  ModelSpec spec = ModelSpec::Default();
+  spec.segments[kSpine].length_fraction *= factor;
+  return spec;
+}
+
+TEST(TrackerTest, StatureExcessIsHowMuchTallerTheModelStandsThanThePoints) {
+  const BodyModel truth_model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(3);
+  for (int frame : {0, 7, 15}) {
+    const Pose truth = SyntheticWalkPose(truth_model, WalkOptions(), frame);
+    const std::vector<Vec3> points =
+        SampleMedialPoints(truth_model, truth, PointSamplingOptions(), &rng);
+    // The right model at the right pose: within the default tolerance.
+    EXPECT_LT(StatureExcess(truth_model, truth, points),
+              TrackerOptions().floor_from_top_tolerance_m)
+        << frame;
+    // The same angles on a model whose spine is 20 % longer: taller by 20 %
+    // of the spine (its vertical part), whatever the pose's height.
+    const BodyModel tall(LongerSpine(1.2), 1.75);
+    Pose shifted = truth;
+    shifted.world_from_body.translation.z() += 0.3;
+    const double spine_m = truth_model.length_m(kSpine);
+    EXPECT_NEAR(StatureExcess(tall, shifted, points) - StatureExcess(truth_model, truth, points),
+                0.2 * spine_m, 0.01 * spine_m)
+        << frame;
+  }
+  EXPECT_EQ(StatureExcess(truth_model, Pose(), std::vector<Vec3>(10, Vec3::Zero())), 0.0);
+}
+
+// Paper §5's size experiment in small: the person is the default model, the
+// tracker's model has a spine 20 % too long (11 cm). Held on the floor by
+// its feet, its neck ends near the chin and the head folds forward (the
+// walk's seeds 2 and 4 at 20 %: the head > 30 degrees off on most frames);
+// hung from the head's points (floor_from_top), every bone keeps its
+// direction.
+TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
+  const BodyModel truth_model(ModelSpec::Default(), 1.75);
+  const BodyModel wrong(LongerSpine(1.2), 1.75);
+  WalkOptions walk;
+  walk.start_heading_rad = 0.7;
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<JointPositions> truth;
+  std::mt19937 rng(11);
+  for (int f = 0; f < 12; ++f) {
+    const Pose p = SyntheticWalkPose(truth_model, walk, f);
+    frames.push_back(SampleMedialPoints(truth_model, p, PointSamplingOptions(), &rng));
+    truth.push_back(TruthJoints(truth_model, p));
+  }
+  // Worst angle over the frames of the head bone (neck -> head) and of the
+  // bench's other bones (spine, arms, legs).
+  auto worst_bones_deg = [&](bool floor_from_top, double* offset_m) {
+    TrackerOptions options;
+    options.floor_from_top = floor_from_top;
+    Tracker tracker(wrong, options);
+    std::array<double, 2> worst{};
+    for (size_t f = 0; f < frames.size(); ++f) {
+      const TrackResult r = tracker.Step(frames[f]);
+      EXPECT_TRUE(r.has_pose);
+      *offset_m = r.floor_offset_m;
+      for (int s = 0; s < kNumModelSegments; ++s) {
+        if (s == kShoulders || s == kHips) continue;
+        const auto [a, b] = kModelSegmentJoints[s];
+        double& w = worst[s == kHeadSegment ? 0 : 1];
+        w = std::max(w, BoneAngleDeg(r.joints, truth[f], a, b));
+      }
+    }
+    std::printf("floor_from_top %d: worst head %.1f deg, other bones %.1f deg, offset %.3f m\n",
+                floor_from_top, worst[0], worst[1], *offset_m);
+    return worst;
+  };
+  double offset_m = 0.0;
+  const std::array<double, 2> held = worst_bones_deg(false, &offset_m);
+  EXPECT_EQ(offset_m, 0.0);
+  const std::array<double, 2> hung = worst_bones_deg(true, &offset_m);
+  // The floor target lowered by about the spine's excess (11.3 cm).
+  EXPECT_NEAR(offset_m, -0.2 * truth_model.length_m(kSpine), 0.04);
+  EXPECT_GT(held[0], 30.0);
+  EXPECT_LT(hung[0], 30.0);
+  EXPECT_LT(hung[1], 30.0);
+}
+
 TEST(TrackerTest, BadOptionsThrow) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   TrackerOptions options;
@@ -329,6 +418,9 @@ TEST(TrackerTest, BadOptionsThrow) {
   EXPECT_THROW(Tracker(model, options), Error);
   options = TrackerOptions();
   options.init.num_headings = 0;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.floor_from_top_tolerance_m = -0.01;
   EXPECT_THROW(Tracker(model, options), Error);
 }
 

@@ -291,6 +291,7 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"recent_log_likelihoods", st.recent_log_likelihoods},
           {"limb_wait", st.limb_wait},
           {"limb_failures", st.limb_failures},
+          {"floor_offset_m", st.floor_offset_m},
           {"rng", st.rng}};
 }
 
@@ -306,6 +307,8 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   st.last_joints = JointsFromJson(j.at("last_joints"));
   for (const auto& v : j.at("recent_log_likelihoods")) st.recent_log_likelihoods.push_back(JsonDouble(v));
   st.rng = j.at("rng").get<std::string>();
+  // Absent in checkpoints written before TrackerOptions::floor_from_top.
+  if (j.contains("floor_offset_m")) st.floor_offset_m = JsonDouble(j.at("floor_offset_m"));
   // Absent in checkpoints written before the back-off.
   for (auto [key, out] : {std::pair{"limb_wait", &st.limb_wait}, {"limb_failures", &st.limb_failures}}) {
     if (!j.contains(key)) continue;
@@ -697,7 +700,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.full_silhouettes = w.full_silhouettes;
     rec.border_silhouettes = w.border_silhouettes;
     const auto t0 = Clock::now();
-    rec.track = tracker.Step(w.medial.points);
+    rec.track = tracker.Step(w.medial.points, w.medial.radius_m);
     rec.times.fit_ms = MsSince(t0);
     rec.times.silhouettes_ms = w.silhouettes_ms;
     rec.times.hull_ms = w.hull_ms;

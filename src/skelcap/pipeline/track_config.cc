@@ -216,6 +216,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("fit", "min_points", &f.min_points, "fewer medial points: no fit for the frame");
   b.Double("fit", "floor_contact_sigma_m", &f.floor_contact_sigma_m,
            "the lower ankle pulled to the ankle height above z = 0, metres; 0 = off");
+  b.Int("fit", "limb_rescue_min_points", &f.limb_rescue_min_points,
+        "outlier points within reach of an elbow/knee that make the fit retry that forearm/shin pointed at them; 0 = off");
   // [tracker]
   TrackerOptions& t = o->tracker;
   b.Choice("tracker", "prediction", &t.prediction,
@@ -235,6 +237,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("tracker", "limb_retry_frames", &t.limb_retry_frames,
         "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
   b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
+  b.Bool("tracker", "floor_from_top", &t.floor_from_top,
+         "a model taller or shorter than the points at the start moves the floor contact's target by the difference");
+  b.Double("tracker", "floor_from_top_tolerance_m", &t.floor_from_top_tolerance_m,
+           "stature difference (m) below which floor_from_top changes nothing");
   return entries;
 }
 

@@ -12,6 +12,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/silhouette/silhouette_extractor.h"
+#include "skelcap/silhouette/toy_scene.h"
 #include "skelcap/synth/actor.h"
 #include "skelcap/synth/camera_rig.h"
 #include "skelcap/synth/mesh_sequence.h"
@@ -270,30 +271,27 @@ TEST(ContourSimplify, ThinSliverDoesNotCrossItself) {
   for (double tol : {1.0, 1.5, 2.0, 3.0}) ExpectRepaired(Sliver(1), tol, "sliver");
 }
 
-// Random masks: blobs, holes, islands in holes, diagonal links, 1 px lines.
-cv::Mat RandomMask(uint32_t seed, int w = 200, int h = 150) {
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> ux(-10, w + 10), uy(-10, h + 10), ur(2, 35);
-  cv::Mat m(h, w, CV_8U, cv::Scalar(0));
-  for (int k = 0; k < 14; ++k) {
-    const cv::Point c(ux(rng), uy(rng));
-    const int r = ur(rng);
-    cv::ellipse(m, c, cv::Size(r, r / 3 + 1), k * 23.0, 0, 360, cv::Scalar(k % 3 ? 255 : 0),
-                cv::FILLED);
-  }
-  std::uniform_int_distribution<int> px(0, w - 1), py(0, h - 1);
-  for (int k = 0; k < 400; ++k) m.at<uint8_t>(py(rng), px(rng)) ^= 255;
-  for (int k = 0; k < 4; ++k)
-    cv::line(m, cv::Point(px(rng), py(rng)), cv::Point(px(rng), py(rng)),
-             cv::Scalar(k % 2 ? 255 : 0), 1);
-  return m;
+// Random masks: blobs, holes, islands in holes, diagonal links, 1 px lines
+// (silhouette/toy_scene.h).
+cv::Mat RandomTestMask(uint32_t seed) {
+  RandomMaskOptions o;
+  o.width = 200;
+  o.height = 150;
+  o.ellipses = 14;
+  o.max_radius_px = 35;
+  o.minor_divisor = 3;
+  o.angle_step_deg = 23.0;
+  o.flipped_pixels = 400;
+  o.random_lines = 4;
+  o.corner_line = false;
+  return skelcap::RandomMask(seed, o);
 }
 
 TEST(ContourSimplify, RandomMasksAreSimpleDisjointAndPlainWhenPlainIsValid) {
   int plain_broken = 0, identical = 0, cases = 0;
   for (uint32_t seed = 1; seed <= 12; ++seed)
     for (double tol : {0.7, 1.0, 1.5, 2.0, 3.0}) {
-      const Outcome r = Simplify(RandomMask(seed), tol);
+      const Outcome r = Simplify(RandomTestMask(seed), tol);
       SCOPED_TRACE("seed " + std::to_string(seed) + ", " + std::to_string(tol) + " px");
       ++cases;
       EXPECT_EQ(r.repaired.total(), 0) << r.repaired.str();
@@ -317,7 +315,7 @@ TEST(ContourSimplify, RandomMasksAreSimpleDisjointAndPlainWhenPlainIsValid) {
 }
 
 TEST(ContourSimplify, DisjointOffIsPlainDouglasPeucker) {
-  const cv::Mat mask = RandomMask(3);
+  const cv::Mat mask = RandomTestMask(3);
   std::vector<CrackContour> cracks;
   TraceCrackContours(mask, &cracks);
   ContourSimplifyOptions o;
@@ -334,7 +332,7 @@ TEST(ContourSimplify, DisjointOffIsPlainDouglasPeucker) {
 
 TEST(ContourSimplify, OutputDoesNotDependOnTheGrid) {
   std::vector<CrackContour> cracks;
-  TraceCrackContours(RandomMask(5), &cracks);
+  TraceCrackContours(RandomTestMask(5), &cracks);
   ContourSimplifyOptions o;
   o.tolerance_px = 2.0;
   std::vector<Contour> ref, out;

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "skelcap/core/error.h"
+#include "skelcap/silhouette/toy_scene.h"
 
 namespace skelcap {
 namespace {
@@ -17,26 +18,17 @@ Silhouette ToSilhouette(const std::vector<CrackContour>& cs) {
 }
 
 // A mask with blobs, holes, islands in holes, thin lines, diagonal links and
-// isolated pixels, some touching the image border.
-cv::Mat RandomMask(uint32_t seed, int w = 160, int h = 120) {
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> ux(-10, w + 10), uy(-10, h + 10), ur(2, 30);
-  cv::Mat m(h, w, CV_8U, cv::Scalar(0));
-  for (int k = 0; k < 12; ++k) {
-    const cv::Point c(ux(rng), uy(rng));
-    const int r = ur(rng);
-    cv::ellipse(m, c, cv::Size(r, r / 2 + 1), k * 17.0, 0, 360, cv::Scalar(k % 3 ? 255 : 0),
-                cv::FILLED);
-  }
-  std::uniform_int_distribution<int> px(0, w - 1), py(0, h - 1);
-  for (int k = 0; k < 300; ++k) m.at<uint8_t>(py(rng), px(rng)) ^= 255;
-  cv::line(m, cv::Point(5, 5), cv::Point(w - 5, h - 30), cv::Scalar(255), 1);
-  return m;
+// isolated pixels, some touching the image border (silhouette/toy_scene.h).
+cv::Mat RandomTestMask(uint32_t seed, int w = 160, int h = 120) {
+  RandomMaskOptions o;
+  o.width = w;
+  o.height = h;
+  return skelcap::RandomMask(seed, o);
 }
 
 TEST(ContourTest, CrackContoursReproduceTheMaskExactly) {
   for (uint32_t seed = 1; seed <= 20; ++seed) {
-    const cv::Mat mask = RandomMask(seed);
+    const cv::Mat mask = RandomTestMask(seed);
     std::vector<CrackContour> cs;
     TraceCrackContours(mask, &cs);
     int64_t twice = 0;
@@ -122,7 +114,7 @@ TEST(ContourTest, FullAndEmptyMasks) {
 
 TEST(ContourTest, FillRestoresEachComponent) {
   for (uint32_t seed = 1; seed <= 5; ++seed) {
-    const cv::Mat mask = RandomMask(seed);
+    const cv::Mat mask = RandomTestMask(seed);
     std::vector<CrackContour> cs;
     TraceCrackContours(mask, &cs);
     // Each contour fills exactly |area| pixels; the even-odd (xor) union of
@@ -141,7 +133,7 @@ TEST(ContourTest, FillRestoresEachComponent) {
 
 TEST(ContourTest, SimplificationStaysWithinTolerance) {
   const double tol = 0.7;
-  const cv::Mat mask = RandomMask(7, 300, 200);
+  const cv::Mat mask = RandomTestMask(7, 300, 200);
   std::vector<CrackContour> cs;
   TraceCrackContours(mask, &cs);
   Silhouette simplified;

@@ -1,6 +1,7 @@
 #include "skelcap/silhouette/toy_scene.h"
 
 #include <cmath>
+#include <random>
 
 #include <opencv2/imgproc.hpp>
 
@@ -125,6 +126,28 @@ double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
   const int inter = cv::countNonZero(na & nb);
   const int uni = cv::countNonZero(na | nb);
   return uni == 0 ? 1.0 : static_cast<double>(inter) / uni;
+}
+
+cv::Mat RandomMask(uint32_t seed, const RandomMaskOptions& o) {
+  SKELCAP_REQUIRE(o.width > 10 && o.height > 30 && o.max_radius_px >= 2 && o.minor_divisor >= 1,
+                  "RandomMask: bad options");
+  const int w = o.width, h = o.height;
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> ux(-10, w + 10), uy(-10, h + 10), ur(2, o.max_radius_px);
+  cv::Mat m(h, w, CV_8U, cv::Scalar(0));
+  for (int k = 0; k < o.ellipses; ++k) {
+    const cv::Point c(ux(rng), uy(rng));
+    const int r = ur(rng);
+    cv::ellipse(m, c, cv::Size(r, r / o.minor_divisor + 1), k * o.angle_step_deg, 0, 360,
+                cv::Scalar(k % 3 ? 255 : 0), cv::FILLED);
+  }
+  std::uniform_int_distribution<int> px(0, w - 1), py(0, h - 1);
+  for (int k = 0; k < o.flipped_pixels; ++k) m.at<uint8_t>(py(rng), px(rng)) ^= 255;
+  for (int k = 0; k < o.random_lines; ++k)
+    cv::line(m, cv::Point(px(rng), py(rng)), cv::Point(px(rng), py(rng)),
+             cv::Scalar(k % 2 ? 255 : 0), 1);
+  if (o.corner_line) cv::line(m, cv::Point(5, 5), cv::Point(w - 5, h - 30), cv::Scalar(255), 1);
+  return m;
 }
 
 }  // namespace skelcap

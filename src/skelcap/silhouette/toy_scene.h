@@ -38,6 +38,23 @@ struct ToyScene {
 
 ToyScene MakeToyScene(const ToySceneOptions& options = {});
 
+// A random binary mask for the contour tests: filled ellipses (a third of
+// them cut out again: holes, islands in holes), isolated pixels flipped,
+// 1 px lines (diagonal links), some of it over the image border. The same
+// seed and options give the same mask.
+struct RandomMaskOptions {
+  int width = 160;
+  int height = 120;
+  int ellipses = 12;
+  int max_radius_px = 30;         // major semi-axis drawn from [2, max]
+  int minor_divisor = 2;          // minor semi-axis = major / divisor + 1
+  double angle_step_deg = 17.0;   // ellipse k is turned by k * step
+  int flipped_pixels = 300;
+  int random_lines = 0;           // lines between random pixels, alternately cut and drawn
+  bool corner_line = true;        // a line from (5, 5) to (w - 5, h - 30)
+};
+cv::Mat RandomMask(uint32_t seed, const RandomMaskOptions& options = {});
+
 // Intersection over union of two masks (nonzero = set); 1 when both are empty.
 double MaskIoU(const cv::Mat& a, const cv::Mat& b);
 
