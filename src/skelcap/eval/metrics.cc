@@ -69,7 +69,7 @@ EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
     const JointPositions& p = *it->second;
     const JointPositions& t = *row.joints;
     for (int b = 0; b < kNumEvalBones; ++b) {
-      const auto [j0, j1] = kEvalBones[b];
+      const auto [j0, j1] = kModelSegmentJoints[kEvalBoneSegments[b]];
       const double a = BoneAngle(p[j1] - p[j0], t[j1] - t[j0]);
       bone_sum[b] += a;
       if (a > fe.max_bone_rad) {
@@ -140,7 +140,7 @@ std::string EvalResult::Report() const {
   }
   os << "per bone (mean direction error, deg):\n";
   for (int b = 0; b < kNumEvalBones; ++b) {
-    std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", kEvalBoneNames[b], per_bone_mean_rad[b] * 180.0 / M_PI);
+    std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", EvalBoneName(b), per_bone_mean_rad[b] * 180.0 / M_PI);
     os << buf;
   }
   if (!worst_frames.empty()) {
@@ -148,7 +148,7 @@ std::string EvalResult::Report() const {
     for (const FrameError& f : worst_frames) {
       std::snprintf(buf, sizeof buf, "  %6d %7.1f %7.1f %-11s %6.1f %s\n", f.frame, f.mean_m * 1e3,
                     f.max_m * 1e3, f.worst_joint >= 0 ? kJointNames[f.worst_joint] : "-",
-                    f.max_bone_rad * 180.0 / M_PI, f.worst_bone >= 0 ? kEvalBoneNames[f.worst_bone] : "-");
+                    f.max_bone_rad * 180.0 / M_PI, f.worst_bone >= 0 ? EvalBoneName(f.worst_bone) : "-");
       os << buf;
     }
   }
@@ -182,7 +182,7 @@ nlohmann::json EvalResult::ToJson() const {
   j["bone_off_frame_ids"] = bone_off_frame_ids;
   j["mean_bone_deg"] = mean_bone_rad * 180.0 / M_PI;
   nlohmann::json per_bone = nlohmann::json::object();
-  for (int b = 0; b < kNumEvalBones; ++b) per_bone[kEvalBoneNames[b]] = per_bone_mean_rad[b] * 180.0 / M_PI;
+  for (int b = 0; b < kNumEvalBones; ++b) per_bone[EvalBoneName(b)] = per_bone_mean_rad[b] * 180.0 / M_PI;
   j["per_bone_deg"] = per_bone;
   nlohmann::json worst = nlohmann::json::array();
   for (const FrameError& f : worst_frames)
@@ -191,7 +191,7 @@ nlohmann::json EvalResult::ToJson() const {
                      {"max_mm", f.max_m * 1e3},
                      {"worst_joint", f.worst_joint >= 0 ? kJointNames[f.worst_joint] : ""},
                      {"max_bone_deg", f.max_bone_rad * 180.0 / M_PI},
-                     {"worst_bone", f.worst_bone >= 0 ? kEvalBoneNames[f.worst_bone] : ""}});
+                     {"worst_bone", f.worst_bone >= 0 ? EvalBoneName(f.worst_bone) : ""}});
   j["worst_frames"] = worst;
   return j;
 }

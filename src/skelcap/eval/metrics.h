@@ -29,7 +29,7 @@ struct EvalOptions {
   double mistrack_threshold_m = 0.100;
   // PCK thresholds, metres, each > 0 (percentage of joints closer than t).
   std::vector<double> pck_thresholds_m = {0.050, 0.100, 0.150};
-  // A frame is mistracked by direction when any of the kEvalBones points
+  // A frame is mistracked by direction when any of the kEvalBoneSegments points
   // farther than this from the truth's bone, radians; in (0, pi].
   double bone_threshold_rad = 30.0 * 3.14159265358979323846 / 180.0;
   // How many of the worst frames to list; >= 0.
@@ -37,25 +37,12 @@ struct EvalOptions {
   void Check() const;
 };
 
-// The bones compared by direction: pelvis-neck, neck-head, upper arms,
-// forearms, thighs, shins (the model's segments that a joint drives, and the
-// spine; the shoulder and hip bars are fixed to the root).
+// The bones compared by direction: the model's segments that a joint drives
+// and the spine (core/joints.h kModelSegmentJoints: spine, head, upper arms,
+// forearms, thighs, shins); not the shoulder and hip bars fixed to the root.
 inline constexpr int kNumEvalBones = 10;
-inline constexpr std::array<std::array<Joint, 2>, kNumEvalBones> kEvalBones = {{
-    {kPelvis, kNeck},
-    {kNeck, kHead},
-    {kLShoulder, kLElbow},
-    {kLElbow, kLWrist},
-    {kRShoulder, kRElbow},
-    {kRElbow, kRWrist},
-    {kLHip, kLKnee},
-    {kLKnee, kLAnkle},
-    {kRHip, kRKnee},
-    {kRKnee, kRAnkle},
-}};
-inline constexpr std::array<const char*, kNumEvalBones> kEvalBoneNames = {
-    "spine",     "head",    "l_upper_arm", "l_forearm", "r_upper_arm",
-    "r_forearm", "l_thigh", "l_shin",      "r_thigh",   "r_shin"};
+inline constexpr std::array<int, kNumEvalBones> kEvalBoneSegments = {0, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+inline const char* EvalBoneName(int b) { return kModelSegmentNames[kEvalBoneSegments[b]]; }
 
 // Angle between two bone vectors, radians in [0, pi]; 0 when either is zero.
 double BoneAngle(const Vec3& a, const Vec3& b);
@@ -66,7 +53,7 @@ struct FrameError {
   double max_m = 0.0;   // largest joint error
   int worst_joint = -1;  // Joint index of max_m
   double max_bone_rad = 0.0;  // largest bone direction error
-  int worst_bone = -1;        // kEvalBones index of max_bone_rad
+  int worst_bone = -1;        // kEvalBoneSegments index of max_bone_rad
 };
 
 struct EvalResult {
