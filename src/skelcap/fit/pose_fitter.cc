@@ -65,9 +65,11 @@ struct Totals {
 // The E-step. Pairs (if not null) receive each point's `nearest_segments`
 // most probable segments with w >= min_pair_weight.
 void RunEStep(const Kinematics& kin, const std::vector<Vec3>& points, const FitOptions& options,
-              const MixtureConstants& c, std::vector<PointSegmentPair>* pairs, Totals* totals) {
+              const MixtureConstants& c, std::vector<PointSegmentPair>* pairs, Totals* totals,
+              std::vector<double>* outlier_weight = nullptr) {
   *totals = Totals();
   if (pairs != nullptr) pairs->clear();
+  if (outlier_weight != nullptr) outlier_weight->assign(points.size(), 0.0);
   std::array<double, kNumSegments> l{};
   const int keep = options.nearest_segments;
   for (int i = 0; i < static_cast<int>(points.size()); ++i) {
@@ -89,6 +91,7 @@ void RunEStep(const Kinematics& kin, const std::vector<Vec3>& points, const FitO
     totals->log_likelihood += lmax + std::log(sum);
     const double inv = 1.0 / sum;
     totals->outlier_support += outlier * inv;
+    if (outlier_weight != nullptr) (*outlier_weight)[i] = outlier * inv;
     for (int s = 0; s < kNumSegments; ++s) {
       l[s] *= inv;
       totals->support[s] += l[s];
@@ -134,6 +137,15 @@ void FitOptions::Check() const {
   SKELCAP_REQUIRE(std::isfinite(floor_contact_offset_m),
                   "FitOptions.floor_contact_offset_m must be finite");
   SKELCAP_REQUIRE(min_points >= 1, "FitOptions.min_points must be >= 1");
+  SKELCAP_REQUIRE(limb_rescue_min_points >= 0, "FitOptions.limb_rescue_min_points must be >= 0");
+  SKELCAP_REQUIRE(limb_rescue_support_ratio >= 0,
+                  "FitOptions.limb_rescue_support_ratio must be >= 0");
+  SKELCAP_REQUIRE(limb_rescue_max_radius_m[0] > 0 && limb_rescue_max_radius_m[1] > 0,
+                  "FitOptions.limb_rescue_max_radius_m must be > 0");
+  SKELCAP_REQUIRE(limb_rescue_torso_clearance_fraction >= 0 && limb_rescue_torso_clearance_fraction < 1,
+                  "FitOptions.limb_rescue_torso_clearance_fraction must be in [0, 1)");
+  SKELCAP_REQUIRE(limb_rescue_max_flexion_rad > 0 && limb_rescue_max_flexion_rad <= M_PI,
+                  "FitOptions.limb_rescue_max_flexion_rad must be in (0, pi]");
   lm.Check();
 }
 
@@ -176,17 +188,11 @@ double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points
 
 PoseFitter::PoseFitter(const BodyModel* model) : model_(model) { SKELCAP_CHECK(model != nullptr); }
 
-FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose) {
-  options.Check();
+FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& options,
+                             Pose* pose) {
   const auto t0 = Clock::now();
   FitSummary summary;
   summary.num_points = static_cast<int>(points.size());
-  if (summary.num_points < options.min_points) {
-    summary.status = FitSummary::Status::kTooFewPoints;
-    summary.message = "only " + std::to_string(summary.num_points) + " points (need " +
-                      std::to_string(options.min_points) + ")";
-    return summary;
-  }
   const MixtureConstants c_final = MakeConstants(*model_, options);
   std::vector<MixtureConstants> c_anneal;
   if (options.anneal_start_scale > 1.0) {
@@ -271,6 +277,115 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
   if (summary.status == FitSummary::Status::kMaxIterations) {
     summary.message = "EM stopped at max_em_iterations";
   }
+  summary.total_ms = Ms(t0, Clock::now());
+  return summary;
+}
+
+FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose) {
+  options.Check();
+  const auto t0 = Clock::now();
+  if (static_cast<int>(points.size()) < options.min_points) {
+    FitSummary summary;
+    summary.num_points = static_cast<int>(points.size());
+    summary.status = FitSummary::Status::kTooFewPoints;
+    summary.message = "only " + std::to_string(summary.num_points) + " points (need " +
+                      std::to_string(options.min_points) + ")";
+    return summary;
+  }
+  FitSummary summary = RunEm(points, options, pose);
+  if (options.limb_rescue_min_points <= 0 || !options.outlier_class || radii_m_ == nullptr ||
+      summary.status == FitSummary::Status::kFailed) {
+    return summary;
+  }
+  if (radii_m_->size() != points.size()) {
+    throw Error("PoseFitter: " + std::to_string(radii_m_->size()) + " point radii for " +
+                std::to_string(points.size()) + " points");
+  }
+  // Limb rescue: points left to the outlier class within reach of an elbow
+  // or knee (FitOptions::limb_rescue_min_points).
+  Kinematics kin;
+  model_->Forward(*pose, &kin);
+  Totals totals;
+  RunEStep(kin, points, options, MakeConstants(*model_, options), nullptr, &totals,
+           &outlier_weight_);
+  constexpr std::array<int, 4> kDistal = {kLForearm, kRForearm, kLShin, kRShin};
+  const double clearance = options.limb_rescue_torso_clearance_fraction * model_->height_m();
+  const auto inside_torso = [&](const Kinematics& k, const Vec3& x) {
+    return SquaredDistanceToSegment(x, k.start[kSpine], k.end[kSpine]) < clearance * clearance;
+  };
+  // Per limb, the unexplained points a forearm/shin from its joint could
+  // take; the direction (towards one of them) whose primitive passes within
+  // 3 sigma of the most of them.
+  std::array<std::vector<Vec3>, 4> targets;
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    if (outlier_weight_[i] <= 0.5) continue;
+    const bool torso_point = inside_torso(kin, points[i]);
+    const double rho = (*radii_m_)[i];
+    for (int d = 0; d < 4; ++d) {
+      if (d < 2 && torso_point) continue;  // no arm is sent into the torso
+      if (rho > options.limb_rescue_max_radius_m[d < 2 ? 0 : 1]) continue;
+      const int s = kDistal[d];
+      const double reach = (kin.tip[s] - kin.start[s]).norm();
+      const double r = (points[i] - kin.start[s]).norm();
+      if (r >= 0.25 * reach && r <= 1.2 * reach) targets[d].push_back(points[i]);
+    }
+  }
+  std::array<Vec3, 4> best_dir{};
+  std::array<int, 4> count{};
+  for (int d = 0; d < 4; ++d) {
+    if (static_cast<int>(targets[d].size()) < options.limb_rescue_min_points) continue;
+    const int s = kDistal[d];
+    const Vec3 joint = kin.start[s];
+    const double reach = (kin.tip[s] - kin.start[s]).norm();
+    const double tube = 3.0 * model_->sigma_m(s) * options.sigma_scale;
+    for (const Vec3& q : targets[d]) {
+      const Vec3 u = (q - joint).normalized();
+      const Vec3 tip = joint + reach * u;
+      int n = 0;
+      for (const Vec3& p : targets[d]) n += SquaredDistanceToSegment(p, joint, tip) < tube * tube;
+      if (n > count[d]) {
+        count[d] = n;
+        best_dir[d] = u;
+      }
+    }
+  }
+  int tried = 0, accepted = 0;
+  for (int d = 0; d < 4; ++d) {
+    const int s = kDistal[d];
+    if (count[d] < options.limb_rescue_min_points ||
+        count[d] < options.limb_rescue_support_ratio * totals.support[s]) {
+      continue;
+    }
+    Kinematics k;
+    model_->Forward(*pose, &k);
+    const int parent = model_->spec().segments[s].parent;
+    const Vec3 dir_in_parent = k.rotation[parent].transpose() * best_dir[d];
+    const auto ab = model_->AnglesForDirection(s, dir_in_parent);
+    Pose seed = *pose;
+    const int j = model_->segment_joint(s);
+    seed.angles[2 * j] = ab[0];
+    seed.angles[2 * j + 1] = ab[1];
+    const FitSummary f = RunEm(points, options, &seed);
+    ++tried;
+    // The mixture prefers a limb folded onto its parent or a forearm inside
+    // the torso where points are sparse (docs/results/fit.md, sessions 4 and
+    // 6): a rescue may not end there.
+    Kinematics kr;
+    model_->Forward(seed, &kr);
+    const Vec3 parent_dir = (kr.end[parent] - kr.start[parent]).normalized();
+    const Vec3 child_dir = (kr.end[s] - kr.start[s]).normalized();
+    const bool folded =
+        std::acos(std::clamp(parent_dir.dot(child_dir), -1.0, 1.0)) > options.limb_rescue_max_flexion_rad;
+    const bool in_torso = d < 2 && inside_torso(kr, kr.end[s]);
+    if (f.status != FitSummary::Status::kFailed && !folded && !in_torso &&
+        f.log_likelihood > summary.log_likelihood) {
+      *pose = seed;
+          summary = f;
+      ++accepted;
+    }
+  }
+  summary.rescues_tried = tried;
+  summary.rescues_accepted = accepted;
   summary.total_ms = Ms(t0, Clock::now());
   return summary;
 }

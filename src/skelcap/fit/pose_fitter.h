@@ -63,6 +63,34 @@ struct FitOptions {
   // finite value. The tracker lowers it for a model that stands taller than
   // the person (TrackerOptions::floor_from_top); 0 = the model's own.
   double floor_contact_offset_m = 0.0;
+  // Limb rescue (docs/results/fit.md, session 6). A forearm or shin stuck
+  // in a wrong basin leaves its own points to the outlier class (on the
+  // walk's episodes the truth forearm's points lie > 5 cm from every fitted
+  // segment) and annealing does not reach them. After EM, per forearm/shin:
+  // the points with outlier responsibility > 0.5, medial ball radius rho <=
+  // limb_rescue_max_radius_m (a forearm, rho 2-3.5 cm, cannot explain a
+  // torso point, rho ~10 cm) and distance 0.25..1.2 primitive lengths from
+  // the elbow/knee; among the directions towards each of them, the one whose
+  // primitive passes within 3 sigma of the most. When that many are at least
+  // limb_rescue_min_points and limb_rescue_support_ratio x the limb's
+  // current support, the limb is pointed there, EM runs again, and the more
+  // likely result is kept (subject to the checks below). Needs outlier_class
+  // and the points' radii (PoseFitter::SetPointRadii): without radii no
+  // rescue runs. 0 disables; >= 0.
+  int limb_rescue_min_points = 15;
+  // A limb that explains many points is not moved for a few stray ones; >= 0.
+  double limb_rescue_support_ratio = 0.75;
+  // Arms, legs (walk: forearm rho p90 3.6 cm, shin 5.3, thigh median 6.6,
+  // torso 10-11); > 0.
+  std::array<double, 2> limb_rescue_max_radius_m{0.045, 0.06};
+  // A rescue is kept only if the limb does not end folded onto its parent
+  // (elbow/knee flexion above this, rad; the walk's truth reaches 1.24, the
+  // kick's 1.71) nor, for an arm, with the wrist inside the torso (closer to
+  // the spine segment than this fraction of the height; the walk's truth
+  // wrists stay >= 0.09 H away); unexplained points inside the torso are not
+  // rescue targets for arms. (0, pi] and [0, 1).
+  double limb_rescue_max_flexion_rad = 1.9;
+  double limb_rescue_torso_clearance_fraction = 0.055;
   LmBackend backend = LmBackend::kDenseLm;
   DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
   int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1
@@ -85,6 +113,8 @@ struct FitSummary {
   // the outlier class, at the final pose.
   std::array<double, kNumSegments> segment_support{};
   double outlier_support = 0.0;
+  int rescues_tried = 0;     // limb rescues run (FitOptions::limb_rescue_min_points)
+  int rescues_accepted = 0;  // of those, kept (more likely)
   DenseLmSummary::Termination last_lm_termination = DenseLmSummary::Termination::kNotRun;
   double e_step_ms = 0.0;
   double m_step_ms = 0.0;
@@ -110,9 +140,21 @@ class PoseFitter {
   // Expected data outcomes (too few points, not converged) are in the summary.
   FitSummary Fit(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose);
 
+  // Medial ball radii of the points of the following Fit() calls (m, same
+  // order and size as their points; nullptr = unknown, the default). The
+  // vector must outlive those calls. Only the limb rescue uses them
+  // (FitOptions::limb_rescue_min_points); a size mismatch throws
+  // skelcap::Error.
+  void SetPointRadii(const std::vector<double>* radii_m) { radii_m_ = radii_m; }
+
  private:
+  // EM from *pose (no rescue).
+  FitSummary RunEm(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose);
+
   const BodyModel* model_;
   std::vector<PointSegmentPair> pairs_;
+  std::vector<double> outlier_weight_;
+  const std::vector<double>* radii_m_ = nullptr;
   DenseLmSolver lm_;
 };
 

@@ -574,6 +574,22 @@ bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
   return tried > 0;
 }
 
+TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m) {
+  SKELCAP_REQUIRE(radii_m.size() == points.size(),
+                  "Tracker::Step: " + std::to_string(radii_m.size()) + " point radii for " +
+                      std::to_string(points.size()) + " points");
+  fitter_.SetPointRadii(&radii_m);
+  TrackResult result;
+  try {
+    result = Step(points);
+  } catch (...) {
+    fitter_.SetPointRadii(nullptr);
+    throw;
+  }
+  fitter_.SetPointRadii(nullptr);
+  return result;
+}
+
 TrackResult Tracker::Step(const std::vector<Vec3>& points) {
   const auto t0 = Clock::now();
   TrackResult result;

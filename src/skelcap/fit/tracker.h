@@ -248,6 +248,9 @@ class Tracker {
   Tracker(const BodyModel& model, const TrackerOptions& options);
 
   TrackResult Step(const std::vector<Vec3>& points);
+  // The same with the points' medial ball radii (m, one per point), which the
+  // tracking fits' limb rescue uses (FitOptions::limb_rescue_min_points).
+  TrackResult Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m);
   // Forgets the track; the next Step initializes.
   void Reset();
   const BodyModel& model() const { return model_; }

@@ -700,7 +700,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.full_silhouettes = w.full_silhouettes;
     rec.border_silhouettes = w.border_silhouettes;
     const auto t0 = Clock::now();
-    rec.track = tracker.Step(w.medial.points);
+    rec.track = tracker.Step(w.medial.points, w.medial.radius_m);
     rec.times.fit_ms = MsSince(t0);
     rec.times.silhouettes_ms = w.silhouettes_ms;
     rec.times.hull_ms = w.hull_ms;

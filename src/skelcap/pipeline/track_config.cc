@@ -216,6 +216,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("fit", "min_points", &f.min_points, "fewer medial points: no fit for the frame");
   b.Double("fit", "floor_contact_sigma_m", &f.floor_contact_sigma_m,
            "the lower ankle pulled to the ankle height above z = 0, metres; 0 = off");
+  b.Int("fit", "limb_rescue_min_points", &f.limb_rescue_min_points,
+        "unexplained thin medial points along a line from an elbow/knee that make the fit retry that forearm/shin pointed at them; 0 = off");
   // [tracker]
   TrackerOptions& t = o->tracker;
   b.Choice("tracker", "prediction", &t.prediction,
