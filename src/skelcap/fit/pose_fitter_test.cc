@@ -2,10 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include "skelcap/core/error.h"
+#include "skelcap/fit/pose_from_joints.h"
 #include "skelcap/fit/synthetic_points.h"
+#include "skelcap/io/joint_table.h"
+#include "skelcap/medial/medial_ply.h"
 
 namespace skelcap {
 namespace {
@@ -163,6 +168,64 @@ TEST(SyntheticPointsTest, WalkStaysInsideTheJointLimits) {
   const Vec3 a = SyntheticWalkPose(model, walk, 0).world_from_body.translation;
   const Vec3 b = SyntheticWalkPose(model, walk, 1).world_from_body.translation;
   EXPECT_NEAR((b - a).head<2>().norm() * walk.fps, walk.speed_mps, 0.01);
+}
+
+// Frame 288 of the standard walk as `skelcap track` saw it at the start of
+// session 6 (--save-medial, 1428 points with their radii) and the pose the
+// tracker had there (session 5 code): the right forearm swung back, wrist
+// 291 mm off (frames 280-294 were one such episode). The fit from the truth
+// stays there (MPJPE 14.5 mm, -1.134 nats/point) and is more likely than the
+// tracked pose refitted (-1.34): a tracking problem. Of the 84 points within
+// 3 cm of the truth forearm, 58 lie > 5 cm from every fitted segment, left
+// to the outlier class. The limb rescue finds that line of thin unexplained
+// points from the elbow and takes the forearm there.
+TEST(PoseFitterTest, LimbRescueTakesTheStrayForearmToItsUnexplainedPoints) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame288_medial.ply");
+  const JointPositions truth =
+      *ReadJointTable(dir / "walk_frame288_joints3d.csv").rows.at(0).joints;
+  const JointPositions tracked =
+      *ReadJointTable(dir / "walk_frame288_tracked_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  auto r_wrist_error = [&](const Pose& pose) {
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    return (model.Joints(kin)[kRWrist] - truth[kRWrist]).norm();
+  };
+  const Pose start = PoseFromJoints(model, tracked).pose;
+  ASSERT_GT(r_wrist_error(start), 0.25);
+  const FitOptions options;
+  ASSERT_GT(options.limb_rescue_min_points, 0);  // on by default
+
+  PoseFitter fitter(&model);
+  Pose without = start;  // no radii: no rescue
+  const FitSummary a = fitter.Fit(medial.points, options, &without);
+  EXPECT_EQ(a.rescues_tried, 0);
+  fitter.SetPointRadii(&medial.radius_m);
+  Pose off = start;
+  FitOptions no_rescue = options;
+  no_rescue.limb_rescue_min_points = 0;
+  const FitSummary b = fitter.Fit(medial.points, no_rescue, &off);
+  EXPECT_EQ(b.rescues_tried, 0);
+  Pose with = start;
+  const FitSummary c = fitter.Fit(medial.points, options, &with);
+  std::printf("right wrist: no radii %.0f mm (%.4f), rescue off %.0f mm (%.4f), on %.0f mm (%.4f), "
+              "%d tried, %d kept\n",
+              1e3 * r_wrist_error(without), a.log_likelihood, 1e3 * r_wrist_error(off),
+              b.log_likelihood, 1e3 * r_wrist_error(with), c.log_likelihood, c.rescues_tried,
+              c.rescues_accepted);
+  EXPECT_GT(r_wrist_error(without), 0.2);
+  EXPECT_GT(r_wrist_error(off), 0.2);
+  EXPECT_LT(r_wrist_error(with), 0.06);
+  EXPECT_GE(c.rescues_accepted, 1);
+  EXPECT_GT(c.log_likelihood, b.log_likelihood);
+
+  // Radii that do not match the points are refused.
+  const std::vector<double> short_radii(medial.points.size() - 1, 0.03);
+  fitter.SetPointRadii(&short_radii);
+  Pose p = start;
+  EXPECT_THROW(fitter.Fit(medial.points, options, &p), Error);
 }
 
 }  // namespace
