@@ -5,10 +5,14 @@
 // Counters: em = EM rounds per frame, lm = LM iterations per frame.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
 #include <random>
 #include <vector>
 
 #include "skelcap/fit/pose_fitter.h"
+#include "skelcap/fit/pose_from_joints.h"
+#include "skelcap/io/joint_table.h"
+#include "skelcap/medial/medial_ply.h"
 #include "skelcap/fit/synthetic_points.h"
 #include "skelcap/fit/tracker.h"
 
@@ -112,6 +116,39 @@ void BM_InitializePose(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_InitializePose)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The limb rescue (FitOptions::limb_rescue_min_points) on the walk's frame
+// 288 as track saw it (fit/testdata/, 1428 medial points with radii).
+// start 0: from the tracked pose with the right forearm astray (the rescue
+// runs and is kept); start 1: from the fitted pose (the rescue's search runs,
+// nothing to rescue); rescue 0: off, same starts.
+void BM_FitFrameRescue(benchmark::State& state) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame288_medial.ply");
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  const JointPositions tracked =
+      *ReadJointTable(dir / "walk_frame288_tracked_joints3d.csv").rows.at(0).joints;
+  Pose start = PoseFromJoints(model, tracked).pose;
+  PoseFitter fitter(&model);
+  fitter.SetPointRadii(&medial.radius_m);
+  FitOptions options;
+  if (state.range(0) == 1) fitter.Fit(medial.points, options, &start);
+  if (state.range(1) == 0) options.limb_rescue_min_points = 0;
+  int tried = 0, runs = 0;
+  for (auto _ : state) {
+    Pose pose = start;
+    const FitSummary s = fitter.Fit(medial.points, options, &pose);
+    tried += s.rescues_tried;
+    ++runs;
+    benchmark::DoNotOptimize(pose);
+  }
+  state.counters["rescues"] = static_cast<double>(tried) / runs;
+}
+BENCHMARK(BM_FitFrameRescue)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"start", "rescue"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap
