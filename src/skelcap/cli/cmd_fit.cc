@@ -60,6 +60,10 @@ void BindFitOptions(CLI::App* cmd, FitOptions* fit) {
   cmd->add_option("--floor-contact", fit->floor_contact_sigma_m,
                   "Sigma of the lower ankle at the ankle height above z = 0 (m, 0 = off)")
       ->capture_default_str();
+  cmd->add_option("--limb-rescue", fit->limb_rescue_min_points,
+                  "Unexplained thin points along a line from an elbow/knee that make the fit retry "
+                  "that forearm/shin (0 = off; needs the PLYs' radii)")
+      ->capture_default_str();
 }
 
 LmBackend ParseBackend(const std::string& s) {
@@ -92,7 +96,8 @@ void RunFiles(const FitArgs& args, const ModelSpec& spec, TrackerOptions options
       }
       tracker = std::make_unique<Tracker>(BodyModel(spec, height), options);
     }
-    const TrackResult r = tracker->Step(medial.points);
+    // The radii feed the limb rescue (FitOptions::limb_rescue_min_points), as in track.
+    const TrackResult r = tracker->Step(medial.points, medial.radius_m);
     std::printf("%s: %s\n", args.inputs[f].c_str(), r.BriefReport().c_str());
     JointTable::Row row;
     row.frame = static_cast<int>(f);
