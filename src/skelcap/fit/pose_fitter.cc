@@ -380,7 +380,7 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
     if (f.status != FitSummary::Status::kFailed && !folded && !in_torso &&
         f.log_likelihood > summary.log_likelihood) {
       *pose = seed;
-          summary = f;
+      summary = f;
       ++accepted;
     }
   }
