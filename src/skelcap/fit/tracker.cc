@@ -72,6 +72,15 @@ Pose CandidatePose(const BodyModel& model, const Vec3& pelvis, double heading, b
   return pose;
 }
 
+// The top of the points: the 99th percentile of their z (m); not empty.
+double TopZ(const std::vector<Vec3>& points) {
+  std::vector<double> z(points.size());
+  for (size_t i = 0; i < points.size(); ++i) z[i] = points[i].z();
+  const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + k, z.end());
+  return z[k];
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const size_t mid = v.size() / 2;
@@ -192,11 +201,7 @@ void InitOptions::Check() const {
 
 double EstimateHeightFromPoints(const std::vector<Vec3>& points) {
   if (points.size() < 50) return 0.0;
-  std::vector<double> z(points.size());
-  for (size_t i = 0; i < points.size(); ++i) z[i] = points[i].z();
-  const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
-  std::nth_element(z.begin(), z.begin() + k, z.end());
-  return z[k] / 0.935;
+  return TopZ(points) / 0.935;
 }
 
 double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
@@ -279,10 +284,7 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   // knee height (the feet on the floor, a chair of the body's proportions)
   // and hung from the top of the points (the head's top, for a chair or a
   // body of other proportions).
-  std::vector<double> zs(points.size());
-  for (size_t i = 0; i < points.size(); ++i) zs[i] = points[i].z();
-  const size_t k99 = static_cast<size_t>(0.99 * (zs.size() - 1));
-  std::nth_element(zs.begin(), zs.begin() + k99, zs.end());
+  const double top_z = TopZ(points);
   const Vec3 head_rest = model.spec().segments[kHeadSegment].rest_direction;
   const double pelvis_to_top_m =
       model.length_m(kSpine) + model.length_m(kHeadSegment) *
@@ -290,7 +292,7 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
                                    head_rest.z();
   const std::array<double, 2> seated_pelvis_z = {
       model.length_m(kLShin) + model.spec().ankle_height_fraction * model.height_m(),
-      zs[k99] - pelvis_to_top_m};
+      top_z - pelvis_to_top_m};
   const double seated_back_m = 0.4 * model.length_m(kLThigh);
   // Seated (both thighs flexed forward), the knees say which way the body
   // faces (the hips cannot bend backwards that far) and the chair's legs
@@ -377,10 +379,6 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
 
 double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points) {
   if (points.size() < 50) return 0.0;
-  std::vector<double> z(points.size());
-  for (size_t i = 0; i < points.size(); ++i) z[i] = points[i].z();
-  const size_t k = static_cast<size_t>(0.99 * (z.size() - 1));
-  std::nth_element(z.begin(), z.begin() + k, z.end());
   Kinematics kin;
   model.Forward(pose, &kin);
   const double ext = model.spec().segments[kHeadSegment].extension_fraction;
@@ -388,7 +386,7 @@ double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector
       kin.start[kHeadSegment] + (1.0 + ext) * (kin.end[kHeadSegment] - kin.start[kHeadSegment]);
   const double ankle = std::min(kin.end[kLShin].z(), kin.end[kRShin].z());
   const double ankle_height = model.spec().ankle_height_fraction * model.height_m();
-  return (head_top.z() - ankle) - (z[k] - ankle_height);
+  return (head_top.z() - ankle) - (TopZ(points) - ankle_height);
 }
 
 void TrackerOptions::Check() const {
