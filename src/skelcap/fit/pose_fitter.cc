@@ -189,7 +189,7 @@ double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points
 PoseFitter::PoseFitter(const BodyModel* model) : model_(model) { SKELCAP_CHECK(model != nullptr); }
 
 FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& options,
-                             Pose* pose) {
+                             Pose* pose, std::vector<double>* outlier_weight) {
   const auto t0 = Clock::now();
   FitSummary summary;
   summary.num_points = static_cast<int>(points.size());
@@ -223,7 +223,8 @@ FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& 
     const auto te = Clock::now();
     const bool annealing = em < static_cast<int>(c_anneal.size());
     model_->Forward(*pose, &kin);
-    RunEStep(kin, points, options, annealing ? c_anneal[em] : c_final, &pairs_, &totals);
+    RunEStep(kin, points, options, annealing ? c_anneal[em] : c_final, &pairs_, &totals,
+             annealing ? nullptr : outlier_weight);
     double ll = totals.log_likelihood * inv_n;
     if (em == 0 && annealing) {
       // Report the initial likelihood under the final sigmas.
@@ -267,7 +268,7 @@ FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& 
     // One more E-step so that likelihood and support describe the final pose.
     const auto te = Clock::now();
     model_->Forward(*pose, &kin);
-    RunEStep(kin, points, options, c_final, nullptr, &totals);
+    RunEStep(kin, points, options, c_final, nullptr, &totals, outlier_weight);
     summary.e_step_ms += Ms(te, Clock::now());
   }
   summary.log_likelihood = totals.log_likelihood * inv_n;
@@ -292,11 +293,12 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
                       std::to_string(options.min_points) + ")";
     return summary;
   }
-  FitSummary summary = RunEm(points, options, pose);
-  if (options.limb_rescue_min_points <= 0 || !options.outlier_class || radii_m_ == nullptr ||
-      summary.status == FitSummary::Status::kFailed) {
-    return summary;
-  }
+  const bool rescue =
+      options.limb_rescue_min_points > 0 && options.outlier_class && radii_m_ != nullptr;
+  // The rescue's unexplained points are those of EM's last E-step, which is
+  // at the final pose with the final sigmas.
+  FitSummary summary = RunEm(points, options, pose, rescue ? &outlier_weight_ : nullptr);
+  if (!rescue || summary.status == FitSummary::Status::kFailed) return summary;
   if (radii_m_->size() != points.size()) {
     throw Error("PoseFitter: " + std::to_string(radii_m_->size()) + " point radii for " +
                 std::to_string(points.size()) + " points");
@@ -305,9 +307,6 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
   // or knee (FitOptions::limb_rescue_min_points).
   Kinematics kin;
   model_->Forward(*pose, &kin);
-  Totals totals;
-  RunEStep(kin, points, options, MakeConstants(*model_, options), nullptr, &totals,
-           &outlier_weight_);
   constexpr std::array<int, 4> kDistal = {kLForearm, kRForearm, kLShin, kRShin};
   const double clearance = options.limb_rescue_torso_clearance_fraction * model_->height_m();
   const auto inside_torso = [&](const Kinematics& k, const Vec3& x) {
@@ -353,7 +352,7 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
   for (int d = 0; d < 4; ++d) {
     const int s = kDistal[d];
     if (count[d] < options.limb_rescue_min_points ||
-        count[d] < options.limb_rescue_support_ratio * totals.support[s]) {
+        count[d] < options.limb_rescue_support_ratio * summary.segment_support[s]) {
       continue;
     }
     Kinematics k;

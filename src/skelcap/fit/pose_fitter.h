@@ -148,8 +148,10 @@ class PoseFitter {
   void SetPointRadii(const std::vector<double>* radii_m) { radii_m_ = radii_m; }
 
  private:
-  // EM from *pose (no rescue).
-  FitSummary RunEm(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose);
+  // EM from *pose (no rescue). outlier_weight (if not null) receives each
+  // point's outlier responsibility at the final pose.
+  FitSummary RunEm(const std::vector<Vec3>& points, const FitOptions& options, Pose* pose,
+                   std::vector<double>* outlier_weight = nullptr);
 
   const BodyModel* model_;
   std::vector<PointSegmentPair> pairs_;
