@@ -238,7 +238,7 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
         "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
   b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
   b.Bool("tracker", "floor_from_top", &t.floor_from_top,
-         "a model taller or shorter than the points at the start moves the floor contact's target by the difference");
+         "a model that stands taller than the points at the start lowers the floor contact's target by the difference (a shorter one stays on the floor)");
   b.Double("tracker", "floor_from_top_tolerance_m", &t.floor_from_top_tolerance_m,
            "stature difference (m) below which floor_from_top changes nothing");
   return entries;
