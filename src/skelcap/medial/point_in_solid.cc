@@ -52,6 +52,18 @@ int PerturbedOrient2(const Vec3& a, const Vec3& b, const Vec3& q) {
   return b.x() > a.x() ? 1 : -1;
 }
 
+// Floats that bound x from below / above (a box in floats rounded outwards
+// rejects only what the exact box rejects). Beyond the float range: the
+// largest float or an infinity (the conversion itself would be undefined).
+float FloatBelow(double x) {
+  if (x >= std::numeric_limits<float>::max()) return std::numeric_limits<float>::max();
+  if (x < -std::numeric_limits<float>::max()) return -std::numeric_limits<float>::infinity();
+  float f = static_cast<float>(x);
+  if (static_cast<double>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+float FloatAbove(double x) { return -FloatBelow(-x); }
+
 }  // namespace
 
 Vec3 MeshInsideTest::Permute(const Vec3& p) const {
@@ -102,6 +114,7 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
       t.umax = std::max({t.a.x(), t.b.x(), t.c.x()});
       t.vmin = std::min({t.a.y(), t.b.y(), t.c.y()});
       t.vmax = std::max({t.a.y(), t.b.y(), t.c.y()});
+      t.wmin = std::min({t.a.z(), t.b.z(), t.c.z()});
       tris_.push_back(t);
     }
   }
@@ -145,10 +158,24 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
     int i0, i1, j0, j1;
     cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
     cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
+    const CellTri entry{FloatBelow(t.umin), FloatAbove(t.umax),
+                        FloatBelow(t.vmin), FloatAbove(t.vmax),
+                        FloatAbove(std::max({t.a.z(), t.b.z(), t.c.z()})), ti};
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i)
-        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
+        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = entry;
   }
+}
+
+inline bool MeshInsideTest::CrossesInBox(const Tri& t, const Vec3& q) {
+  if (PerturbedOrient2(t.a, t.b, q) != t.orient_uv) return false;
+  if (PerturbedOrient2(t.b, t.c, q) != t.orient_uv) return false;
+  if (PerturbedOrient2(t.c, t.a, q) != t.orient_uv) return false;
+  // q's (u, v) lies in the closed triangle, where the plane's w is a convex
+  // combination of the vertices' w >= wmin: q.w < wmin is strictly below it,
+  // which the exact orient3d below would say too.
+  if (q.z() < t.wmin) return true;
+  return Orient3(t.a, t.b, t.c, q) == -t.orient_uv;
 }
 
 bool MeshInsideTest::Crosses(const Tri& t, const Vec3& q) {
@@ -170,9 +197,19 @@ bool MeshInsideTest::Contains(const Vec3& point_in_world) const {
   const double fu = (q.x() - u0_) * inv_du_, fv = (q.y() - v0_) * inv_dv_;
   if (!(fu >= 0.0 && fv >= 0.0 && fu < nu_ && fv < nv_)) return false;
   const size_t k = static_cast<size_t>(static_cast<int>(fv)) * nu_ + static_cast<int>(fu);
+  // Exactly Crosses' parity: an entry is skipped only when q is outside the
+  // triangle's (u, v) box or above all its vertices (then the ray misses it).
+  // (The floats compare exactly as doubles.)
+  const double qu = q.x(), qv = q.y(), qw = q.z();
   bool inside = false;
-  for (int idx = cell_start_[k]; idx < cell_start_[k + 1]; ++idx) {
-    if (Crosses(tris_[cell_tris_[idx]], q)) inside = !inside;
+  const CellTri* const end = cell_tris_.data() + cell_start_[k + 1];
+  for (const CellTri* e = cell_tris_.data() + cell_start_[k]; e != end; ++e) {
+    // One branch (each comparison alone would mispredict often).
+    if ((qu < e->umin) | (qu > e->umax) | (qv < e->vmin) | (qv > e->vmax) | (qw > e->wmax))
+      continue;
+    const Tri& t = tris_[e->tri];
+    if (q.x() < t.umin || q.x() > t.umax || q.y() < t.vmin || q.y() > t.vmax) continue;
+    if (CrossesInBox(t, q)) inside = !inside;
   }
   return inside;
 }

@@ -74,11 +74,26 @@ class MeshInsideTest : public InsideTest {
   // preserved.
   struct Tri {
     Vec3 a, b, c;
-    double umin, umax, vmin, vmax;
+    double umin, umax, vmin, vmax, wmin;
     int orient_uv;  // sign of orient2d(a, b, c) in (u, v): +1 or -1
   };
-  // Parity contribution of one triangle for the query point q (permuted).
+  // A grid cell's entry: the triangle's box in floats rounded outwards
+  // (umin <= the true minimum, ...), so that a query outside it is outside
+  // the true box, and wmax: a query above every vertex of the triangle
+  // (q.w > wmax) is above its plane, so the ray (towards +w) misses it.
+  // 24 bytes, read in sequence: most entries of a cell are rejected here
+  // without touching the 120-byte triangle.
+  struct CellTri {
+    float umin, umax, vmin, vmax, wmax;
+    int tri;
+  };
+  // Parity contribution of one triangle for the query point q (permuted):
+  // the exact test (box reject, three perturbed edge tests, the plane side).
   static bool Crosses(const Tri& t, const Vec3& q);
+  // The same for a q inside the triangle's (u, v) box and not above it
+  // (q.w <= wmax): the edge tests, and the plane side only when q is not
+  // strictly below every vertex (q.w < wmin: below the plane, crossed).
+  static bool CrossesInBox(const Tri& t, const Vec3& q);
   Vec3 Permute(const Vec3& p) const;
 
   int axis_ = 2;
@@ -88,7 +103,7 @@ class MeshInsideTest : public InsideTest {
   double u0_ = 0.0, v0_ = 0.0, inv_du_ = 0.0, inv_dv_ = 0.0;
   int nu_ = 0, nv_ = 0;
   std::vector<int> cell_start_;
-  std::vector<int> cell_tris_;
+  std::vector<CellTri> cell_tris_;
   std::vector<int> cell_fill_;  // scratch for Build
 };
 

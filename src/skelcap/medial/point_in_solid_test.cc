@@ -109,6 +109,50 @@ TEST(MeshInsideTest, DisjointPartsAndReversedOrientation) {
   EXPECT_GT(n_in, 50);
 }
 
+// The grid's shortcuts (float boxes rounded outwards, "above every vertex:
+// missed", "below every vertex: crossed") must give the brute force's exact
+// parity also at the bounds themselves: queries sharing a coordinate with a
+// vertex, one ulp either side of it, and on edges, with coordinates (0.1 m
+// offsets, jitter) that floats cannot represent.
+TEST(MeshInsideTest, GridShortcutsAgreeWithBruteForceAtVertexCoordinates) {
+  HullMesh sphere = MakeUvSphereHull(0.3, 10, 14, Vec3(0.1, -0.2, 1.1));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> jitter(-0.004, 0.004);
+  for (Vec3& v : sphere.vertices) v += Vec3(jitter(rng), jitter(rng), jitter(rng));
+  const MeshInsideTest inside(sphere);
+  std::vector<Vec3> queries;
+  const auto& vs = sphere.vertices;
+  std::uniform_int_distribution<size_t> pick(0, vs.size() - 1);
+  for (size_t i = 0; i < vs.size(); ++i) {
+    const Vec3& a = vs[i];
+    const Vec3& b = vs[pick(rng)];
+    const Vec3 c(0.1, -0.2, 1.1);  // the centre
+    for (int k = 0; k < 3; ++k) {
+      // a's coordinate k on a segment from the centre to b (so the others vary).
+      for (double t : {0.25, 0.5, 0.9, 1.0}) {
+        Vec3 q = c + t * (b - c);
+        q[k] = a[k];
+        queries.push_back(q);
+        for (double dir : {-1.0, 1.0}) {
+          Vec3 r = q;
+          r[k] = std::nextafter(a[k], dir * 10.0);
+          queries.push_back(r);
+        }
+      }
+    }
+    queries.push_back(a);
+    queries.push_back(0.5 * (a + b));
+  }
+  int n_in = 0;
+  for (const Vec3& q : queries) {
+    const bool grid = inside.Contains(q);
+    ASSERT_EQ(grid, inside.ContainsBruteForce(q)) << q.transpose();
+    n_in += grid;
+  }
+  EXPECT_GT(n_in, static_cast<int>(queries.size()) / 4);
+  EXPECT_LT(n_in, static_cast<int>(queries.size()));
+}
+
 TEST(MeshInsideTest, ClassifyMatchesContains) {
   const MeshInsideTest inside(MakeUvSphereHull(1.0, 8, 12));
   const std::vector<Vec3> pts = {{0, 0, 0}, {2, 0, 0}, {0.5, 0.5, 0.1}, {0, 0, -1.5}};
