@@ -1,0 +1,190 @@
+// The cones of a visual hull problem (internal to hull/): the cleaned
+// contours of every camera, one stored plane per cone face (plus a near
+// plane per camera and six box planes), the bounding box, and the polar bins
+// of every camera's contour edges around every other camera's epipole.
+// Shared by the face-by-face builder (visual_hull.cc) and the EPVH viewing
+// edges (viewing_edges.cc), so that both ask the same exact predicates
+// (plane_predicates.h) of the same stored plane coefficients.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "skelcap/core/camera.h"
+#include "skelcap/core/polygon.h"
+#include "skelcap/core/types.h"
+#include "skelcap/hull/hull_mesh.h"
+#include "skelcap/hull/plane_predicates.h"
+#include "skelcap/hull/visual_hull.h"
+
+namespace skelcap::hull_internal {
+
+inline double Cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// A full and a half turn of the pseudo-angle (AngleOf below).
+constexpr double kTurn = 4.0, kHalfTurn = 2.0;
+
+enum class PlaneKind : uint8_t { kCone, kBox, kNear };
+
+// A plane n.X + d = 0 with n the unit outward normal of the solid it bounds,
+// stored once as c = (n, d): every predicate reads these numbers.
+struct Plane {
+  Vec4 c = Vec4::Zero();
+  PlaneKind kind = PlaneKind::kCone;
+  int camera = -1, contour = -1, edge = -1;
+  // Cone faces: the neighbouring cone faces of the same contour (their
+  // planes contain the viewing rays through p and q) and whether the contour
+  // is convex at p and at q. The wedge of the face is the part of the plane
+  // inside prev's solid if convex at p (outside if reflex), and likewise for
+  // next at q.
+  int prev = -1, next = -1;
+  bool convex_p = true, convex_q = true;
+  int edge_index = -1;  // index into CamData::edges
+  Vec3 dir_p = Vec3::Zero(), dir_q = Vec3::Zero();  // unit ray directions through p and q
+  // In-plane normals of the wedge's sides, pointing into the wedge:
+  // side_p.(X - C) >= 0 and side_q.(X - C) >= 0 inside.
+  Vec3 side_p = Vec3::Zero(), side_q = Vec3::Zero();
+  Vec3 n() const { return c.head<3>(); }
+  double Eval(const Vec3& x) const { return c.head<3>().dot(x) + c[3]; }
+  // The camera whose cone this plane bounds (-1 for box and near planes).
+  int ConeCamera() const { return kind == PlaneKind::kCone ? camera : -1; }
+};
+struct CamData {
+  Mat34 P;
+  Vec3 centre;
+  Vec3 axis;
+  std::vector<std::vector<Vec2>> contours;  // cleaned
+  std::vector<int> first_plane;             // per contour: plane id of edge 0
+  // Labels refer to the caller's Silhouette: contour index and the index of
+  // each kept point there.
+  std::vector<int> orig_contour;
+  std::vector<std::vector<int>> orig_index;
+  std::vector<bool> reversed;  // per contour: orientation fixed by nesting
+  // Flattened edges for bins: (contour, edge).
+  std::vector<std::pair<int, int>> edges;
+  // Per flattened edge: its end points, its plane id, and the unit normal
+  // and offset of its line (distance of x to the line = |nrm.x - off|).
+  struct Seg {
+    Vec2 a, b, nrm;
+    double off;
+    int plane;
+  };
+  std::vector<Seg> segs;
+  // y-slab bins over all edges, for inside tests without an epipole.
+  double slab_y0 = 0, slab_h = 1;
+  std::vector<std::vector<int>> slabs;
+  int near_plane = -1;
+};
+
+// Edges of camera k binned by angle around the epipole of camera i, over the
+// angular range the silhouette covers seen from the epipole (the whole circle
+// when a contour winds around it). CSR layout: bin b holds
+// items[start[b] .. start[b+1]).
+struct PolarBins {
+  bool valid = false;
+  Vec2 e = Vec2::Zero();  // epipole (finite)
+  double a0 = 0;    // pseudo-angle (AngleOf) of the range start
+  double span = 0;  // range width, (0, kTurn]
+  int nbins = 0;
+  std::vector<int> start, items;
+  // Bin of an absolute angle, or -1 outside the range.
+  int Bin(double angle) const {
+    double r = angle - a0;
+    r -= kTurn * std::floor(r / kTurn);
+    if (r > span) return -1;
+    return std::min(nbins - 1, static_cast<int>(r / span * nbins));
+  }
+};
+
+// Angles around an epipole are pseudo-angles: the "diamond angle" of v, a
+// strictly increasing function of atan2(v.y, v.x) (mod a full turn) with
+// values in [0, 4) (a full turn is kTurn = 4, a half turn kHalfTurn = 2:
+// the opposite direction is exactly 2 further), computed with one division
+// instead of atan2. Its derivative against the true angle lies in [1/2, 1],
+// so a pad of x radians is covered by a pad of x pseudo-angle units.
+inline double AngleOf(const Vec2& v) {
+  const double x = v.x(), y = v.y();
+  if (x == 0 && y == 0) return 0.0;
+  if (y >= 0) return x >= 0 ? y / (x + y) : 1.0 - x / (y - x);
+  return x < 0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
+}
+// a wrapped into [-kHalfTurn, kHalfTurn).
+inline double WrapPi(double a) {
+  a -= kTurn * std::floor((a + kHalfTurn) / kTurn);
+  return a;
+}
+
+inline uint64_t PackKey(int a, int b, int c) {
+  int s[3] = {a, b, c};
+  std::sort(s, s + 3);
+  return (static_cast<uint64_t>(s[0]) << 42) | (static_cast<uint64_t>(s[1]) << 21) |
+         static_cast<uint64_t>(s[2]);
+}
+inline void UnpackKey(uint64_t key, int out[3]) {
+  out[0] = static_cast<int>(key >> 42);
+  out[1] = static_cast<int>((key >> 21) & ((1u << 21) - 1));
+  out[2] = static_cast<int>(key & ((1u << 21) - 1));
+}
+
+
+
+// The label of a plane's faces (HullMesh::face_labels).
+ConeFaceLabel LabelOf(const Plane& p);
+
+// Counters of the predicates asked (HullResult's det4 and symbolic counts).
+struct PredicateCounters {
+  long long det4 = 0;
+  int perturbed = 0;  // exact zeros resolved by the symbolic perturbation
+};
+
+class ConeSet {
+ public:
+  // Cleans the contours, builds the planes, the box (HullOptions.bounding_box
+  // or automatic) and the bins. Returns false when the silhouettes can have
+  // no common volume (a camera without contour, an empty box). Throws
+  // skelcap::Error on a non-finite contour point.
+  bool Build(const std::vector<Camera>& cameras, const std::vector<Silhouette>& sils,
+             const HullOptions& opt);
+
+  // Predicates on the stored coefficients (plane_predicates.h).
+  int S3(int a, int b, int c) const {
+    return SignDet3(planes[a].c.head<3>(), planes[b].c.head<3>(), planes[c].c.head<3>());
+  }
+  // Perturbed sign of det4 (never 0).
+  int S4(int a, int b, int c, int d, PredicateCounters* counters) const;
+  // Float even-odd count of x's projection in camera j's silhouette (0
+  // behind the camera), counted along the epipolar line of camera src when
+  // src >= 0 (polar bins), else along +x (slabs); edges within tol px of the
+  // projection (the first 3 in near[]) are counted in *num_near; *proj
+  // receives the projection.
+  int EvenOdd(int j, const Vec3& x, int src, double tol, int near[3], int* num_near,
+              Vec2* proj) const;
+  // EvenOdd's answer, or -1 when an edge is within tol px.
+  int FloatInside(int j, const Vec3& x, int src, double tol) const;
+  // Exact inside test of the vertex (a, b, c) at x against camera j's cone:
+  // 1 inside, 0 outside, -1 undecidable (*problem set when it was empty).
+  int VertexInCone(int j, int a, int b, int c, const Vec3& x, int src,
+                   PredicateCounters* counters, std::string* problem) const;
+
+  const std::vector<Camera>* cameras = nullptr;
+  HullOptions opt;
+  std::vector<CamData> cams;
+  std::vector<Plane> planes;
+  std::vector<PolarBins> polar;  // [k * n + i]: camera k's edges around the epipole of camera i
+  Box3 box;
+  int box_plane0 = -1;
+  std::vector<bool> active;  // per plane: may carry a face
+  std::vector<int> shared;   // box and near planes (constraints of every W)
+  int num_cone_faces = 0;
+
+ private:
+  bool Setup(const std::vector<Silhouette>& sils);
+  bool ComputeBox();
+  void BuildBins();
+};
+
+}  // namespace skelcap::hull_internal
