@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include "skelcap/hull/hull_test_scenes.h"
+#include "skelcap/hull/viewing_edges.h"
 #include "skelcap/hull/visual_hull.h"
 
 namespace skelcap {
@@ -72,6 +73,46 @@ BENCHMARK(BM_WalkHull)
     ->Arg(200)
     ->Iterations(30)
     ->Unit(benchmark::kMillisecond);
+
+// The EPVH viewing edges alone (viewing_edges.h; setup included: contours,
+// planes, box, bins, as the hull's), on the same ten frames as BM_WalkHull,
+// to compare with the whole face-by-face hull. Counters per frame.
+void BM_WalkViewingEdges(benchmark::State& state) {
+  const double tol = state.range(0) / 100.0;
+  std::vector<hull_test::HumanScene> frames;
+  for (int f = 0; f < Walk().NumFrames(); f += Walk().NumFrames() / 10)
+    frames.push_back(Walk().Frame(f, tol));
+  size_t i = 0;
+  double n = 0, failed = 0, rays = 0, edges = 0, candidates = 0, tests = 0, crossings = 0;
+  double det4 = 0, exact = 0, setup_ms = 0, rays_ms = 0;
+  for (auto _ : state) {
+    const auto& sc = frames[i++ % frames.size()];
+    const ViewingEdgesResult r = ComputeViewingEdges(sc.cameras, sc.silhouettes);
+    failed += !r.ok();
+    rays += r.num_rays;
+    edges += r.edges.size();
+    candidates += r.num_candidates;
+    tests += r.num_crossing_tests;
+    crossings += r.num_crossings;
+    det4 += r.num_det4;
+    exact += r.num_exact_predicates;
+    setup_ms += 1e3 * r.time_setup_s;
+    rays_ms += 1e3 * r.time_rays_s;
+    ++n;
+    benchmark::DoNotOptimize(r.edges.data());
+  }
+  state.counters["rays"] = rays / n;
+  state.counters["viewing_edges"] = edges / n;
+  state.counters["candidates"] = candidates / n;
+  state.counters["crossing_tests"] = tests / n;
+  state.counters["crossings"] = crossings / n;
+  state.counters["det4"] = det4 / n;
+  state.counters["exact"] = exact / n;
+  state.counters["failed_fraction"] = failed / n;
+  state.counters["setup_ms"] = setup_ms / n;
+  state.counters["rays_ms"] = rays_ms / n;
+}
+BENCHMARK(BM_WalkViewingEdges)->Arg(35)->Arg(70)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap

@@ -1,0 +1,350 @@
+#include "skelcap/hull/viewing_edges.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <numeric>
+
+#include "skelcap/core/error.h"
+#include "skelcap/hull/cone_set.h"
+#include "skelcap/hull/plane_predicates.h"
+
+namespace skelcap {
+
+std::string ViewingEdgesResult::Report() const {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "viewing edges: %s, %zu edges on %d of %d rays, %lld candidates, %lld crossing "
+                "tests, %lld crossings, %lld inside tests, %lld det4, %lld exact, %d symbolic; "
+                "%.3f ms (setup %.3f, rays %.3f)%s%s",
+                HullStatusName(status), edges.size(), num_rays_with_edges, num_rays,
+                num_candidates, num_crossing_tests, num_crossings, num_inside_tests, num_det4,
+                num_exact_predicates, num_coincident_pieces, time_total_s * 1e3,
+                time_setup_s * 1e3, time_rays_s * 1e3, message.empty() ? "" : ": ",
+                message.c_str());
+  return buf;
+}
+
+namespace {
+
+using hull_internal::AngleOf;
+using hull_internal::CamData;
+using hull_internal::ConeSet;
+using hull_internal::Cross2;
+using hull_internal::kTurn;
+using hull_internal::LabelOf;
+using hull_internal::Plane;
+using hull_internal::PolarBins;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// A crossing of the current ray with a cone plane of another camera.
+struct RayCrossing {
+  int plane;
+  int camera;
+  bool exit;  // leaving the cone when moving along u = nA x nB
+  int s3;     // sign det3(nA, nB, n_plane)
+  LinePredicates::Vertex v;
+};
+
+class RayClipper {
+ public:
+  RayClipper(const ConeSet& cs, ViewingEdgesResult* res) : cs_(cs), res_(res) {}
+  // Every ray of every camera; false when a ray could not be decided
+  // (problem() says why).
+  bool Run();
+  const std::string& problem() const { return problem_; }
+
+ private:
+  // The viewing ray of the contour vertex shared by cone faces `in` (the
+  // edge into the vertex) and `out` (the edge out of it) of camera i.
+  void ClipRay(int in, int out, int i, int contour, int vertex);
+  // The contour edges of camera j that the projection [p0, p1] of an
+  // interval of a ray of camera i can cross (polar bins around the
+  // epipole of i), appended to cand_.
+  void Candidates(int j, int i, const Vec2& p0, const Vec2& p1);
+  int S4(int a, int b, int c, int d) { return cs_.S4(a, b, c, d, &pc_); }
+
+  const ConeSet& cs_;
+  ViewingEdgesResult* res_;
+  hull_internal::PredicateCounters pc_;
+  std::string problem_;
+  std::vector<int> cam_order_;
+  std::vector<std::vector<int>> stamp_;  // per camera, per edge: last visit
+  int stamp_id_ = 0;
+  std::vector<int> cand_;
+  std::vector<RayCrossing> cross_;
+  std::vector<int> status_;
+  std::vector<int> par_;
+  std::vector<ViewingEdge> ray_edges_;
+};
+
+void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
+  const int n = static_cast<int>(cs_.cams.size());
+  const CamData& cd = cs_.cams[j];
+  const PolarBins& pb = cs_.polar[j * n + i];
+  const int num_edges = static_cast<int>(cd.segs.size());
+  auto all = [&] {
+    cand_.resize(num_edges);
+    std::iota(cand_.begin(), cand_.end(), 0);
+  };
+  if (!pb.valid) return all();
+  // The segment lies on one half-line from the epipole (the ray starts at
+  // camera i's centre, which projects onto it): its direction from the
+  // farther end. An edge crossing it covers that direction within the
+  // rounding of the projections (~1e-12 px), far inside delta; edges are
+  // binned by their arcs widened by the on-edge tolerance, edges through
+  // the epipole are in every bin.
+  const Vec2 d0 = p0 - pb.e, d1 = p1 - pb.e;
+  const Vec2& df = d0.squaredNorm() > d1.squaredNorm() ? d0 : d1;
+  const double r = df.norm();
+  if (!(r > 0)) return all();
+  const double delta = 1e-9 / r + 1e-12;
+  const double w = pb.span / pb.nbins;
+  if (2 * delta >= pb.span) return all();
+  double rel = AngleOf(df) - pb.a0;
+  rel -= kTurn * std::floor(rel / kTurn);
+  int b0, b1;
+  if (pb.span < kTurn) {
+    // Outside the silhouette's angular range: no edge there.
+    if (rel > pb.span + delta && rel < kTurn - delta) return;
+    if (rel > pb.span + delta) rel -= kTurn;  // just below the range start
+    b0 = std::clamp(static_cast<int>(std::floor((rel - delta) / w)), 0, pb.nbins - 1);
+    b1 = std::clamp(static_cast<int>(std::floor((rel + delta) / w)), 0, pb.nbins - 1);
+  } else {
+    b0 = static_cast<int>(std::floor((rel - delta) / w));
+    b1 = static_cast<int>(std::floor((rel + delta) / w));
+    if (b1 - b0 >= pb.nbins) return all();
+  }
+  if (b0 == b1) {
+    const int bb = ((b0 % pb.nbins) + pb.nbins) % pb.nbins;
+    cand_.insert(cand_.end(), pb.items.begin() + pb.start[bb], pb.items.begin() + pb.start[bb + 1]);
+    return;
+  }
+  ++stamp_id_;
+  std::vector<int>& stamp = stamp_[j];
+  for (int b = b0; b <= b1; ++b) {
+    const int bb = ((b % pb.nbins) + pb.nbins) % pb.nbins;
+    for (int it = pb.start[bb]; it < pb.start[bb + 1]; ++it) {
+      const int ei = pb.items[it];
+      if (stamp[ei] != stamp_id_) stamp[ei] = stamp_id_, cand_.push_back(ei);
+    }
+  }
+}
+
+void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
+  const auto& planes = cs_.planes;
+  const int n = static_cast<int>(cs_.cams.size());
+  ++res_->num_rays;
+  const int a = std::min(in, out), b = std::max(in, out);
+  if (NormalsParallel(planes[a].c, planes[b].c)) return;
+  const LinePredicates line(planes[a].c, planes[b].c);
+  using LV = LinePredicates::Vertex;
+  auto s3 = [&](const LV& vx, int x) {
+    const int s = LinePredicates::Det3Sign(vx);
+    return s != LinePredicates::kUnsure ? s : cs_.S3(a, b, x);
+  };
+  auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
+    ++pc_.det4;
+    const int s = LinePredicates::Det4Sign(vx, planes[y].c);
+    return s != LinePredicates::kUnsure ? s : S4(a, b, x, y);
+  };
+  // The interval of the ray inside the box and every near half-space (the
+  // near plane of camera i keeps its front half): [vertex (a,b,lo),
+  // vertex (a,b,hi)] along u = na x nb.
+  int lo = -1, hi = -1, slo = 0, shi = 0;
+  LV vlo{}, vhi{};
+  par_.clear();
+  for (int c : cs_.shared) {
+    const LV vc = line.Meet(planes[c].c);
+    const int s = s3(vc, c);
+    if (s == 0) {
+      par_.push_back(c);
+      continue;
+    }
+    // Inside (n.X + d < 0) lies below the vertex along u when s > 0.
+    if (s > 0) {
+      if (hi < 0 || s4(vc, c, hi) * s * shi < 0) hi = c, shi = s, vhi = vc;
+    } else {
+      if (lo < 0 || s4(vc, c, lo) * s * slo > 0) lo = c, slo = s, vlo = vc;
+    }
+  }
+  SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
+  if (s4(vlo, lo, hi) * slo * shi >= 0) return;
+  for (int c : par_)
+    if (s4(vlo, lo, c) * slo >= 0) return;  // parallel and outside
+  auto position = [&](const LV& v, int x) -> Vec3 {
+    if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
+    return IntersectPlanes(planes[a].c, planes[b].c, planes[x].c);
+  };
+  const Vec3 xlo = position(vlo, lo), xhi = position(vhi, hi);
+  cross_.clear();
+  status_.assign(n, 1);
+  int outside = 0;
+  const double margin = 1e-6;  // px: candidates farther than this cannot cross
+  for (int oj = 0; oj < n; ++oj) {
+    const int j = cam_order_[oj];
+    if (j == i) continue;
+    const size_t cross_before = cross_.size();
+    const CamData& cd = cs_.cams[j];
+    // Both ends are in front of camera j (its near plane bounds the interval).
+    const Vec3 h0 = cd.P * xlo.homogeneous(), h1 = cd.P * xhi.homogeneous();
+    const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
+    const Vec2 d01 = p1 - p0;
+    const double l01 = d01.norm();
+    cand_.clear();
+    Candidates(j, i, p0, p1);
+    res_->num_candidates += static_cast<long long>(cand_.size());
+    for (int ei : cand_) {
+      const CamData::Seg& sg = cd.segs[ei];
+      const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
+      if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
+      if (l01 > margin) {
+        const double r0 = Cross2(d01, sg.a - p0) / l01, r1 = Cross2(d01, sg.b - p0) / l01;
+        if ((r0 > margin && r1 > margin) || (r0 < -margin && r1 < -margin)) continue;
+        const double u0 = d01.dot(sg.a - p0) / l01, u1 = d01.dot(sg.b - p0) / l01;
+        if ((u0 < -margin && u1 < -margin) || (u0 > l01 + margin && u1 > l01 + margin)) continue;
+      }
+      ++res_->num_crossing_tests;
+      const int q = sg.plane;
+      const LV vq = line.Meet(planes[q].c);
+      const int sq = s3(vq, q);
+      if (sq == 0) continue;  // parallel to the ray: no crossing
+      // Strictly between lo and hi, and inside q's wedge.
+      if (s4(vlo, lo, q) * slo * sq >= 0 || s4(vq, q, hi) * sq * shi >= 0) continue;
+      const Plane& Q = planes[q];
+      if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) continue;
+      if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) continue;
+      cross_.push_back({q, j, sq > 0, sq, vq});
+    }
+    ++res_->num_inside_tests;
+    const int st = cs_.VertexInCone(j, a, b, lo, xlo, i, &pc_, &problem_);
+    if (st < 0) return;
+    if (st == 0 && cross_.size() == cross_before) {
+      // Outside camera j on the whole interval; that camera first next time.
+      std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
+      return;
+    }
+    status_[j] = st;
+    outside += st == 0;
+  }
+  res_->num_crossings += static_cast<long long>(cross_.size());
+  std::sort(cross_.begin(), cross_.end(), [&](const RayCrossing& x, const RayCrossing& y) {
+    return s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
+  });
+  ray_edges_.clear();
+  auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
+    ViewingEdge e;
+    e.camera = i;
+    e.contour = contour;
+    e.vertex = vertex;
+    e.face_in = LabelOf(planes[in]);
+    e.face_out = LabelOf(planes[out]);
+    e.start_label = LabelOf(planes[x]);
+    e.end_label = LabelOf(planes[y]);
+    // As HullMesh's vertices: the three planes in id order.
+    auto at = [&](int z) {
+      int id[3] = {a, b, z};
+      std::sort(id, id + 3);
+      return IntersectPlanes(planes[id[0]].c, planes[id[1]].c, planes[id[2]].c);
+    };
+    e.start = at(x);
+    e.end = at(y);
+    ray_edges_.push_back(e);
+  };
+  int from = lo;
+  for (const RayCrossing& c : cross_) {
+    if (outside == 0) emit(from, c.plane);
+    int& st = status_[c.camera];
+    if (st == (c.exit ? 0 : 1)) {
+      char buf[200];
+      std::snprintf(buf, sizeof(buf),
+                    "camera %d, contour %d, vertex %d: the ray's crossing of camera %d's cone "
+                    "(plane %d) disagrees with its inside test",
+                    i, contour, vertex, c.camera, c.plane);
+      if (problem_.empty()) problem_ = buf;
+      return;
+    }
+    st = c.exit ? 0 : 1;
+    outside += c.exit ? 1 : -1;
+    from = c.plane;
+  }
+  if (outside == 0) emit(from, hi);
+  if (ray_edges_.empty()) return;
+  ++res_->num_rays_with_edges;
+  // From the camera outwards: u = na x nb against the ray's direction (the
+  // ray through the vertex, unit, well conditioned against u).
+  const Vec3 u = planes[a].n().cross(planes[b].n());
+  if (u.dot(planes[out].dir_p) < 0) {
+    std::reverse(ray_edges_.begin(), ray_edges_.end());
+    for (ViewingEdge& e : ray_edges_) std::swap(e.start, e.end), std::swap(e.start_label, e.end_label);
+  }
+  res_->edges.insert(res_->edges.end(), ray_edges_.begin(), ray_edges_.end());
+}
+
+bool RayClipper::Run() {
+  const int n = static_cast<int>(cs_.cams.size());
+  cam_order_.resize(n);
+  std::iota(cam_order_.begin(), cam_order_.end(), 0);
+  stamp_.resize(n);
+  for (int k = 0; k < n; ++k) stamp_[k].assign(cs_.cams[k].segs.size(), 0);
+  for (int i = 0; i < n && problem_.empty(); ++i) {
+    const CamData& cd = cs_.cams[i];
+    for (size_t c = 0; c < cd.contours.size() && problem_.empty(); ++c) {
+      const int m = static_cast<int>(cd.contours[c].size());
+      for (int e = 0; e < m && problem_.empty(); ++e) {
+        // The vertex p of edge e: the ray between its face and the previous one.
+        const int out = cd.first_plane[c] + e;
+        ClipRay(cs_.planes[out].prev, out, i, cd.orig_contour[c], cd.orig_index[c][e]);
+      }
+    }
+  }
+  res_->num_det4 = pc_.det4;
+  res_->num_coincident_pieces = pc_.perturbed;
+  return problem_.empty();
+}
+
+}  // namespace
+
+ViewingEdgesResult ComputeViewingEdges(const std::vector<Camera>& cameras,
+                                       const std::vector<Silhouette>& silhouettes,
+                                       const HullOptions& options) {
+  options.Check();
+  SKELCAP_REQUIRE(cameras.size() >= 2, "the viewing edges need at least two cameras, got "
+                                           << cameras.size());
+  SKELCAP_REQUIRE(cameras.size() == silhouettes.size(),
+                  "got " << cameras.size() << " cameras but " << silhouettes.size()
+                         << " silhouettes");
+  for (const Camera& c : cameras) c.Check();
+  ViewingEdgesResult res;
+  const auto t0 = Clock::now();
+  const long long exact0 = ExactPredicateCount();
+  res.num_cameras = static_cast<int>(cameras.size());
+  ConeSet cs;
+  if (!cs.Build(cameras, silhouettes, options)) {
+    res.status = HullStatus::kEmpty;
+    res.message = "the silhouettes have no common volume";
+    res.time_total_s = res.time_setup_s = Seconds(t0, Clock::now());
+    return res;
+  }
+  const auto t1 = Clock::now();
+  RayClipper clipper(cs, &res);
+  if (clipper.Run()) {
+    res.status = HullStatus::kOk;
+    res.message.clear();
+  } else {
+    res.status = HullStatus::kFailed;
+    res.message = clipper.problem();
+  }
+  const auto t2 = Clock::now();
+  res.num_exact_predicates = ExactPredicateCount() - exact0;
+  res.time_setup_s = Seconds(t0, t1);
+  res.time_rays_s = Seconds(t1, t2);
+  res.time_total_s = Seconds(t0, t2);
+  return res;
+}
+
+}  // namespace skelcap
