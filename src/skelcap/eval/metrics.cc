@@ -26,6 +26,56 @@ double BoneAngle(const Vec3& a, const Vec3& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
+namespace {
+
+// world_from_body rotation of a truth frame (columns forward, left, up), or
+// false when its hips are not apart horizontally.
+bool TruthBodyFrame(const JointPositions& t, Mat3* world_from_body) {
+  Vec3 left = t[kLHip] - t[kRHip];
+  left.z() = 0.0;
+  if (left.norm() < 1e-6) return false;
+  left.normalize();
+  const Vec3 up(0.0, 0.0, 1.0);
+  world_from_body->col(0) = left.cross(up);
+  world_from_body->col(1) = left;
+  world_from_body->col(2) = up;
+  return true;
+}
+
+// Fills offset_frames, per_joint_offset_m and debiased_mpjpe_m.
+void SystematicOffsets(const std::map<int, const JointPositions*>& pred_by_frame,
+                       const JointTable& truth, EvalResult* r) {
+  struct Frame {
+    Mat3 world_from_body;
+    const JointPositions* p;
+    const JointPositions* t;
+  };
+  std::vector<Frame> frames;
+  for (const auto& row : truth.rows) {
+    if (!row.joints) continue;
+    auto it = pred_by_frame.find(row.frame);
+    Frame f;
+    if (it == pred_by_frame.end() || !TruthBodyFrame(*row.joints, &f.world_from_body)) continue;
+    f.p = it->second;
+    f.t = &*row.joints;
+    frames.push_back(f);
+  }
+  r->offset_frames = static_cast<int>(frames.size());
+  for (Vec3& o : r->per_joint_offset_m) o.setZero();
+  if (frames.empty()) return;
+  for (const Frame& f : frames)
+    for (int j = 0; j < kNumJoints; ++j)
+      r->per_joint_offset_m[j] += f.world_from_body.transpose() * ((*f.p)[j] - (*f.t)[j]);
+  for (Vec3& o : r->per_joint_offset_m) o /= static_cast<double>(frames.size());
+  double sum = 0.0;
+  for (const Frame& f : frames)
+    for (int j = 0; j < kNumJoints; ++j)
+      sum += ((*f.p)[j] - (*f.t)[j] - f.world_from_body * r->per_joint_offset_m[j]).norm();
+  r->debiased_mpjpe_m = sum / (static_cast<double>(frames.size()) * static_cast<double>(kNumJoints));
+}
+
+}  // namespace
+
 EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
                           const EvalOptions& options) {
   options.Check();
@@ -105,6 +155,7 @@ EvalResult EvaluateJoints(const JointTable& predicted, const JointTable& truth,
     r.median_m = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
     r.max_m = sorted.back();
   }
+  SystematicOffsets(pred_by_frame, truth, &r);
   r.worst_frames = r.per_frame;
   std::stable_sort(r.worst_frames.begin(), r.worst_frames.end(),
                    [](const FrameError& a, const FrameError& b) { return a.mean_m > b.mean_m; });
@@ -141,6 +192,22 @@ std::string EvalResult::Report() const {
   os << "per bone (mean direction error, deg):\n";
   for (int b = 0; b < kNumEvalBones; ++b) {
     std::snprintf(buf, sizeof buf, "  %-11s %7.1f\n", EvalBoneName(b), per_bone_mean_rad[b] * 180.0 / M_PI);
+    os << buf;
+  }
+  if (offset_frames > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "systematic offset per joint (mean predicted - truth in the truth's body frame, mm; %d frames):\n"
+                  "  %-11s %7s %7s %7s\n",
+                  offset_frames, "joint", "forward", "left", "up");
+    os << buf;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Vec3& o = per_joint_offset_m[j];
+      std::snprintf(buf, sizeof buf, "  %-11s %7.1f %7.1f %7.1f\n", kJointNames[j], o.x() * 1e3,
+                    o.y() * 1e3, o.z() * 1e3);
+      os << buf;
+    }
+    std::snprintf(buf, sizeof buf, "MPJPE without each joint's constant offset: %.1f mm\n",
+                  debiased_mpjpe_m * 1e3);
     os << buf;
   }
   if (!worst_frames.empty()) {
@@ -184,6 +251,14 @@ nlohmann::json EvalResult::ToJson() const {
   nlohmann::json per_bone = nlohmann::json::object();
   for (int b = 0; b < kNumEvalBones; ++b) per_bone[EvalBoneName(b)] = per_bone_mean_rad[b] * 180.0 / M_PI;
   j["per_bone_deg"] = per_bone;
+  j["offset_frames"] = offset_frames;
+  nlohmann::json offsets = nlohmann::json::object();
+  for (int k = 0; k < kNumJoints; ++k) {
+    const Vec3& o = per_joint_offset_m[k];
+    offsets[kJointNames[k]] = {{"forward", o.x() * 1e3}, {"left", o.y() * 1e3}, {"up", o.z() * 1e3}};
+  }
+  j["per_joint_offset_mm"] = offsets;
+  j["debiased_mpjpe_mm"] = debiased_mpjpe_m * 1e3;
   nlohmann::json worst = nlohmann::json::array();
   for (const FrameError& f : worst_frames)
     worst.push_back({{"frame", f.frame},

@@ -11,6 +11,15 @@
 // whose segments are 20 % too short every joint is off by centimetres even
 // when the pose is right, so the model-size experiment (paper §5) is judged
 // by direction, the closest to the paper's by-eye "partially mistracked".
+//
+// Systematic offsets: the mean of (predicted - truth) per joint in the
+// truth's body frame (x forward, y left, z up; left = the horizontal
+// direction from the right hip to the left hip, forward = left x up), and
+// the MPJPE that is left once each joint's constant offset is removed. A
+// model whose joints sit at other places in the flesh than the truth's (a
+// spine through the torso's middle, the truth's along the back) gives a
+// constant offset in the body frame that no tracking can remove; the rest
+// is the pose error proper.
 #pragma once
 
 #include <array>
@@ -76,6 +85,17 @@ struct EvalResult {
   std::vector<int> bone_off_frame_ids;  // ascending
   double mean_bone_rad = 0.0;           // over every bone of every compared frame
   std::array<double, kNumEvalBones> per_bone_mean_rad{};
+  // Mean (predicted - truth) per joint in the truth's body frame (x forward,
+  // y left, z up), over the compared frames whose truth hips are apart
+  // horizontally (offset_frames); and the MPJPE over those frames with each
+  // joint's mean offset removed (<= their MPJPE up to the frames excluded).
+  int offset_frames = 0;
+  std::array<Vec3, kNumJoints> per_joint_offset_m = [] {
+    std::array<Vec3, kNumJoints> zero;  // Eigen does not zero on {}
+    for (Vec3& v : zero) v.setZero();
+    return zero;
+  }();
+  double debiased_mpjpe_m = 0.0;
   std::vector<FrameError> worst_frames;   // by mean error, worst first
   std::vector<FrameError> per_frame;      // every compared frame, in frame order
 

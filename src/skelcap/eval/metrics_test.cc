@@ -120,6 +120,45 @@ TEST(MetricsTest, BoneDirectionsIgnoreLengthsAndCatchATurnedBone) {
   EXPECT_NE(r.Report().find("frames with a bone > 30 deg off: 2 of 4"), std::string::npos);
 }
 
+TEST(MetricsTest, SystematicOffsetsAreInTheTruthsBodyFrame) {
+  // A body turning on the spot (heading 0.3 rad per frame, hips 0.2 m apart);
+  // the prediction puts the pelvis 20 mm in front of the truth and 5 mm low
+  // on every frame (a constant offset in the body frame, not in the world),
+  // and the left wrist 30 mm to the left on even frames, to the right on odd
+  // ones (no constant offset).
+  JointTable truth, pred;
+  for (int f = 0; f < 8; ++f) {
+    const double h = 0.3 * f;
+    const Vec3 fwd(std::cos(h), std::sin(h), 0.0), left(-std::sin(h), std::cos(h), 0.0);
+    JointPositions t = Standing(0.0);
+    t[kLHip] = Vec3(1, 2, 0.9) + 0.1 * left;
+    t[kRHip] = Vec3(1, 2, 0.9) - 0.1 * left;
+    JointPositions p = t;
+    p[kPelvis] += 0.020 * fwd - Vec3(0, 0, 0.005);
+    p[kLWrist] += (f % 2 == 0 ? 0.030 : -0.030) * left;
+    truth.rows.push_back({f, t});
+    pred.rows.push_back({f, p});
+  }
+  const EvalResult r = EvaluateJoints(pred, truth);
+  EXPECT_EQ(r.offset_frames, 8);
+  EXPECT_NEAR(r.per_joint_offset_m[kPelvis].x(), 0.020, 1e-12);
+  EXPECT_NEAR(r.per_joint_offset_m[kPelvis].y(), 0.0, 1e-12);
+  EXPECT_NEAR(r.per_joint_offset_m[kPelvis].z(), -0.005, 1e-12);
+  EXPECT_NEAR(r.per_joint_offset_m[kLWrist].norm(), 0.0, 1e-12);
+  EXPECT_NEAR(r.per_joint_offset_m[kNeck].norm(), 0.0, 1e-12);
+  // The pelvis' offset is removed, the wrist's alternating error stays.
+  EXPECT_NEAR(r.mpjpe_m, (std::hypot(0.020, 0.005) + 0.030) / 15, 1e-12);
+  EXPECT_NEAR(r.debiased_mpjpe_m, 0.030 / 15, 1e-12);
+  EXPECT_NE(r.Report().find("MPJPE without each joint's constant offset: 2.0 mm"), std::string::npos)
+      << r.Report();
+  const nlohmann::json j = r.ToJson();
+  EXPECT_NEAR(j.at("per_joint_offset_mm").at("pelvis").at("forward").get<double>(), 20.0, 1e-9);
+  EXPECT_NEAR(j.at("debiased_mpjpe_mm").get<double>(), 2.0, 1e-9);
+  // Truth hips on top of each other (no body frame): no offsets.
+  for (auto& row : truth.rows) (*row.joints)[kLHip] = (*row.joints)[kRHip] + Vec3(0, 0, 0.1);
+  EXPECT_EQ(EvaluateJoints(pred, truth).offset_frames, 0);
+}
+
 TEST(MetricsTest, BadOptionsAndEmptyTruthThrow) {
   const JointTable truth = Table(2);
   EvalOptions bad;
