@@ -53,14 +53,16 @@ int PerturbedOrient2(const Vec3& a, const Vec3& b, const Vec3& q) {
 }
 
 // Floats that bound x from below / above (a box in floats rounded outwards
-// rejects only what the exact box rejects). Beyond the float range: the
-// largest float or an infinity (the conversion itself would be undefined).
+// rejects only what the exact box rejects): x moved down by 2^-22 |x| +
+// 1e-30, then rounded to the nearest float, which is within 2^-24 |y| +
+// 2^-149 of it, so below x (no branch on the rounding: the boxes grow by
+// ~0.2 um per metre). Beyond the float range: the largest float or an
+// infinity (the conversion itself would be undefined).
 float FloatBelow(double x) {
-  if (x >= std::numeric_limits<float>::max()) return std::numeric_limits<float>::max();
-  if (x < -std::numeric_limits<float>::max()) return -std::numeric_limits<float>::infinity();
-  float f = static_cast<float>(x);
-  if (static_cast<double>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
-  return f;
+  constexpr double kFloatMax = std::numeric_limits<float>::max();
+  if (x >= kFloatMax) [[unlikely]] return std::numeric_limits<float>::max();
+  if (!(x > -kFloatMax / 2)) [[unlikely]] return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(x - (0x1p-22 * std::abs(x) + 1e-30));
 }
 float FloatAbove(double x) { return -FloatBelow(-x); }
 
@@ -82,6 +84,7 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
                   "MeshInsideTest::Build: cells_per_triangle = " << cells_per_triangle
                                                                  << " must be in [0.1, 16]");
   tris_.clear();
+  boxes_.clear();
   nu_ = nv_ = 0;
   cell_start_.clear();
   cell_tris_.clear();
@@ -116,6 +119,8 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
       t.vmax = std::max({t.a.y(), t.b.y(), t.c.y()});
       t.wmin = std::min({t.a.z(), t.b.z(), t.c.z()});
       tris_.push_back(t);
+      boxes_.push_back(TriBox{FloatBelow(t.umin), FloatAbove(t.umax), FloatBelow(t.vmin),
+                              FloatAbove(t.vmax), FloatAbove(std::max({t.a.z(), t.b.z(), t.c.z()}))});
     }
   }
   if (tris_.empty()) return;
@@ -158,12 +163,9 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
     int i0, i1, j0, j1;
     cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
     cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
-    const CellTri entry{FloatBelow(t.umin), FloatAbove(t.umax),
-                        FloatBelow(t.vmin), FloatAbove(t.vmax),
-                        FloatAbove(std::max({t.a.z(), t.b.z(), t.c.z()})), ti};
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i)
-        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = entry;
+        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
   }
 }
 
@@ -202,12 +204,13 @@ bool MeshInsideTest::Contains(const Vec3& point_in_world) const {
   // (The floats compare exactly as doubles.)
   const double qu = q.x(), qv = q.y(), qw = q.z();
   bool inside = false;
-  const CellTri* const end = cell_tris_.data() + cell_start_[k + 1];
-  for (const CellTri* e = cell_tris_.data() + cell_start_[k]; e != end; ++e) {
+  const TriBox* const boxes = boxes_.data();
+  for (int idx = cell_start_[k]; idx < cell_start_[k + 1]; ++idx) {
+    const int ti = cell_tris_[idx];
+    const TriBox& e = boxes[ti];
     // One branch (each comparison alone would mispredict often).
-    if ((qu < e->umin) | (qu > e->umax) | (qv < e->vmin) | (qv > e->vmax) | (qw > e->wmax))
-      continue;
-    const Tri& t = tris_[e->tri];
+    if ((qu < e.umin) | (qu > e.umax) | (qv < e.vmin) | (qv > e.vmax) | (qw > e.wmax)) continue;
+    const Tri& t = tris_[ti];
     if (q.x() < t.umin || q.x() > t.umax || q.y() < t.vmin || q.y() > t.vmax) continue;
     if (CrossesInBox(t, q)) inside = !inside;
   }

@@ -77,15 +77,14 @@ class MeshInsideTest : public InsideTest {
     double umin, umax, vmin, vmax, wmin;
     int orient_uv;  // sign of orient2d(a, b, c) in (u, v): +1 or -1
   };
-  // A grid cell's entry: the triangle's box in floats rounded outwards
-  // (umin <= the true minimum, ...), so that a query outside it is outside
-  // the true box, and wmax: a query above every vertex of the triangle
-  // (q.w > wmax) is above its plane, so the ray (towards +w) misses it.
-  // 24 bytes, read in sequence: most entries of a cell are rejected here
-  // without touching the 120-byte triangle.
-  struct CellTri {
+  // A triangle's box in floats rounded outwards (umin <= the true minimum,
+  // ...), so that a query outside it is outside the true box, and wmax: a
+  // query above every vertex of the triangle (q.w > wmax) is above its plane,
+  // so the ray (towards +w) misses it. 20 bytes (boxes_[i] for tris_[i]):
+  // most triangles of a cell are rejected here without touching the
+  // 120-byte triangle.
+  struct TriBox {
     float umin, umax, vmin, vmax, wmax;
-    int tri;
   };
   // Parity contribution of one triangle for the query point q (permuted):
   // the exact test (box reject, three perturbed edge tests, the plane side).
@@ -98,12 +97,13 @@ class MeshInsideTest : public InsideTest {
 
   int axis_ = 2;
   std::vector<Tri> tris_;
+  std::vector<TriBox> boxes_;
   // Uniform grid over (u, v): cell (i, j) holds tri indices
   // cell_tris_[cell_start_[k] .. cell_start_[k + 1]), k = j * nu_ + i.
   double u0_ = 0.0, v0_ = 0.0, inv_du_ = 0.0, inv_dv_ = 0.0;
   int nu_ = 0, nv_ = 0;
   std::vector<int> cell_start_;
-  std::vector<CellTri> cell_tris_;
+  std::vector<int> cell_tris_;
   std::vector<int> cell_fill_;  // scratch for Build
 };
 
