@@ -551,25 +551,7 @@ int ConeSet::EvenOdd(int j, const Vec3& x, int src, double tol, int near[3], int
   }
   dir.normalize();
   bool inside = false;
-  for (const int* it = cbeg; it != cend; ++it) {
-    const CamData::Seg& sg = cd.segs[*it];
-    const Vec2& pa = sg.a;
-    const Vec2& pbb = sg.b;
-    const Vec2 ab = pbb - pa;
-    // Near the edge: within tol of its line (cheap) and of the segment.
-    if (std::abs(sg.nrm.dot(p) - sg.off) <= 2 * tol) {
-      const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-      if ((pa + t * ab - p).norm() <= tol) {
-        if (*num_near < 3) near[*num_near] = sg.plane;
-        ++*num_near;
-      }
-    }
-    const double sa = Cross2(dir, pa - p), sb = Cross2(dir, pbb - p);
-    if ((sa > 0) != (sb > 0)) {
-      const Vec2 y = pa + (sa / (sa - sb)) * ab;
-      if ((y - p).dot(dir) > 0) inside = !inside;
-    }
-  }
+  for (const int* it = cbeg; it != cend; ++it) EvenOddEdge(cd.segs[*it], p, dir, tol, &inside, near, num_near);
   return inside ? 1 : 0;
 }
 
@@ -582,7 +564,6 @@ int ConeSet::FloatInside(int j, const Vec3& x, int src, double tol) const {
 
 int ConeSet::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src,
                           PredicateCounters* counters, std::string* problem) const {
-  const CamData& cd = cams[j];
   // Even-odd count along a ray from the projection p. The answer is exact
   // when p is farther than the tolerance from every edge (p is within ~1e-12
   // px of the true projection); else the planes of the edges near p decide.
@@ -590,7 +571,15 @@ int ConeSet::VertexInCone(int j, int a, int b, int c, const Vec3& x, int src,
   int near[3], num_near = 0;
   Vec2 p;
   const bool inside = EvenOdd(j, x, src, tol, near, &num_near, &p) == 1;
+  return VertexInConeNear(j, a, b, c, p, inside, near, num_near, counters, problem);
+}
+
+int ConeSet::VertexInConeNear(int j, int a, int b, int c, const Vec2& p, bool inside,
+                              const int near[3], int num_near, PredicateCounters* counters,
+                              std::string* problem) const {
   if (num_near == 0) return inside ? 1 : 0;
+  const CamData& cd = cams[j];
+  const double tol = opt.on_edge_tolerance_px;
   const int sc = S3(a, b, c);
   auto in = [&](int q) {
     ++counters->det4;

@@ -132,6 +132,30 @@ inline void UnpackKey(uint64_t key, int out[3]) {
 
 
 
+// One edge's part of ConeSet::EvenOdd at the projection p, counting along
+// the unit direction dir: flips *inside when the edge crosses the half-line
+// from p, and records the edge in near[] / *num_near when it passes within
+// tol px of p (the first 3 are kept).
+inline void EvenOddEdge(const CamData::Seg& sg, const Vec2& p, const Vec2& dir, double tol,
+                        bool* inside, int near[3], int* num_near) {
+  const Vec2& pa = sg.a;
+  const Vec2& pbb = sg.b;
+  const Vec2 ab = pbb - pa;
+  // Near the edge: within tol of its line (cheap) and of the segment.
+  if (std::abs(sg.nrm.dot(p) - sg.off) <= 2 * tol) {
+    const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    if ((pa + t * ab - p).norm() <= tol) {
+      if (*num_near < 3) near[*num_near] = sg.plane;
+      ++*num_near;
+    }
+  }
+  const double sa = Cross2(dir, pa - p), sb = Cross2(dir, pbb - p);
+  if ((sa > 0) != (sb > 0)) {
+    const Vec2 y = pa + (sa / (sa - sb)) * ab;
+    if ((y - p).dot(dir) > 0) *inside = !*inside;
+  }
+}
+
 // The label of a plane's faces (HullMesh::face_labels).
 ConeFaceLabel LabelOf(const Plane& p);
 
@@ -169,6 +193,10 @@ class ConeSet {
   // 1 inside, 0 outside, -1 undecidable (*problem set when it was empty).
   int VertexInCone(int j, int a, int b, int c, const Vec3& x, int src,
                    PredicateCounters* counters, std::string* problem) const;
+  // VertexInCone when EvenOdd's count (inside, num_near, near[] at the
+  // projection p) is already known.
+  int VertexInConeNear(int j, int a, int b, int c, const Vec2& p, bool inside, const int near[3],
+                       int num_near, PredicateCounters* counters, std::string* problem) const;
 
   const std::vector<Camera>* cameras = nullptr;
   HullOptions opt;

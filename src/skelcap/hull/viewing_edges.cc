@@ -15,10 +15,11 @@ std::string ViewingEdgesResult::Report() const {
   char buf[512];
   std::snprintf(buf, sizeof(buf),
                 "viewing edges: %s, %zu edges on %d of %d rays, %lld candidates, %lld crossing "
-                "tests, %lld crossings, %lld inside tests, %lld det4, %lld exact, %d symbolic; "
+                "tests, %lld crossings, %lld inside tests (%lld fused), %lld det4, %lld exact, %d symbolic; "
                 "%.3f ms (setup %.3f, rays %.3f)%s%s",
                 HullStatusName(status), edges.size(), num_rays_with_edges, num_rays,
-                num_candidates, num_crossing_tests, num_crossings, num_inside_tests, num_det4,
+                num_candidates, num_crossing_tests, num_crossings, num_inside_tests,
+                num_fused_inside_tests, num_det4,
                 num_exact_predicates, num_coincident_pieces, time_total_s * 1e3,
                 time_setup_s * 1e3, time_rays_s * 1e3, message.empty() ? "" : ": ",
                 message.c_str());
@@ -64,8 +65,11 @@ class RayClipper {
   void ClipRay(int in, int out, int i, int contour, int vertex);
   // The contour edges of camera j that the projection [p0, p1] of an
   // interval of a ray of camera i can cross (polar bins around the
-  // epipole of i), appended to cand_.
-  void Candidates(int j, int i, const Vec2& p0, const Vec2& p1);
+  // epipole of i), appended to cand_. Returns the polar bin when cand_ is
+  // exactly one bin's list, kNoBin when no edge lies in that direction,
+  // kSeveral otherwise.
+  static constexpr int kNoBin = -1, kSeveral = -2;
+  int Candidates(int j, int i, const Vec2& p0, const Vec2& p1);
   int S4(int a, int b, int c, int d) { return cs_.S4(a, b, c, d, &pc_); }
 
   const ConeSet& cs_;
@@ -82,7 +86,7 @@ class RayClipper {
   std::vector<ViewingEdge> ray_edges_;
 };
 
-void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
+int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
   const int n = static_cast<int>(cs_.cams.size());
   const CamData& cd = cs_.cams[j];
   const PolarBins& pb = cs_.polar[j * n + i];
@@ -90,6 +94,7 @@ void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
   auto all = [&] {
     cand_.resize(num_edges);
     std::iota(cand_.begin(), cand_.end(), 0);
+    return kSeveral;
   };
   if (!pb.valid) return all();
   // The segment lies on one half-line from the epipole (the ray starts at
@@ -110,7 +115,7 @@ void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
   int b0, b1;
   if (pb.span < kTurn) {
     // Outside the silhouette's angular range: no edge there.
-    if (rel > pb.span + delta && rel < kTurn - delta) return;
+    if (rel > pb.span + delta && rel < kTurn - delta) return kNoBin;
     if (rel > pb.span + delta) rel -= kTurn;  // just below the range start
     b0 = std::clamp(static_cast<int>(std::floor((rel - delta) / w)), 0, pb.nbins - 1);
     b1 = std::clamp(static_cast<int>(std::floor((rel + delta) / w)), 0, pb.nbins - 1);
@@ -122,7 +127,7 @@ void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
   if (b0 == b1) {
     const int bb = ((b0 % pb.nbins) + pb.nbins) % pb.nbins;
     cand_.insert(cand_.end(), pb.items.begin() + pb.start[bb], pb.items.begin() + pb.start[bb + 1]);
-    return;
+    return bb;
   }
   ++stamp_id_;
   std::vector<int>& stamp = stamp_[j];
@@ -133,6 +138,7 @@ void RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
       if (stamp[ei] != stamp_id_) stamp[ei] = stamp_id_, cand_.push_back(ei);
     }
   }
+  return kSeveral;
 }
 
 void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
@@ -196,10 +202,23 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     const Vec2 d01 = p1 - p0;
     const double l01 = d01.norm();
     cand_.clear();
-    Candidates(j, i, p0, p1);
+    const int cbin = Candidates(j, i, p0, p1);
     res_->num_candidates += static_cast<long long>(cand_.size());
+    // The start status in the same scan when the candidates are exactly the
+    // list ConeSet::EvenOdd counts at p0 (the polar bin of p0's direction):
+    // the same float operations on the same edges, so the same answer as
+    // ConeSet::VertexInCone (which is asked when they differ).
+    const PolarBins& pb = cs_.polar[j * n + i];
+    const Vec2 dir0 = p0 - pb.e;
+    const bool fused = pb.valid && dir0.squaredNorm() != 0 && h0.z() > 0 && cbin != kSeveral &&
+                       pb.Bin(AngleOf(dir0)) == cbin;
+    const Vec2 udir0 = fused ? dir0.normalized() : Vec2::Zero();
+    const double tol = cs_.opt.on_edge_tolerance_px;
+    bool inside = false;
+    int near[3], num_near = 0;
     for (int ei : cand_) {
       const CamData::Seg& sg = cd.segs[ei];
+      if (fused) hull_internal::EvenOddEdge(sg, p0, udir0, tol, &inside, near, &num_near);
       const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
       if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
       if (l01 > margin) {
@@ -221,7 +240,9 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
       cross_.push_back({q, j, sq > 0, sq, vq});
     }
     ++res_->num_inside_tests;
-    const int st = cs_.VertexInCone(j, a, b, lo, xlo, i, &pc_, &problem_);
+    const int st = fused ? cs_.VertexInConeNear(j, a, b, lo, p0, inside, near, num_near, &pc_, &problem_)
+                         : cs_.VertexInCone(j, a, b, lo, xlo, i, &pc_, &problem_);
+    res_->num_fused_inside_tests += fused;
     if (st < 0) return;
     if (st == 0 && cross_.size() == cross_before) {
       // Outside camera j on the whole interval; that camera first next time.

@@ -21,7 +21,8 @@
 //     inside test the face-by-face builder asks at a line's start
 //     (ConeSet::VertexInCone: even-odd count along the epipolar line when
 //     the start projects farther than on_edge_tolerance_px from every edge,
-//     else the planes of the nearby edges decide exactly); it is flipped at
+//     else the planes of the nearby edges decide exactly; the count is made
+//     in the crossing scan when its edges are that count's bin); it is flipped at
 //     each crossing, in the exact order along the ray. A crossing that
 //     disagrees with the status is reported (kFailed).
 //  4. The parts inside every camera are the viewing edges.
@@ -79,6 +80,7 @@ struct ViewingEdgesResult {
   long long num_crossing_tests = 0;    // candidates passed to the exact tests
   long long num_crossings = 0;         // crossings of rays with other cones
   long long num_inside_tests = 0;      // start statuses (ConeSet::VertexInCone)
+  long long num_fused_inside_tests = 0;  // of which counted in the crossing scan
   long long num_det4 = 0;
   int num_coincident_pieces = 0;       // exact zeros resolved symbolically
   long long num_exact_predicates = 0;  // float filter undecided: exact Mpzf
