@@ -42,6 +42,15 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
+// An end of a part of the current ray: the vertex (a, b, plane), with
+// s3 = sign det3(nA, nB, n_plane) and the filtered vertex.
+struct RayEnd {
+  int plane;
+  int s3;
+  LinePredicates::Vertex v;
+};
+using RayPiece = std::pair<RayEnd, RayEnd>;
+
 // A crossing of the current ray with a cone plane of another camera.
 struct RayCrossing {
   int plane;
@@ -81,7 +90,7 @@ class RayClipper {
   int stamp_id_ = 0;
   std::vector<int> cand_;
   std::vector<RayCrossing> cross_;
-  std::vector<int> status_;
+  std::vector<RayPiece> kept_, pieces_, next_;
   std::vector<int> par_;
   std::vector<ViewingEdge> ray_edges_;
 };
@@ -186,28 +195,36 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
     return IntersectPlanes(planes[a].c, planes[b].c, planes[x].c);
   };
-  const Vec3 xlo = position(vlo, lo), xhi = position(vhi, hi);
-  cross_.clear();
-  status_.assign(n, 1);
-  int outside = 0;
+  // The parts of the ray kept so far, sorted along u and disjoint: at
+  // first [lo, hi]. Camera by camera they are cut to the parts inside its
+  // cone, and a camera is searched only over the span of what is left
+  // (first start to last end): crossings where another camera already
+  // removed the ray are not tested (a ray crosses the other cones ~13 times
+  // for ~1 kept edge).
+  kept_.assign(1, {{lo, slo, vlo}, {hi, shi, vhi}});
+  // x before y along u (two ends of the same plane are the same vertex).
+  auto before = [&](const RayEnd& x, const RayEnd& y) {
+    return x.plane != y.plane && s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
+  };
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
   for (int oj = 0; oj < n; ++oj) {
     const int j = cam_order_[oj];
     if (j == i) continue;
-    const size_t cross_before = cross_.size();
+    const RayEnd s = kept_.front().first, t = kept_.back().second;
+    const Vec3 xs = position(s.v, s.plane), xt = position(t.v, t.plane);
     const CamData& cd = cs_.cams[j];
     // Both ends are in front of camera j (its near plane bounds the interval).
-    const Vec3 h0 = cd.P * xlo.homogeneous(), h1 = cd.P * xhi.homogeneous();
+    const Vec3 h0 = cd.P * xs.homogeneous(), h1 = cd.P * xt.homogeneous();
     const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
     const Vec2 d01 = p1 - p0;
     const double l01 = d01.norm();
     cand_.clear();
     const int cbin = Candidates(j, i, p0, p1);
     res_->num_candidates += static_cast<long long>(cand_.size());
-    // The start status in the same scan when the candidates are exactly the
-    // list ConeSet::EvenOdd counts at p0 (the polar bin of p0's direction):
-    // the same float operations on the same edges, so the same answer as
-    // ConeSet::VertexInCone (which is asked when they differ).
+    // The status at the span's start in the same scan when the candidates
+    // are exactly the list ConeSet::EvenOdd counts at p0 (the polar bin of
+    // p0's direction): the same float operations on the same edges, so the
+    // same answer as ConeSet::VertexInCone (which is asked when they differ).
     const PolarBins& pb = cs_.polar[j * n + i];
     const Vec2 dir0 = p0 - pb.e;
     const bool fused = pb.valid && dir0.squaredNorm() != 0 && h0.z() > 0 && cbin != kSeveral &&
@@ -216,6 +233,7 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     const double tol = cs_.opt.on_edge_tolerance_px;
     bool inside = false;
     int near[3], num_near = 0;
+    cross_.clear();
     for (int ei : cand_) {
       const CamData::Seg& sg = cd.segs[ei];
       if (fused) hull_internal::EvenOddEdge(sg, p0, udir0, tol, &inside, near, &num_near);
@@ -232,32 +250,68 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
       const LV vq = line.Meet(planes[q].c);
       const int sq = s3(vq, q);
       if (sq == 0) continue;  // parallel to the ray: no crossing
-      // Strictly between lo and hi, and inside q's wedge.
-      if (s4(vlo, lo, q) * slo * sq >= 0 || s4(vq, q, hi) * sq * shi >= 0) continue;
+      // Strictly between the span's ends s and t, and inside q's wedge.
+      if (s4(s.v, s.plane, q) * s.s3 * sq >= 0 || s4(vq, q, t.plane) * sq * t.s3 >= 0) continue;
       const Plane& Q = planes[q];
       if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) continue;
       if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) continue;
       cross_.push_back({q, j, sq > 0, sq, vq});
     }
     ++res_->num_inside_tests;
-    const int st = fused ? cs_.VertexInConeNear(j, a, b, lo, p0, inside, near, num_near, &pc_, &problem_)
-                         : cs_.VertexInCone(j, a, b, lo, xlo, i, &pc_, &problem_);
+    int st = fused ? cs_.VertexInConeNear(j, a, b, s.plane, p0, inside, near, num_near, &pc_, &problem_)
+                   : cs_.VertexInCone(j, a, b, s.plane, xs, i, &pc_, &problem_);
     res_->num_fused_inside_tests += fused;
     if (st < 0) return;
-    if (st == 0 && cross_.size() == cross_before) {
-      // Outside camera j on the whole interval; that camera first next time.
+    res_->num_crossings += static_cast<long long>(cross_.size());
+    std::sort(cross_.begin(), cross_.end(), [&](const RayCrossing& x, const RayCrossing& y) {
+      return s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
+    });
+    // The parts of [s, t] inside camera j's cone.
+    pieces_.clear();
+    RayEnd from = s;
+    for (const RayCrossing& c : cross_) {
+      if (st == (c.exit ? 0 : 1)) {
+        char buf[200];
+        std::snprintf(buf, sizeof(buf),
+                      "camera %d, contour %d, vertex %d: the ray's crossing of camera %d's cone "
+                      "(plane %d) disagrees with its inside test",
+                      i, contour, vertex, c.camera, c.plane);
+        if (problem_.empty()) problem_ = buf;
+        return;
+      }
+      const RayEnd here{c.plane, c.s3, c.v};
+      if (c.exit) pieces_.push_back({from, here});
+      from = here;
+      st = c.exit ? 0 : 1;
+    }
+    if (st == 1) pieces_.push_back({from, t});
+    // Kept = kept ∩ pieces (two sorted lists of disjoint intervals).
+    next_.clear();
+    for (size_t k = 0, m = 0; k < kept_.size() && m < pieces_.size();) {
+      const auto& x = kept_[k];
+      const auto& y = pieces_[m];
+      const RayEnd& l = before(x.first, y.first) ? y.first : x.first;
+      const RayEnd& h = before(x.second, y.second) ? x.second : y.second;
+      if (before(l, h)) next_.push_back({l, h});
+      if (before(x.second, y.second)) {
+        ++k;
+      } else if (before(y.second, x.second)) {
+        ++m;
+      } else {
+        ++k, ++m;
+      }
+    }
+    kept_.swap(next_);
+    if (kept_.empty()) {
+      // Nothing left; that camera first next time.
       std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
       return;
     }
-    status_[j] = st;
-    outside += st == 0;
   }
-  res_->num_crossings += static_cast<long long>(cross_.size());
-  std::sort(cross_.begin(), cross_.end(), [&](const RayCrossing& x, const RayCrossing& y) {
-    return s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
-  });
   ray_edges_.clear();
-  auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
+  for (const auto& piece : kept_) {
+    // Vertex (a,b,x) before (a,b,y) along u.
+    const int x = piece.first.plane, y = piece.second.plane;
     ViewingEdge e;
     e.camera = i;
     e.contour = contour;
@@ -275,25 +329,7 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     e.start = at(x);
     e.end = at(y);
     ray_edges_.push_back(e);
-  };
-  int from = lo;
-  for (const RayCrossing& c : cross_) {
-    if (outside == 0) emit(from, c.plane);
-    int& st = status_[c.camera];
-    if (st == (c.exit ? 0 : 1)) {
-      char buf[200];
-      std::snprintf(buf, sizeof(buf),
-                    "camera %d, contour %d, vertex %d: the ray's crossing of camera %d's cone "
-                    "(plane %d) disagrees with its inside test",
-                    i, contour, vertex, c.camera, c.plane);
-      if (problem_.empty()) problem_ = buf;
-      return;
-    }
-    st = c.exit ? 0 : 1;
-    outside += c.exit ? 1 : -1;
-    from = c.plane;
   }
-  if (outside == 0) emit(from, hi);
   if (ray_edges_.empty()) return;
   ++res_->num_rays_with_edges;
   // From the camera outwards: u = na x nb against the ray's direction (the
