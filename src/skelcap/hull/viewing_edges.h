@@ -10,22 +10,26 @@
 //  1. The ray of the contour vertex between cone faces a and b of camera i is
 //     the line a ∩ b. Its interval inside the box and every near half-space
 //     is found by exact predicates on the stored planes (plane_predicates.h).
-//  2. In every other camera j the interval projects onto a segment of the
-//     epipolar line of the vertex (all of it in front of camera j, by j's
-//     near plane). Its crossings with j's contour edges are looked up in the
+//  2. The other cameras cut the ray one by one: the parts kept so far (at
+//     first the interval) are intersected with the parts inside camera j's
+//     cone, and camera j is searched only over their span (first start to
+//     last end). The span projects onto a segment of the epipolar line of
+//     the vertex in camera j (all of it in front of camera j, by j's near
+//     plane). Its crossings with j's contour edges are looked up in the
 //     polar bin of its direction around the epipole (the bins of the
 //     face-by-face builder, edges binned by their angular arc): a 2D
 //     pre-test with a 1e-6 px margin, then the exact tests: the vertex
-//     (a, b, q) strictly inside the interval and inside q's wedge.
-//  3. The status of the ray in camera j at the interval's start is the same
+//     (a, b, q) strictly inside the span and inside q's wedge.
+//  3. The status of the ray in camera j at the span's start is the same
 //     inside test the face-by-face builder asks at a line's start
 //     (ConeSet::VertexInCone: even-odd count along the epipolar line when
 //     the start projects farther than on_edge_tolerance_px from every edge,
 //     else the planes of the nearby edges decide exactly; the count is made
-//     in the crossing scan when its edges are that count's bin); it is flipped at
-//     each crossing, in the exact order along the ray. A crossing that
-//     disagrees with the status is reported (kFailed).
-//  4. The parts inside every camera are the viewing edges.
+//     in the crossing scan when its edges are that count's bin); it is
+//     flipped at each crossing, in the exact order along the ray. A crossing
+//     that disagrees with the status is reported (kFailed). The cut of the
+//     kept parts is an exact merge (order of two vertices along the ray).
+//  4. The parts left after every camera are the viewing edges.
 // Every combinatorial decision is the sign of a determinant of the stored
 // plane coefficients, the same ones the face-by-face hull asks, so the
 // viewing edges equal the face-by-face hull's edges on the rays exactly
@@ -78,7 +82,7 @@ struct ViewingEdgesResult {
   int num_rays_with_edges = 0;         // rays that carry at least one edge
   long long num_candidates = 0;        // contour edges looked at in the bins
   long long num_crossing_tests = 0;    // candidates passed to the exact tests
-  long long num_crossings = 0;         // crossings of rays with other cones
+  long long num_crossings = 0;         // crossings found in the searched spans
   long long num_inside_tests = 0;      // start statuses (ConeSet::VertexInCone)
   long long num_fused_inside_tests = 0;  // of which counted in the crossing scan
   long long num_det4 = 0;
