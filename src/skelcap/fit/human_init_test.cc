@@ -237,5 +237,85 @@ TEST(HumanInitTest, OnTheTrackedWalkFrame384TheFloorContactLiftsTheSunkenBody) {
   EXPECT_LT(head_error, 0.030);
 }
 
+// Frame 0 of the standard walk as `skelcap track` saw it with coarser surface
+// sampling (the lead's grid, docs/results/experiments.md, session 6;
+// --save-medial of `--silhouettes.simplify_tolerance_px 1.0
+// --medial.spacing_m 0.04`: 708 points, and 1.5 px / 0.05 m: 587 points;
+// session 7, tree of 22:55 UTC). Before InitOptions::seated_likelihood_margin
+// and the thigh rule for seated candidates only, the 1.0 px / 4 cm frame
+// started mirrored and sunk (a seated candidate facing backwards won by its
+// thighs: pelvis 0.71 m for 0.91, MPJPE 359 mm) and was tracked walking
+// backwards for 137 frames; on the 1.5 px / 5 cm frame the most likely
+// candidate was a standing mirrored body with both thighs 0.68 forward, which
+// the thigh rule counted as facing forward (the fit engineer's model of the
+// session-7 tree chose it). Measured after: 48 / 46 mm, worst 88 / 74 mm.
+TEST(HumanInitTest, CoarselySampledWalkFrame0StartsFacingTheRightWay) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  for (const char* name : {"walk_track_frame0_tol1.0_spacing4cm_medial.ply",
+                           "walk_track_frame0_tol1.5_spacing5cm_medial.ply"}) {
+    const std::vector<Vec3> points = ReadMedialPly(dir / name).points;
+    ASSERT_GT(points.size(), 500u) << name;
+    const BodyModel model(ModelSpec::Default(), 1.734);  // track's estimate
+    Pose pose = InitializePose(model, points, InitOptions()).pose;
+    PoseFitter fitter(&model);
+    fitter.Fit(points, FitOptions(), &pose);
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const JointPositions j = model.Joints(kin);
+    double sum = 0.0, worst = 0.0;
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double e = (j[k] - truth[k]).norm();
+      sum += e;
+      worst = std::max(worst, e);
+    }
+    const double heading_error = std::remainder(pose.Heading() - TruthHeading(truth), 2.0 * M_PI);
+    std::printf("%s: heading error %.1f deg, pelvis z %.3f m (truth %.3f), MPJPE %.1f mm, "
+                "worst %.1f mm\n",
+                name, heading_error * 180.0 / M_PI, j[kPelvis].z(), truth[kPelvis].z(),
+                1e3 * sum / kNumJoints, 1e3 * worst);
+    EXPECT_LT(std::abs(heading_error), 20.0 * M_PI / 180.0) << name;
+    EXPECT_LT(std::abs(j[kPelvis].z() - truth[kPelvis].z()), 0.08) << name;
+    EXPECT_LT(worst, 0.150) << name;
+  }
+}
+
+// Frame 0 of the walk with its feet cut off (every point below 15 cm
+// dropped: no standing candidate's feet can say which way it faces, the
+// extreme of the coarse sampling above). A standing walker must not start
+// seated. Before the fix a seated candidate won by its thighs alone, however
+// badly it explained the points (heading 175 deg off, pelvis 0.66 m for
+// 0.91, -1.33 nats/point); with the thigh rule for seated candidates within
+// InitOptions::seated_likelihood_margin only, a seated candidate with its
+// feet raised still won by "feet" below its ankles (its shins' points:
+// heading 116 deg off, pelvis 0.61 m), hence the highest ankle in
+// FeetForwardOffset. After: heading 2.6 deg off, pelvis 0.902 m, -0.44.
+// (The same cut on the 1.0 px / 4 cm frame still starts mirrored, 168 deg:
+// not asserted.)
+TEST(HumanInitTest, WalkFrame0WithoutFeetDoesNotStartSeated) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  for (const char* name : {"walk_track_frame0_medial.ply"}) {
+    std::vector<Vec3> points;
+    for (const Vec3& p : ReadMedialPly(dir / name).points) {
+      if (p.z() >= 0.15) points.push_back(p);
+    }
+    ASSERT_GT(points.size(), 500u) << name;
+    const BodyModel model(ModelSpec::Default(), 1.734);
+    const InitResult init = InitializePose(model, points, InitOptions());
+    Kinematics kin;
+    model.Forward(init.pose, &kin);
+    const JointPositions j = model.Joints(kin);
+    const double heading_error =
+        std::remainder(init.pose.Heading() - TruthHeading(truth), 2.0 * M_PI);
+    std::printf("%s without feet: heading error %.1f deg, pelvis z %.3f m (truth %.3f), thighs "
+                "forward %.2f\n",
+                name, heading_error * 180.0 / M_PI, j[kPelvis].z(), truth[kPelvis].z(),
+                ThighsForward(model, init.pose));
+    EXPECT_LT(ThighsForward(model, init.pose), 0.3) << name;
+    EXPECT_LT(std::abs(j[kPelvis].z() - truth[kPelvis].z()), 0.08) << name;
+  }
+}
+
 }  // namespace
 }  // namespace skelcap

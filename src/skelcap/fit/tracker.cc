@@ -193,6 +193,8 @@ void InitOptions::Check() const {
                   "InitOptions.torso_clearance_fraction must be in [0, 0.2)");
   SKELCAP_REQUIRE(seated_thigh_forward > 0 && seated_thigh_forward <= 1,
                   "InitOptions.seated_thigh_forward must be in (0, 1]");
+  SKELCAP_REQUIRE(seated_likelihood_margin >= 0,
+                  "InitOptions.seated_likelihood_margin must be >= 0");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "InitOptions.min_support_ratio must be in [0, 1)");
@@ -210,6 +212,11 @@ double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::ve
   model.Forward(pose, &kin);
   const Vec3 x = pose.world_from_body.rotation.col(0);
   const Vec2 fwd = Vec2(x.x(), x.y()).normalized();
+  // An ankle far above the floor has no foot on it to judge: the points
+  // below it are a shin's or the other leg's (a seated candidate with its
+  // feet raised found "feet" in front of its ankles on the walk's frame 0
+  // without its lowest 15 cm, fit/human_init_test).
+  const double highest_ankle_m = 3.0 * model.spec().ankle_height_fraction * model.height_m();
   double sum = 0.0;
   int n = 0;
   for (const Vec3& p : points) {
@@ -217,7 +224,7 @@ double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::ve
     int shin = -1;
     for (int s : {kLShin, kRShin}) {
       const Vec3& ankle = kin.end[s];
-      if (p.z() >= ankle.z()) continue;
+      if (ankle.z() > highest_ankle_m || p.z() >= ankle.z()) continue;
       const double d = (p.head<2>() - ankle.head<2>()).norm();
       if (d < best) {
         best = d;
@@ -294,22 +301,25 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
       model.length_m(kLShin) + model.spec().ankle_height_fraction * model.height_m(),
       top_z - pelvis_to_top_m};
   const double seated_back_m = 0.4 * model.length_m(kLThigh);
-  // Seated (both thighs flexed forward), the knees say which way the body
-  // faces (the hips cannot bend backwards that far) and the chair's legs
-  // beside the feet confuse the foot test.
-  auto faces_forward = [&](const Pose& pose) {
-    if (!options.prefer_feet_forward) return false;
-    if (ThighsForward(model, pose) > options.seated_thigh_forward) return true;
+  // The feet say which way a standing body faces. Seated (both thighs
+  // flexed forward), the knees say it (the hips cannot bend backwards that
+  // far) and the chair's legs beside the feet confuse the foot test; but
+  // only a seated candidate is judged by its thighs: a standing walker
+  // fitted mirrored bends both thighs forward too (thighs 0.68 forward,
+  // feet 7 cm behind the ankles: the lead's grid cell 1.5 px / 5 cm).
+  auto feet_forward = [&](const Pose& pose) {
     int n = 0;
     const double offset = FeetForwardOffset(model, pose, points, &n);
     return n >= options.min_foot_points && offset > 0.0;
   };
+  auto faces_forward = [&](const Pose& pose, bool seated) {
+    if (!options.prefer_feet_forward) return false;
+    if (seated && ThighsForward(model, pose) > options.seated_thigh_forward) return true;
+    return feet_forward(pose);
+  };
   PoseFitter fitter(&model);
   FitOptions seated_fit = options.fit;
   seated_fit.angle_prior_sigma_rad = 0.0;
-  bool have = false;
-  bool best_forward = false;  // the best candidate faces forward
-  bool best_clear = false;    // and keeps its forearms out of the torso
   // Standing arms down / raised, then seated (hands on the lap) at each height.
   struct Kind {
     bool seated;
@@ -321,35 +331,60 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   if (options.try_seated) {
     for (double z : seated_pelvis_z) kinds.push_back({true, false, z});
   }
+  struct Candidate {
+    Pose pose;
+    FitSummary fit;
+    bool seated = false;
+  };
+  std::vector<Candidate> candidates;
   for (const Kind& kind : kinds) {
     for (int h = 0; h < options.num_headings; ++h) {
       const double heading = -M_PI + 2.0 * M_PI * h / options.num_headings;
       const Vec2 fwd(std::cos(heading), std::sin(heading));
       const double back = kind.seated ? seated_back_m : 0.0;
       const Vec3 pelvis(centre.x() - back * fwd.x(), centre.y() - back * fwd.y(), kind.pelvis_z);
-      Pose pose = CandidatePose(model, pelvis, heading, kind.arms_raised, kind.seated);
-      const FitSummary fit = fitter.Fit(
-          points, kind.seated && !options.seated_angle_prior ? seated_fit : options.fit, &pose);
+      Candidate c;
+      c.pose = CandidatePose(model, pelvis, heading, kind.arms_raised, kind.seated);
+      c.seated = kind.seated;
+      c.fit = fitter.Fit(
+          points, kind.seated && !options.seated_angle_prior ? seated_fit : options.fit, &c.pose);
       ++best.num_candidates;
-      if (fit.status == FitSummary::Status::kTooFewPoints) {
-        best.fit = fit;
+      if (c.fit.status == FitSummary::Status::kTooFewPoints) {
+        best.fit = c.fit;
         best.total_ms = Ms(t0, Clock::now());
         return best;
       }
-      const bool forward = faces_forward(pose);
-      const bool is_clear = clear(pose);
-      // Feet forward beats feet backward or unknown; then forearms out of
-      // the torso; then the likelihood.
-      if (!have || forward > best_forward ||
-          (forward == best_forward &&
-           (is_clear > best_clear ||
-            (is_clear == best_clear && fit.log_likelihood > best.fit.log_likelihood)))) {
-        best.pose = pose;
-        best.fit = fit;
-        best_forward = forward;
-        best_clear = is_clear;
-        have = true;
-      }
+      candidates.push_back(std::move(c));
+    }
+  }
+  double most_likely = -1e300;
+  for (const Candidate& c : candidates) most_likely = std::max(most_likely, c.fit.log_likelihood);
+  bool have = false;
+  bool best_forward = false;  // the best candidate faces forward
+  bool best_clear = false;    // and keeps its forearms out of the torso
+  bool best_seated = false;
+  for (const Candidate& c : candidates) {
+    // A seated candidate's thighs count only if it explains the points
+    // nearly as well as the most likely candidate: a walker's points fitted
+    // seated and mirrored (sunk 20 cm, knees bent) were 0.43 nats/point less
+    // likely than the right standing body, and won by their thighs when the
+    // standing bodies' feet were unknown (grid cell 1.0 px / 4 cm).
+    const bool seated_ok =
+        c.seated && c.fit.log_likelihood >= most_likely - options.seated_likelihood_margin;
+    const bool forward = faces_forward(c.pose, seated_ok);
+    const bool is_clear = clear(c.pose);
+    // Feet forward beats feet backward or unknown; then forearms out of
+    // the torso; then the likelihood.
+    if (!have || forward > best_forward ||
+        (forward == best_forward &&
+         (is_clear > best_clear ||
+          (is_clear == best_clear && c.fit.log_likelihood > best.fit.log_likelihood)))) {
+      best.pose = c.pose;
+      best.fit = c.fit;
+      best_forward = forward;
+      best_clear = is_clear;
+      best_seated = seated_ok;
+      have = true;
     }
   }
   // A limb folded onto its neighbour is a local minimum the candidates share.
@@ -360,7 +395,7 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   // Nor push a forearm into the torso (or keep it there: a re-seed that
   // takes it out is accepted even if less likely).
   std::function<bool(const Pose&)> keeps_forward = [&](const Pose& pose) {
-    return (!best_forward || faces_forward(pose)) && clear(pose);
+    return (!best_forward || faces_forward(pose, best_seated)) && clear(pose);
   };
   best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
                                      &best.pose, &best.fit, keeps_forward);

@@ -51,11 +51,17 @@ struct InitOptions {
   // fewer than min_foot_points such points count as unknown.
   bool prefer_feet_forward = true;
   int min_foot_points = 10;  // >= 1
-  // A candidate whose two thighs both point forward by more than this share
-  // of their length (ThighsForward; 0.6 = flexed 37 degrees: seated, not
-  // walking) also counts as facing forward, whatever its feet say (a chair's
-  // legs stand beside the feet). (0, 1].
+  // A seated candidate whose two thighs both point forward by more than this
+  // share of their length (ThighsForward; 0.6 = flexed 37 degrees: seated,
+  // not walking) also counts as facing forward, whatever its feet say (a
+  // chair's legs stand beside the feet). (0, 1].
   double seated_thigh_forward = 0.6;
+  // Only a seated candidate is judged by its thighs, and only one at most
+  // this many nats/point less likely than the most likely candidate (a
+  // seated person is explained far better seated than standing; a walker
+  // fitted seated and mirrored was 0.43 less likely than the right body,
+  // lead's grid cell 1.0 px / 4 cm; docs/results/tracking.md). >= 0.
+  double seated_likelihood_margin = 0.2;
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)
@@ -96,8 +102,10 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
 
 // Mean offset (m) along the body's horizontal forward direction, from the
 // nearer ankle, of the points below an ankle and within 0.25 m of it
-// horizontally (the feet; positive = the feet point forward). *count (if
-// not null) receives the number of such points; 0 points give 0.
+// horizontally (the feet; positive = the feet point forward). An ankle more
+// than 3 ankle heights (ModelSpec::ankle_height_fraction) above z = 0 has no
+// foot points. *count (if not null) receives the number of such points; 0
+// points give 0.
 double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
                          int* count = nullptr);
 

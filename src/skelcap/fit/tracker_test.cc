@@ -422,6 +422,9 @@ TEST(TrackerTest, BadOptionsThrow) {
   options = TrackerOptions();
   options.floor_from_top_tolerance_m = -0.01;
   EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.init.seated_likelihood_margin = -0.1;
+  EXPECT_THROW(Tracker(model, options), Error);
 }
 
 }  // namespace
