@@ -94,33 +94,51 @@ int InSphereExact(const double* const q[4], const double* e) {
   return -static_cast<int>(det.sign());
 }
 
-// Second stage of the in-sphere filter: the bound from the permanent of the
-// 2x2-minor expansion (tighter than the first stage's for skinny tetrahedra).
-int InSpherePermanent(const double* const q[4], const double* e, long long* exact) {
-  double x[4], y[4], z[4], w[4];
+// Second and third stages of the in-sphere filter: the bound from the
+// permanent of the 2x2-minor expansion (tighter than the first stage's for
+// skinny tetrahedra), evaluated in precision T: -1 / +1 when decided (e
+// outside / inside), else 0. The expansion has a depth of <= 12 roundings
+// (differences 1, products 2, lifts 4, z w 5, minus 6, the product 7, the
+// sum of 6 terms 12): within gamma_12 of the permanent, 1.4e-15 in double
+// (kInSphereBound 1e-14 keeps a factor of 7) and 6.5e-19 with long double's
+// u = 2^-64 (100 LDBL_EPSILON = 1.1e-17 keeps a factor of 16).
+template <typename T>
+inline int InSphereMinors(const double* const q[4], const double* e, T bound_factor) {
+  T x[4], y[4], z[4], w[4];
   for (int i = 0; i < 4; ++i) {
-    x[i] = q[i][0] - e[0];
-    y[i] = q[i][1] - e[1];
-    z[i] = q[i][2] - e[2];
+    x[i] = T(q[i][0]) - e[0];
+    y[i] = T(q[i][1]) - e[1];
+    z[i] = T(q[i][2]) - e[2];
     w[i] = x[i] * x[i] + y[i] * y[i] + z[i] * z[i];
   }
-  double det = 0, perm = 0;
+  T det = 0, perm = 0;
   // (i, j) with complement (k, l) and the Laplace sign.
   static constexpr int kPairs[6][5] = {{0, 1, 2, 3, 1}, {0, 2, 1, 3, -1}, {0, 3, 1, 2, 1},
                                        {1, 2, 0, 3, 1}, {1, 3, 0, 2, -1}, {2, 3, 0, 1, 1}};
   for (const auto& pr : kPairs) {
     const int i = pr[0], j = pr[1], k = pr[2], l = pr[3];
-    const double xy1 = x[i] * y[j], xy2 = x[j] * y[i];
-    const double zw1 = z[k] * w[l], zw2 = z[l] * w[k];
-    det += pr[4] * ((xy1 - xy2) * (zw1 - zw2));
+    const T xy1 = x[i] * y[j], xy2 = x[j] * y[i];
+    const T zw1 = z[k] * w[l], zw2 = z[l] * w[k];
+    det += T(pr[4]) * ((xy1 - xy2) * (zw1 - zw2));
     perm += (std::abs(xy1) + std::abs(xy2)) * (std::abs(zw1) + std::abs(zw2));
   }
-  const double bound = kInSphereBound * perm;
-  if (perm > kTinyPermanent) {
+  const T bound = bound_factor * perm;
+  if (perm > T(kTinyPermanent)) {
     if (det > bound) return -1;
     if (det < -bound) return 1;
   }
+  return 0;
+}
+
+// The double stage, then (counted in `exact`, as before this stage existed)
+// long double, then Mpzf. On the demo's hull frames ~1100-1500 in-sphere
+// tests per frame reach this point (Mpzf ~1 us each); where long double is
+// double, its stage is as undecided as the double one and Mpzf decides.
+int InSpherePermanent(const double* const q[4], const double* e, long long* exact) {
+  if (const int s = InSphereMinors<double>(q, e, kInSphereBound)) return s;
   ++*exact;
+  using L = long double;
+  if (const int s = InSphereMinors<L>(q, e, 100 * std::numeric_limits<L>::epsilon())) return s;
   return InSphereExact(q, e);
 }
 

@@ -242,6 +242,63 @@ TEST(Delaunay3, OrientAgreesWithCgalOnPointsWithinRoundingOfAPlane) {
   EXPECT_GT(count[2], 100);
 }
 
+TEST(Delaunay3, InSphereAgreesWithCgalOnPointsWithinRoundingOfASphere) {
+  // Body-sized tetrahedra and a fifth point on their circumsphere up to
+  // rounding (as on the hull frames, where ~1 in 200 in-sphere tests is left
+  // to the stages after the double filters), and exactly cospherical ones:
+  // Pythagorean offsets (norm 7) on a 2^-40 grid, whose products need more
+  // than long double's 64 bits, so a stage trusted beyond its error bound
+  // would give a sign there. Every answer must be CGAL's exact one.
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  auto point = [](const Vec3& p) { return K::Point_3(p.x(), p.y(), p.z()); };
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  static constexpr int kOffsets[][3] = {{2, 3, 6},  {3, 6, 2},  {6, 2, 3},  {-2, 3, 6}, {3, -6, 2},
+                                        {6, 2, -3}, {0, 0, 7},  {7, 0, 0},  {0, -7, 0}, {-6, -3, 2},
+                                        {2, -6, -3}, {-3, 2, -6}};
+  std::uniform_int_distribution<int> pick(0, 11);
+  int count[3] = {0, 0, 0};
+  for (int trial = 0; trial < 20000; ++trial) {
+    Vec3 q[5];
+    if (trial % 2 == 1) {
+      auto g = [](double x) { return std::round(0x1p40 * x) / 0x1p40; };
+      const Vec3 c = Vec3(u(rng), u(rng), 0.9 + u(rng)).unaryExpr(g);
+      // A scale of ~2^30 grid steps (~1 mm .. 5 cm), odd so that it has 30 bits.
+      const double step = (2 * std::floor(0x1p29 * (0.02 + 0.5 * (u(rng) + 0.9))) + 1) * 0x1p-40;
+      int used[5];
+      for (int i = 0; i < 5; ++i) {
+        int k;
+        do k = pick(rng); while (std::find(used, used + i, k) != used + i);
+        used[i] = k;
+        q[i] = c + step * Vec3(kOffsets[k][0], kOffsets[k][1], kOffsets[k][2]);
+      }
+    } else {
+      q[0] = Vec3(u(rng), u(rng), 0.9 + u(rng));
+      for (int i = 1; i < 4; ++i) q[i] = q[0] + 0.05 * Vec3(u(rng), u(rng), u(rng));
+      const Vec3 b = q[1] - q[0], c = q[2] - q[0], d = q[3] - q[0];
+      const double det = b.dot(c.cross(d));
+      if (det == 0) continue;
+      const Vec3 rel =
+          (b.squaredNorm() * c.cross(d) + c.squaredNorm() * d.cross(b) + d.squaredNorm() * b.cross(c)) /
+          (2 * det);
+      q[4] = q[0] + rel + rel.norm() * Vec3(u(rng), u(rng), u(rng)).normalized();
+    }
+    const int o = Delaunay3::Orient(q[0], q[1], q[2], q[3]);
+    if (o == 0) continue;
+    if (o < 0) std::swap(q[0], q[1]);
+    const int in = Delaunay3::InSphere(q[0], q[1], q[2], q[3], q[4]);
+    const int cgal = static_cast<int>(K::Side_of_oriented_sphere_3()(
+        point(q[0]), point(q[1]), point(q[2]), point(q[3]), point(q[4])));
+    ASSERT_EQ(in, cgal) << "trial " << trial;
+    // An even permutation gives the same answer.
+    ASSERT_EQ(Delaunay3::InSphere(q[2], q[0], q[1], q[3], q[4]), in) << "trial " << trial;
+    ++count[in + 1];
+  }
+  EXPECT_GT(count[0], 100);
+  EXPECT_GT(count[1], 100);
+  EXPECT_GT(count[2], 100);
+}
+
 TEST(Delaunay3, RandomPointsGiveCgalsTetrahedra) {
   for (uint32_t seed : {1u, 2u, 3u}) {
     const std::vector<Vec3> p = RandomPoints(600, seed);
