@@ -57,6 +57,30 @@ struct FrameWork {
   std::vector<Vec3> surface_points;
 };
 
+// Frames read for the height estimate, in order: height_frames frames spread
+// evenly over the first height_window_s seconds of [first_frame, end), then
+// every other frame of the range in order (read only while hulls are empty);
+// with no window, the range in order.
+std::vector<int> HeightFrames(const TrackOptions& options, int end) {
+  const int first = options.first_frame;
+  std::vector<int> frames;
+  if (end <= first) return frames;
+  const int window = std::clamp(static_cast<int>(std::lround(options.height_window_s * options.tracker.fps)), 1,
+                                end - first);
+  const int k = std::min(options.height_frames, window);
+  std::vector<char> taken(static_cast<size_t>(end - first), 0);
+  if (options.height_window_s > 0.0) {
+    for (int i = 0; i < k; ++i) {
+      const int f = first + (k == 1 ? 0 : static_cast<int>(std::lround(double(i) * (window - 1) / (k - 1))));
+      if (!taken[f - first]) frames.push_back(f);
+      taken[f - first] = 1;
+    }
+  }
+  for (int f = first; f < end; ++f)
+    if (!taken[f - first]) frames.push_back(f);
+  return frames;
+}
+
 void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& cameras, int f,
                      FrameWork* w) {
   const auto t0 = Clock::now();
@@ -74,6 +98,31 @@ void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& came
     w->silhouettes[c] = UndistortSilhouette(r.silhouette, cameras[c]);
   }
   w->silhouettes_ms = MsSince(t0);
+}
+
+// TrackOptions::height_*: the hull tops of the HeightFrames until
+// height_frames hulls had vertices, and their height_percentile. *reads
+// counts the silhouette reads (replayed on resume).
+double EstimateHeight(CaptureSilhouettes* silhouettes, const std::vector<Camera>& cameras,
+                      const TrackOptions& options, int end, const std::filesystem::path& capture_dir, int* reads) {
+  std::vector<double> tops;
+  FrameWork w;
+  for (int f : HeightFrames(options, end)) {
+    if (static_cast<int>(tops.size()) >= options.height_frames) break;
+    ReadSilhouettes(silhouettes, cameras, f, &w);
+    ++*reads;
+    const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
+    // A failed mesh still has exact vertices: its top is usable.
+    if (hull.mesh.vertices.empty()) continue;
+    double top = -1e300;
+    for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
+    tops.push_back(top);
+  }
+  SKELCAP_REQUIRE(!tops.empty(), capture_dir.string()
+                                     << ": cannot estimate the body height: no visual hull in the first "
+                                     << options.height_frames << " frames; give the height (--height)");
+  std::sort(tops.begin(), tops.end());
+  return tops[static_cast<size_t>(std::lround(options.height_percentile * static_cast<double>(tops.size() - 1)))];
 }
 
 void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& options,
@@ -511,6 +560,32 @@ std::string TrackSummary::Report() const {
   return s;
 }
 
+namespace {
+
+// End (exclusive) of the frame range to track; checks the cameras and the
+// first frame against the capture.
+int RangeEnd(const std::filesystem::path& capture_dir, const Capture& capture, const TrackOptions& options) {
+  SKELCAP_REQUIRE(capture.cameras().size() >= 2, capture_dir.string()
+                                                     << ": the visual hull needs at least two cameras, the capture has "
+                                                     << capture.cameras().size());
+  const int total_frames = capture.num_frames();
+  SKELCAP_REQUIRE(options.first_frame < total_frames,
+                  capture_dir.string() << ": first frame " << options.first_frame
+                                       << " is past the last frame index " << total_frames - 1);
+  return options.num_frames < 0 ? total_frames : std::min(total_frames, options.first_frame + options.num_frames);
+}
+
+}  // namespace
+
+double EstimateCaptureHeight(const std::filesystem::path& capture_dir, const TrackOptions& options) {
+  options.Check();
+  Capture capture = Capture::Open(capture_dir);
+  const int end = RangeEnd(capture_dir, capture, options);
+  CaptureSilhouettes silhouettes(&capture, options.silhouettes);
+  int reads = 0;
+  return EstimateHeight(&silhouettes, capture.cameras(), options, end, capture_dir, &reads);
+}
+
 TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
                           const std::filesystem::path& out_dir, const TrackOptions& options,
                           const TrackProgress& progress) {
@@ -519,14 +594,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   const auto wall0 = Clock::now();
   Capture capture = Capture::Open(capture_dir);
   const std::vector<Camera>& cameras = capture.cameras();
-  SKELCAP_REQUIRE(cameras.size() >= 2, capture_dir.string() << ": the visual hull needs at least two cameras, the capture has "
-                                                            << cameras.size());
-  const int total_frames = capture.num_frames();
-  SKELCAP_REQUIRE(options.first_frame < total_frames,
-                  capture_dir.string() << ": first frame " << options.first_frame
-                                       << " is past the last frame index " << total_frames - 1);
-  const int end = options.num_frames < 0 ? total_frames
-                                         : std::min(total_frames, options.first_frame + options.num_frames);
+  const int end = RangeEnd(capture_dir, capture, options);
   const int n = end - options.first_frame;
 
   std::error_code ec;
@@ -619,25 +687,10 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       summary.warnings.push_back("discarded the checkpoint of an interrupted run in " + out_dir.string() +
                                  " (track --resume continues such a run)");
     fs::remove(checkpoint_path, ec);
-    // Body height: given, or the median top of the first frames' hulls.
+    // Body height: given, or a percentile of the hull tops of frames spread
+    // over the first seconds.
     if (height == 0.0) {
-      std::vector<double> tops;
-      FrameWork w;
-      for (int f = options.first_frame; f < end && static_cast<int>(tops.size()) < options.height_frames; ++f) {
-        ReadSilhouettes(&silhouettes, cameras, f, &w);
-        ++height_reads;
-        const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
-        // A failed mesh still has exact vertices: its top is usable.
-        if (hull.mesh.vertices.empty()) continue;
-        double top = -1e300;
-        for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
-        tops.push_back(top);
-      }
-      SKELCAP_REQUIRE(!tops.empty(), capture_dir.string()
-                                         << ": cannot estimate the body height: no visual hull in the first "
-                                         << options.height_frames << " frames; give the height (--height)");
-      std::sort(tops.begin(), tops.end());
-      height = tops[tops.size() / 2];
+      height = EstimateHeight(&silhouettes, cameras, options, end, capture_dir, &height_reads);
       summary.height_estimated = true;
       SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
                       capture_dir.string() << ": the estimated body height " << height
@@ -656,8 +709,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     // the reads of the interrupted run so that the model is the same.
     if (!silhouettes.reads_masks()) {
       FrameWork w;
-      for (int f = options.first_frame; f < options.first_frame + height_reads; ++f)
-        ReadSilhouettes(&silhouettes, cameras, f, &w);
+      const std::vector<int> height_frames = HeightFrames(options, end);
+      for (int i = 0; i < height_reads && i < static_cast<int>(height_frames.size()); ++i)
+        ReadSilhouettes(&silhouettes, cameras, height_frames[i], &w);
       for (int f = options.first_frame; f < start; ++f) ReadSilhouettes(&silhouettes, cameras, f, &w);
     }
   }

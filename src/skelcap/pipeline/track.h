@@ -57,11 +57,19 @@ struct TrackOptions {
   TrackerOptions tracker;
   // Body model file (TOML, body/skeleton_model.h); empty = the built-in model.
   std::string model_file;
-  // Body height in metres, (0.5, 2.5); 0 = estimated from the first frames
-  // (the median over up to height_frames frames of the hull's top, which a
-  // standing person's head touches).
+  // Body height in metres, (0.5, 2.5); 0 = estimated from the hull's top,
+  // which a standing person's head touches: height_frames frames spread
+  // evenly over the first height_window_s seconds (at tracker.fps; 0 = the
+  // first height_frames frames in a row), and the height_percentile of their
+  // tops (0.5 = the median). A person who crouches or leans at the start (the
+  // CMU kick's run-up: its head 11 cm below standing height at frame 0) makes
+  // the first frames' median too short; a high percentile over a few seconds
+  // finds them standing taller, and a short moment with the hands above the
+  // head (a few of the frames) does not move it.
   double height_m = 0.0;
-  int height_frames = 10;  // >= 1
+  int height_frames = 10;          // >= 1
+  double height_window_s = 0.0;    // >= 0
+  double height_percentile = 0.5;  // [0, 1]
   // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
   int first_frame = 0;
   int num_frames = -1;
@@ -177,6 +185,11 @@ struct TrackSummary {
 
 // Called after every frame with (frames done, frames in total, last record).
 using TrackProgress = std::function<void(int, int, const FrameRecord&)>;
+
+// The body height TrackCapture estimates for this capture and options when
+// options.height_m is 0 (TrackOptions::height_*), metres; throws
+// skelcap::Error as TrackCapture does, or when no frame has a hull.
+double EstimateCaptureHeight(const std::filesystem::path& capture_dir, const TrackOptions& options);
 
 // Tracks the capture in `capture_dir` and writes the outputs into `out_dir`
 // (created). Bad input (capture layout, calibration, images, options) throws

@@ -149,6 +149,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.String("track", "model_file", &o->model_file, "body model file (TOML); empty = built-in model");
   b.Double("track", "height_m", &o->height_m, "body height in metres; 0 = estimate from the first frames");
   b.Int("track", "height_frames", &o->height_frames, "frames used to estimate the height");
+  b.Double("track", "height_window_s", &o->height_window_s,
+           "the height frames are spread over the first seconds (at tracker.fps); 0 = the first frames in a row");
+  b.Double("track", "height_percentile", &o->height_percentile,
+           "percentile of the height frames' hull tops taken as the height (0.5 = median)");
   b.Int("track", "first_frame", &o->first_frame, "first frame index to track");
   b.Int("track", "num_frames", &o->num_frames, "frames to track; -1 = to the end");
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");

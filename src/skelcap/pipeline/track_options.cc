@@ -2,6 +2,8 @@
 // (track_config.cc) links without the tracking loop: the libFuzzer target
 // fuzz/track_config_fuzz.cc is built from these two files and the stage
 // libraries that hold the sub-options' Check().
+#include <cmath>
+
 #include "skelcap/core/error.h"
 #include "skelcap/pipeline/track.h"
 
@@ -18,6 +20,10 @@ void TrackOptions::Check() const {
                   "track: fallback_voxel_m must be 0 (off) or in [0.005, 0.1] m, got "
                       << fallback_voxel_m);
   SKELCAP_REQUIRE(height_frames >= 1, "track: height_frames must be >= 1, got " << height_frames);
+  SKELCAP_REQUIRE(height_window_s >= 0.0 && std::isfinite(height_window_s),
+                  "track: height_window_s must be >= 0 s, got " << height_window_s);
+  SKELCAP_REQUIRE(height_percentile >= 0.0 && height_percentile <= 1.0,
+                  "track: height_percentile must be in [0, 1], got " << height_percentile);
   SKELCAP_REQUIRE(first_frame >= 0, "track: first frame must be >= 0, got " << first_frame);
   SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,
                   "track: number of frames must be -1 (all) or >= 1, got " << num_frames);

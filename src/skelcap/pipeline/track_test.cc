@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "skelcap/io/joint_table.h"
 #include "skelcap/pipeline/export.h"
 #include "skelcap/synth/synth.h"
+#include "skelcap/synth/test_captures.h"
 
 namespace skelcap {
 namespace {
@@ -123,6 +125,36 @@ TEST_F(TrackTest, BadInputIsNamed) {
   options.threads = 0;
   EXPECT_THROW(TrackCapture(*dir_ / "capture", *dir_ / "bad", options), Error);
   EXPECT_THROW(TrackCapture(*dir_ / "no_such_capture", *dir_ / "bad", TrackOptions{}), Error);
+}
+
+// The CMU kick (10_06) starts with a run-up: the head 11 cm below standing
+// height at frame 0 and lower still at frame 9. The median hull top of the
+// first frames makes the body too short; the tops spread over the first
+// seconds find it standing taller.
+TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
+  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "track_height_test";
+  fs::remove_all(dir);
+  SynthOptions o = synth_test::MotionMasks("10_06.bvh", 60, 0, 2);
+  o.rig.num_cameras = 4;
+  o.rig.width = 390;
+  o.rig.height = 290;
+  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir / "capture");
+  TrackOptions first;  // the first 10 frames in a row, their median
+  first.height_window_s = 0.0;
+  first.height_percentile = 0.5;
+  TrackOptions spread;
+  spread.height_window_s = 2.0;
+  spread.height_percentile = 0.75;
+  const double h_first = EstimateCaptureHeight(dir / "capture", first);
+  const double h_spread = EstimateCaptureHeight(dir / "capture", spread);
+  std::printf("kick: height %.3f m from the first frames, %.3f m spread over 2 s (body 1.75 m)\n", h_first,
+              h_spread);
+  EXPECT_LT(h_first, 1.63);
+  EXPECT_GT(h_spread, 1.64);
+  EXPECT_LT(h_spread, 1.80);
+  // Options are checked.
+  spread.height_percentile = 1.5;
+  EXPECT_THROW(EstimateCaptureHeight(dir / "capture", spread), Error);
 }
 
 }  // namespace
