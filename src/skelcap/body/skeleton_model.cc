@@ -44,7 +44,13 @@ Mat3 RotY(double a) {
 // on the synthetic walk (docs/results/fit.md): the torso's medial sheet lies
 // 2.8 cm in front of the spine joints (the vertebrae are at the back), so the
 // spine primitive starts 0.016 H in front of the pelvis; the shin primitive
-// runs 0.25 of its length past the ankle (heel and foot). Drillis-Contini / Winter (fig. 4.1), the first version of this
+// runs 0.25 of its length past the ankle (heel and foot). The model file
+// can also say where the flesh lies around each bone
+// (flesh_offset_*_fraction); body/skeleton_model_test
+// FleshOffsetsMeasuredOnTheMakeHumanBody measures them on the MakeHuman
+// rest body and prints the lines. The built-in model has none: with the
+// thighs' the walk improves (29.1 -> 23.3 mm) but the automatic start on the
+// walk's frame 0 gets worse (docs/MODEL.md, docs/results/fit.md). Drillis-Contini / Winter (fig. 4.1), the first version of this
 // model, give LANDMARK heights (acromion 0.818 H, eye 0.936 H, acromion ->
 // elbow 0.186 H) that put the shoulders 7 cm too high and the upper arms
 // 9 cm too long against joint centres; docs/MODEL.md and
@@ -334,6 +340,14 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
     seg.rest_direction = ReadVec3(node["rest_direction"], where + ": rest_direction");
     seg.length_fraction = node["length_fraction"].value_or(-1.0);
     seg.extension_fraction = node["extension_fraction"].value_or(0.0);
+    if (node["flesh_offset_start_fraction"]) {
+      seg.flesh_offset_fraction[0] =
+          ReadVec3(node["flesh_offset_start_fraction"], where + ": flesh_offset_start_fraction");
+    }
+    if (node["flesh_offset_end_fraction"]) {
+      seg.flesh_offset_fraction[1] =
+          ReadVec3(node["flesh_offset_end_fraction"], where + ": flesh_offset_end_fraction");
+    }
     seg.sigma_m = node["sigma_m"].value_or(-1.0);
     seg.has_joint = node["joint"].value_or(false);
     if (seg.has_joint) {
@@ -371,6 +385,12 @@ void ModelSpec::Check() const {
                     where << ": attach_offset_fraction components must be in (-1, 1)");
     SKELCAP_REQUIRE(seg.extension_fraction >= 0.0 && seg.extension_fraction < 1.0,
                     where << ": extension_fraction must be in [0, 1)");
+    for (int e = 0; e < 2; ++e) {
+      SKELCAP_REQUIRE(seg.flesh_offset_fraction[e].allFinite() &&
+                          seg.flesh_offset_fraction[e].cwiseAbs().maxCoeff() < 0.2,
+                      where << ": flesh_offset_" << (e == 0 ? "start" : "end")
+                            << "_fraction components must be in (-0.2, 0.2)");
+    }
     SKELCAP_REQUIRE(seg.sigma_m > 0.0 && seg.sigma_m < 1.0,
                     where << ": sigma_m must be in (0, 1) m");
     const bool must_have_joint = s >= kHeadSegment;
@@ -399,6 +419,8 @@ BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), heig
     const SegmentSpec& seg = spec_.segments[s];
     length_m_[s] = seg.length_fraction * height_m;
     attach_offset_m_[s] = seg.attach_offset_fraction * height_m;
+    flesh_offset_m_[s] = {seg.flesh_offset_fraction[0] * height_m,
+                          seg.flesh_offset_fraction[1] * height_m};
     if (s == kHeadSegment) {
       // Along the rest direction d0 and towards the front perpendicular to it
       // (body x without its d0 component; none if the head points along x).
@@ -460,7 +482,18 @@ void BodyModel::Forward(const Pose& pose, Kinematics* kin) const {
     const double len = length_m_[s];
     kin->start[s] = seg.centred ? Vec3(attach - 0.5 * len * dir) : attach;
     kin->end[s] = kin->start[s] + len * dir;
+    // The primitive: start + u (end - start) + R ((1 - u) o0 + u o1) for u
+    // in [0, 1 + extension].
+    const double u_tip = 1.0 + seg.extension_fraction;
+    kin->base[s] = kin->start[s];
     kin->tip[s] = kin->end[s] + seg.extension_fraction * len * dir;
+    const auto& off = flesh_offset_m_[s];
+    if (!off[0].isZero() || !off[1].isZero()) {
+      const Vec3 o0 = kin->rotation[s] * off[0];
+      const Vec3 o1 = kin->rotation[s] * off[1];
+      kin->base[s] += o0;
+      kin->tip[s] += (1.0 - u_tip) * o0 + u_tip * o1;
+    }
   }
 }
 

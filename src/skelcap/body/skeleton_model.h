@@ -115,6 +115,17 @@ struct SegmentSpec {
   // fraction of the length (hand beyond the wrist, foot below the ankle);
   // [0, 1). Joint positions are not affected.
   double extension_fraction = 0.0;
+  // Where the flesh lies around the bone: the fit's distance primitive (the
+  // medial line of the segment's flesh, which the medial points follow) is
+  // offset from the bone start -> end by flesh_offset_fraction[0] at the
+  // start and [1] at the end, linearly in between and past the end (the
+  // extension), in the segment's frame (= the body frame at rest: x forward,
+  // y left, z up), as fractions of the body height. The joints (the table,
+  // BVH, TRC) stay on the bone. Model file keys flesh_offset_start_fraction
+  // and flesh_offset_end_fraction; default 0 (the primitive is the bone);
+  // each component in (-0.2, 0.2). Measured on the MakeHuman body by
+  // body/skeleton_model_test (docs/MODEL.md); the built-in model has none yet.
+  std::array<Vec3, 2> flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
   double sigma_m = 0.01;               // noise of the medial points around the segment (m), (0, 1)
   bool has_joint = false;              // a two-DOF joint at the segment's start
   Vec3 singular_axis = Vec3::UnitX();  // unit, ⟂ rest_direction, body frame at rest
@@ -157,14 +168,18 @@ struct ModelSpec {
 };
 
 // Forward-kinematics result for one pose (world frame). Segment s spans
-// start[s] -> end[s] (its joints); the distance primitive of the fit spans
-// start[s] -> tip[s] (end extended by extension_fraction).
+// start[s] -> end[s] (its joints, the bone); the distance primitive of the
+// fit spans base[s] -> tip[s]: the bone moved by the flesh offsets
+// (SegmentSpec::flesh_offset_fraction) and extended by extension_fraction.
+// With zero offsets base = start. base and tip are points rigidly attached
+// to segment s.
 struct Kinematics {
   Mat3 root_rotation = Mat3::Identity();  // world_from_body
   Vec3 root_translation = Vec3::Zero();
   std::array<Mat3, kNumSegments> rotation;  // world_from_segment
   std::array<Vec3, kNumSegments> start;
   std::array<Vec3, kNumSegments> end;
+  std::array<Vec3, kNumSegments> base;
   std::array<Vec3, kNumSegments> tip;
   // Per joint k: world origin (the driven segment's start) and the world
   // directions of its alpha and beta axes at this pose.
@@ -230,6 +245,7 @@ class BodyModel {
   std::array<std::vector<int>, kNumSegments> ancestor_joints_;
   std::array<Mat3, kNumSegments> joint_frame_;  // C = [a b d0]
   std::array<Vec3, kNumSegments> attach_offset_m_{};  // parent frame at rest, metres
+  std::array<std::array<Vec3, 2>, kNumSegments> flesh_offset_m_{};  // segment frame, metres
   Vec3 head_joint_offset_m_ = Vec3::Zero();
 };
 

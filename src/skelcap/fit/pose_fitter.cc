@@ -76,7 +76,7 @@ void RunEStep(const Kinematics& kin, const std::vector<Vec3>& points, const FitO
     const Vec3& x = points[i];
     double lmax = c.log_outlier;
     for (int s = 0; s < kNumSegments; ++s) {
-      l[s] = c.log_c[s] - c.inv_2s2[s] * SquaredDistanceToSegment(x, kin.start[s], kin.tip[s]);
+      l[s] = c.log_c[s] - c.inv_2s2[s] * SquaredDistanceToSegment(x, kin.base[s], kin.tip[s]);
       lmax = std::max(lmax, l[s]);
     }
     // exp() only where it matters: terms 30 nats below the maximum are 1e-13.

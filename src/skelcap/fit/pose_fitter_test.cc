@@ -60,6 +60,41 @@ TEST(PoseFitterTest, RecoversAWalkingPoseFromThePreviousFrame) {
   }
 }
 
+// Points on the flesh's medial lines (the sampler follows Kinematics::base ->
+// tip) of a body whose flesh lies off its bones (the MakeHuman offsets of
+// docs/MODEL.md on every limb): the fit that models the offsets puts the
+// joints on the bones; the model without them puts them on the flesh lines.
+TEST(PoseFitterTest, FleshOffsetsPutTheJointsOnTheBonesNotOnTheFlesh) {
+  ModelSpec spec = ModelSpec::Default();
+  const Vec3 thigh0(0.0059, -0.0107, 0), thigh1(0.0041, -0.0078, 0);
+  const Vec3 shin0(-0.0212, 0.0018, 0), shin1(-0.0067, 0.0001, 0);
+  const Vec3 mirror(1, -1, 1);
+  spec.segments[kLThigh].flesh_offset_fraction = {thigh0, thigh1};
+  spec.segments[kRThigh].flesh_offset_fraction = {thigh0.cwiseProduct(mirror), thigh1.cwiseProduct(mirror)};
+  spec.segments[kLShin].flesh_offset_fraction = {shin0, shin1};
+  spec.segments[kRShin].flesh_offset_fraction = {shin0.cwiseProduct(mirror), shin1.cwiseProduct(mirror)};
+  spec.segments[kSpine].flesh_offset_fraction = {Vec3(0.02, 0, 0), Vec3(0.015, 0, 0)};
+  const BodyModel fleshy(spec, 1.75), bare(ModelSpec::Default(), 1.75);
+  PoseFitter with(&fleshy), without(&bare);
+  std::mt19937 rng(5);
+  const WalkOptions walk;
+  PointSamplingOptions sampling;
+  sampling.outlier_fraction = 0.0;
+  sampling.num_phantom_blobs = 0;
+  double err_with = 0, err_without = 0;
+  for (int frame : {3, 11, 19}) {
+    const Pose truth = SyntheticWalkPose(fleshy, walk, frame);
+    const std::vector<Vec3> points = SampleMedialPoints(fleshy, truth, sampling, &rng);
+    Pose a = truth, b = truth;
+    ASSERT_NE(with.Fit(points, FitOptions(), &a).status, FitSummary::Status::kFailed);
+    ASSERT_NE(without.Fit(points, FitOptions(), &b).status, FitSummary::Status::kFailed);
+    err_with += MeanJointError(fleshy, a, fleshy, truth) / 3;
+    err_without += MeanJointError(bare, b, fleshy, truth) / 3;
+  }
+  EXPECT_LT(err_with, 0.006);
+  EXPECT_GT(err_without, err_with + 0.006);
+}
+
 TEST(PoseFitterTest, CeresBackendReachesTheSamePose) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   PoseFitter fitter(&model);

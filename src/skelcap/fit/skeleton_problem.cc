@@ -22,7 +22,7 @@ struct SparseRow {
 // the anchored delta to the local rotation increment.
 inline void DataRow(const BodyModel& model, const Kinematics& kin, const Mat3& jr_t_rt,
                     const Vec3& x, int s, double scale, bool with_jacobian, SparseRow* row) {
-  const Vec3& a = kin.start[s];
+  const Vec3& a = kin.base[s];
   const Vec3 e = kin.tip[s] - a;
   const double ee = e.squaredNorm();
   double u = ee > 0 ? (x - a).dot(e) / ee : 0.0;

@@ -14,7 +14,9 @@
 // without it the whole body floated 30-60 mm up or down on the walk.
 //
 // d(X, s) is the distance from the point to the segment's distance primitive
-// start -> tip (Kinematics). Each data residual is the scalar
+// base -> tip (Kinematics: the flesh's medial line, offset from the bone
+// start -> end; both ends are rigid points of segment s, so the foot point is
+// too and its Jacobian is the segment's point Jacobian). Each data residual is the scalar
 // r = sqrt(w)/sigma * d. Its derivative needs no derivative of the clamped
 // foot-point parameter u: inside the segment the foot-point moves along the
 // segment, which is orthogonal to X - foot; at a clamped end u is constant.

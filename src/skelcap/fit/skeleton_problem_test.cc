@@ -7,8 +7,20 @@
 namespace skelcap {
 namespace {
 
+// The default model with flesh offsets on every segment (the built-in one
+// has them on the thighs only), so that the data rows' primitives are off
+// their bones everywhere.
+ModelSpec SpecWithFleshOffsets() {
+  ModelSpec spec = ModelSpec::Default();
+  for (int s = 0; s < kNumSegments; ++s) {
+    spec.segments[s].flesh_offset_fraction = {Vec3(0.02, -0.01 * (s % 3), 0.005),
+                                              Vec3(-0.01, 0.015, -0.004 * (s % 2))};
+  }
+  return spec;
+}
+
 struct Fixture {
-  BodyModel model{ModelSpec::Default(), 1.75};
+  BodyModel model{SpecWithFleshOffsets(), 1.75};
   std::vector<Vec3> points;
   std::vector<PointSegmentPair> pairs;
   Pose pose;
@@ -34,7 +46,7 @@ void MakeFixture(std::mt19937* rng, Fixture* f) {
     for (int i = 0; i < 6; ++i) {
       const double at = t(*rng);
       const Vec3 x =
-          kin.start[s] + at * (kin.tip[s] - kin.start[s]) + Vec3(g(*rng), g(*rng), g(*rng));
+          kin.base[s] + at * (kin.tip[s] - kin.base[s]) + Vec3(g(*rng), g(*rng), g(*rng));
       const int idx = static_cast<int>(f->points.size());
       f->points.push_back(x);
       f->pairs.push_back({idx, s, 3.0 + i});

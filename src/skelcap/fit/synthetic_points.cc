@@ -126,7 +126,11 @@ std::vector<Vec3> SampleMedialPoints(const BodyModel& model, const Pose& pose,
     const bool torso = s == kSpine || s == kShoulders || s == kHips;
     const int n = static_cast<int>(std::lround(per_m * model.length_m(s)));
     for (int i = 0; i < n; ++i) {
-      Vec3 x = kin.start[s] + uni(*rng) * (kin.end[s] - kin.start[s]);
+      // Along the flesh's medial line (SegmentSpec::flesh_offset_fraction).
+      const double u = uni(*rng);
+      const auto& off = model.spec().segments[s].flesh_offset_fraction;
+      Vec3 x = kin.start[s] + u * (kin.end[s] - kin.start[s]) +
+               kin.rotation[s] * (((1.0 - u) * off[0] + u * off[1]) * model.height_m());
       if (s == kSpine) x += (2 * uni(*rng) - 1) * o.torso_sheet_half_width_m * left;
       x += noise(torso ? o.torso_noise_m : o.limb_noise_m);
       pts.push_back(x);
