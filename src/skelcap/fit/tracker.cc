@@ -439,6 +439,9 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(max_root_speed_mps >= 0, "TrackerOptions.max_root_speed_mps must be >= 0");
   SKELCAP_REQUIRE(max_joint_speed_mps >= 0, "TrackerOptions.max_joint_speed_mps must be >= 0");
   SKELCAP_REQUIRE(limb_seeds >= 1, "TrackerOptions.limb_seeds must be >= 1");
+  SKELCAP_REQUIRE(backwards_window_s >= 0, "TrackerOptions.backwards_window_s must be >= 0");
+  SKELCAP_REQUIRE(backwards_min_travel_m > 0,
+                  "TrackerOptions.backwards_min_travel_m must be > 0");
   SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
   SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
                   "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
@@ -483,6 +486,7 @@ void Tracker::Reset() {
   recent_ll_.clear();
   limb_wait_.fill(0);
   limb_failures_.fill(0);
+  travel_.clear();
 }
 
 TrackerState Tracker::state() const {
@@ -499,6 +503,7 @@ TrackerState Tracker::state() const {
   st.limb_wait = limb_wait_;
   st.limb_failures = limb_failures_;
   st.floor_offset_m = options_.fit.floor_contact_offset_m;
+  st.travel = travel_;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -528,6 +533,7 @@ void Tracker::Restore(const TrackerState& st) {
   limb_wait_ = st.limb_wait;
   limb_failures_ = st.limb_failures;
   options_.fit.floor_contact_offset_m = st.floor_offset_m;
+  travel_ = st.travel;
 }
 
 Pose Tracker::Predict() {
@@ -581,6 +587,19 @@ void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const Fit
       static_cast<int>(recent_ll_.size()) >= std::min(5, options_.likelihood_window) &&
       fit.log_likelihood < r->running_median_log_likelihood - options_.likelihood_drop;
   r->too_fast = false;
+  r->walking_backwards = false;
+  const int window = static_cast<int>(std::lround(options_.backwards_window_s * options_.fps));
+  if (initialized_ && window >= 1 && static_cast<int>(travel_.size()) >= window) {
+    const std::array<double, 4>& first = travel_.front();
+    const Vec2 moved(pose.world_from_body.translation.x() - first[0],
+                     pose.world_from_body.translation.y() - first[1]);
+    Vec2 facing(pose.world_from_body.rotation(0, 0), pose.world_from_body.rotation(1, 0));
+    for (const auto& t : travel_) facing += Vec2(t[2], t[3]);
+    if (moved.norm() > options_.backwards_min_travel_m && facing.norm() > 1e-9 &&
+        moved.dot(facing.normalized()) < -0.5 * moved.norm()) {
+      r->walking_backwards = true;
+    }
+  }
   if (initialized_) {
     const double dt = frames_since_pose_ / options_.fps;
     Kinematics kin;
@@ -708,7 +727,8 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
         result.message = "a limb has no supporting points (re-seed backed off)";
       }
     }
-    if (options_.reinitialize && (result.low_likelihood || result.too_fast)) {
+    const bool backwards = result.walking_backwards;
+    if (options_.reinitialize && (result.low_likelihood || result.too_fast || backwards)) {
       const InitResult init = InitializePose(model_, points, options_.init);
       result.candidates_tried += init.num_candidates;
       // Compare under the tracking fit's mixture (the init may use another).
@@ -717,20 +737,25 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
         pose = init.pose;
         fit = fitter_.Fit(points, options_.fit, &pose);  // same units as the running median
         result.status = FrameStatus::kReinitialized;
-        result.message = result.too_fast
-                             ? "moved too fast; re-initialized"
-                             : "likelihood far below the running median; re-initialized";
+        result.message = result.too_fast ? "moved too fast; re-initialized"
+                         : result.low_likelihood
+                             ? "likelihood far below the running median; re-initialized"
+                             : "facing against its travel; re-initialized";
         Check(points, pose, fit, &result);
         // After a global re-initialization the speed check compares with a
         // pose that was wrong: do not count it against the new one.
         result.too_fast = false;
       }
     }
-    if (result.status == FrameStatus::kTracked && (result.low_likelihood || result.too_fast)) {
+    if (result.status == FrameStatus::kTracked &&
+        (result.low_likelihood || result.too_fast || result.walking_backwards)) {
       result.status = FrameStatus::kSuspect;
-      result.message = result.too_fast ? "joints moved faster than a body moves"
-                                       : "likelihood far below the running median";
+      result.message = result.too_fast         ? "joints moved faster than a body moves"
+                       : result.low_likelihood ? "likelihood far below the running median"
+                                               : "facing against its travel";
     }
+    // The travel window restarts after a flag, flagged or re-initialized.
+    if (backwards) travel_.clear();
   }
   result.fit = fit;
   result.floor_offset_m = options_.fit.floor_contact_offset_m;
@@ -753,6 +778,13 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points) {
   last_good_ = good || result.status == FrameStatus::kInitialized;
   last_ = pose;
   last_joints_ = result.joints;
+  if (result.status == FrameStatus::kInitialized || result.status == FrameStatus::kReinitialized)
+    travel_.clear();
+  travel_.push_back({pose.world_from_body.translation.x(), pose.world_from_body.translation.y(),
+                     pose.world_from_body.rotation(0, 0), pose.world_from_body.rotation(1, 0)});
+  const size_t keep = static_cast<size_t>(
+      std::max<long>(1, std::lround(options_.backwards_window_s * options_.fps)));
+  if (travel_.size() > keep) travel_.erase(travel_.begin());
   initialized_ = true;
   frames_since_pose_ = 1;
   if (!result.low_likelihood) {

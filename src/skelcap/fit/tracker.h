@@ -148,6 +148,16 @@ struct TrackerOptions {
   double likelihood_drop = 1.5;       // nats/point below the running median; >= 0
   double max_root_speed_mps = 4.0;    // pelvis speed; >= 0
   double max_joint_speed_mps = 15.0;  // any joint's speed; >= 0
+  // A body tracked facing against its own travel (the mirrored start of
+  // the lead's grid cell 1.0 px / 4 cm was tracked walking backwards for 137
+  // frames): when the pelvis moved more than backwards_min_travel_m in the
+  // last backwards_window_s seconds, horizontally and within 60 degrees of
+  // the opposite of the mean facing over those frames, the frame is flagged
+  // and re-initialized (kept if more likely); the window then restarts, so
+  // a person who really walks backwards costs one initialization per
+  // window. 0 disables; >= 0.
+  double backwards_window_s = 1.0;
+  double backwards_min_travel_m = 0.3;  // > 0
   bool reinitialize = true;           // re-initialize flagged frames (else only flag)
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
   // Back-off: after the n-th failed re-seed in a row (the limb still
@@ -223,6 +233,7 @@ struct TrackResult {
   std::array<bool, kNumSegments> unsupported{};
   bool low_likelihood = false;
   bool too_fast = false;
+  bool walking_backwards = false;  // TrackerOptions::backwards_window_s
   double running_median_log_likelihood = 0.0;
   double floor_offset_m = 0.0;  // floor contact offset in use (TrackerOptions::floor_from_top)
   int candidates_tried = 0;  // fits beyond the first (re-initialization)
@@ -247,6 +258,9 @@ struct TrackerState {
   std::array<int, kNumLimbChains> limb_wait{};
   std::array<int, kNumLimbChains> limb_failures{};  // failed re-seeds in a row
   double floor_offset_m = 0.0;  // of the floor contact (TrackerOptions::floor_from_top)
+  // Pelvis (x, y) and facing (x, y) of the frames since the travel window
+  // restarted, oldest first (TrackerOptions::backwards_window_s).
+  std::vector<std::array<double, 4>> travel;
   std::string rng;                                  // std::mt19937 state (operator<< text)
 };
 
@@ -289,6 +303,7 @@ class Tracker {
   std::vector<double> recent_ll_;
   std::array<int, kNumLimbChains> limb_wait_{};
   std::array<int, kNumLimbChains> limb_failures_{};
+  std::vector<std::array<double, 4>> travel_;  // TrackerState::travel
   // options_.fit.floor_contact_offset_m is the track's (floor_from_top).
 };
 

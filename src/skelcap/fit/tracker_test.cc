@@ -411,6 +411,76 @@ TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
   EXPECT_LT(hung[1], 30.0);
 }
 
+// A walker tracked facing backwards (the mirrored start of the lead's grid
+// cell 1.0 px / 4 cm, session 6, was tracked so for 137 frames): the track
+// is restored onto the mirrored body fitted to frame 0 of a synthetic walk
+// (1.2 m/s along a straight line), the likelihood and speed checks off. With
+// TrackerOptions::backwards_window_s the pelvis's travel against the facing
+// flags a frame within about a second and the re-initialization turns the
+// body round; without it the track stays mirrored.
+TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  WalkOptions walk;
+  walk.circle_radius_m = 0.0;
+  walk.start_heading_rad = 0.5;
+  auto heading_error = [&](const TrackResult& r, const Pose& truth) {
+    return std::abs(std::remainder(Pose::FromParams(r.params).Heading() - truth.Heading(),
+                                   2.0 * M_PI));
+  };
+  for (bool check : {false, true}) {
+    TrackerOptions options;
+    // Only this check may flag: on synthetic points the mirrored body is
+    // so much less likely that the likelihood or speed checks turn it too.
+    options.likelihood_drop = 0.0;
+    options.max_root_speed_mps = 0.0;
+    options.max_joint_speed_mps = 0.0;
+    if (!check) options.backwards_window_s = 0.0;
+    std::mt19937 rng(11);
+    Tracker tracker(model, options);
+    const Pose truth0 = SyntheticWalkPose(model, walk, 0);
+    const std::vector<Vec3> points0 = SampleMedialPoints(model, truth0, PointSamplingOptions(), &rng);
+    const TrackResult first = tracker.Step(points0);
+    ASSERT_LT(heading_error(first, truth0), 0.5);
+    Pose mirrored = truth0;
+    mirrored.world_from_body.rotation =
+        Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix() * truth0.world_from_body.rotation;
+    PoseFitter fitter(&model);
+    fitter.Fit(points0, FitOptions(), &mirrored);
+    TrackerState st = tracker.state();
+    st.last = mirrored;
+    st.have_before_last = false;
+    st.recent_log_likelihoods.clear();
+    st.travel.clear();
+    Kinematics kin;
+    model.Forward(mirrored, &kin);
+    st.last_joints = model.Joints(kin);
+    tracker.Restore(st);
+    int flagged_at = -1;
+    double last_error = 0.0;
+    for (int f = 1; f <= 45; ++f) {
+      const Pose truth = SyntheticWalkPose(model, walk, f);
+      const TrackResult r =
+          tracker.Step(SampleMedialPoints(model, truth, PointSamplingOptions(), &rng));
+      if (r.walking_backwards && flagged_at < 0) flagged_at = f;
+      last_error = heading_error(r, truth);
+      if (f <= 3) {
+        EXPECT_GT(last_error, 2.0) << "frame " << f << " (check " << check << "): the track "
+                                   << "should start mirrored: " << r.BriefReport();
+      }
+    }
+    std::printf("check %d: first flagged at frame %d, heading error at frame 45 %.1f deg\n",
+                check, flagged_at, last_error * 180.0 / M_PI);
+    if (check) {
+      EXPECT_GE(flagged_at, 10);  // the pelvis must first travel 0.3 m in a 27-frame window
+      EXPECT_LE(flagged_at, 30);
+      EXPECT_LT(last_error, 0.5);
+    } else {
+      EXPECT_EQ(flagged_at, -1);
+      EXPECT_GT(last_error, 2.0);
+    }
+  }
+}
+
 TEST(TrackerTest, BadOptionsThrow) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   TrackerOptions options;
@@ -424,6 +494,12 @@ TEST(TrackerTest, BadOptionsThrow) {
   EXPECT_THROW(Tracker(model, options), Error);
   options = TrackerOptions();
   options.init.seated_likelihood_margin = -0.1;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.backwards_window_s = -1.0;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.backwards_min_travel_m = 0.0;
   EXPECT_THROW(Tracker(model, options), Error);
 }
 
