@@ -341,6 +341,7 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"limb_wait", st.limb_wait},
           {"limb_failures", st.limb_failures},
           {"floor_offset_m", st.floor_offset_m},
+          {"travel", st.travel},
           {"rng", st.rng}};
 }
 
@@ -358,6 +359,13 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   st.rng = j.at("rng").get<std::string>();
   // Absent in checkpoints written before TrackerOptions::floor_from_top.
   if (j.contains("floor_offset_m")) st.floor_offset_m = JsonDouble(j.at("floor_offset_m"));
+  // Absent in checkpoints written before TrackerOptions::backwards_window_s.
+  if (j.contains("travel")) {
+    for (const auto& t : j.at("travel")) {
+      SKELCAP_REQUIRE(t.is_array() && t.size() == 4, "travel: expected 4 numbers per frame");
+      st.travel.push_back({JsonDouble(t[0]), JsonDouble(t[1]), JsonDouble(t[2]), JsonDouble(t[3])});
+    }
+  }
   // Absent in checkpoints written before the back-off.
   for (auto [key, out] : {std::pair{"limb_wait", &st.limb_wait}, {"limb_failures", &st.limb_failures}}) {
     if (!j.contains(key)) continue;

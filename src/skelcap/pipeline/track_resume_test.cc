@@ -104,6 +104,12 @@ TEST_F(TrackResumeTest, StoppedRunLeavesJournalAndCheckpointOnly) {
   const auto ck = nlohmann::json::parse(Slurp(out / "checkpoint.json"));
   EXPECT_EQ(ck["format"], "skelcap-track-checkpoint");
   EXPECT_EQ(ck["next"], 3);
+  // The tracker's memory goes into it, including the travel window of the
+  // backwards check (pelvis and facing per frame since it restarted).
+  const auto& tracker = ck.at("tracker");
+  ASSERT_TRUE(tracker.contains("travel"));
+  ASSERT_FALSE(tracker.at("travel").empty());
+  EXPECT_EQ(tracker.at("travel").back().size(), 4u);
 }
 
 TEST_F(TrackResumeTest, ResumedTwiceGivesTheSameFiles) {
