@@ -67,9 +67,13 @@ struct TrackOptions {
   // finds them standing taller, and a short moment with the hands above the
   // head (a few of the frames) does not move it.
   double height_m = 0.0;
-  int height_frames = 10;          // >= 1
-  double height_window_s = 0.0;    // >= 0
-  double height_percentile = 0.5;  // [0, 1]
+  // Defaults, measured (docs/results/experiments.md, session 7): the CMU
+  // kick 43.7 -> 37.4 mm (height 1.601 -> 1.653 m, body 1.75), the standard
+  // walk 28.6 -> 29.1 mm (1.735 -> 1.738 m; its frames > 100 mm 2 -> 7, a
+  // chaotic count: a 0.2 % height change moves it that much either way).
+  int height_frames = 10;           // >= 1
+  double height_window_s = 4.0;     // >= 0
+  double height_percentile = 0.75;  // [0, 1]
   // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
   int first_frame = 0;
   int num_frames = -1;

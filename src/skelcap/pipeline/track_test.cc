@@ -142,12 +142,12 @@ TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
   TrackOptions first;  // the first 10 frames in a row, their median
   first.height_window_s = 0.0;
   first.height_percentile = 0.5;
-  TrackOptions spread;
-  spread.height_window_s = 2.0;
-  spread.height_percentile = 0.75;
+  TrackOptions spread;  // the defaults: 10 frames over 4 s (the whole 60-frame capture), 75th percentile
+  EXPECT_EQ(spread.height_window_s, 4.0);
+  EXPECT_EQ(spread.height_percentile, 0.75);
   const double h_first = EstimateCaptureHeight(dir / "capture", first);
   const double h_spread = EstimateCaptureHeight(dir / "capture", spread);
-  std::printf("kick: height %.3f m from the first frames, %.3f m spread over 2 s (body 1.75 m)\n", h_first,
+  std::printf("kick: height %.3f m from the first frames, %.3f m spread over the capture (body 1.75 m)\n", h_first,
               h_spread);
   EXPECT_LT(h_first, 1.63);
   EXPECT_GT(h_spread, 1.64);
