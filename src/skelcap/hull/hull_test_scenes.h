@@ -151,6 +151,24 @@ inline Silhouette SphereSilhouette(const Camera& cam, const Vec3& centre, double
   return s;
 }
 
+// A square ring (a flat box 0.8 x 0.8 x 0.2 m around (0, 0, 1)) seen along
+// its axis by camera 0, which also sees the square hole (0.3 m, its contour
+// reversed, is_hole), and from the side by cameras 1 and 2: the hull is a box
+// with a square tunnel (genus 1).
+inline void TunnelScene(std::vector<Camera>* cams, std::vector<Silhouette>* sils) {
+  const Vec3 centre(0, 0, 1);
+  *cams = {LookAt(Vec3(0.01, 0.02, 4.0), centre), LookAt(Vec3(3.0, 0.2, 1.1), centre),
+           LookAt(Vec3(-0.3, 3.0, 0.9), centre)};
+  sils->clear();
+  std::vector<Vec3> outer = CubeVertices(centre, 0.4);
+  for (Vec3& v : outer) v.z() = centre.z() + (v.z() - centre.z()) * 0.25;
+  for (const Camera& c : *cams) sils->push_back(ConvexSilhouette(c, outer));
+  Silhouette hole = ConvexSilhouette((*cams)[0], CubeVertices(centre, 0.15));
+  std::reverse(hole.contours[0].points.begin(), hole.contours[0].points.end());
+  hole.contours[0].is_hole = true;
+  (*sils)[0].contours.push_back(hole.contours[0]);
+}
+
 // Largest distance of a hull vertex to the planes of its three generating cone
 // faces (metres); box and near-plane generators are skipped.
 inline double MaxVertexPlaneDistance(const HullMesh& mesh, const std::vector<Camera>& cams,

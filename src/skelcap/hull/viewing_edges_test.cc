@@ -132,20 +132,11 @@ TEST(ViewingEdges, SpheresAndOctahedraEqualTheHullsRayEdges) {
 }
 
 TEST(ViewingEdges, SilhouetteWithAHoleAndTwoParts) {
-  // The tunnel scene of visual_hull_test: a ray of the hole's contour and
+  // The tunnel scene (hull_test::TunnelScene): a ray of the hole's contour and
   // rays that leave and re-enter a cone (several edges on one ray).
-  const Vec3 centre(0, 0, 1);
-  std::vector<Camera> cams{hull_test::LookAt(Vec3(0.01, 0.02, 4.0), centre),
-                           hull_test::LookAt(Vec3(3.0, 0.2, 1.1), centre),
-                           hull_test::LookAt(Vec3(-0.3, 3.0, 0.9), centre)};
+  std::vector<Camera> cams;
   std::vector<Silhouette> sils;
-  std::vector<Vec3> outer = CubeVertices(centre, 0.4);
-  for (Vec3& v : outer) v.z() = centre.z() + (v.z() - centre.z()) * 0.25;
-  for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, outer));
-  Silhouette hole = ConvexSilhouette(cams[0], CubeVertices(centre, 0.15));
-  std::reverse(hole.contours[0].points.begin(), hole.contours[0].points.end());
-  hole.contours[0].is_hole = true;
-  sils[0].contours.push_back(hole.contours[0]);
+  hull_test::TunnelScene(&cams, &sils);
   ExpectSameAsFaceByFace(cams, sils, "tunnel");
   // Two spheres seen from above: every ray of one sphere's outline in one
   // camera meets both spheres' cones in the others.

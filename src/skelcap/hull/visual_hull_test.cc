@@ -271,22 +271,12 @@ TEST(VisualHull, TwoSpheresGiveTwoParts) {
 }
 
 TEST(VisualHull, SilhouetteWithHoleGivesATunnel) {
-  // A square ring seen along its axis by a camera, and from the side by two
-  // others: the hull is a box with a square tunnel (genus 1).
-  const Vec3 centre(0, 0, 1);
-  std::vector<Camera> cams{hull_test::LookAt(Vec3(0.01, 0.02, 4.0), centre),
-                           hull_test::LookAt(Vec3(3.0, 0.2, 1.1), centre),
-                           hull_test::LookAt(Vec3(-0.3, 3.0, 0.9), centre)};
+  // A square ring seen along its axis by a camera (which also sees the hole),
+  // and from the side by two others: the hull is a box with a square tunnel
+  // (genus 1).
+  std::vector<Camera> cams;
   std::vector<Silhouette> sils;
-  std::vector<Vec3> outer = hull_test::CubeVertices(centre, 0.4);
-  for (Vec3& v : outer) v.z() = centre.z() + (v.z() - centre.z()) * 0.25;
-  for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, outer));
-  // Camera 0 sees the hole: the projection of the inner square, reversed.
-  std::vector<Vec3> inner = hull_test::CubeVertices(centre, 0.15);
-  Silhouette hole = ConvexSilhouette(cams[0], inner);
-  std::reverse(hole.contours[0].points.begin(), hole.contours[0].points.end());
-  hole.contours[0].is_hole = true;
-  sils[0].contours.push_back(hole.contours[0]);
+  hull_test::TunnelScene(&cams, &sils);
   const HullResult r = ComputeVisualHull(cams, sils);
   ASSERT_TRUE(r.ok()) << r.Report();
   EXPECT_EQ(CheckClosedManifold(r.mesh), "");
