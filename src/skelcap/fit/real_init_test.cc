@@ -209,5 +209,34 @@ TEST_F(RealInitTest, ChecksRejectTheStandingStartAndTheMirroredBody) {
   EXPECT_FALSE(m.ok()) << m.Text();
 }
 
+// Through `skelcap track` the start was a coin flip in the body height: at
+// 1.72, 1.766 (the estimate) and 1.82 m the most likely candidate lay with
+// its spine sideways or tilted 42-73 degrees (docs/results/experiments.md,
+// session 7). A person starts upright (InitOptions::max_start_spine_tilt_rad).
+TEST_F(RealInitTest, StartsUprightAtEveryHeightNearTheEstimate) {
+  const RealFrame& frame = frames_->front();
+  auto tilt_deg = [](const BodyModel& model, const Pose& pose) {
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const Vec3 d = kin.end[kSpine] - kin.start[kSpine];
+    return std::acos(std::clamp(d.z() / d.norm(), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  for (double h : {1.72, 1.766, 1.82}) {
+    const BodyModel model(ModelSpec::Default(), h);
+    const Pose pose = InitializePose(model, frame.medial, InitOptions()).pose;
+    const Verdict v = Judge(model, frame, pose);
+    std::printf("height %.3f m: spine %.1f deg from vertical: %s\n", h, tilt_deg(model, pose),
+                v.Text().c_str());
+    EXPECT_LT(tilt_deg(model, pose), 35.0) << "height " << h;
+    EXPECT_GT(v.knees_forward_m, 0.2) << "height " << h << ": " << v.Text();
+  }
+  // Without the rule the estimated height's most likely start is tilted
+  // (44 degrees on this frame).
+  InitOptions off;
+  off.max_start_spine_tilt_rad = M_PI;
+  const BodyModel model(ModelSpec::Default(), 1.766);
+  EXPECT_GT(tilt_deg(model, InitializePose(model, frame.medial, off).pose), 35.0);
+}
+
 }  // namespace
 }  // namespace skelcap

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <sstream>
+#include <tuple>
 
 #include "skelcap/core/error.h"
 
@@ -195,6 +196,8 @@ void InitOptions::Check() const {
                   "InitOptions.seated_thigh_forward must be in (0, 1]");
   SKELCAP_REQUIRE(seated_likelihood_margin >= 0,
                   "InitOptions.seated_likelihood_margin must be >= 0");
+  SKELCAP_REQUIRE(max_start_spine_tilt_rad > 0 && max_start_spine_tilt_rad <= M_PI,
+                  "InitOptions.max_start_spine_tilt_rad must be in (0, pi]");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "InitOptions.min_support_ratio must be in [0, 1)");
@@ -359,7 +362,14 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
   }
   double most_likely = -1e300;
   for (const Candidate& c : candidates) most_likely = std::max(most_likely, c.fit.log_likelihood);
+  auto upright = [&](const Pose& pose) {
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const Vec3 d = kin.end[kSpine] - kin.start[kSpine];
+    return d.z() > std::cos(options.max_start_spine_tilt_rad) * d.norm();
+  };
   bool have = false;
+  bool best_upright = false;  // the best candidate's spine is near vertical
   bool best_forward = false;  // the best candidate faces forward
   bool best_clear = false;    // and keeps its forearms out of the torso
   bool best_seated = false;
@@ -371,16 +381,17 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
     // standing bodies' feet were unknown (grid cell 1.0 px / 4 cm).
     const bool seated_ok =
         c.seated && c.fit.log_likelihood >= most_likely - options.seated_likelihood_margin;
+    const bool is_upright = upright(c.pose);
     const bool forward = faces_forward(c.pose, seated_ok);
     const bool is_clear = clear(c.pose);
-    // Feet forward beats feet backward or unknown; then forearms out of
-    // the torso; then the likelihood.
-    if (!have || forward > best_forward ||
-        (forward == best_forward &&
-         (is_clear > best_clear ||
-          (is_clear == best_clear && c.fit.log_likelihood > best.fit.log_likelihood)))) {
+    // Upright beats tilted; then feet forward beats feet backward or
+    // unknown; then forearms out of the torso; then the likelihood.
+    const auto key = std::make_tuple(is_upright, forward, is_clear);
+    const auto best_key = std::make_tuple(best_upright, best_forward, best_clear);
+    if (!have || key > best_key || (key == best_key && c.fit.log_likelihood > best.fit.log_likelihood)) {
       best.pose = c.pose;
       best.fit = c.fit;
+      best_upright = is_upright;
       best_forward = forward;
       best_clear = is_clear;
       best_seated = seated_ok;

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -62,6 +63,13 @@ struct InitOptions {
   // fitted seated and mirrored was 0.43 less likely than the right body,
   // lead's grid cell 1.0 px / 4 cm; docs/results/tracking.md). >= 0.
   double seated_likelihood_margin = 0.2;
+  // A person starts upright, standing or seated: a candidate whose spine
+  // (pelvis -> neck) tilts more than this from vertical loses to any upright
+  // one, before the feet, forearm and likelihood rules. The real seated
+  // capture's fat 4-camera hull made a spine lying sideways the most likely
+  // start at some heights (docs/results/experiments.md, session 7). Radians
+  // in (0, pi]; pi disables.
+  double max_start_spine_tilt_rad = 35.0 * M_PI / 180.0;
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)
