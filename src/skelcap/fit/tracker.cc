@@ -456,6 +456,25 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
   SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
                   "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
+  SKELCAP_REQUIRE(max_fit_points == 0 || max_fit_points >= fit.min_points,
+                  "TrackerOptions.max_fit_points must be 0 (no budget) or >= fit.min_points (" +
+                      std::to_string(fit.min_points) + "), got " +
+                      std::to_string(max_fit_points));
+}
+
+std::vector<int> ThinPointIndices(int n, int budget) {
+  std::vector<int> idx;
+  if (n <= 0) return idx;
+  if (budget <= 0 || n <= budget) {
+    idx.resize(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) idx[static_cast<size_t>(i)] = i;
+    return idx;
+  }
+  idx.reserve(static_cast<size_t>(budget));
+  for (int k = 0; k < budget; ++k) {
+    idx.push_back(static_cast<int>(static_cast<int64_t>(k) * n / budget));
+  }
+  return idx;
 }
 
 const char* FrameStatusName(FrameStatus s) {
@@ -591,7 +610,8 @@ void Tracker::Fill(const Pose& pose, TrackResult* result) const {
 void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
                     TrackResult* r) const {
   (void)points;
-  r->unsupported = WeakSegments(model_, fit, options_.min_limb_support, options_.min_support_ratio);
+  r->unsupported = WeakSegments(model_, fit, options_.min_limb_support * kept_share_,
+                                options_.min_support_ratio);
   r->running_median_log_likelihood = Median(recent_ll_);
   r->low_likelihood =
       options_.likelihood_drop > 0 &&
@@ -641,10 +661,25 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<dou
   SKELCAP_REQUIRE(radii_m.size() == points.size(),
                   "Tracker::Step: " + std::to_string(radii_m.size()) + " point radii for " +
                       std::to_string(points.size()) + " points");
-  fitter_.SetPointRadii(&radii_m);
+  const std::vector<Vec3>* use_points = &points;
+  const std::vector<double>* use_radii = &radii_m;
+  const int n = static_cast<int>(points.size());
+  if (options_.max_fit_points > 0 && n > options_.max_fit_points) {
+    const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
+    thin_points_.resize(keep.size());
+    thin_radii_.resize(keep.size());
+    for (size_t k = 0; k < keep.size(); ++k) {
+      thin_points_[k] = points[static_cast<size_t>(keep[k])];
+      thin_radii_[k] = radii_m[static_cast<size_t>(keep[k])];
+    }
+    use_points = &thin_points_;
+    use_radii = &thin_radii_;
+    kept_share_ = static_cast<double>(keep.size()) / n;
+  }
+  fitter_.SetPointRadii(use_radii);
   TrackResult result;
   try {
-    result = Step(points);
+    result = StepOn(*use_points);
   } catch (...) {
     fitter_.SetPointRadii(nullptr);
     throw;
@@ -654,6 +689,35 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<dou
 }
 
 TrackResult Tracker::Step(const std::vector<Vec3>& points) {
+  const int n = static_cast<int>(points.size());
+  if (options_.max_fit_points > 0 && n > options_.max_fit_points) {
+    const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
+    thin_points_.resize(keep.size());
+    for (size_t k = 0; k < keep.size(); ++k) thin_points_[k] = points[static_cast<size_t>(keep[k])];
+    kept_share_ = static_cast<double>(keep.size()) / n;
+    return StepOn(thin_points_);
+  }
+  return StepOn(points);
+}
+
+TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
+  // With a point budget the counts in points shrink by the share kept
+  // (TrackerOptions::max_fit_points); restored on every way out.
+  struct Scaled {
+    Tracker* t;
+    int rescue_min_points;
+    double init_min_support;
+    ~Scaled() {
+      t->options_.fit.limb_rescue_min_points = rescue_min_points;
+      t->options_.init.min_limb_support = init_min_support;
+      t->kept_share_ = 1.0;
+    }
+  } scaled{this, options_.fit.limb_rescue_min_points, options_.init.min_limb_support};
+  if (kept_share_ < 1.0) {
+    options_.fit.limb_rescue_min_points = static_cast<int>(
+        std::ceil(kept_share_ * scaled.rescue_min_points));
+    options_.init.min_limb_support = kept_share_ * scaled.init_min_support;
+  }
   const auto t0 = Clock::now();
   TrackResult result;
   result.frame = frame_++;

@@ -200,8 +200,26 @@ struct TrackerOptions {
   // tolerance; docs/results/size.md. >= 0.
   bool floor_from_top = true;
   double floor_from_top_tolerance_m = 0.08;
+  // Point budget: a frame with more points is tracked on max_fit_points of
+  // them, every (n / max_fit_points)-th in their order (ThinPoints: the
+  // medial points come in the triangulation's spatial order, so this is an
+  // even spread that keeps their distribution, hence the mixture's weights
+  // and the log-likelihood per point). The support thresholds given in
+  // points (min_limb_support, InitOptions::min_limb_support,
+  // FitOptions::limb_rescue_min_points) shrink by the share kept. The fit's
+  // time is linear in the points: the real seated capture (data/real/uu-4cam,
+  // 4 cameras, a fat hull) gives 4 400-5 800 medial points per frame, ~80 %
+  // of them phantom volume the outlier class takes, where the synthetic walk
+  // and kick give 760-1 600 (unchanged by 2000); docs/results/tracking.md,
+  // session 8. 0 = no budget; else >= FitOptions::min_points.
+  int max_fit_points = 2000;
   void Check() const;
 };
+
+// Indices of the points ThinPoints keeps out of n for a budget of `budget`
+// (all of them when n <= budget or budget <= 0): floor(k n / budget) for k =
+// 0 .. budget - 1, increasing.
+std::vector<int> ThinPointIndices(int n, int budget);
 
 // How much taller (m) the model stands at `pose` than the person the points
 // show: the height of the head primitive's far end (its end plus the head's
@@ -277,6 +295,8 @@ class Tracker {
   // Copies the model. Throws skelcap::Error on invalid options.
   Tracker(const BodyModel& model, const TrackerOptions& options);
 
+  // Points beyond TrackerOptions::max_fit_points are thinned first
+  // (TrackResult::fit.num_points says how many the fit used).
   TrackResult Step(const std::vector<Vec3>& points);
   // The same with the points' medial ball radii (m, one per point), which the
   // tracking fits' limb rescue uses (FitOptions::limb_rescue_min_points).
@@ -289,6 +309,7 @@ class Tracker {
   void Restore(const TrackerState& state);  // throws skelcap::Error on a bad rng text
 
  private:
+  TrackResult StepOn(const std::vector<Vec3>& points);  // the budget applied
   Pose Predict();
   void Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
              TrackResult* result) const;
@@ -312,6 +333,11 @@ class Tracker {
   std::array<int, kNumLimbChains> limb_wait_{};
   std::array<int, kNumLimbChains> limb_failures_{};
   std::vector<std::array<double, 4>> travel_;  // TrackerState::travel
+  // Point budget (max_fit_points): the kept points and radii of this frame,
+  // and the share kept (scales the support thresholds; 1 without thinning).
+  std::vector<Vec3> thin_points_;
+  std::vector<double> thin_radii_;
+  double kept_share_ = 1.0;
   // options_.fit.floor_contact_offset_m is the track's (floor_from_top).
 };
 

@@ -481,6 +481,79 @@ TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
   }
 }
 
+TEST(TrackerTest, ThinPointIndicesSpreadTheBudgetEvenly) {
+  EXPECT_EQ(ThinPointIndices(10, 4), (std::vector<int>{0, 2, 5, 7}));
+  EXPECT_EQ(ThinPointIndices(3, 5), (std::vector<int>{0, 1, 2}));  // under the budget: all
+  EXPECT_EQ(ThinPointIndices(3, 0), (std::vector<int>{0, 1, 2}));  // no budget
+  EXPECT_TRUE(ThinPointIndices(0, 5).empty());
+  const std::vector<int> idx = ThinPointIndices(5384, 2000);
+  ASSERT_EQ(idx.size(), 2000u);
+  EXPECT_EQ(idx.front(), 0);
+  for (size_t k = 1; k < idx.size(); ++k) {
+    EXPECT_GE(idx[k] - idx[k - 1], 2) << k;  // 5384 / 2000 = 2.69
+    EXPECT_LE(idx[k] - idx[k - 1], 3) << k;
+  }
+  EXPECT_LT(idx.back(), 5384);
+}
+
+// Point budget (TrackerOptions::max_fit_points): a frame with 4 times the
+// budget (3000 points, 750) is fitted on the budget, gives the pose the full frame gives, and
+// judges a limb's support by the share kept (a quarter of the points carry
+// a quarter of the support: unscaled, the weakest limb would be flagged).
+TEST(TrackerTest, APointBudgetFitsAnEvenShareAndScalesTheSupportThresholds) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(11);
+  PointSamplingOptions dense;
+  dense.num_points = 3000;
+  const WalkOptions walk;
+  std::vector<std::vector<Vec3>> frames;
+  for (int f = 0; f < 3; ++f) {
+    frames.push_back(SampleMedialPoints(model, SyntheticWalkPose(model, walk, f), dense, &rng));
+  }
+  TrackerOptions all;
+  all.max_fit_points = 0;
+  all.min_support_ratio = 0.0;
+  Tracker full(model, all);
+  std::vector<TrackResult> full_results;
+  for (const auto& points : frames) full_results.push_back(full.Step(points));
+  // The threshold: 0.6 x the weakest head/limb support of the full fits.
+  double weakest = 1e9;
+  for (const TrackResult& r : full_results) {
+    for (int s = kHeadSegment; s < kNumSegments; ++s) {
+      weakest = std::min(weakest, r.fit.segment_support[s]);
+    }
+  }
+  std::printf("weakest head/limb support of the full frames: %.1f points\n", weakest);
+  TrackerOptions budget = all;
+  budget.max_fit_points = 750;
+  budget.min_limb_support = 0.6 * weakest;
+  all.min_limb_support = 0.6 * weakest;
+  Tracker thin(model, budget);
+  double thin_weakest = 1e9;
+  for (int f = 0; f < 3; ++f) {
+    // The last frame through the entry point with radii (too wide for a
+    // limb rescue: the same fit as without them).
+    const std::vector<double> radii(frames[f].size(), 1.0);
+    const TrackResult r = f < 2 ? thin.Step(frames[f]) : thin.Step(frames[f], radii);
+    ASSERT_TRUE(r.has_pose) << r.BriefReport();
+    EXPECT_EQ(r.fit.num_points, 750) << f;
+    EXPECT_EQ(full_results[f].fit.num_points, static_cast<int>(frames[f].size()));
+    const Pose truth = SyntheticWalkPose(model, walk, f);
+    EXPECT_LT(MaxJointError(r.joints, TruthJoints(model, truth)), 0.05) << r.BriefReport();
+    EXPECT_LT(MaxJointError(r.joints, full_results[f].joints), 0.03) << r.BriefReport();
+    // The log-likelihood per point is that of the whole frame.
+    EXPECT_NEAR(r.fit.log_likelihood, full_results[f].fit.log_likelihood, 0.1);
+    for (int s = kHeadSegment; s < kNumSegments; ++s) {
+      EXPECT_FALSE(r.unsupported[s]) << f << " " << kSegmentNames[s] << " support "
+                                     << r.fit.segment_support[s];
+      thin_weakest = std::min(thin_weakest, r.fit.segment_support[s]);
+    }
+  }
+  // Unscaled, the threshold would have flagged the weakest limb.
+  std::printf("weakest head/limb support of the thinned frames: %.1f points\n", thin_weakest);
+  EXPECT_LT(thin_weakest, budget.min_limb_support);
+}
+
 TEST(TrackerTest, BadOptionsThrow) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   TrackerOptions options;
@@ -500,6 +573,11 @@ TEST(TrackerTest, BadOptionsThrow) {
   EXPECT_THROW(Tracker(model, options), Error);
   options = TrackerOptions();
   options.backwards_min_travel_m = 0.0;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.max_fit_points = options.fit.min_points - 1;  // a budget below the fit's minimum
+  EXPECT_THROW(Tracker(model, options), Error);
+  options.max_fit_points = -1;
   EXPECT_THROW(Tracker(model, options), Error);
 }
 
