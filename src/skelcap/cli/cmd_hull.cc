@@ -8,6 +8,7 @@
 // command then exits with status 1 at the end.
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -110,6 +111,12 @@ void Setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--polar-bins", args->hull.polar_bins, "Polar bins per camera pair")
       ->capture_default_str();
+  cmd->add_option("--method", args->hull.method,
+                  std::string("Hull algorithm: face_by_face or epvh (default ") +
+                      HullMethodName(HullOptions{}.method) + ")")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, HullMethod>{{"face_by_face", HullMethod::kFaceByFace},
+                                            {"epvh", HullMethod::kEpvh}}));
   cmd->callback([args] { Run(*args); });
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -22,6 +23,12 @@
 #include "skelcap/hull/visual_hull.h"
 
 namespace skelcap::hull_internal {
+
+// Wall-clock timings of the hull stages (HullResult, ViewingEdgesResult).
+using Clock = std::chrono::steady_clock;
+inline double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 inline double Cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
@@ -214,5 +221,23 @@ class ConeSet {
   bool ComputeBox();
   void BuildBins();
 };
+
+// An edge a face receives, oriented with the face's outward normal: the
+// vertex keys (PackKey of the three planes), a -> b.
+struct FaceEdge {
+  uint64_t a, b;
+};
+
+// The mesh from the edges every face received, (plane, edge) in any order
+// (visual_hull.cc; shared by the face-by-face and the EPVH builders): per
+// plane the edges are sorted by their tail and linked into loops (one edge
+// in and one out at every vertex, else kFailed), faces with holes are
+// triangulated, vertices are computed from their three planes in id order,
+// and the mesh is checked closed and 2-manifold (HullOptions::validate).
+// The mesh depends only on the set of edges, not on their order. Sets
+// res->status, message, mesh and the face counters; a non-empty `problem`
+// (an earlier stage's failure) gives kFailed with that message.
+void AssembleHull(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+                  std::string problem, HullResult* res);
 
 }  // namespace skelcap::hull_internal

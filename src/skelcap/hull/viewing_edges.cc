@@ -7,6 +7,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/hull/cone_set.h"
+#include "skelcap/hull/epvh.h"
 #include "skelcap/hull/plane_predicates.h"
 
 namespace skelcap {
@@ -36,11 +37,8 @@ using hull_internal::kTurn;
 using hull_internal::LabelOf;
 using hull_internal::Plane;
 using hull_internal::PolarBins;
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+using hull_internal::Clock;
+using hull_internal::Seconds;
 
 // An end of a part of the current ray: the vertex (a, b, plane), with
 // s3 = sign det3(nA, nB, n_plane) and the filtered vertex.
@@ -62,7 +60,9 @@ struct RayCrossing {
 
 class RayClipper {
  public:
-  RayClipper(const ConeSet& cs, ViewingEdgesResult* res) : cs_(cs), res_(res) {}
+  RayClipper(const ConeSet& cs, bool make_records, ViewingEdgesResult* res,
+             std::vector<hull_internal::LineEdge>* planes)
+      : cs_(cs), make_records_(make_records), res_(res), planes_out_(planes) {}
   // Every ray of every camera; false when a ray could not be decided
   // (problem() says why).
   bool Run();
@@ -82,7 +82,9 @@ class RayClipper {
   int S4(int a, int b, int c, int d) { return cs_.S4(a, b, c, d, &pc_); }
 
   const ConeSet& cs_;
+  const bool make_records_;
   ViewingEdgesResult* res_;
+  std::vector<hull_internal::LineEdge>* planes_out_;
   hull_internal::PredicateCounters pc_;
   std::string problem_;
   std::vector<int> cam_order_;
@@ -308,6 +310,10 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
       return;
     }
   }
+  ++res_->num_rays_with_edges;
+  if (planes_out_)
+    for (const auto& piece : kept_) planes_out_->push_back({a, b, piece.first.plane, piece.second.plane});
+  if (!make_records_) return;
   ray_edges_.clear();
   for (const auto& piece : kept_) {
     // Vertex (a,b,x) before (a,b,y) along u.
@@ -330,8 +336,6 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     e.end = at(y);
     ray_edges_.push_back(e);
   }
-  if (ray_edges_.empty()) return;
-  ++res_->num_rays_with_edges;
   // From the camera outwards: u = na x nb against the ray's direction (the
   // ray through the vertex, unit, well conditioned against u).
   const Vec3 u = planes[a].n().cross(planes[b].n());
@@ -366,6 +370,15 @@ bool RayClipper::Run() {
 
 }  // namespace
 
+bool hull_internal::ClipViewingRays(const ConeSet& cs, bool make_records, ViewingEdgesResult* res,
+                                    std::vector<hull_internal::LineEdge>* planes,
+                                    std::string* problem) {
+  RayClipper clipper(cs, make_records, res, planes);
+  const bool ok = clipper.Run();
+  if (!ok) *problem = clipper.problem();
+  return ok;
+}
+
 ViewingEdgesResult ComputeViewingEdges(const std::vector<Camera>& cameras,
                                        const std::vector<Silhouette>& silhouettes,
                                        const HullOptions& options) {
@@ -388,13 +401,13 @@ ViewingEdgesResult ComputeViewingEdges(const std::vector<Camera>& cameras,
     return res;
   }
   const auto t1 = Clock::now();
-  RayClipper clipper(cs, &res);
-  if (clipper.Run()) {
+  std::string problem;
+  if (hull_internal::ClipViewingRays(cs, true, &res, nullptr, &problem)) {
     res.status = HullStatus::kOk;
     res.message.clear();
   } else {
     res.status = HullStatus::kFailed;
-    res.message = clipper.problem();
+    res.message = problem;
   }
   const auto t2 = Clock::now();
   res.num_exact_predicates = ExactPredicateCount() - exact0;

@@ -16,6 +16,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/hull/cone_set.h"
+#include "skelcap/hull/epvh.h"
 #include "skelcap/hull/plane_predicates.h"
 
 namespace skelcap {
@@ -31,7 +32,18 @@ const char* HullStatusName(HullStatus s) {
   return "?";
 }
 
+const char* HullMethodName(HullMethod m) {
+  switch (m) {
+    case HullMethod::kFaceByFace: return "face_by_face";
+    case HullMethod::kEpvh: return "epvh";
+  }
+  return "?";
+}
+
 void HullOptions::Check() const {
+  SKELCAP_REQUIRE(method == HullMethod::kFaceByFace || method == HullMethod::kEpvh,
+                  "HullOptions.method = " << static_cast<int>(method)
+                                          << " is not a HullMethod");
   SKELCAP_REQUIRE(std::isfinite(near_plane_m) && near_plane_m > 0 && near_plane_m <= 1e3,
                   "HullOptions.near_plane_m = " << near_plane_m << " must be in (0, 1e3]");
   SKELCAP_REQUIRE(contour_epsilon_px >= 0 && contour_epsilon_px < 1,
@@ -61,7 +73,13 @@ std::string HullResult::Report() const {
                 num_lines_culled, num_line_intervals, num_segments, num_det4, num_exact_predicates,
                 time_total_s * 1e3, time_setup_s * 1e3, time_faces_s * 1e3, time_weld_s * 1e3,
                 message.empty() ? "" : ": ", message.c_str());
-  return buf;
+  std::string out = buf;
+  if (method == HullMethod::kEpvh) {
+    std::snprintf(buf, sizeof(buf), " [epvh: %lld viewing edges, %lld walked edges, %lld candidates]",
+                  num_viewing_edges, num_walked_edges, num_walk_candidates);
+    out += buf;
+  }
+  return out;
 }
 
 namespace {
@@ -80,10 +98,9 @@ using hull_internal::PolarBins;
 using hull_internal::UnpackKey;
 using hull_internal::WrapPi;
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+using hull_internal::Clock;
+using hull_internal::FaceEdge;
+using hull_internal::Seconds;
 
 
 
@@ -129,11 +146,6 @@ void ClipConvex(const HalfPlane2& hp, Poly2* poly, Poly2* scratch) {
   std::swap(*poly, out);
 }
 
-// One end of an edge a face receives: the vertex label.
-struct FaceEdge {
-  uint64_t a, b;  // vertex keys (PackKey of the three planes), a -> b
-};
-
 // A half-space constraint of a face's region W: inside (n.X + d < 0) or
 // outside the plane.
 struct Constraint {
@@ -178,8 +190,6 @@ class Builder {
   int FloatInside(int j, const Vec3& x, int src, double tol) const {
     return cs_.FloatInside(j, x, src, tol);
   }
-  void Assemble();
-
   // Predicates (plane_predicates.h), all on the stored coefficients.
   int S3(int a, int b, int c) const { return cs_.S3(a, b, c); }
   int S4(int a, int b, int c, int d) {
@@ -201,7 +211,6 @@ class Builder {
     if (g == p.next) return p.convex_q;
     return true;
   }
-  Vec3 VertexPosition(uint64_t key) const;
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
   }
@@ -762,12 +771,12 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   if (outside == 0) emit(from, hi);
 }
 
-Vec3 Builder::VertexPosition(uint64_t key) const {
-  int id[3];
-  UnpackKey(key, id);
-  return IntersectPlanes(planes_[id[0]].c, planes_[id[1]].c, planes_[id[2]].c);
-}
 
+
+}  // namespace
+
+namespace hull_internal {
+namespace {
 
 using CdtK = CGAL::Exact_predicates_inexact_constructions_kernel;
 struct CdtFaceInfo {
@@ -835,23 +844,32 @@ const char* TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
   return nullptr;
 }
 
-void Builder::Assemble() {
-  HullMesh& mesh = res_->mesh;
+}  // namespace
+
+void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+                   HullResult* res, std::string* problem) {
+  const std::vector<Plane>& planes = cs.planes;
+  auto Problem = [&](const std::string& what) {
+    if (problem->empty()) *problem = what;
+  };
+  HullMesh& mesh = res->mesh;
   std::unordered_map<uint64_t, int> out_id;
-  out_id.reserve(2 * res_->num_segments + 16);
+  out_id.reserve(2 * res->num_segments + 16);
   auto emit_vertex = [&](uint64_t key) {
     auto it = out_id.find(key);
     if (it != out_id.end()) return it->second;
     const int id = static_cast<int>(mesh.vertices.size());
     out_id.emplace(key, id);
-    mesh.vertices.push_back(VertexPosition(key));
+    int q[3];
+    UnpackKey(key, q);
+    mesh.vertices.push_back(IntersectPlanes(planes[q[0]].c, planes[q[1]].c, planes[q[2]].c));
     int p[3];
     UnpackKey(key, p);
     mesh.vertex_generators.push_back(
-        {LabelOf(planes_[p[0]]), LabelOf(planes_[p[1]]), LabelOf(planes_[p[2]])});
+        {LabelOf(planes[p[0]]), LabelOf(planes[p[1]]), LabelOf(planes[p[2]])});
     return id;
   };
-  const Vec3 centre = 0.5 * (box_.min + box_.max);
+  const Vec3 centre = 0.5 * (cs.box.min + cs.box.max);
   std::vector<FaceEdge> es;
   std::vector<uint64_t> heads;
   std::vector<char> used;
@@ -872,17 +890,17 @@ void Builder::Assemble() {
   };
   // The received edges grouped by plane (counting sort, CSR):
   // plane p has edges[first[p] .. first[p+1]).
-  std::vector<int> first(planes_.size() + 1, 0);
-  for (const auto& pe : face_edges_) ++first[pe.first + 1];
-  for (size_t p = 0; p < planes_.size(); ++p) first[p + 1] += first[p];
-  std::vector<FaceEdge> edges(face_edges_.size());
+  std::vector<int> first(planes.size() + 1, 0);
+  for (const auto& pe : face_edges) ++first[pe.first + 1];
+  for (size_t p = 0; p < planes.size(); ++p) first[p + 1] += first[p];
+  std::vector<FaceEdge> edges(face_edges.size());
   {
     std::vector<int> fill(first.begin(), first.end() - 1);
-    for (const auto& pe : face_edges_) edges[fill[pe.first]++] = pe.second;
+    for (const auto& pe : face_edges) edges[fill[pe.first]++] = pe.second;
   }
-  for (int pid = 0; pid < static_cast<int>(planes_.size()); ++pid) {
+  for (int pid = 0; pid < static_cast<int>(planes.size()); ++pid) {
     if (first[pid] == first[pid + 1]) continue;
-    const Plane& pl = planes_[pid];
+    const Plane& pl = planes[pid];
     {
       // 2D frame of the plane (ax x ay = n) for areas and triangulation.
       const Vec3 n = pl.n();
@@ -940,13 +958,13 @@ void Builder::Assemble() {
     }
     if (bad) continue;
     const size_t num_loops = ls.size() - 1;
-    ++res_->num_planes_with_faces;
+    ++res->num_planes_with_faces;
     const ConeFaceLabel label = LabelOf(pl);
-    if (pl.kind != PlaneKind::kCone) ++res_->num_box_faces;
+    if (pl.kind != PlaneKind::kCone) ++res->num_box_faces;
     if (num_loops == 1) {
       // One loop (nearly every face): no hole to assign, emitted as it is
       // whatever the sign of its float area (a sliver face's may be wrong).
-      if (SignedLoopArea(0) < 0) ++res_->num_sliver_faces;
+      if (SignedLoopArea(0) < 0) ++res->num_sliver_faces;
       mesh.faces.emplace_back(lv.begin(), lv.end());
       mesh.face_labels.push_back(label);
       continue;
@@ -969,7 +987,7 @@ void Builder::Assemble() {
       // A negative loop in no outer loop is a sliver face (exact planes that
       // nearly coincide) whose float area has the wrong sign: its vertex
       // order comes from the exact topology, so it is emitted as it is.
-      if (owner[h] < 0) area[h] = 0, ++res_->num_sliver_faces;
+      if (owner[h] < 0) area[h] = 0, ++res->num_sliver_faces;
     }
     for (size_t o = 0; o < num_loops; ++o) {
       if (area[o] < 0) continue;
@@ -982,7 +1000,7 @@ void Builder::Assemble() {
         mesh.face_labels.push_back(label);
         continue;
       }
-      ++res_->num_holed_faces;
+      ++res->num_holed_faces;
       std::unordered_map<int, Vec2> uv;
       for (const auto& l : group)
         for (int v : l) uv.emplace(v, UV(v));
@@ -1001,6 +1019,37 @@ void Builder::Assemble() {
     }
   }
 }
+
+void AssembleHull(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+                  std::string problem, HullResult* res) {
+  res->status = HullStatus::kOk;
+  res->message.clear();
+  if (problem.empty()) AssembleFaces(cs, face_edges, res, &problem);
+  if (!problem.empty()) {
+    res->status = HullStatus::kFailed;
+    res->message = problem;
+    return;
+  }
+  if (res->mesh.faces.empty()) {
+    res->status = HullStatus::kEmpty;
+    res->message = "the silhouettes have no common volume";
+  } else if (cs.opt.validate) {
+    int parts = 0;
+    const std::string why = CheckClosedManifold(res->mesh, &parts);
+    res->num_parts = parts;
+    if (!why.empty()) {
+      res->status = HullStatus::kFailed;
+      res->message = why;
+    } else if (parts > 1) {
+      res->status = HullStatus::kSplit;
+      res->message = std::to_string(parts) + " parts";
+    }
+  }
+}
+
+}  // namespace hull_internal
+
+namespace {
 
 void Builder::Run() {
   const auto t0 = Clock::now();
@@ -1127,29 +1176,7 @@ void Builder::Run() {
   const auto t2 = Clock::now();
   res_->time_faces_s = Seconds(t1, t2);
 
-  res_->status = HullStatus::kOk;
-  res_->message.clear();
-  if (problem_.empty()) Assemble();
-  if (!problem_.empty()) {
-    res_->status = HullStatus::kFailed;
-    res_->message = problem_;
-  } else {
-    if (res_->mesh.faces.empty()) {
-      res_->status = HullStatus::kEmpty;
-      res_->message = "the silhouettes have no common volume";
-    } else if (opt_.validate) {
-      int parts = 0;
-      const std::string why = CheckClosedManifold(res_->mesh, &parts);
-      res_->num_parts = parts;
-      if (!why.empty()) {
-        res_->status = HullStatus::kFailed;
-        res_->message = why;
-      } else if (parts > 1) {
-        res_->status = HullStatus::kSplit;
-        res_->message = std::to_string(parts) + " parts";
-      }
-    }
-  }
+  hull_internal::AssembleHull(cs_, face_edges_, problem_, res_);
   const auto t3 = Clock::now();
   res_->num_exact_predicates = ExactPredicateCount() - exact0;
   res_->time_weld_s = Seconds(t2, t3);
@@ -1263,8 +1290,13 @@ HullResult ComputeVisualHull(const std::vector<Camera>& cameras,
                          << " silhouettes");
   for (const Camera& c : cameras) c.Check();
   HullResult res;
-  Builder b(cameras, silhouettes, options, &res);
-  b.Run();
+  res.method = options.method;
+  if (options.method == HullMethod::kEpvh) {
+    hull_internal::ComputeEpvhHull(cameras, silhouettes, options, &res);
+  } else {
+    Builder b(cameras, silhouettes, options, &res);
+    b.Run();
+  }
   return res;
 }
 

@@ -76,7 +76,17 @@ struct Box3 {
   double Diagonal() const { return IsEmpty() ? 0.0 : (max - min).norm(); }
 };
 
+// How the hull is computed; both give the same mesh (the same exact
+// predicates on the same planes; tested on the synthetic scenes and the walk).
+enum class HullMethod {
+  kFaceByFace,  // every cone face clipped by the others (this header's algorithm)
+  kEpvh,        // viewing edges, walked cone-cone edges, faces (hull/epvh.h)
+};
+const char* HullMethodName(HullMethod method);
+
 struct HullOptions {
+  // The algorithm (HullMethod).
+  HullMethod method = HullMethod::kFaceByFace;
   // Capture volume the hull is clipped to (world, metres). Empty = automatic:
   // the bounding box of the intersection of the cameras' silhouette-rectangle
   // pyramids, enlarged by 1 %. Faces on the box are labelled camera -1,
@@ -138,10 +148,17 @@ struct HullResult {
   long long num_segments = 0;
   long long num_det4 = 0;
   long long num_exact_predicates = 0;
+  // EPVH only (HullMethod::kEpvh): viewing edges (stage 1), walked edges
+  // (stage 2: cone-cone edges and edges on the box and near planes), and the
+  // candidate contour edges its crossing searches looked at.
+  long long num_viewing_edges = 0;
+  long long num_walked_edges = 0;
+  long long num_walk_candidates = 0;
 
+  HullMethod method = HullMethod::kFaceByFace;  // the method that ran
   // Timings (seconds).
   double time_setup_s = 0.0;  // contours, planes, bins
-  double time_faces_s = 0.0;  // per-plane 2D clipping
+  double time_faces_s = 0.0;  // face by face: per-plane clipping; EPVH: viewing and walked edges
   double time_weld_s = 0.0;   // vertices, loops, validation
   double time_total_s = 0.0;
 

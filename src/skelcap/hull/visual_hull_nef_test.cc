@@ -111,12 +111,19 @@ TEST_P(NefExactness, VolumeEqualsExactConeIntersection) {
       sils.push_back(hull_test::ConvexSilhouette(c, hull_test::OctahedronVertices(centre, 0.5)));
     if (sc.shape == 2) sils.push_back(hull_test::SphereSilhouette(c, centre, 0.45, 16));
   }
-  const HullResult r = ComputeVisualHull(cams, sils);
-  ASSERT_TRUE(r.ok()) << r.Report();
-  const double exact = ExactHullVolume(cams, sils, r.box);
-  EXPECT_NEAR(r.mesh.Volume(), exact, 1e-9 * exact) << sc.name << ": " << r.Report();
-  EXPECT_LT(hull_test::MaxVertexPlaneDistance(r.mesh, cams, sils), 1e-9);
-  EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+  // Both methods (HullOptions::method).
+  double exact = -1;
+  for (HullMethod method : {HullMethod::kFaceByFace, HullMethod::kEpvh}) {
+    SCOPED_TRACE(HullMethodName(method));
+    HullOptions opt;
+    opt.method = method;
+    const HullResult r = ComputeVisualHull(cams, sils, opt);
+    ASSERT_TRUE(r.ok()) << r.Report();
+    if (exact < 0) exact = ExactHullVolume(cams, sils, r.box);
+    EXPECT_NEAR(r.mesh.Volume(), exact, 1e-9 * exact) << sc.name << ": " << r.Report();
+    EXPECT_LT(hull_test::MaxVertexPlaneDistance(r.mesh, cams, sils), 1e-9);
+    EXPECT_EQ(CheckClosedManifold(r.mesh), "");
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

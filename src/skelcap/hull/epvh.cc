@@ -1,0 +1,438 @@
+#include "skelcap/hull/epvh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <unordered_map>
+
+#include "skelcap/core/error.h"
+#include "skelcap/hull/plane_predicates.h"
+
+namespace skelcap::hull_internal {
+namespace {
+
+// A uniform grid of one camera's contour edges (pixels): cell (cx, cy) holds
+// the edges whose bounding box, padded by `pad`, meets it. CSR layout.
+struct EdgeGrid {
+  double x0 = 0, y0 = 0, cell = 1, inv = 1;
+  int nx = 0, ny = 0;
+  std::vector<int> start, items;
+  void Build(const CamData& cd, double pad) {
+    double xa = 1e300, ya = 1e300, xb = -1e300, yb = -1e300, perimeter = 0;
+    for (const CamData::Seg& s : cd.segs) {
+      xa = std::min({xa, s.a.x(), s.b.x()}), xb = std::max({xb, s.a.x(), s.b.x()});
+      ya = std::min({ya, s.a.y(), s.b.y()}), yb = std::max({yb, s.a.y(), s.b.y()});
+      perimeter += (s.b - s.a).norm();
+    }
+    const int ne = static_cast<int>(cd.segs.size());
+    // About four edge lengths per cell, at most 256 cells a side.
+    cell = std::max({4.0 * perimeter / std::max(ne, 1), (xb - xa) / 256, (yb - ya) / 256, 1e-3});
+    inv = 1.0 / cell;
+    x0 = xa - pad, y0 = ya - pad;
+    nx = std::max(1, static_cast<int>(std::ceil((xb + pad - x0) * inv)));
+    ny = std::max(1, static_cast<int>(std::ceil((yb + pad - y0) * inv)));
+    start.assign(static_cast<size_t>(nx) * ny + 1, 0);
+    auto range = [&](const CamData::Seg& s, int* c0, int* c1, int* r0, int* r1) {
+      *c0 = std::clamp(static_cast<int>((std::min(s.a.x(), s.b.x()) - pad - x0) * inv), 0, nx - 1);
+      *c1 = std::clamp(static_cast<int>((std::max(s.a.x(), s.b.x()) + pad - x0) * inv), 0, nx - 1);
+      *r0 = std::clamp(static_cast<int>((std::min(s.a.y(), s.b.y()) - pad - y0) * inv), 0, ny - 1);
+      *r1 = std::clamp(static_cast<int>((std::max(s.a.y(), s.b.y()) + pad - y0) * inv), 0, ny - 1);
+    };
+    for (const CamData::Seg& s : cd.segs) {
+      int c0, c1, r0, r1;
+      range(s, &c0, &c1, &r0, &r1);
+      for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) ++start[static_cast<size_t>(r) * nx + c + 1];
+    }
+    for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    items.resize(start.back());
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int ei = 0; ei < ne; ++ei) {
+      int c0, c1, r0, r1;
+      range(cd.segs[ei], &c0, &c1, &r0, &r1);
+      for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) items[fill[static_cast<size_t>(r) * nx + c]++] = ei;
+    }
+  }
+};
+
+// A line to walk: the line of planes a < b from the vertex (a, b, z), in
+// direction sgn along u = na x nb.
+struct Walk {
+  int a, b, z, sgn;
+};
+
+class Walker {
+ public:
+  Walker(const ConeSet& cs, HullResult* res) : cs_(cs), res_(res) {}
+  // Walks every edge reachable from the viewing edges; appends the edges
+  // of every face to *face_edges. False on an inconsistency (problem()).
+  bool Run(const std::vector<LineEdge>& viewing, std::vector<std::pair<int, FaceEdge>>* face_edges);
+  const std::string& problem() const { return problem_; }
+
+ private:
+  // Walks one line; on success emits its edge and queues the lines at its
+  // far vertex.
+  void WalkLine(const Walk& w);
+  // The edge on the line a < b from vertex (a,b,x) to (a,b,y) (x before y
+  // along u), to both faces, oriented as the face-by-face builder does.
+  void Emit(int a, int b, int x, int y);
+  // At the vertex {p, q, r} (any order), the line p∩q leaving towards the
+  // side of r that its faces keep: queued unless walked already.
+  void Queue(int p, int q, int r);
+  // The state of the line at a vertex (`key`, the line omitting plane
+  // `omit`): kQueued once a walk from there is queued, kArrived once its
+  // edge is emitted (by a walk from its other end, or as a viewing edge).
+  static constexpr uint8_t kQueued = 1, kArrived = 8;
+  uint8_t& Slot(uint64_t key, int omit, uint8_t* bit);
+  bool InsideSide(int f, int g) const {
+    const Plane& p = cs_.planes[f];
+    if (p.kind != PlaneKind::kCone) return true;
+    if (g == p.prev) return p.convex_p;
+    if (g == p.next) return p.convex_q;
+    return true;
+  }
+  void Problem(const std::string& what) {
+    if (problem_.empty()) problem_ = what;
+  }
+
+  const ConeSet& cs_;
+  HullResult* res_;
+  PredicateCounters pc_;
+  std::string problem_;
+  std::vector<EdgeGrid> grid_;
+  std::vector<std::vector<int>> stamp_;
+  int stamp_id_ = 0;
+  std::vector<int> cam_order_;
+  std::unordered_map<uint64_t, uint8_t> marks_;
+  std::vector<Walk> queue_;
+  std::vector<std::pair<int, FaceEdge>>* out_ = nullptr;
+};
+
+uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
+  int id[3];
+  UnpackKey(key, id);
+  *bit = static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
+  return marks_[key];
+}
+
+void Walker::Emit(int a, int b, int x, int y) {
+  const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
+  const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
+  out_->push_back({a, in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx}});
+  out_->push_back({b, in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky}});
+  ++res_->num_segments;
+}
+
+void Walker::Queue(int p, int q, int r) {
+  uint8_t bit;
+  uint8_t& m = Slot(PackKey(p, q, r), r, &bit);
+  if (m & (bit * (kQueued | kArrived))) return;
+  m |= bit * kQueued;
+  const int a = std::min(p, q), b = std::max(p, q);
+  const auto& planes = cs_.planes;
+  if (planes[a].ConeCamera() >= 0 && planes[a].ConeCamera() == planes[b].ConeCamera()) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf),
+                  "planes %d/%d/%d: a walked edge ends on a viewing ray where no viewing edge ends",
+                  a, b, r);
+    Problem(buf);
+    return;
+  }
+  // Which side of r the faces on a∩b keep: a wedge side of a neighbouring
+  // face of a (or b) as that face's wedge, any other plane its inside.
+  const Plane& A = planes[a];
+  const Plane& B = planes[b];
+  bool inside = true;
+  if (A.kind == PlaneKind::kCone && (r == A.prev || r == A.next)) {
+    inside = InsideSide(a, r);
+  } else if (B.kind == PlaneKind::kCone && (r == B.prev || r == B.next)) {
+    inside = InsideSide(b, r);
+  }
+  // Along u = na x nb, n_r.X grows with sign det3(na, nb, nr).
+  const int s = cs_.S3(a, b, r);
+  if (s == 0) {
+    Problem("a vertex's third plane is parallel to the line of the other two");
+    return;
+  }
+  queue_.push_back({a, b, r, inside ? -s : s});
+}
+
+void Walker::WalkLine(const Walk& w) {
+  const auto& planes = cs_.planes;
+  const int a = w.a, b = w.b, z = w.z, sgn = w.sgn;
+  {
+    uint8_t bit;
+    if (Slot(PackKey(a, b, z), z, &bit) & (bit * kArrived)) return;  // walked from its other end
+  }
+  ++res_->num_lines;
+  if (NormalsParallel(planes[a].c, planes[b].c)) {
+    Problem("a walked line has parallel planes");
+    return;
+  }
+  const LinePredicates line(planes[a].c, planes[b].c);
+  using LV = LinePredicates::Vertex;
+  auto s3 = [&](const LV& vx, int x) {
+    const int s = LinePredicates::Det3Sign(vx);
+    return s != LinePredicates::kUnsure ? s : cs_.S3(a, b, x);
+  };
+  auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
+    ++pc_.det4;
+    const int s = LinePredicates::Det4Sign(vx, planes[y].c);
+    return s != LinePredicates::kUnsure ? s : cs_.S4(a, b, x, y, &pc_);
+  };
+  auto position = [&](const LV& v, int x) -> Vec3 {
+    if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
+    return IntersectPlanes(planes[a].c, planes[b].c, planes[x].c);
+  };
+  const LV vz = line.Meet(planes[z].c);
+  const int sz = s3(vz, z);
+  // ahead(x): vertex (a,b,x) lies beyond the start in the walk's direction:
+  // sign(t_z - t_x) = det4(a,b,z,x) s3(z) s3(x) is -sgn.
+  // The line's interval end: the nearest constraint (wedge sides of a and
+  // b, box and near planes) that the walk leaves.
+  int e = -1, se = 0;
+  LV ve{};
+  auto consider = [&](int c, bool inside) {
+    if (c == z || c == a || c == b) return;
+    const LV vc = line.Meet(planes[c].c);
+    const int sc = s3(vc, c);
+    if (sc == 0) return;  // parallel: the start satisfies it, so does the whole line
+    if ((sgn * sc > 0) != inside) return;  // entered moving forward: behind the start
+    if (e < 0 || s4(vc, c, e) * sc * se * sgn < 0) e = c, se = sc, ve = vc;
+  };
+  const bool ray = planes[a].ConeCamera() >= 0 && planes[a].ConeCamera() == planes[b].ConeCamera();
+  SKELCAP_CHECK(!ray);  // rays are the viewing edges, never walked
+  for (int f : {a, b}) {
+    const Plane& p = planes[f];
+    if (p.kind != PlaneKind::kCone) continue;
+    const int other = f == a ? b : a;
+    if (p.prev != other) consider(p.prev, p.convex_p);
+    if (p.next != other) consider(p.next, p.convex_q);
+  }
+  for (int c : cs_.shared) consider(c, true);
+  SKELCAP_CHECK(e >= 0);  // the box bounds every line
+  if (s4(vz, z, e) * sz * se != -sgn) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "planes %d/%d: a walked edge starts outside its interval (plane %d)",
+                  a, b, e);
+    Problem(buf);
+    return;
+  }
+  // The first crossing of another camera's cone face before e.
+  const int ca = planes[a].ConeCamera(), cb = planes[b].ConeCamera();
+  const int n = static_cast<int>(cs_.cams.size());
+  const Vec3 xs = position(vz, z);
+  Vec3 xe = position(ve, e);
+  int e_camera = -1;
+  const double margin = 1e-6;  // px: candidates farther than this cannot cross
+  for (int oj = 0; oj < n; ++oj) {
+    const int j = cam_order_[oj];
+    if (j == ca || j == cb) continue;
+    const CamData& cd = cs_.cams[j];
+    const EdgeGrid& g = grid_[j];
+    // Both ends are in front of camera j (its near plane bounds the line).
+    const Vec3 h0 = cd.P * xs.homogeneous(), h1 = cd.P * xe.homogeneous();
+    const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z());
+    Vec2 p1(h1.x() / h1.z(), h1.y() / h1.z());
+    const Vec2 d = p1 - p0;
+    // Clip the segment to the grid (padded): t in [t0, t1].
+    double t0 = 0, t1 = 1;
+    {
+      const double lo[2] = {g.x0 - margin, g.y0 - margin};
+      const double hi[2] = {g.x0 + g.nx * g.cell + margin, g.y0 + g.ny * g.cell + margin};
+      bool miss = false;
+      for (int k = 0; k < 2 && !miss; ++k) {
+        const double o = p0[k], dk = d[k];
+        if (std::abs(dk) < 1e-300) {
+          miss = o < lo[k] || o > hi[k];
+          continue;
+        }
+        double ta = (lo[k] - o) / dk, tb = (hi[k] - o) / dk;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+        miss = t0 > t1;
+      }
+      if (miss) continue;
+    }
+    // The cells along the segment in order, column by column along the
+    // longer axis; the segment's end moves nearer at every crossing found.
+    const int major = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
+    const int minor = 1 - major;
+    const double org[2] = {g.x0, g.y0};
+    const int ncell[2] = {g.nx, g.ny};
+    const double len = d.norm();
+    const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
+    double t_end = 1.0;                              // the current end e, in t
+    auto cell_of = [&](int k, double v) {
+      return std::clamp(static_cast<int>(std::floor((v - org[k]) * g.inv)), 0, ncell[k] - 1);
+    };
+    const double dmaj = d[major];
+    const int c_first = cell_of(major, p0[major] + t0 * dmaj);
+    const int c_last = cell_of(major, p0[major] + t1 * dmaj);
+    const int step = c_last >= c_first ? 1 : -1;
+    ++stamp_id_;
+    std::vector<int>& stamp = stamp_[j];
+    const Vec2 d01 = d;
+    for (int c = c_first;; c += step) {
+      // The t range of the segment in column c (all of it when d is ~0 on
+      // the major axis), padded by the margin.
+      double ta = t0, tb = t1;
+      if (std::abs(dmaj) > 1e-300) {
+        const double u0 = (org[major] + c * g.cell - p0[major]) / dmaj;
+        const double u1 = (org[major] + (c + 1) * g.cell - p0[major]) / dmaj;
+        ta = std::max(t0, std::min(u0, u1) - tm), tb = std::min(t1, std::max(u0, u1) + tm);
+      }
+      if (ta > t_end + tm) break;
+      tb = std::min(tb, t_end + tm);
+      if (ta <= tb) {
+        const double m0 = p0[minor] + ta * d[minor], m1 = p0[minor] + tb * d[minor];
+        const int r0 = cell_of(minor, std::min(m0, m1) - margin);
+        const int r1 = cell_of(minor, std::max(m0, m1) + margin);
+        for (int r = r0; r <= r1; ++r) {
+          const int cx = major == 0 ? c : r, cy = major == 0 ? r : c;
+          const size_t cell = static_cast<size_t>(cy) * g.nx + cx;
+          for (int it = g.start[cell]; it < g.start[cell + 1]; ++it) {
+            const int ei = g.items[it];
+            if (stamp[ei] == stamp_id_) continue;
+            stamp[ei] = stamp_id_;
+            ++res_->num_walk_candidates;
+            const CamData::Seg& sg = cd.segs[ei];
+            const int q = sg.plane;
+            if (q == z || q == e) continue;
+            const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
+            if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
+            const double l01 = (p1 - p0).norm();
+            if (l01 > margin) {
+              const Vec2 dd = p1 - p0;
+              const double w0 = Cross2(dd, sg.a - p0) / l01, w1 = Cross2(dd, sg.b - p0) / l01;
+              if ((w0 > margin && w1 > margin) || (w0 < -margin && w1 < -margin)) continue;
+              const double v0 = dd.dot(sg.a - p0) / l01, v1 = dd.dot(sg.b - p0) / l01;
+              if ((v0 < -margin && v1 < -margin) || (v0 > l01 + margin && v1 > l01 + margin)) continue;
+            }
+            const LV vq = line.Meet(planes[q].c);
+            const int sq = s3(vq, q);
+            if (sq == 0) continue;  // parallel to the line: no crossing
+            // Strictly after the start and before the current end.
+            if (s4(vz, z, q) * sz * sq != -sgn) continue;
+            if (s4(vq, q, e) * sq * se != -sgn) continue;
+            const Plane& Q = planes[q];
+            if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) continue;
+            if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) continue;
+            e = q, se = sq, ve = vq, e_camera = j;
+            xe = position(ve, e);
+            const Vec3 h = cd.P * xe.homogeneous();
+            p1 = Vec2(h.x() / h.z(), h.y() / h.z());
+            // The new end's parameter along the original segment.
+            t_end = len > 0 ? std::clamp((p1 - p0).dot(d01) / (len * len), 0.0, 1.0) : 1.0;
+          }
+        }
+      }
+      if (c == c_last) break;
+    }
+    if (e_camera == j)
+      std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
+  }
+  if (e_camera >= 0 && sgn * se < 0) {
+    char buf[200];
+    std::snprintf(buf, sizeof(buf),
+                  "planes %d/%d: the first crossing after vertex plane %d enters camera %d's cone "
+                  "(plane %d): the start was not inside it",
+                  a, b, z, e_camera, e);
+    Problem(buf);
+    return;
+  }
+  ++res_->num_walked_edges;
+  if (sgn > 0) {
+    Emit(a, b, z, e);
+  } else {
+    Emit(a, b, e, z);
+  }
+  // The far vertex {a, b, e}: this line is done there; its other two start.
+  {
+    uint8_t bit;
+    Slot(PackKey(a, b, e), e, &bit) |= bit * kArrived;
+    Slot(PackKey(a, b, z), z, &bit) |= bit * kArrived;
+  }
+  Queue(a, e, b);
+  Queue(b, e, a);
+}
+
+bool Walker::Run(const std::vector<LineEdge>& viewing,
+                 std::vector<std::pair<int, FaceEdge>>* face_edges) {
+  const int n = static_cast<int>(cs_.cams.size());
+  out_ = face_edges;
+  grid_.resize(n);
+  stamp_.resize(n);
+  for (int k = 0; k < n; ++k) {
+    grid_[k].Build(cs_.cams[k], 1e-6);
+    stamp_[k].assign(cs_.cams[k].segs.size(), 0);
+  }
+  cam_order_.resize(n);
+  std::iota(cam_order_.begin(), cam_order_.end(), 0);
+  marks_.reserve(4 * viewing.size() + 16);
+  // The viewing edges: both ends known, the ray line marked there.
+  for (const LineEdge& v : viewing) {
+    Emit(v.a, v.b, v.x, v.y);
+    uint8_t bit;
+    Slot(PackKey(v.a, v.b, v.x), v.x, &bit) |= bit * kArrived;
+    Slot(PackKey(v.a, v.b, v.y), v.y, &bit) |= bit * kArrived;
+  }
+  for (const LineEdge& v : viewing) {
+    for (int x : {v.x, v.y}) {
+      Queue(v.a, x, v.b);
+      Queue(v.b, x, v.a);
+    }
+  }
+  while (!queue_.empty() && problem_.empty()) {
+    const Walk w = queue_.back();
+    queue_.pop_back();
+    WalkLine(w);
+  }
+  res_->num_det4 += pc_.det4;
+  res_->num_coincident_pieces += pc_.perturbed;
+  return problem_.empty();
+}
+
+}  // namespace
+
+void ComputeEpvhHull(const std::vector<Camera>& cameras,
+                     const std::vector<Silhouette>& silhouettes, const HullOptions& options,
+                     HullResult* res) {
+  const auto t0 = Clock::now();
+  const long long exact0 = ExactPredicateCount();
+  res->num_cameras = static_cast<int>(cameras.size());
+  ConeSet cs;
+  const bool built = cs.Build(cameras, silhouettes, options);
+  res->num_cone_faces = cs.num_cone_faces;
+  if (!built) {
+    res->status = HullStatus::kEmpty;
+    res->message = "the silhouettes have no common volume";
+    res->time_total_s = res->time_setup_s = Seconds(t0, Clock::now());
+    return;
+  }
+  res->box = cs.box;
+  const auto t1 = Clock::now();
+  res->time_setup_s = Seconds(t0, t1);
+  std::string problem;
+  ViewingEdgesResult ve;
+  std::vector<LineEdge> viewing;
+  std::vector<std::pair<int, FaceEdge>> face_edges;
+  if (ClipViewingRays(cs, false, &ve, &viewing, &problem)) {
+    res->num_viewing_edges = static_cast<long long>(viewing.size());
+    res->num_det4 += ve.num_det4;
+    res->num_coincident_pieces += ve.num_coincident_pieces;
+    Walker walker(cs, res);
+    if (!walker.Run(viewing, &face_edges)) problem = walker.problem();
+  }
+  const auto t2 = Clock::now();
+  res->time_faces_s = Seconds(t1, t2);
+  AssembleHull(cs, face_edges, problem, res);
+  const auto t3 = Clock::now();
+  res->num_exact_predicates = ExactPredicateCount() - exact0;
+  res->time_weld_s = Seconds(t2, t3);
+  res->time_total_s = Seconds(t0, t3);
+}
+
+}  // namespace skelcap::hull_internal
