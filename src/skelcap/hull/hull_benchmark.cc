@@ -21,19 +21,23 @@ const hull_test::WalkScenes& Walk() {
 // Argument: contour tolerance in hundredths of a pixel. Ten frames spread
 // over the walk, cycled. Counters per frame: hull size, lines computed
 // (plane pairs) and culled before any computation, det4 signs asked and exact (Mpzf) fallbacks.
-void BM_WalkHull(benchmark::State& state) {
+void WalkHull(benchmark::State& state, HullMethod method) {
   const double tol = state.range(0) / 100.0;
+  HullOptions opt;
+  opt.method = method;
   std::vector<hull_test::HumanScene> frames;
   for (int f = 0; f < Walk().NumFrames(); f += Walk().NumFrames() / 10)
     frames.push_back(Walk().Frame(f, tol));
   size_t i = 0;
   double verts = 0, faces = 0, contour = 0, n = 0, failed = 0;
   double lines = 0, culled = 0, intervals = 0, det4 = 0, exact = 0;
-  double setup_ms = 0, faces_ms = 0, weld_ms = 0;
+  double setup_ms = 0, faces_ms = 0, weld_ms = 0, walked = 0, candidates = 0;
   for (auto _ : state) {
     const auto& sc = frames[i++ % frames.size()];
-    const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes);
+    const HullResult r = ComputeVisualHull(sc.cameras, sc.silhouettes, opt);
     failed += !r.ok();
+    walked += r.num_walked_edges;
+    candidates += r.num_walk_candidates;
     lines += r.num_lines;
     culled += r.num_lines_culled;
     intervals += r.num_line_intervals;
@@ -62,7 +66,14 @@ void BM_WalkHull(benchmark::State& state) {
   state.counters["setup_ms"] = setup_ms / n;
   state.counters["faces_ms"] = faces_ms / n;
   state.counters["weld_ms"] = weld_ms / n;
+  if (method == HullMethod::kEpvh) {
+    state.counters["walked_edges"] = walked / n;
+    state.counters["walk_candidates"] = candidates / n;
+  }
 }
+void BM_WalkHull(benchmark::State& state) { WalkHull(state, HullMethod::kFaceByFace); }
+// The same frames by EPVH (HullMethod::kEpvh; lines = walked lines).
+void BM_WalkEpvh(benchmark::State& state) { WalkHull(state, HullMethod::kEpvh); }
 // 30 iterations: every one of the ten frames three times, so that every run
 // (and every repetition) averages the same frames.
 BENCHMARK(BM_WalkHull)
@@ -112,6 +123,7 @@ void BM_WalkViewingEdges(benchmark::State& state) {
   state.counters["setup_ms"] = setup_ms / n;
   state.counters["rays_ms"] = rays_ms / n;
 }
+BENCHMARK(BM_WalkEpvh)->Arg(35)->Arg(70)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WalkViewingEdges)->Arg(35)->Arg(70)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
 
 }  // namespace
