@@ -16,8 +16,6 @@
 namespace skelcap {
 namespace {
 
-using hull_test::ConvexSilhouette;
-using hull_test::CubeVertices;
 using hull_test::GeneralCameras;
 
 bool SameLabel(const ConeFaceLabel& x, const ConeFaceLabel& y) {
@@ -148,29 +146,20 @@ int ExpectSameHull(const std::vector<Camera>& cams, const std::vector<Silhouette
 }
 
 TEST(Epvh, CubeSeenByThreeToEightCamerasGivesTheFaceByFaceHull) {
-  const Vec3 centre(0.1, -0.2, 1.0);
-  const auto cube = CubeVertices(centre, 0.4);
   for (int n = 3; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 10 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, cube));
+    const auto sc = hull_test::CubeScene(n);
     size_t cc = 0;
-    EXPECT_EQ(ExpectSameHull(cams, sils, "cube, " + std::to_string(n) + " cameras", &cc), 0);
+    EXPECT_EQ(ExpectSameHull(sc.cameras, sc.silhouettes, "cube, " + std::to_string(n) + " cameras", &cc), 0);
     EXPECT_GT(cc, 0u);
   }
 }
 
 TEST(Epvh, SpheresAndOctahedraGiveTheFaceByFaceHull) {
-  const Vec3 centre(0.0, 0.1, 1.2);
   for (int n = 2; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 100 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(hull_test::SphereSilhouette(c, centre, 0.5, 24));
-    EXPECT_EQ(ExpectSameHull(cams, sils, "sphere, " + std::to_string(n) + " cameras"), 0);
-    const auto octa = hull_test::OctahedronVertices(centre, 0.5);
-    sils.clear();
-    for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, octa));
-    EXPECT_EQ(ExpectSameHull(cams, sils, "octahedron, " + std::to_string(n) + " cameras"), 0);
+    const auto sphere = hull_test::SphereScene(n);
+    EXPECT_EQ(ExpectSameHull(sphere.cameras, sphere.silhouettes, "sphere, " + std::to_string(n) + " cameras"), 0);
+    const auto octa = hull_test::SphereScene(n, true);
+    EXPECT_EQ(ExpectSameHull(octa.cameras, octa.silhouettes, "octahedron, " + std::to_string(n) + " cameras"), 0);
   }
 }
 
@@ -181,20 +170,8 @@ TEST(Epvh, TunnelTwoPartsAndEmpty) {
   size_t cc = 0;
   EXPECT_EQ(ExpectSameHull(cams, sils, "tunnel", &cc), 0);
   EXPECT_GT(cc, 0u);
-  const Vec3 a(-0.6, 0, 1), b(0.6, 0.1, 1.1);
-  cams.clear();
-  for (int i = 0; i < 4; ++i) {
-    const double az = 0.3 + i * M_PI / 2;
-    cams.push_back(hull_test::LookAt(Vec3(0.7 * std::cos(az), 0.7 * std::sin(az), 5.0),
-                                     Vec3(0, 0, 1), 780, 580, 500));
-  }
-  sils.clear();
-  for (const Camera& c : cams) {
-    Silhouette s = hull_test::SphereSilhouette(c, a, 0.25, 64);
-    s.contours.push_back(hull_test::SphereSilhouette(c, b, 0.25, 20).contours[0]);
-    sils.push_back(s);
-  }
-  EXPECT_EQ(ExpectSameHull(cams, sils, "two spheres"), 0);
+  const auto two = hull_test::TwoSpheresScene();
+  EXPECT_EQ(ExpectSameHull(two.cameras, two.silhouettes, "two spheres"), 0);
   const auto c3 = GeneralCameras(3, Vec3(0, 0, 1), 3.0, 5);
   std::vector<Silhouette> apart;
   apart.push_back(hull_test::SphereSilhouette(c3[0], Vec3(0.8, 0, 1), 0.2, 16));

@@ -151,6 +151,50 @@ inline Silhouette SphereSilhouette(const Camera& cam, const Vec3& centre, double
   return s;
 }
 
+// The convex scenes of the hull tests (visual_hull_test, viewing_edges_test,
+// epvh_test): exact polygon silhouettes seen by n general cameras (3 m away).
+struct ConvexScene {
+  std::vector<Camera> cameras;
+  std::vector<Silhouette> silhouettes;
+};
+// A cube (centre (0.1, -0.2, 1.0), half side 0.4 m), cameras of seed 10 + n.
+inline ConvexScene CubeScene(int n) {
+  const Vec3 centre(0.1, -0.2, 1.0);
+  ConvexScene sc;
+  sc.cameras = GeneralCameras(n, centre, 3.0, 10 + n);
+  for (const Camera& c : sc.cameras) sc.silhouettes.push_back(ConvexSilhouette(c, CubeVertices(centre, 0.4)));
+  return sc;
+}
+// A sphere (centre (0, 0.1, 1.2), radius 0.5 m, outlines of 24 vertices)
+// or an octahedron (same centre, radius 0.5 m), cameras of seed 100 + n.
+inline ConvexScene SphereScene(int n, bool octahedron = false) {
+  const Vec3 centre(0.0, 0.1, 1.2);
+  ConvexScene sc;
+  sc.cameras = GeneralCameras(n, centre, 3.0, 100 + n);
+  for (const Camera& c : sc.cameras)
+    sc.silhouettes.push_back(octahedron ? ConvexSilhouette(c, OctahedronVertices(centre, 0.5))
+                                        : SphereSilhouette(c, centre, 0.5, 24));
+  return sc;
+}
+// Two spheres (radius 0.25 m at (-0.6, 0, 1) and (0.6, 0.1, 1.1)) seen from
+// 5 m above by four cameras, so that they never overlap in any view: the
+// hull has two parts.
+inline ConvexScene TwoSpheresScene() {
+  const Vec3 a(-0.6, 0, 1), b(0.6, 0.1, 1.1);
+  ConvexScene sc;
+  for (int i = 0; i < 4; ++i) {
+    const double az = 0.3 + i * M_PI / 2;
+    sc.cameras.push_back(LookAt(Vec3(0.7 * std::cos(az), 0.7 * std::sin(az), 5.0), Vec3(0, 0, 1),
+                                780, 580, 500));
+  }
+  for (const Camera& c : sc.cameras) {
+    Silhouette s = SphereSilhouette(c, a, 0.25, 64);
+    s.contours.push_back(SphereSilhouette(c, b, 0.25, 20).contours[0]);
+    sc.silhouettes.push_back(s);
+  }
+  return sc;
+}
+
 // A square ring (a flat box 0.8 x 0.8 x 0.2 m around (0, 0, 1)) seen along
 // its axis by camera 0, which also sees the square hole (0.3 m, its contour
 // reversed, is_hole), and from the side by cameras 1 and 2: the hull is a box

@@ -14,8 +14,6 @@
 namespace skelcap {
 namespace {
 
-using hull_test::ConvexSilhouette;
-using hull_test::CubeVertices;
 using hull_test::GeneralCameras;
 
 using Label = std::tuple<int, int, int>;  // camera, contour, edge
@@ -107,27 +105,18 @@ void ExpectSameAsFaceByFace(const std::vector<Camera>& cams, const std::vector<S
 }
 
 TEST(ViewingEdges, CubeSeenByThreeToEightCamerasEqualTheHullsRayEdges) {
-  const Vec3 centre(0.1, -0.2, 1.0);
-  const auto cube = CubeVertices(centre, 0.4);
   for (int n = 3; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 10 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, cube));
-    ExpectSameAsFaceByFace(cams, sils, "cube, " + std::to_string(n) + " cameras");
+    const auto sc = hull_test::CubeScene(n);
+    ExpectSameAsFaceByFace(sc.cameras, sc.silhouettes, "cube, " + std::to_string(n) + " cameras");
   }
 }
 
 TEST(ViewingEdges, SpheresAndOctahedraEqualTheHullsRayEdges) {
-  const Vec3 centre(0.0, 0.1, 1.2);
   for (int n = 2; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 100 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(hull_test::SphereSilhouette(c, centre, 0.5, 24));
-    ExpectSameAsFaceByFace(cams, sils, "sphere, " + std::to_string(n) + " cameras");
-    const auto octa = hull_test::OctahedronVertices(centre, 0.5);
-    sils.clear();
-    for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, octa));
-    ExpectSameAsFaceByFace(cams, sils, "octahedron, " + std::to_string(n) + " cameras");
+    const auto sphere = hull_test::SphereScene(n);
+    ExpectSameAsFaceByFace(sphere.cameras, sphere.silhouettes, "sphere, " + std::to_string(n) + " cameras");
+    const auto octa = hull_test::SphereScene(n, true);
+    ExpectSameAsFaceByFace(octa.cameras, octa.silhouettes, "octahedron, " + std::to_string(n) + " cameras");
   }
 }
 
@@ -140,20 +129,8 @@ TEST(ViewingEdges, SilhouetteWithAHoleAndTwoParts) {
   ExpectSameAsFaceByFace(cams, sils, "tunnel");
   // Two spheres seen from above: every ray of one sphere's outline in one
   // camera meets both spheres' cones in the others.
-  const Vec3 a(-0.6, 0, 1), b(0.6, 0.1, 1.1);
-  cams.clear();
-  for (int i = 0; i < 4; ++i) {
-    const double az = 0.3 + i * M_PI / 2;
-    cams.push_back(hull_test::LookAt(Vec3(0.7 * std::cos(az), 0.7 * std::sin(az), 5.0),
-                                     Vec3(0, 0, 1), 780, 580, 500));
-  }
-  sils.clear();
-  for (const Camera& c : cams) {
-    Silhouette s = hull_test::SphereSilhouette(c, a, 0.25, 64);
-    s.contours.push_back(hull_test::SphereSilhouette(c, b, 0.25, 20).contours[0]);
-    sils.push_back(s);
-  }
-  ExpectSameAsFaceByFace(cams, sils, "two spheres");
+  const auto two = hull_test::TwoSpheresScene();
+  ExpectSameAsFaceByFace(two.cameras, two.silhouettes, "two spheres");
 }
 
 TEST(ViewingEdges, StandardWalkFramesEqualTheHullsRayEdges) {

@@ -11,8 +11,6 @@
 namespace skelcap {
 namespace {
 
-using hull_test::ConvexSilhouette;
-using hull_test::CubeVertices;
 using hull_test::GeneralCameras;
 
 void ExpectGoodHull(const HullResult& r, const std::vector<Camera>& cams,
@@ -63,12 +61,10 @@ void ExpectGoodHull(const HullResult& r, const std::vector<Camera>& cams,
 }
 
 TEST(VisualHull, CubeSeenByThreeToEightCameras) {
-  const Vec3 centre(0.1, -0.2, 1.0);
-  const auto cube = CubeVertices(centre, 0.4);
   for (int n = 3; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 10 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(ConvexSilhouette(c, cube));
+    const auto sc = hull_test::CubeScene(n);
+    const auto& cams = sc.cameras;
+    const auto& sils = sc.silhouettes;
     const HullResult r = ComputeVisualHull(cams, sils);
     SCOPED_TRACE(r.Report());
     ExpectGoodHull(r, cams, sils);
@@ -83,11 +79,10 @@ TEST(VisualHull, CubeSeenByThreeToEightCameras) {
 namespace skelcap {
 namespace {
 TEST(VisualHull, PolygonizedSphere) {
-  const Vec3 centre(0.0, 0.1, 1.2);
   for (int n = 2; n <= 8; ++n) {
-    const auto cams = GeneralCameras(n, centre, 3.0, 100 + n);
-    std::vector<Silhouette> sils;
-    for (const Camera& c : cams) sils.push_back(hull_test::SphereSilhouette(c, centre, 0.5, 24));
+    const auto sc = hull_test::SphereScene(n);
+    const auto& cams = sc.cameras;
+    const auto& sils = sc.silhouettes;
     const HullResult r = ComputeVisualHull(cams, sils);
     SCOPED_TRACE(r.Report());
     ExpectGoodHull(r, cams, sils);
@@ -248,20 +243,10 @@ TEST(VisualHull, DisagreeingSilhouettesGiveEmpty) {
 }
 
 TEST(VisualHull, TwoSpheresGiveTwoParts) {
-  const Vec3 a(-0.6, 0, 1), b(0.6, 0.1, 1.1);
   // Cameras high above so that the two spheres never overlap in any view.
-  std::vector<Camera> cams;
-  for (int i = 0; i < 4; ++i) {
-    const double az = 0.3 + i * M_PI / 2;
-    cams.push_back(hull_test::LookAt(Vec3(0.7 * std::cos(az), 0.7 * std::sin(az), 5.0),
-                                     Vec3(0, 0, 1), 780, 580, 500));
-  }
-  std::vector<Silhouette> sils;
-  for (const Camera& c : cams) {
-    Silhouette s = hull_test::SphereSilhouette(c, a, 0.25, 64);
-    s.contours.push_back(hull_test::SphereSilhouette(c, b, 0.25, 20).contours[0]);
-    sils.push_back(s);
-  }
+  const auto sc = hull_test::TwoSpheresScene();
+  const auto& cams = sc.cameras;
+  const auto& sils = sc.silhouettes;
   const HullResult r = ComputeVisualHull(cams, sils);
   EXPECT_EQ(r.status, HullStatus::kSplit) << r.Report();
   EXPECT_EQ(r.num_parts, 2);
