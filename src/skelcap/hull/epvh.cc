@@ -26,8 +26,9 @@ struct EdgeGrid {
       perimeter += (s.b - s.a).norm();
     }
     const int ne = static_cast<int>(cd.segs.size());
-    // About four edge lengths per cell, at most 256 cells a side.
-    cell = std::max({4.0 * perimeter / std::max(ne, 1), (xb - xa) / 256, (yb - ya) / 256, 1e-3});
+    // About one edge length per cell (candidates per walked edge: 29 at four
+    // lengths, 12 at two, 5.6 at one), at most 256 cells a side.
+    cell = std::max({1.0 * perimeter / std::max(ne, 1), (xb - xa) / 256, (yb - ya) / 256, 1e-3});
     inv = 1.0 / cell;
     x0 = xa - pad, y0 = ya - pad;
     nx = std::max(1, static_cast<int>(std::ceil((xb + pad - x0) * inv)));
