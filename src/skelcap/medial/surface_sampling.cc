@@ -1,6 +1,7 @@
 #include "skelcap/medial/surface_sampling.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -12,6 +13,11 @@ void SurfaceSamplingOptions::Check() const {
   SKELCAP_REQUIRE(
       std::isfinite(spacing_m) && (spacing_m == 0.0 || (spacing_m >= 1e-3 && spacing_m <= 1.0)),
       "SurfaceSamplingOptions.spacing_m = " << spacing_m << " must be 0 (off) or in [0.001, 1] m");
+  SKELCAP_REQUIRE(std::isfinite(min_separation_m) &&
+                      (min_separation_m == 0.0 ||
+                       (min_separation_m >= 1e-4 && min_separation_m <= 0.05)),
+                  "SurfaceSamplingOptions.min_separation_m = "
+                      << min_separation_m << " must be 0 (off) or in [0.0001, 0.05] m");
   SKELCAP_REQUIRE(include_vertices || spacing_m > 0.0,
                   "SurfaceSamplingOptions: include_vertices is false and spacing_m is 0, so no "
                   "surface point would be produced");
@@ -56,7 +62,11 @@ void SurfaceSampler::Sample(const HullMesh& mesh, const SurfaceSamplingOptions& 
   if (options.include_vertices)
     points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
   const double h = options.spacing_m;
-  if (h <= 0.0) return;
+  if (h > 0.0) Resample(mesh, h, points);
+  if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points);
+}
+
+void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>* points) {
 
   // Edges: each undirected edge of a closed oriented mesh appears once in each
   // direction, so sampling only a < b visits it once. (An open boundary edge
@@ -124,6 +134,69 @@ void SurfaceSampler::Sample(const HullMesh& mesh, const SurfaceSamplingOptions& 
       }
     }
   }
+}
+
+void SurfaceSampler::Thin(double min_separation_m, std::vector<Vec3>* points) {
+  std::vector<Vec3>& pts = *points;
+  const size_t n = pts.size();
+  if (n == 0) return;
+  // Grid cells of side 2 min_separation_m: a point closer than
+  // min_separation_m to p lies in p's cell or, per axis, in the neighbour on
+  // the side of the half of the cell p lies in: 8 cells. Cell coordinates
+  // are relative to the first point and clamped to 21 bits each (beyond
+  // +-10^6 cells, >= 200 m at the smallest separation, a clamped cell only
+  // costs extra distance checks, never a wrong answer).
+  const double inv = 0.5 / min_separation_m;
+  const Vec3 origin = pts[0];
+  constexpr int64_t kHalf = int64_t{1} << 20;
+  const size_t table = std::bit_ceil(2 * n);
+  const uint64_t mask = table - 1;
+  constexpr uint64_t kEmpty = ~uint64_t{0};
+  cell_key_.assign(table, kEmpty);
+  cell_head_.resize(table);
+  next_in_cell_.resize(n);
+  auto slot_of = [&](uint64_t key) {
+    uint64_t s = ((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+    while (cell_key_[s] != kEmpty && cell_key_[s] != key) s = (s + 1) & mask;
+    return s;
+  };
+  const double min2 = min_separation_m * min_separation_m;
+  size_t kept = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3 p = pts[i];
+    uint64_t cell[3], side[3];
+    for (int k = 0; k < 3; ++k) {
+      const double u = (p[k] - origin[k]) * inv;
+      const double f = std::floor(u);
+      const int64_t c = std::clamp(static_cast<int64_t>(f), -kHalf + 1, kHalf - 2);
+      cell[k] = static_cast<uint64_t>(c + kHalf);
+      side[k] = u - f < 0.5 ? cell[k] - 1 : cell[k] + 1;
+    }
+    auto key_of = [](uint64_t x, uint64_t y, uint64_t z) { return (x << 42) | (y << 21) | z; };
+    bool near = false;
+    for (int m = 0; m < 8 && !near; ++m) {
+      const uint64_t s = slot_of(key_of(m & 1 ? side[0] : cell[0], m & 2 ? side[1] : cell[1],
+                                        m & 4 ? side[2] : cell[2]));
+      if (cell_key_[s] == kEmpty) continue;
+      for (int j = cell_head_[s]; j >= 0; j = next_in_cell_[j])
+        if ((pts[j] - p).squaredNorm() < min2) {
+          near = true;
+          break;
+        }
+    }
+    if (near) continue;
+    const uint64_t key = key_of(cell[0], cell[1], cell[2]);
+    const uint64_t s = slot_of(key);
+    if (cell_key_[s] == kEmpty) {
+      cell_key_[s] = key;
+      cell_head_[s] = -1;
+    }
+    pts[kept] = p;
+    next_in_cell_[kept] = cell_head_[s];
+    cell_head_[s] = static_cast<int>(kept);
+    ++kept;
+  }
+  pts.resize(kept);
 }
 
 }  // namespace skelcap

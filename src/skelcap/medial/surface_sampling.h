@@ -9,6 +9,7 @@
 // the same hull always gives the same points in the same order.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "skelcap/core/types.h"
@@ -24,6 +25,14 @@ struct SurfaceSamplingOptions {
   // its plane that lie inside the face and at least spacing_m / 2 from its
   // boundary. 0 disables resampling; otherwise in [1e-3, 1].
   double spacing_m = 0.03;
+  // Thinning (metres): a point closer than min_separation_m to a point
+  // already output is dropped, visiting the points in output order (so hull
+  // vertices are kept before edge and face samples). The visual hull's
+  // vertices come in clusters where cone faces meet (on the walk, ~17 % of
+  // them within 2 mm of another, ~40 % within 5 mm), which cost the
+  // triangulation as much as any other point. 0 disables; otherwise in
+  // [1e-4, 0.05].
+  double min_separation_m = 0.0;
   // Throws skelcap::Error naming the option that is out of range, or when
   // both sources are disabled.
   void Check() const;
@@ -42,6 +51,13 @@ class SurfaceSampler {
 
  private:
   std::vector<Vec2> face_2d_;  // scratch: one face in its plane frame
+  // Thinning scratch: an open-addressing table of grid cells (key, first
+  // kept point), the kept points' chain through their cell.
+  std::vector<uint64_t> cell_key_;
+  std::vector<int> cell_head_;
+  std::vector<int> next_in_cell_;
+  void Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points);
+  void Thin(double min_separation_m, std::vector<Vec3>* points);
 };
 
 }  // namespace skelcap

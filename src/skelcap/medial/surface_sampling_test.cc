@@ -72,12 +72,61 @@ TEST(SurfaceSampler, VerticesOnlyAndResampledOnly) {
   }
 }
 
+TEST(SurfaceSampler, ThinningKeepsASubsequenceSeparatedAndCoveringTheRest) {
+  // A box whose vertices come in clusters (each corner repeated with offsets
+  // of 0.3-3 mm, as the visual hull's vertices where cone faces meet), plus
+  // its 2 cm resampling.
+  HullMesh box = testing::MakeBoxHull(Vec3(-0.2, -0.1, 0.0), Vec3(0.3, 0.15, 0.8));
+  const size_t corners = box.vertices.size();
+  for (size_t i = 0; i < corners; ++i)
+    for (int k = 1; k <= 10; ++k)
+      box.vertices.push_back(box.vertices[i] + 3e-4 * k * Vec3(1.0, (k % 3) - 1.0, 0.5));
+  SurfaceSamplingOptions options;
+  options.spacing_m = 0.02;
+  SurfaceSampler sampler;
+  std::vector<Vec3> all, thin;
+  sampler.Sample(box, options, &all);
+  for (const double sep : {0.005, 0.015}) {
+    options.min_separation_m = sep;
+    sampler.Sample(box, options, &thin);
+    ASSERT_LT(thin.size(), all.size());
+    // A subsequence of the unthinned points, in order, starting with the first.
+    size_t j = 0;
+    for (const Vec3& p : thin) {
+      while (j < all.size() && all[j] != p) ++j;
+      ASSERT_LT(j, all.size()) << "thinned point not in the unthinned output, in order";
+      ++j;
+    }
+    EXPECT_EQ(thin.front(), all.front());
+    // Separated: no two kept points closer than sep.
+    for (size_t a = 0; a < thin.size(); ++a)
+      for (size_t b = a + 1; b < thin.size(); ++b)
+        ASSERT_GE((thin[a] - thin[b]).norm(), sep) << a << " " << b;
+    // Covering: every dropped point is within sep of a kept one.
+    for (const Vec3& p : all) {
+      double best = 1e9;
+      for (const Vec3& q : thin) best = std::min(best, (p - q).norm());
+      ASSERT_LT(best, sep) << p.transpose();
+    }
+  }
+  // 5 mm merges each corner's cluster (offsets up to 3 mm x 1.2) to one point
+  // and keeps the 2 cm samples.
+  options.min_separation_m = 0.005;
+  sampler.Sample(box, options, &thin);
+  EXPECT_EQ(all.size() - thin.size(), 10 * corners);
+}
+
 TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   SurfaceSamplingOptions options;
   options.spacing_m = 2.0;
   EXPECT_THROW(options.Check(), Error);
   options.spacing_m = 0.0;
   options.include_vertices = false;
+  EXPECT_THROW(options.Check(), Error);
+  options = SurfaceSamplingOptions();
+  options.min_separation_m = 0.1;
+  EXPECT_THROW(options.Check(), Error);
+  options.min_separation_m = -0.001;
   EXPECT_THROW(options.Check(), Error);
   HullMesh m = testing::MakeBoxHull(Vec3::Zero(), Vec3::Ones());
   m.faces.push_back({0, 1});     // a 2-gon: skipped
