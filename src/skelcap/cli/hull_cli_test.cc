@@ -102,6 +102,22 @@ TEST_F(HullCli, RangeAndSingleFrameWriteClosedMeshes) {
   ExpectBodyHull(single);
   EXPECT_EQ(ReadBytes(single), ReadBytes(out / "hull_000001.ply"));
 
+  // --method epvh: a closed mesh of the same volume (EPVH omits the hull's
+  // parts without viewing edges, ~1e-9 m^3 each; hull/epvh.h).
+  const fs::path epvh = TmpDir() / "epvh.ply";
+  const RunResult ep = Skelcap("hull '" + Cap6().string() + "' --frame 1 --method epvh --out '" +
+                               epvh.string() + "'");
+  ASSERT_EQ(ep.status, 0) << ep.output;
+  EXPECT_NE(ep.output.find("[epvh: "), std::string::npos) << ep.output;
+  ExpectBodyHull(epvh);
+  const double vf = ReadHullPly(single).Volume(), ve = ReadHullPly(epvh).Volume();
+  EXPECT_NEAR(ve, vf, 1e-6 * vf);
+  const RunResult bad = Skelcap("hull '" + Cap6().string() + "' --frame 1 --method voxels --out '" +
+                                (TmpDir() / "bad.ply").string() + "'");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--method"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(TmpDir() / "bad.ply"));
+
   // OBJ by extension.
   const fs::path obj = TmpDir() / "single.obj";
   const RunResult o = Skelcap("hull '" + Cap6().string() + "' --frame 2 --out '" + obj.string() + "'");
