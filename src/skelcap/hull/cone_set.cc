@@ -1,6 +1,6 @@
 #include "skelcap/hull/cone_set.h"
 
-#include <map>
+#include <algorithm>
 #include <numeric>
 
 #include "skelcap/core/error.h"
@@ -48,18 +48,28 @@ bool CleanContour(std::vector<Vec2>* pts, std::vector<int>* orig, double eps) {
 // silhouettes change by ~1e-7 px^2 and the cones no longer touch.
 constexpr double kSeparationPx = 1e-7;
 void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double eps) {
-  std::map<std::pair<double, double>, int> count;
+  // The rounded points of every contour, sorted: a point is repeated when
+  // its key occurs twice (a sorted vector rather than a std::map: one
+  // allocation, no tree).
+  using Key = std::pair<double, double>;
   auto key = [eps](const Vec2& p) {
     const double q = std::max(eps, 1e-12);
-    return std::make_pair(std::round(p.x() / q), std::round(p.y() / q));
+    return Key(std::round(p.x() / q), std::round(p.y() / q));
   };
+  std::vector<Key> keys;
   for (const auto& c : *contours)
-    for (const Vec2& p : c) ++count[key(p)];
+    for (const Vec2& p : c) keys.push_back(key(p));
+  std::sort(keys.begin(), keys.end());
+  if (std::adjacent_find(keys.begin(), keys.end()) == keys.end()) return;  // nothing repeated
+  auto repeated = [&](const Vec2& p) {
+    const auto r = std::equal_range(keys.begin(), keys.end(), key(p));
+    return r.second - r.first >= 2;
+  };
   for (auto& c : *contours) {
     const size_t n = c.size();
     std::vector<Vec2> moved = c;
     for (size_t i = 0; i < n; ++i) {
-      if (count[key(c[i])] < 2) continue;
+      if (!repeated(c[i])) continue;
       const Vec2 a = (c[i] - c[(i + n - 1) % n]).normalized();
       const Vec2 b = (c[(i + 1) % n] - c[i]).normalized();
       // Inside is on the left, (-dy, dx), of every edge. A convex copy moves
