@@ -197,7 +197,9 @@ TEST(Epvh, StandardWalkFramesGiveTheFaceByFaceHullWithoutItsPartsWithoutViewingE
     ++frames, with_missing += m > 0, missing += m;
   }
   printf("%d frames, %d with parts without viewing edges (%d parts)\n", frames, with_missing, missing);
-  if (step == 92 && tol == 0.7) EXPECT_EQ(missing, 2);
+  if (step == 92 && tol == 0.7) {
+    EXPECT_EQ(missing, 2);
+  }
 }
 
 }  // namespace
