@@ -48,9 +48,11 @@ Mat3 RotY(double a) {
 // can also say where the flesh lies around each bone
 // (flesh_offset_*_fraction); body/skeleton_model_test
 // FleshOffsetsMeasuredOnTheMakeHumanBody measures them on the MakeHuman
-// rest body and prints the lines. The built-in model has none: with the
-// thighs' the walk improves (29.1 -> 23.3 mm) but the automatic start on the
-// walk's frame 0 gets worse (docs/MODEL.md, docs/results/fit.md). Drillis-Contini / Winter (fig. 4.1), the first version of this
+// rest body and prints the lines. The built-in model has the thighs' (the
+// thigh's flesh lies in front of and medial of the femur; session 8, walk
+// 29.1 -> 23.3 mm with the start's candidates fitted on the bones,
+// InitOptions::candidates_on_bones); the other segments' did not help
+// (docs/MODEL.md, docs/results/fit.md). Drillis-Contini / Winter (fig. 4.1), the first version of this
 // model, give LANDMARK heights (acromion 0.818 H, eye 0.936 H, acromion ->
 // elbow 0.186 H) that put the shoulders 7 cm too high and the upper arms
 // 9 cm too long against joint centres; docs/MODEL.md and
@@ -158,6 +160,8 @@ parent = "hips"
 attach = "start"
 rest_direction = [0.0, 0.0, -1.0]
 length_fraction = 0.253
+flesh_offset_start_fraction = [0.0059, -0.0107, 0.0]
+flesh_offset_end_fraction = [0.0041, -0.0078, 0.0]
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]
@@ -183,6 +187,8 @@ parent = "hips"
 attach = "end"
 rest_direction = [0.0, 0.0, -1.0]
 length_fraction = 0.253
+flesh_offset_start_fraction = [0.0059, 0.0107, 0.0]
+flesh_offset_end_fraction = [0.0041, 0.0078, 0.0]
 sigma_m = 0.01
 joint = true
 singular_axis = [0.0, 1.0, 0.0]

@@ -124,7 +124,8 @@ struct SegmentSpec {
   // BVH, TRC) stay on the bone. Model file keys flesh_offset_start_fraction
   // and flesh_offset_end_fraction; default 0 (the primitive is the bone);
   // each component in (-0.2, 0.2). Measured on the MakeHuman body by
-  // body/skeleton_model_test (docs/MODEL.md); the built-in model has none yet.
+  // body/skeleton_model_test (docs/MODEL.md); the built-in model has the
+  // thighs' (the other segments' did not help on the walk).
   std::array<Vec3, 2> flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
   double sigma_m = 0.01;               // noise of the medial points around the segment (m), (0, 1)
   bool has_joint = false;              // a two-DOF joint at the segment's start

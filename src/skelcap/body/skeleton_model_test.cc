@@ -243,19 +243,20 @@ TEST(SkeletonModelTest, BadModelFilesNameTheProblem) {
                       "segment 'shoulders': attach_offset_fraction");
   ExpectErrorContains(Replace(base, "ankle_height_fraction = 0.044", "ankle_height_fraction = 0.5"),
                       "ankle_height_fraction must be in");
-  ExpectErrorContains(Replace(base, "length_fraction = 0.253\n",
-                              "length_fraction = 0.253\nflesh_offset_start_fraction = [-0.3, 0.0, 0.0]\n"),
+  ExpectErrorContains(Replace(base, "flesh_offset_start_fraction = [0.0059, -0.0107, 0.0]",
+                              "flesh_offset_start_fraction = [-0.3, 0.0, 0.0]"),
                       "segment 'l_thigh': flesh_offset_start_fraction components must be in");
   ExpectErrorContains(Replace(base, "length_fraction = 0.229\n",
                               "length_fraction = 0.229\nflesh_offset_end_fraction = [0.0041, 0.0078]\n"),
                       "segment 'l_shin': flesh_offset_end_fraction must be an array of 3");
   {
     const ModelSpec with = ModelSpec::FromTomlString(
-        Replace(base, "length_fraction = 0.253\n",
-                "length_fraction = 0.253\nflesh_offset_end_fraction = [0.004, -0.008, 0.001]\n"),
+        Replace(base, "flesh_offset_end_fraction = [0.0041, -0.0078, 0.0]",
+                "flesh_offset_end_fraction = [0.004, -0.008, 0.001]"),
         "model.toml");
     EXPECT_EQ(with.segments[kLThigh].flesh_offset_fraction[1], Vec3(0.004, -0.008, 0.001));
-    EXPECT_EQ(with.segments[kLThigh].flesh_offset_fraction[0], Vec3::Zero());
+    EXPECT_EQ(with.segments[kLThigh].flesh_offset_fraction[0], Vec3(0.0059, -0.0107, 0.0));
+    EXPECT_EQ(with.segments[kLShin].flesh_offset_fraction[0], Vec3::Zero());
   }
   ExpectErrorContains("format = [", "model.toml: invalid TOML");
   EXPECT_THROW(BodyModel(ModelSpec::Default(), 3.0), Error);
@@ -501,19 +502,24 @@ TEST(SkeletonModelTest, FleshOffsetsMeasuredOnTheMakeHumanBody) {
         EXPECT_NEAR(f[i], quoted[i], 0.0015)
             << seg.name << (e == 0 ? " start" : " end") << " component " << i;
       }
-      EXPECT_EQ(seg.flesh_offset_fraction[e], Vec3::Zero()) << seg.name << ": none built in yet";
+      // Built in: the thighs' (the quoted values), no other segment's.
+      const bool thigh = b.segment == kLThigh || b.segment == kRThigh;
+      EXPECT_EQ(seg.flesh_offset_fraction[e], thigh ? quoted : Vec3::Zero()) << seg.name;
     }
   }
 }
 
-// The shipped model file with the thighs' flesh (body/models/, docs/MODEL.md)
-// is the built-in model plus the measured thigh offsets, nothing else.
-TEST(SkeletonModelTest, ThighFleshModelFileIsTheDefaultPlusTheMeasuredThighs) {
+// The shipped model file without flesh offsets (body/models/, docs/MODEL.md:
+// the model of sessions 1-7, the fit's lines on the bones) is the built-in
+// model minus the thighs' offsets, nothing else.
+TEST(SkeletonModelTest, BonesModelFileIsTheDefaultWithoutTheThighsFlesh) {
   const ModelSpec with = ModelSpec::FromTomlFile(std::filesystem::path(SKELCAP_TEST_DATA_DIR) /
-                                                 "../src/skelcap/body/models/menier2006_thigh_flesh.toml");
+                                                 "../src/skelcap/body/models/menier2006_bones.toml");
   ModelSpec expected = ModelSpec::Default();
-  expected.segments[kLThigh].flesh_offset_fraction = kQuotedFleshOffsets.at(kLThigh);
-  expected.segments[kRThigh].flesh_offset_fraction = kQuotedFleshOffsets.at(kRThigh);
+  EXPECT_EQ(expected.segments[kLThigh].flesh_offset_fraction, kQuotedFleshOffsets.at(kLThigh));
+  EXPECT_EQ(expected.segments[kRThigh].flesh_offset_fraction, kQuotedFleshOffsets.at(kRThigh));
+  expected.segments[kLThigh].flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
+  expected.segments[kRThigh].flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
   EXPECT_EQ(with.head_joint_fraction, expected.head_joint_fraction);
   EXPECT_EQ(with.ankle_height_fraction, expected.ankle_height_fraction);
   for (int s = 0; s < kNumSegments; ++s) {

@@ -99,6 +99,10 @@ void ExpectInitializedOnTheTruth(const HumanFrame& frame, const char* what) {
   // with the forearms kept out of the torso (torso_clearance_fraction): walk
   // 38.4 mm, worst 62.8 mm; kick 36.7, worst 70.8 mm; with the candidates'
   // angle prior but no clearance the walk's right wrist was 191 mm off.
+  // Session 8, the thighs' flesh offsets built in: walk 35.7 mm, worst 55.7
+  // (l_shoulder); kick 36.4, worst 79.4; with the candidates fitted on the
+  // offset lines instead of the bones (InitOptions::candidates_on_bones =
+  // false) the walk's right wrist was 237 mm off (forearm folded).
   EXPECT_LT(sum / kNumJoints, 0.060) << what;
   EXPECT_LT(worst, 0.150) << what;
 }
@@ -119,7 +123,9 @@ TEST(HumanInitTest, FirstFrameOfTheKickStartsFacingTheRightWay) {
 // mm (a wrist) at every height with the angle prior; without it
 // (InitOptions::fit.angle_prior_sigma_rad = 0) the right wrist was 266 mm off
 // at 1.70 m, 104 at 1.72, 377 at 1.735 (the forearm folded up onto the upper
-// arm), 93 at 1.75, 89 at 1.77.
+// arm), 93 at 1.75, 89 at 1.77. Session 8 (thighs' flesh offsets built in,
+// candidates on the bones): 83-87 mm; with the candidates on the offset
+// lines 120-122 mm at 1.72 and 1.75 m.
 TEST(HumanInitTest, TrackedWalkFrame0StartsWithTheRightForearmDown) {
   // The fixture sits next to this source file.
   const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
@@ -203,7 +209,12 @@ double MeanVerticalError(const BodyModel& model, const Pose& pose, const JointPo
 // into the model with a few mm of error), without the floor contact the body
 // stays 58 mm low; with it (FitOptions::floor_contact_sigma_m = 0.01) 41 mm.
 // From the truth it stays within 2 mm, and the head joint (head_joint_fraction)
-// within 19 mm of the truth's (44 mm as the head segment's end).
+// within 19 mm of the truth's (44 mm as the head segment's end). That is the
+// model of sessions 5-7, the fit's lines on the bones (kept here: the pose
+// is its tracked pose). With the thighs' flesh offsets (built in since
+// session 8) the sunken body rises by itself: -7.5 mm without the floor
+// contact, -6.6 with (measured 02:50 UTC): the hips' flesh, not the floor,
+// held it up.
 TEST(HumanInitTest, OnTheTrackedWalkFrame384TheFloorContactLiftsTheSunkenBody) {
   const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
   const std::vector<Vec3> points = ReadMedialPly(dir / "walk_track_frame384_medial.ply").points;
@@ -212,9 +223,22 @@ TEST(HumanInitTest, OnTheTrackedWalkFrame384TheFloorContactLiftsTheSunkenBody) {
       *ReadJointTable(dir / "walk_frame384_joints3d.csv").rows.at(0).joints;
   const JointPositions tracked =
       *ReadJointTable(dir / "walk_frame384_tracked_joints3d.csv").rows.at(0).joints;
-  const BodyModel model(ModelSpec::Default(), 1.735);
+  ModelSpec bones = ModelSpec::Default();
+  for (SegmentSpec& seg : bones.segments) seg.flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
+  const BodyModel model(bones, 1.735);
   PoseFitter fitter(&model);
   const Pose sunken = PoseFromJoints(model, tracked).pose;
+  {
+    const BodyModel flesh_model(ModelSpec::Default(), 1.735);
+    PoseFitter flesh_fitter(&flesh_model);
+    FitOptions no_floor;
+    no_floor.floor_contact_sigma_m = 0.0;
+    Pose risen = PoseFromJoints(flesh_model, tracked).pose;
+    flesh_fitter.Fit(points, no_floor, &risen);
+    const double dz = MeanVerticalError(flesh_model, risen, truth);
+    std::printf("with the thighs' flesh, without the floor: mean z error %.1f mm\n", 1e3 * dz);
+    EXPECT_GT(dz, -0.025);
+  }
   FitOptions no_floor;
   no_floor.floor_contact_sigma_m = 0.0;
   Pose without = sunken, with = sunken;

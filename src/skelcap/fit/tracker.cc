@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <tuple>
 
@@ -271,9 +272,33 @@ bool ArmInsideTorso(const BodyModel& model, const Pose& pose, double clearance_m
   return false;
 }
 
-InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& points,
+namespace {
+
+// The model with no flesh offsets (the primitives on the bones), or nullopt
+// when it has none.
+std::optional<BodyModel> BoneModel(const BodyModel& model) {
+  ModelSpec spec = model.spec();
+  bool any = false;
+  for (SegmentSpec& seg : spec.segments) {
+    for (Vec3& off : seg.flesh_offset_fraction) {
+      any = any || !off.isZero(0.0);
+      off.setZero();
+    }
+  }
+  if (!any) return std::nullopt;
+  return BodyModel(spec, model.height_m());
+}
+
+}  // namespace
+
+InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>& points,
                           const InitOptions& options) {
   options.Check();
+  // The candidates' model: the bones (InitOptions::candidates_on_bones);
+  // joints and kinematics are the same, only the primitives differ.
+  const std::optional<BodyModel> bones =
+      options.candidates_on_bones ? BoneModel(flesh_model) : std::nullopt;
+  const BodyModel& model = bones ? *bones : flesh_model;
   const double clearance_m = options.torso_clearance_fraction * model.height_m();
   auto clear = [&](const Pose& pose) { return !ArmInsideTorso(model, pose, clearance_m); };
   const auto t0 = Clock::now();
@@ -418,6 +443,14 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
     for (int s : {kLUpperArm, kRUpperArm, kLThigh, kRThigh}) all[s] = true;
     best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, all,
                                        &best.pose, &best.fit, keeps_forward, true);
+  }
+  // The winner fitted again on the model itself, as the candidates were
+  // (their annealing and their prior, now towards the winner). Without the
+  // annealing (a local fit) the walk gave 23.2 mm but 9 frames > 100 mm,
+  // against 23.4 mm and 4 (docs/results/fit.md, session 8).
+  if (bones) {
+    PoseFitter flesh_fitter(&flesh_model);
+    best.fit = flesh_fitter.Fit(points, options.fit, &best.pose);
   }
   best.total_ms = Ms(t0, Clock::now());
   return best;

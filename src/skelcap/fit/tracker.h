@@ -94,6 +94,15 @@ struct InitOptions {
   // capture (fit/real_init_test, frame 0) it held a thigh out of its
   // silhouettes (0.36 of it inside >= 3, against 0.91 without).
   bool seated_angle_prior = false;
+  // Fit the candidates and the winner's limb re-seeds on the bones (the
+  // model with its flesh offsets, SegmentSpec::flesh_offset_fraction, set to
+  // zero), then fit the winner once more on the model itself (InitOptions::
+  // fit, from the winner; not counted as a candidate). With the thighs' offsets in the model, the
+  // candidates' wide annealing on the offset lines started the walk's frame 0
+  // with the right forearm folded (worst joint 237 mm, fit/human_init_test;
+  // 45 mm on the bones); the tracking then runs on the offsets. A model
+  // without offsets is unaffected.
+  bool candidates_on_bones = true;
   static FitOptions DefaultFit();
   void Check() const;
 };

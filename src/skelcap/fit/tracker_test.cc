@@ -117,8 +117,20 @@ Pose SeatedPose(const BodyModel& model, double heading, const Vec3& pelvis_xy) {
   return pose;
 }
 
+// The model without flesh offsets (the fit's lines on the bones: the built-in
+// model before session 8), for the tests of the start's and the floor's rules
+// measured with it.
+ModelSpec BonesSpec(ModelSpec spec = ModelSpec::Default()) {
+  for (SegmentSpec& seg : spec.segments) seg.flesh_offset_fraction = {Vec3::Zero(), Vec3::Zero()};
+  return spec;
+}
+
+// On the bones model: with the thighs' flesh offsets (built in since session
+// 8; candidates on the bones, InitOptions::candidates_on_bones) the
+// standing-only start also finds the sitter (5.8 mm at heading -2.5), so the
+// seated candidates' effect does not show there.
 TEST(TrackerTest, InitializationFindsASeatedPerson) {
-  const BodyModel model(ModelSpec::Default(), 1.75);
+  const BodyModel model(BonesSpec(), 1.75);
   std::mt19937 rng(12);
   InitOptions before;  // the candidates before the seated ones: standing only
   before.try_seated = false;
@@ -364,10 +376,11 @@ TEST(TrackerTest, StatureExcessIsHowMuchTallerTheModelStandsThanThePoints) {
 // its feet, its neck ends near the chin and the head folds forward (the
 // walk's seeds 2 and 4 at 20 %: the head > 30 degrees off on most frames);
 // hung from the head's points (floor_from_top), every bone keeps its
-// direction.
+// direction. Bones models (BonesSpec): with the thighs' flesh offsets in both
+// the hung head was 31 deg off at worst (session 8, fit engineer; 46 held).
 TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
-  const BodyModel truth_model(ModelSpec::Default(), 1.75);
-  const BodyModel wrong(LongerSpine(1.2), 1.75);
+  const BodyModel truth_model(BonesSpec(), 1.75);
+  const BodyModel wrong(BonesSpec(LongerSpine(1.2)), 1.75);
   WalkOptions walk;
   walk.start_heading_rad = 0.7;
   std::vector<std::vector<Vec3>> frames;
