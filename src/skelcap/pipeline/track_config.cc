@@ -206,6 +206,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("medial", "spacing_m", &o->medial.sampling.spacing_m, "surface resampling spacing, metres");
   b.Bool("medial", "include_vertices", &o->medial.sampling.include_vertices,
          "use the hull vertices as surface points");
+  b.Double("medial", "min_separation_m", &o->medial.sampling.min_separation_m,
+           "drop a surface point closer than this to one kept before it, metres; 0 = off");
   // [fit]
   FitOptions& f = o->tracker.fit;
   b.Int("fit", "max_em_iterations", &f.max_em_iterations, "E+M rounds per frame");
