@@ -199,6 +199,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   // [hull]
   b.Double("hull", "near_plane_m", &o->hull.near_plane_m, "points nearer to a camera are cut off, metres");
   b.Int("hull", "polar_bins", &o->hull.polar_bins, "polar bins per camera pair");
+  b.Choice("hull", "method", &o->hull.method,
+           {{"face_by_face", HullMethod::kFaceByFace}, {"epvh", HullMethod::kEpvh}},
+           "face_by_face: the complete exact hull; epvh: the same exact faces walked from the viewing "
+           "edges, ~2x faster, leaves out hull parts without viewing edges (mm-sized phantoms)");
   // [medial]
   b.Double("medial", "min_radius_m", &o->medial.min_radius_m, "keep centres with ball radius above this, metres");
   b.Degrees("medial", "min_bisector_angle_deg", &o->medial.min_bisector_angle_rad,

@@ -13,6 +13,7 @@ TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
   a.medial.min_bisector_angle_rad = 170.0 * M_PI / 180.0;
   a.tracker.prediction = Prediction::kConstantVelocity;
   a.tracker.fit.backend = LmBackend::kCeres;
+  a.hull.method = HullMethod::kEpvh;
   a.model_file = "my model.toml";
   const std::string text = TrackConfigToml(a);
   TrackOptions b;
@@ -21,6 +22,7 @@ TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
   EXPECT_NEAR(b.medial.min_bisector_angle_rad, a.medial.min_bisector_angle_rad, 1e-15);
   EXPECT_EQ(b.tracker.prediction, Prediction::kConstantVelocity);
   EXPECT_EQ(b.tracker.fit.backend, LmBackend::kCeres);
+  EXPECT_EQ(b.hull.method, HullMethod::kEpvh);
   EXPECT_EQ(b.model_file, "my model.toml");
   EXPECT_EQ(TrackConfigToml(b), text);
 }
@@ -34,8 +36,9 @@ TEST(TrackConfigTest, EveryEntryIsInThePrintedConfig) {
 
 TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
   TrackOptions o;
-  LoadTrackConfigString("[hull]\npolar_bins = 64\n[medial]\nmin_radius_m = 0.05\n", "cfg", &o);
+  LoadTrackConfigString("[hull]\npolar_bins = 64\nmethod = \"epvh\"\n[medial]\nmin_radius_m = 0.05\n", "cfg", &o);
   EXPECT_EQ(o.hull.polar_bins, 64);
+  EXPECT_EQ(o.hull.method, HullMethod::kEpvh);
   EXPECT_EQ(o.medial.min_radius_m, 0.05);
   EXPECT_EQ(o.threads, TrackOptions{}.threads);
 }
