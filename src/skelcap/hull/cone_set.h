@@ -187,6 +187,16 @@ class ConeSet {
   }
   // Perturbed sign of det4 (never 0).
   int S4(int a, int b, int c, int d, PredicateCounters* counters) const;
+  // Does face f's region lie on the inside of plane g along the line f n g?
+  // (a cone face against its contour neighbours by the contour's convexity
+  // at the shared vertex; against every other plane: yes).
+  bool InsideSide(int f, int g) const {
+    const Plane& p = planes[f];
+    if (p.kind != PlaneKind::kCone) return true;
+    if (g == p.prev) return p.convex_p;
+    if (g == p.next) return p.convex_q;
+    return true;
+  }
   // Float even-odd count of x's projection in camera j's silhouette (0
   // behind the camera), counted along the epipolar line of camera src when
   // src >= 0 (polar bins), else along +x (slabs); edges within tol px of the

@@ -87,13 +87,7 @@ class Walker {
   // edge is emitted (by a walk from its other end, or as a viewing edge).
   static constexpr uint8_t kQueued = 1, kArrived = 8;
   uint8_t& Slot(uint64_t key, int omit, uint8_t* bit);
-  bool InsideSide(int f, int g) const {
-    const Plane& p = cs_.planes[f];
-    if (p.kind != PlaneKind::kCone) return true;
-    if (g == p.prev) return p.convex_p;
-    if (g == p.next) return p.convex_q;
-    return true;
-  }
+  bool InsideSide(int f, int g) const { return cs_.InsideSide(f, g); }
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
   }

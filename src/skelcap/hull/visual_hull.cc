@@ -203,14 +203,7 @@ class Builder {
     ++res_->num_det4;
     return S4(a, b, x, y) * sx;
   }
-  // Does face f's region lie on the inside of plane g along the line f n g?
-  bool InsideSide(int f, int g) const {
-    const Plane& p = planes_[f];
-    if (p.kind != PlaneKind::kCone) return true;
-    if (g == p.prev) return p.convex_p;
-    if (g == p.next) return p.convex_q;
-    return true;
-  }
+  bool InsideSide(int f, int g) const { return cs_.InsideSide(f, g); }
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
   }
