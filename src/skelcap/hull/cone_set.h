@@ -187,6 +187,19 @@ class ConeSet {
   }
   // Perturbed sign of det4 (never 0).
   int S4(int a, int b, int c, int d, PredicateCounters* counters) const;
+  // The same signs at vertex vx = (a, b, x) of the line a∩b
+  // (LinePredicates::Meet of plane x): the line's float filter, the exact
+  // sign when it is unsure. LineS4 counts one det4 in *counters.
+  int LineS3(const LinePredicates::Vertex& vx, int a, int b, int x) const {
+    const int s = LinePredicates::Det3Sign(vx);
+    return s != LinePredicates::kUnsure ? s : S3(a, b, x);
+  }
+  int LineS4(const LinePredicates::Vertex& vx, int a, int b, int x, int y,
+             PredicateCounters* counters) const {
+    ++counters->det4;
+    const int s = LinePredicates::Det4Sign(vx, planes[y].c);
+    return s != LinePredicates::kUnsure ? s : S4(a, b, x, y, counters);
+  }
   // Does face f's region lie on the inside of plane g along the line f n g?
   // (a cone face against its contour neighbours by the contour's convexity
   // at the shared vertex; against every other plane: yes).

@@ -168,15 +168,9 @@ void Walker::WalkLine(const Walk& w) {
   }
   const LinePredicates line(planes[a].c, planes[b].c);
   using LV = LinePredicates::Vertex;
-  auto s3 = [&](const LV& vx, int x) {
-    const int s = LinePredicates::Det3Sign(vx);
-    return s != LinePredicates::kUnsure ? s : cs_.S3(a, b, x);
-  };
-  auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
-    ++pc_.det4;
-    const int s = LinePredicates::Det4Sign(vx, planes[y].c);
-    return s != LinePredicates::kUnsure ? s : cs_.S4(a, b, x, y, &pc_);
-  };
+  auto s3 = [&](const LV& vx, int x) { return cs_.LineS3(vx, a, b, x); };
+  // sign det4(a, b, x, y)
+  auto s4 = [&](const LV& vx, int x, int y) { return cs_.LineS4(vx, a, b, x, y, &pc_); };
   auto position = [&](const LV& v, int x) -> Vec3 {
     if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
     return IntersectPlanes(planes[a].c, planes[b].c, planes[x].c);

@@ -79,7 +79,6 @@ class RayClipper {
   // kSeveral otherwise.
   static constexpr int kNoBin = -1, kSeveral = -2;
   int Candidates(int j, int i, const Vec2& p0, const Vec2& p1);
-  int S4(int a, int b, int c, int d) { return cs_.S4(a, b, c, d, &pc_); }
 
   const ConeSet& cs_;
   const bool make_records_;
@@ -160,15 +159,9 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
   if (NormalsParallel(planes[a].c, planes[b].c)) return;
   const LinePredicates line(planes[a].c, planes[b].c);
   using LV = LinePredicates::Vertex;
-  auto s3 = [&](const LV& vx, int x) {
-    const int s = LinePredicates::Det3Sign(vx);
-    return s != LinePredicates::kUnsure ? s : cs_.S3(a, b, x);
-  };
-  auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
-    ++pc_.det4;
-    const int s = LinePredicates::Det4Sign(vx, planes[y].c);
-    return s != LinePredicates::kUnsure ? s : S4(a, b, x, y);
-  };
+  auto s3 = [&](const LV& vx, int x) { return cs_.LineS3(vx, a, b, x); };
+  // sign det4(a, b, x, y)
+  auto s4 = [&](const LV& vx, int x, int y) { return cs_.LineS4(vx, a, b, x, y, &pc_); };
   // The interval of the ray inside the box and every near half-space (the
   // near plane of camera i keeps its front half): [vertex (a,b,lo),
   // vertex (a,b,hi)] along u = na x nb.

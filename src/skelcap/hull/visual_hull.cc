@@ -587,10 +587,7 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   // filtered sign from the line's minors, the exact one when it is unsure.
   const LinePredicates line(planes_[a].c, planes_[b].c);
   using LV = LinePredicates::Vertex;
-  auto s3 = [&](const LV& vx, int x) {
-    const int s = LinePredicates::Det3Sign(vx);
-    return s != LinePredicates::kUnsure ? s : S3(a, b, x);
-  };
+  auto s3 = [&](const LV& vx, int x) { return cs_.LineS3(vx, a, b, x); };
   auto s4 = [&](const LV& vx, int x, int y) {  // sign det4(a, b, x, y)
     ++res_->num_det4;
     const int s = LinePredicates::Det4Sign(vx, planes_[y].c);
