@@ -694,25 +694,12 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<dou
   SKELCAP_REQUIRE(radii_m.size() == points.size(),
                   "Tracker::Step: " + std::to_string(radii_m.size()) + " point radii for " +
                       std::to_string(points.size()) + " points");
-  const std::vector<Vec3>* use_points = &points;
   const std::vector<double>* use_radii = &radii_m;
-  const int n = static_cast<int>(points.size());
-  if (options_.max_fit_points > 0 && n > options_.max_fit_points) {
-    const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
-    thin_points_.resize(keep.size());
-    thin_radii_.resize(keep.size());
-    for (size_t k = 0; k < keep.size(); ++k) {
-      thin_points_[k] = points[static_cast<size_t>(keep[k])];
-      thin_radii_[k] = radii_m[static_cast<size_t>(keep[k])];
-    }
-    use_points = &thin_points_;
-    use_radii = &thin_radii_;
-    kept_share_ = static_cast<double>(keep.size()) / n;
-  }
+  const std::vector<Vec3>& use_points = ApplyBudget(points, &use_radii);
   fitter_.SetPointRadii(use_radii);
   TrackResult result;
   try {
-    result = StepOn(*use_points);
+    result = StepOn(use_points);
   } catch (...) {
     fitter_.SetPointRadii(nullptr);
     throw;
@@ -722,15 +709,24 @@ TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<dou
 }
 
 TrackResult Tracker::Step(const std::vector<Vec3>& points) {
+  const std::vector<double>* no_radii = nullptr;
+  return StepOn(ApplyBudget(points, &no_radii));
+}
+
+const std::vector<Vec3>& Tracker::ApplyBudget(const std::vector<Vec3>& points,
+                                              const std::vector<double>** radii) {
   const int n = static_cast<int>(points.size());
-  if (options_.max_fit_points > 0 && n > options_.max_fit_points) {
-    const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
-    thin_points_.resize(keep.size());
-    for (size_t k = 0; k < keep.size(); ++k) thin_points_[k] = points[static_cast<size_t>(keep[k])];
-    kept_share_ = static_cast<double>(keep.size()) / n;
-    return StepOn(thin_points_);
+  if (options_.max_fit_points <= 0 || n <= options_.max_fit_points) return points;
+  const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
+  thin_points_.resize(keep.size());
+  for (size_t k = 0; k < keep.size(); ++k) thin_points_[k] = points[static_cast<size_t>(keep[k])];
+  if (*radii != nullptr) {
+    thin_radii_.resize(keep.size());
+    for (size_t k = 0; k < keep.size(); ++k) thin_radii_[k] = (**radii)[static_cast<size_t>(keep[k])];
+    *radii = &thin_radii_;
   }
-  return StepOn(points);
+  kept_share_ = static_cast<double>(keep.size()) / n;
+  return thin_points_;
 }
 
 TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {

@@ -319,6 +319,12 @@ class Tracker {
 
  private:
   TrackResult StepOn(const std::vector<Vec3>& points);  // the budget applied
+  // The point budget (max_fit_points): above it an even thinning of the
+  // points, and of **radii when it is not null (then pointed at the kept
+  // radii), into thin_points_ / thin_radii_, with kept_share_ set; otherwise
+  // the points themselves.
+  const std::vector<Vec3>& ApplyBudget(const std::vector<Vec3>& points,
+                                       const std::vector<double>** radii);
   Pose Predict();
   void Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
              TrackResult* result) const;
