@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -39,6 +40,13 @@ double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// CPU time of the calling thread, milliseconds.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
 // Everything computed for one frame before the fit.
 struct FrameWork {
   int index = 0;
@@ -47,11 +55,14 @@ struct FrameWork {
   int full_silhouettes = 0;
   int border_silhouettes = 0;
   double silhouettes_ms = 0.0;
+  double silhouettes_cpu_ms = 0.0;
   HullResult hull;
   MedialPoints medial;
   MedialSummary medial_summary;
   double hull_ms = 0.0;
   double medial_ms = 0.0;
+  double hull_cpu_ms = 0.0;
+  double medial_cpu_ms = 0.0;
   bool medial_by_silhouettes = false;  // hull mesh failed: silhouette inside test
   SurfaceSampler sampler;
   std::vector<Vec3> surface_points;
@@ -84,6 +95,7 @@ std::vector<int> HeightFrames(const TrackOptions& options, int end) {
 void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& cameras, int f,
                      FrameWork* w) {
   const auto t0 = Clock::now();
+  const double c0 = ThreadCpuMs();
   w->index = f;
   w->silhouettes.resize(cameras.size());
   w->empty_silhouettes = 0;
@@ -98,6 +110,7 @@ void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& came
     w->silhouettes[c] = UndistortSilhouette(r.silhouette, cameras[c]);
   }
   w->silhouettes_ms = MsSince(t0);
+  w->silhouettes_cpu_ms = ThreadCpuMs() - c0;
 }
 
 // TrackOptions::height_*: the hull tops of the HeightFrames until
@@ -128,9 +141,13 @@ double EstimateHeight(CaptureSilhouettes* silhouettes, const std::vector<Camera>
 void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& options,
                      MedialAxisExtractor* extractor, FrameWork* w) {
   auto t0 = Clock::now();
+  double c0 = ThreadCpuMs();
   w->hull = ComputeVisualHull(cameras, w->silhouettes, options.hull);
   w->hull_ms = MsSince(t0);
+  w->hull_cpu_ms = ThreadCpuMs() - c0;
   t0 = Clock::now();
+  c0 = ThreadCpuMs();
+  w->medial_summary = MedialSummary();  // a frame with no medial stage reports it not run
   // A closed hull, or a failed mesh's exact vertices with the silhouette
   // inside test (medial/hull_medial.h).
   const HullMedialResult hm = ExtractHullMedial(w->hull, cameras, w->silhouettes, extractor,
@@ -159,6 +176,7 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
     }
   }
   w->medial_ms = MsSince(t0);
+  w->medial_cpu_ms = ThreadCpuMs() - c0;
 }
 
 // Groups of points far apart on the floor plane: the occupied cells of a
@@ -230,6 +248,14 @@ nlohmann::json StatsJson(const TimeStats& s) {
   return {{"median_ms", s.median_ms}, {"p95_ms", s.p95_ms}, {"mean_ms", s.mean_ms}};
 }
 
+nlohmann::json StageTimesJson(const StageTimes& t) {
+  return {{"silhouettes", t.silhouettes_ms},
+          {"hull", t.hull_ms},
+          {"medial", t.medial_ms},
+          {"fit", t.fit_ms},
+          {"total", t.total_ms}};
+}
+
 nlohmann::json FrameJson(const FrameRecord& r) {
   nlohmann::json j;
   j["frame"] = r.frame_number;
@@ -258,16 +284,14 @@ nlohmann::json FrameJson(const FrameRecord& r) {
                {"faces", r.hull_faces},
                {"parts", r.hull_parts}};
   j["medial_points"] = r.medial_points;
+  j["surface_points"] = r.surface_points;
   j["point_groups"] = r.point_groups;
   j["medial_inside_test"] = r.medial_by_silhouettes ? "silhouettes" : "mesh";
   j["empty_silhouettes"] = r.empty_silhouettes;
   j["full_silhouettes"] = r.full_silhouettes;
   j["border_silhouettes"] = r.border_silhouettes;
-  j["times_ms"] = {{"silhouettes", r.times.silhouettes_ms},
-                   {"hull", r.times.hull_ms},
-                   {"medial", r.times.medial_ms},
-                   {"fit", r.times.fit_ms},
-                   {"total", r.times.total_ms}};
+  j["times_ms"] = StageTimesJson(r.times);
+  j["cpu_ms"] = StageTimesJson(r.cpu_times);
   return j;
 }
 
@@ -412,6 +436,16 @@ Enum EnumFromName(const std::string& name, const char* (*to_name)(Enum), int cou
   SKELCAP_THROW(what << " '" << name << "' is unknown");
 }
 
+StageTimes StageTimesFromJson(const nlohmann::json& t) {
+  StageTimes s;
+  s.silhouettes_ms = JsonDouble(t.at("silhouettes"));
+  s.hull_ms = JsonDouble(t.at("hull"));
+  s.medial_ms = JsonDouble(t.at("medial"));
+  s.fit_ms = JsonDouble(t.at("fit"));
+  s.total_ms = JsonDouble(t.at("total"));
+  return s;
+}
+
 // A poses.jsonl line back into a FrameRecord (the fields it holds).
 FrameRecord RecordFromJson(const nlohmann::json& j) {
   FrameRecord r;
@@ -446,12 +480,10 @@ FrameRecord RecordFromJson(const nlohmann::json& j) {
   r.empty_silhouettes = j.at("empty_silhouettes").get<int>();
   r.full_silhouettes = j.at("full_silhouettes").get<int>();
   r.border_silhouettes = j.at("border_silhouettes").get<int>();
-  const auto& t = j.at("times_ms");
-  r.times.silhouettes_ms = JsonDouble(t.at("silhouettes"));
-  r.times.hull_ms = JsonDouble(t.at("hull"));
-  r.times.medial_ms = JsonDouble(t.at("medial"));
-  r.times.fit_ms = JsonDouble(t.at("fit"));
-  r.times.total_ms = JsonDouble(t.at("total"));
+  r.times = StageTimesFromJson(j.at("times_ms"));
+  // Absent in journals written before the CPU times and the surface count.
+  if (j.contains("cpu_ms")) r.cpu_times = StageTimesFromJson(j.at("cpu_ms"));
+  if (j.contains("surface_points")) r.surface_points = j.at("surface_points").get<int>();
   return r;
 }
 
@@ -534,6 +566,11 @@ nlohmann::json TrackSummary::ToJson() const {
                       {"medial", StatsJson(medial)},
                       {"fit", StatsJson(fit)},
                       {"total", StatsJson(total)}};
+  j["stage_cpu_times"] = {{"silhouettes", StatsJson(cpu.silhouettes)},
+                          {"hull", StatsJson(cpu.hull)},
+                          {"medial", StatsJson(cpu.medial)},
+                          {"fit", StatsJson(cpu.fit)},
+                          {"total", StatsJson(cpu.total)}};
   j["wall_s"] = wall_s;
   j["fps"] = fps;
   j["warnings"] = warnings;
@@ -562,6 +599,12 @@ std::string TrackSummary::Report() const {
                 silhouettes.median_ms, silhouettes.p95_ms, hull.median_ms, hull.p95_ms,
                 medial.median_ms, medial.p95_ms, fit.median_ms, fit.p95_ms, total.median_ms,
                 total.p95_ms);
+  s += buf;
+  std::snprintf(buf, sizeof buf,
+                "thread CPU per frame (median ms): silhouettes %.2f, hull %.2f, medial %.2f, fit "
+                "%.2f, total %.2f\n",
+                cpu.silhouettes.median_ms, cpu.hull.median_ms, cpu.medial.median_ms,
+                cpu.fit.median_ms, cpu.total.median_ms);
   s += buf;
   std::snprintf(buf, sizeof buf, "wall %.2f s, %.1f fps end to end\n", wall_s, fps);
   s += buf;
@@ -756,14 +799,22 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.hull_faces = static_cast<int>(w.hull.mesh.faces.size());
     rec.hull_parts = w.hull.num_parts;
     rec.medial_points = static_cast<int>(w.medial.size());
+    rec.surface_points = w.medial_summary.num_surface_points;
     rec.point_groups = CountPointGroups(w.medial.points, options.group_cell_m, options.group_min_fraction);
     rec.medial_by_silhouettes = w.medial_by_silhouettes;
     rec.empty_silhouettes = w.empty_silhouettes;
     rec.full_silhouettes = w.full_silhouettes;
     rec.border_silhouettes = w.border_silhouettes;
     const auto t0 = Clock::now();
+    const double c0 = ThreadCpuMs();
     rec.track = tracker.Step(w.medial.points, w.medial.radius_m);
     rec.times.fit_ms = MsSince(t0);
+    rec.cpu_times.fit_ms = ThreadCpuMs() - c0;
+    rec.cpu_times.silhouettes_ms = w.silhouettes_cpu_ms;
+    rec.cpu_times.hull_ms = w.hull_cpu_ms;
+    rec.cpu_times.medial_ms = w.medial_cpu_ms;
+    rec.cpu_times.total_ms = rec.cpu_times.silhouettes_ms + rec.cpu_times.hull_ms +
+                             rec.cpu_times.medial_ms + rec.cpu_times.fit_ms;
     rec.times.silhouettes_ms = w.silhouettes_ms;
     rec.times.hull_ms = w.hull_ms;
     rec.times.medial_ms = w.medial_ms;
@@ -845,7 +896,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     if (frames_done > 0) bvh_out.emplace(out_dir / "motion.bvh", model, options.tracker.fps, frames_done);
   }
   std::vector<double> t_sil, t_hull, t_med, t_fit, t_total;
-  for (auto* t : {&t_sil, &t_hull, &t_med, &t_fit, &t_total}) t->reserve(static_cast<size_t>(frames_done));
+  std::vector<double> c_sil, c_hull, c_med, c_fit, c_total;
+  for (auto* t : {&t_sil, &t_hull, &t_med, &t_fit, &t_total, &c_sil, &c_hull, &c_med, &c_fit, &c_total})
+    t->reserve(static_cast<size_t>(frames_done));
   {
     std::ifstream journal_in(journal_path, std::ios::binary);
     SKELCAP_REQUIRE(journal_in.good(), journal_path.string() << ": cannot read the journal");
@@ -875,6 +928,11 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       t_med.push_back(r.times.medial_ms);
       t_fit.push_back(r.times.fit_ms);
       t_total.push_back(r.times.total_ms);
+      c_sil.push_back(r.cpu_times.silhouettes_ms);
+      c_hull.push_back(r.cpu_times.hull_ms);
+      c_med.push_back(r.cpu_times.medial_ms);
+      c_fit.push_back(r.cpu_times.fit_ms);
+      c_total.push_back(r.cpu_times.total_ms);
       if (summary.complete) {
         JointTable::Row row;
         row.frame = r.frame_number;
@@ -893,6 +951,11 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   summary.medial = Stats(std::move(t_med));
   summary.fit = Stats(std::move(t_fit));
   summary.total = Stats(std::move(t_total));
+  summary.cpu.silhouettes = Stats(std::move(c_sil));
+  summary.cpu.hull = Stats(std::move(c_hull));
+  summary.cpu.medial = Stats(std::move(c_med));
+  summary.cpu.fit = Stats(std::move(c_fit));
+  summary.cpu.total = Stats(std::move(c_total));
   if (!summary.complete) {
     summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
     return summary;

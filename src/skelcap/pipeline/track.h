@@ -114,7 +114,10 @@ struct TrackOptions {
   void Check() const;
 };
 
-// Per-stage wall-clock milliseconds of one frame.
+// Per-stage milliseconds of one frame: wall clock (FrameRecord::times) or
+// the CPU time of the thread that ran the stage (FrameRecord::cpu_times; a
+// stage runs on one thread, so this is its own work whatever the machine's
+// load and the thread count).
 struct StageTimes {
   double silhouettes_ms = 0.0;
   double hull_ms = 0.0;
@@ -132,6 +135,9 @@ struct FrameRecord {
   int hull_faces = 0;
   int hull_parts = 0;
   int medial_points = 0;
+  // Points given to the medial triangulation (hull vertices + resampling,
+  // after thinning; MedialSummary::num_surface_points).
+  int surface_points = 0;
   // Groups of medial points apart on the floor plane, each holding at least
   // group_min_fraction of them (TrackOptions): 1 for one person, 2 or more
   // when several people (or a large phantom) are in the volume.
@@ -145,7 +151,8 @@ struct FrameRecord {
   // partly outside the view: the hull is cut by that view's frustum).
   int full_silhouettes = 0;
   int border_silhouettes = 0;
-  StageTimes times;
+  StageTimes times;      // wall clock
+  StageTimes cpu_times;  // thread CPU time (0 when read from an older journal)
   TrackResult track;
 };
 
@@ -153,6 +160,10 @@ struct TimeStats {
   double median_ms = 0.0;
   double p95_ms = 0.0;
   double mean_ms = 0.0;
+};
+
+struct StageTimeStats {
+  TimeStats silhouettes, hull, medial, fit, total;
 };
 
 struct TrackSummary {
@@ -169,7 +180,9 @@ struct TrackSummary {
   std::vector<int> input_flagged_frames;
   double height_m = 0.0;
   bool height_estimated = false;
-  TimeStats silhouettes, hull, medial, fit, total;
+  TimeStats silhouettes, hull, medial, fit, total;  // wall clock per frame
+  // Thread CPU time per frame and stage: comparable across machine loads.
+  StageTimeStats cpu;
   double wall_s = 0.0;       // the whole run, including reading and writing
   double fps = 0.0;          // frames / wall_s
   std::vector<std::string> warnings;

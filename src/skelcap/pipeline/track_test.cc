@@ -85,6 +85,19 @@ TEST_F(TrackTest, TracksTheWalkAndWritesEveryOutput) {
     const auto j = nlohmann::json::parse(line);
     EXPECT_EQ(j["params"].size(), 24u);
     EXPECT_TRUE(j["joints"].contains("l_wrist"));
+    // The triangulated surface points: the hull's vertices and the 3 cm
+    // resampling of its faces (no thinning by default).
+    EXPECT_GT(j["surface_points"].get<int>(), j["hull"]["vertices"].get<int>());
+    // Each stage's thread CPU time is its own work: positive, never more
+    // than its wall time (each stage runs on one thread), summed in total.
+    const auto& cpu = j["cpu_ms"];
+    double sum = 0.0;
+    for (const char* stage : {"silhouettes", "hull", "medial", "fit"}) {
+      EXPECT_GT(cpu[stage].get<double>(), 0.0) << stage;
+      EXPECT_LE(cpu[stage].get<double>(), j["times_ms"][stage].get<double>() + 1e-3) << stage;
+      sum += cpu[stage].get<double>();
+    }
+    EXPECT_NEAR(cpu["total"].get<double>(), sum, 1e-9);
   }
   EXPECT_EQ(lines, 12);
   std::ifstream rj(*dir_ / "out1/report.json");
@@ -92,6 +105,9 @@ TEST_F(TrackTest, TracksTheWalkAndWritesEveryOutput) {
   EXPECT_EQ(report["format"], "skelcap-track-report");
   EXPECT_EQ(report["frames"], 12);
   EXPECT_TRUE(report["stage_times"]["hull"].contains("p95_ms"));
+  EXPECT_GT(report["stage_cpu_times"]["medial"]["median_ms"].get<double>(), 0.0);
+  EXPECT_GT(s.cpu.hull.median_ms, 0.0);
+  EXPECT_LE(s.cpu.total.median_ms, s.total.median_ms + 1e-3);
 }
 
 TEST_F(TrackTest, ThreadsGiveIdenticalResults) {
