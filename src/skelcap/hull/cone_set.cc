@@ -173,10 +173,14 @@ int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
 }  // namespace
 
 // Vertices of the convex polytope {x : A x + b <= 0} by brute force over plane
-// triples (few planes).
+// triples (few planes). The half-space that rejected the last candidate is
+// tried first (most candidates are rejected, mostly by the same few); the
+// verdict is the same in any order.
 static std::vector<Vec3> PolytopeVertices(const std::vector<Vec4>& hs, double tol) {
   std::vector<Vec3> out;
   const size_t m = hs.size();
+  size_t last = 0;
+  auto violates = [&](size_t j, const Vec3& x) { return !(hs[j].head<3>().dot(x) + hs[j][3] <= tol); };
   for (size_t a = 0; a < m; ++a)
     for (size_t b = a + 1; b < m; ++b)
       for (size_t c = b + 1; c < m; ++c) {
@@ -187,8 +191,10 @@ static std::vector<Vec3> PolytopeVertices(const std::vector<Vec4>& hs, double to
         const double det = A.determinant();
         if (std::abs(det) < 1e-12) continue;
         const Vec3 x = A.inverse() * Vec3(-hs[a][3], -hs[b][3], -hs[c][3]);
+        if (violates(last, x)) continue;
         bool ok = true;
-        for (size_t j = 0; j < m && ok; ++j) ok = hs[j].head<3>().dot(x) + hs[j][3] <= tol;
+        for (size_t j = 0; j < m && ok; ++j)
+          if (j != last && violates(j, x)) ok = false, last = j;
         if (ok) out.push_back(x);
       }
   return out;
@@ -420,9 +426,8 @@ void ConeSet::BuildBins() {
     cd.slab_h = std::max((y1 - y0) / ns, 1e-9);
     cd.slabs.assign(ns, {});
     for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
-      const auto& pts = cd.contours[cd.edges[ei].first];
-      const Vec2& a = pts[cd.edges[ei].second];
-      const Vec2& b = pts[(cd.edges[ei].second + 1) % pts.size()];
+      const Vec2& a = cd.segs[ei].a;
+      const Vec2& b = cd.segs[ei].b;
       const double lo = std::min(a.y(), b.y()) - opt.on_edge_tolerance_px;
       const double hi = std::max(a.y(), b.y()) + opt.on_edge_tolerance_px;
       const int s0 = std::clamp(static_cast<int>(std::floor((lo - y0) / cd.slab_h)), 0, ns - 1);
@@ -449,10 +454,14 @@ void ConeSet::BuildBins() {
       double lo = 1e300, hi = -1e300;
       bool winds = false;
       for (const auto& c : cd.contours) {
-        double ang = WrapPi(AngleOf(c[0] - pb.e) - ref), total = 0;
+        // (Each vertex's angle computed once, no modulo per vertex.)
+        double cur = AngleOf(c[0] - pb.e);
+        double ang = WrapPi(cur - ref), total = 0;
         for (size_t j = 0; j < c.size(); ++j) {
           lo = std::min(lo, ang), hi = std::max(hi, ang);
-          const double d = WrapPi(AngleOf(c[(j + 1) % c.size()] - pb.e) - AngleOf(c[j] - pb.e));
+          const double next = AngleOf(c[j + 1 == c.size() ? 0 : j + 1] - pb.e);
+          const double d = WrapPi(next - cur);
+          cur = next;
           ang += d;
           total += d;
         }
@@ -470,9 +479,8 @@ void ConeSet::BuildBins() {
       // Two passes (count, fill) over the edges' arcs.
       std::vector<std::pair<int, int>> arcs(cd.edges.size());
       for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
-        const auto& pts = cd.contours[cd.edges[ei].first];
-        const Vec2 a = pts[cd.edges[ei].second] - pb.e;
-        const Vec2 b = pts[(cd.edges[ei].second + 1) % pts.size()] - pb.e;
+        const Vec2 a = cd.segs[ei].a - pb.e;
+        const Vec2 b = cd.segs[ei].b - pb.e;
         const double la = a.norm(), lb = b.norm();
         const Vec2 ab = b - a;
         const double dist = std::abs(Cross2(a, b)) / std::max(ab.norm(), 1e-300);
@@ -497,8 +505,16 @@ void ConeSet::BuildBins() {
         arcs[ei] = {b0, b1};
       }
       pb.start.assign(pb.nbins + 1, 0);
+      // Bins arc.first .. arc.second modulo nbins: one modulo per arc, then
+      // a wrapping counter (two integer divisions per bin visit were most of
+      // this function's time).
       auto for_bins = [&](const std::pair<int, int>& arc, auto&& f) {
-        for (int bb = arc.first; bb <= arc.second; ++bb) f(((bb % pb.nbins) + pb.nbins) % pb.nbins);
+        const int nb = pb.nbins;
+        int bb = ((arc.first % nb) + nb) % nb;
+        for (int k = arc.first; k <= arc.second; ++k) {
+          f(bb);
+          if (++bb == nb) bb = 0;
+        }
       };
       for (const auto& arc : arcs) for_bins(arc, [&](int bb) { ++pb.start[bb + 1]; });
       for (int bb = 0; bb < pb.nbins; ++bb) pb.start[bb + 1] += pb.start[bb];

@@ -126,11 +126,73 @@ inline double WrapPi(double a) {
 }
 
 inline uint64_t PackKey(int a, int b, int c) {
-  int s[3] = {a, b, c};
-  std::sort(s, s + 3);
-  return (static_cast<uint64_t>(s[0]) << 42) | (static_cast<uint64_t>(s[1]) << 21) |
-         static_cast<uint64_t>(s[2]);
+  // The three ids sorted by three compare-exchanges (std::sort's call cost
+  // showed in profiles).
+  if (a > b) std::swap(a, b);
+  if (b > c) std::swap(b, c);
+  if (a > b) std::swap(a, b);
+  return (static_cast<uint64_t>(a) << 42) | (static_cast<uint64_t>(b) << 21) |
+         static_cast<uint64_t>(c);
 }
+// A map from vertex keys (PackKey) to small values: open addressing with
+// linear probing, power-of-two capacity, at most half full, in place of
+// std::unordered_map (its node allocations and modulo showed in profiles:
+// ~7 % of the EPVH hull for the walk's state alone). Find() returns nullptr
+// for a missing key; a pointer or reference into the map is valid until the
+// next insertion.
+template <typename V>
+class KeyMap {
+ public:
+  void Reserve(size_t n) { Rehash(NextPow2(std::max<size_t>(64, 2 * n))); }
+  // The value of key, inserted as V{} when missing.
+  V& At(uint64_t key) {
+    if (2 * (size_ + 1) > keys_.size()) Rehash(std::max<size_t>(64, 2 * keys_.size()));
+    size_t h = Hash(key) & mask_;
+    while (keys_[h] != kEmpty && keys_[h] != key) h = (h + 1) & mask_;
+    if (keys_[h] == kEmpty) keys_[h] = key, vals_[h] = V{}, ++size_;
+    return vals_[h];
+  }
+  const V* Find(uint64_t key) const {
+    if (keys_.empty()) return nullptr;
+    size_t h = Hash(key) & mask_;
+    while (keys_[h] != kEmpty) {
+      if (keys_[h] == key) return &vals_[h];
+      h = (h + 1) & mask_;
+    }
+    return nullptr;
+  }
+
+ private:
+  static constexpr uint64_t kEmpty = ~uint64_t{0};  // never a PackKey (ids < 2^21)
+  static size_t NextPow2(size_t n) {
+    size_t p = 1;
+    while (p < n) p <<= 1;
+    return p;
+  }
+  static size_t Hash(uint64_t k) {
+    k ^= k >> 33;
+    k *= 0xff51afd7ed558ccdULL;
+    k ^= k >> 33;
+    return static_cast<size_t>(k);
+  }
+  void Rehash(size_t cap) {
+    if (cap <= keys_.size()) return;
+    std::vector<uint64_t> keys(cap, kEmpty);
+    std::vector<V> vals(cap);
+    const size_t mask = cap - 1;
+    for (size_t k = 0; k < keys_.size(); ++k) {
+      if (keys_[k] == kEmpty) continue;
+      size_t h = Hash(keys_[k]) & mask;
+      while (keys[h] != kEmpty) h = (h + 1) & mask;
+      keys[h] = keys_[k], vals[h] = vals_[k];
+    }
+    keys_.swap(keys), vals_.swap(vals), mask_ = mask;
+  }
+  std::vector<uint64_t> keys_;
+  std::vector<V> vals_;
+  size_t mask_ = 0, size_ = 0;
+};
+
 inline void UnpackKey(uint64_t key, int out[3]) {
   out[0] = static_cast<int>(key >> 42);
   out[1] = static_cast<int>((key >> 21) & ((1u << 21) - 1));

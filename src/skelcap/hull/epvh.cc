@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
-#include <unordered_map>
 
 #include "skelcap/core/error.h"
 #include "skelcap/hull/plane_predicates.h"
@@ -100,7 +99,7 @@ class Walker {
   std::vector<std::vector<int>> stamp_;
   int stamp_id_ = 0;
   std::vector<int> cam_order_;
-  std::unordered_map<uint64_t, uint8_t> marks_;
+  KeyMap<uint8_t> marks_;  // the walk's state per hull vertex
   std::vector<Walk> queue_;
   std::vector<std::pair<int, FaceEdge>>* out_ = nullptr;
 };
@@ -109,7 +108,7 @@ uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
   int id[3];
   UnpackKey(key, id);
   *bit = static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
-  return marks_[key];
+  return marks_.At(key);
 }
 
 void Walker::Emit(int a, int b, int x, int y) {
@@ -200,7 +199,18 @@ void Walker::WalkLine(const Walk& w) {
     if (p.prev != other) consider(p.prev, p.convex_p);
     if (p.next != other) consider(p.next, p.convex_q);
   }
-  for (int c : cs_.shared) consider(c, true);
+  // The box and near planes. One that holds the wedge sides' end strictly
+  // inside (by far more than the ~1e-12 m rounding of a vertex position)
+  // cannot end the walk before that end: the start is inside it too, and a
+  // half-space meets the line in one interval. So only the others are asked
+  // (the end chosen is the same; most walks ask none).
+  if (e >= 0) {
+    const Vec3 xw = position(ve, e);
+    for (int c : cs_.shared)
+      if (!(planes[c].Eval(xw) < -1e-6)) consider(c, true);
+  } else {
+    for (int c : cs_.shared) consider(c, true);
+  }
   SKELCAP_CHECK(e >= 0);  // the box bounds every line
   if (s4(vz, z, e) * sz * se != -sgn) {
     char buf[160];
@@ -264,6 +274,9 @@ void Walker::WalkLine(const Walk& w) {
     ++stamp_id_;
     std::vector<int>& stamp = stamp_[j];
     const Vec2 d01 = d;
+    // The current segment [p0, p1] for the pre-test (renewed when p1 moves).
+    Vec2 dd = p1 - p0;
+    double l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
     for (int c = c_first;; c += step) {
       // The t range of the segment in column c (all of it when d is ~0 on
       // the major axis), padded by the margin.
@@ -292,12 +305,14 @@ void Walker::WalkLine(const Walk& w) {
             if (q == z || q == e) continue;
             const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
             if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
-            const double l01 = (p1 - p0).norm();
             if (l01 > margin) {
-              const Vec2 dd = p1 - p0;
-              const double w0 = Cross2(dd, sg.a - p0) / l01, w1 = Cross2(dd, sg.b - p0) / l01;
+              // (Products by the inverse length: a last-bit difference
+              // matters only 1e-6 px from the pre-test's limit, where no
+              // crossing is; the exact tests below decide.)
+              const Vec2 ea = sg.a - p0, eb = sg.b - p0;
+              const double w0 = Cross2(dd, ea) * il01, w1 = Cross2(dd, eb) * il01;
               if ((w0 > margin && w1 > margin) || (w0 < -margin && w1 < -margin)) continue;
-              const double v0 = dd.dot(sg.a - p0) / l01, v1 = dd.dot(sg.b - p0) / l01;
+              const double v0 = dd.dot(ea) * il01, v1 = dd.dot(eb) * il01;
               if ((v0 < -margin && v1 < -margin) || (v0 > l01 + margin && v1 > l01 + margin)) continue;
             }
             const LV vq = line.Meet(planes[q].c);
@@ -313,6 +328,7 @@ void Walker::WalkLine(const Walk& w) {
             xe = position(ve, e);
             const Vec3 h = cd.P * xe.homogeneous();
             p1 = Vec2(h.x() / h.z(), h.y() / h.z());
+            dd = p1 - p0, l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
             // The new end's parameter along the original segment.
             t_end = len > 0 ? std::clamp((p1 - p0).dot(d01) / (len * len), 0.0, 1.0) : 1.0;
           }
@@ -360,7 +376,7 @@ bool Walker::Run(const std::vector<LineEdge>& viewing,
   }
   cam_order_.resize(n);
   std::iota(cam_order_.begin(), cam_order_.end(), 0);
-  marks_.reserve(4 * viewing.size() + 16);
+  marks_.Reserve(4 * viewing.size() + 16);
   // The viewing edges: both ends known, the ray line marked there.
   for (const LineEdge& v : viewing) {
     Emit(v.a, v.b, v.x, v.y);

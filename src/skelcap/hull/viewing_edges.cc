@@ -212,7 +212,7 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     const Vec3 h0 = cd.P * xs.homogeneous(), h1 = cd.P * xt.homogeneous();
     const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
     const Vec2 d01 = p1 - p0;
-    const double l01 = d01.norm();
+    const double l01 = d01.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
     cand_.clear();
     const int cbin = Candidates(j, i, p0, p1);
     res_->num_candidates += static_cast<long long>(cand_.size());
@@ -235,9 +235,12 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
       const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
       if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
       if (l01 > margin) {
-        const double r0 = Cross2(d01, sg.a - p0) / l01, r1 = Cross2(d01, sg.b - p0) / l01;
+        // Products by the inverse length (a last-bit difference matters
+        // only 1e-6 px from the pre-test's limit; the exact tests decide).
+        const Vec2 ea = sg.a - p0, eb = sg.b - p0;
+        const double r0 = Cross2(d01, ea) * il01, r1 = Cross2(d01, eb) * il01;
         if ((r0 > margin && r1 > margin) || (r0 < -margin && r1 < -margin)) continue;
-        const double u0 = d01.dot(sg.a - p0) / l01, u1 = d01.dot(sg.b - p0) / l01;
+        const double u0 = d01.dot(ea) * il01, u1 = d01.dot(eb) * il01;
         if ((u0 < -margin && u1 < -margin) || (u0 > l01 + margin && u1 > l01 + margin)) continue;
       }
       ++res_->num_crossing_tests;

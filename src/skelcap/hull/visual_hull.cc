@@ -843,13 +843,14 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
     if (problem->empty()) *problem = what;
   };
   HullMesh& mesh = res->mesh;
-  std::unordered_map<uint64_t, int> out_id;
-  out_id.reserve(2 * res->num_segments + 16);
+  // Mesh vertex id + 1 per key (0: not emitted yet).
+  KeyMap<int> out_id;
+  out_id.Reserve(2 * res->num_segments + 16);
   auto emit_vertex = [&](uint64_t key) {
-    auto it = out_id.find(key);
-    if (it != out_id.end()) return it->second;
+    int& slot = out_id.At(key);
+    if (slot > 0) return slot - 1;
     const int id = static_cast<int>(mesh.vertices.size());
-    out_id.emplace(key, id);
+    slot = id + 1;
     int q[3];
     UnpackKey(key, q);
     mesh.vertices.push_back(IntersectPlanes(planes[q[0]].c, planes[q[1]].c, planes[q[2]].c));
