@@ -107,15 +107,22 @@ BENCHMARK(BM_TrackerStep)
     ->Arg(static_cast<int>(Prediction::kParticleFilter))
     ->Unit(benchmark::kMillisecond);
 
-// Automatic initialization (16 candidate fits).
+// Automatic initialization (the candidate fits and the re-seeds); flexed:
+// InitOptions::try_flexed_arms (the 12 flexed-arm re-seeds of the winner).
 void BM_InitializePose(benchmark::State& state) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   const Frames& frames = WalkFrames(model);
+  InitOptions options;
+  options.try_flexed_arms = state.range(0) != 0;
+  int candidates = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(InitializePose(model, frames.points[0], InitOptions()));
+    const InitResult init = InitializePose(model, frames.points[0], options);
+    candidates = init.num_candidates;
+    benchmark::DoNotOptimize(init);
   }
+  state.counters["candidates"] = candidates;
 }
-BENCHMARK(BM_InitializePose)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_InitializePose)->ArgName("flexed")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // The limb rescue (FitOptions::limb_rescue_min_points) on the walk's frame
 // 288 as track saw it (fit/testdata/, 1428 medial points with radii).

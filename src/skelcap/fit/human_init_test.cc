@@ -115,6 +115,44 @@ TEST(HumanInitTest, FirstFrameOfTheKickStartsFacingTheRightWay) {
   ExpectInitializedOnTheTruth(MakeHumanFrame("10_06.bvh", "kick"), "kick frame 0");
 }
 
+// Frame 0 of CMU 01_01 as `skelcap track` saw it (`skelcap synth --motion
+// data/motions/cmu/01_01.bvh --no-images --no-background`, `skelcap track
+// --frames 0:1 --save-medial`: 1550 points; the truth row in
+// 0101_frame0_joints3d.csv): the left hand raised to the face (truth wrist
+// 1.47 m, 6 cm above the left shoulder, the elbow out at 1.27 m). No start
+// candidate has a forearm pointing up; before the flexed-arm re-seeds
+// (InitOptions::try_flexed_arms, fit/flexed_arm_seeds.h) the start ended with
+// that forearm hanging: left wrist 507-545 mm off at 1.69-1.76 m (377 at
+// 1.74); with them worst joint 44-53 mm at every height (session 9).
+TEST(HumanInitTest, Cmu0101Frame0StartsWithTheLeftHandAtTheFace) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const std::vector<Vec3> points = ReadMedialPly(dir / "0101_track_frame0_medial.ply").points;
+  ASSERT_EQ(points.size(), 1550u);
+  const JointPositions truth = *ReadJointTable(dir / "0101_frame0_joints3d.csv").rows.at(0).joints;
+  for (double height : {1.70, 1.75}) {  // around track's estimate, 1.721 m
+    const BodyModel model(ModelSpec::Default(), height);
+    Pose pose = InitializePose(model, points, InitOptions()).pose;
+    PoseFitter fitter(&model);
+    fitter.Fit(points, FitOptions(), &pose);  // what Tracker::Step does after the start
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const JointPositions j = model.Joints(kin);
+    double worst = 0.0;
+    int worst_joint = 0;
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double e = (j[k] - truth[k]).norm();
+      if (e > worst) {
+        worst = e;
+        worst_joint = k;
+      }
+    }
+    std::printf("height %.3f m: worst %.1f mm (%s), left wrist %.1f mm\n", height, 1e3 * worst,
+                kJointNames[worst_joint], 1e3 * (j[kLWrist] - truth[kLWrist]).norm());
+    EXPECT_LT(worst, 0.080) << "height " << height << ": " << kJointNames[worst_joint];
+    EXPECT_GT(j[kLWrist].z() - j[kLElbow].z(), 0.1) << "height " << height;  // the hand is up
+  }
+}
+
 // Frame 0 of the standard walk (`skelcap synth`, 6 cameras, exact masks) as
 // `skelcap track` saw it on 2026-12-13 (--save-medial: 958 points; the lower
 // half of the right forearm touches the hip and has almost no points). The

@@ -435,6 +435,11 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
   };
   best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
                                      &best.pose, &best.fit, keeps_forward);
+  if (options.try_flexed_arms) {
+    best.num_candidates += ReseedFlexedArms(model, &fitter, points, options.fit,
+                                            options.flexed_arms, keeps_forward, &best.pose,
+                                            &best.fit);
+  }
   // Per-limb local search: every arm and leg re-seeded with the rest fixed
   // (the candidates move all limbs together, so one limb can end in a wrong
   // basin that another candidate's limb avoided).

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "skelcap/body/skeleton_model.h"
+#include "skelcap/fit/flexed_arm_seeds.h"
 #include "skelcap/fit/pose_fitter.h"
 
 namespace skelcap {
@@ -80,6 +81,13 @@ struct InitOptions {
   // it found more likely but wrong arms (right wrist 63 -> 252 mm on frame 0
   // of the test capture, 83 -> 88 mm on frame 40; docs/results/fit.md).
   bool local_search = false;
+  // Then each arm re-seeded with its forearm flexed up (the hand at the face
+  // or on the shoulder, fit/flexed_arm_seeds.h), kept if more likely by
+  // flexed_arms.min_gain_nats: no candidate above reaches such a forearm
+  // (CMU 01_01's frame 0 started with its raised left hand hanging, 531 mm
+  // off; docs/results/fit.md, session 9).
+  bool try_flexed_arms = true;
+  FlexedArmSeedOptions flexed_arms;
   // A forearm closer than this fraction of the height to the spine segment
   // is inside the torso (a pose the medial points of the torso sheet can
   // make likely: frame 0 of the walk's test capture put the right wrist on

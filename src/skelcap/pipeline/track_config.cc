@@ -247,6 +247,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("tracker", "limb_retry_frames", &t.limb_retry_frames,
         "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
   b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
+  b.Bool("tracker", "init_flexed_arms", &t.init.try_flexed_arms,
+         "the automatic initialization also re-seeds each arm with its forearm flexed up (hand at the face or shoulder)");
   b.Int("tracker", "max_fit_points", &t.max_fit_points,
         "point budget: a frame with more medial points is tracked on this many of them (an even thinning); 0 = all");
   b.Bool("tracker", "floor_from_top", &t.floor_from_top,
