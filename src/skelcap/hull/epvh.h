@@ -30,8 +30,12 @@
 //     face-by-face builder orients its segments, and the mesh is assembled
 //     by the same code (AssembleHull), which depends only on the set of edges.
 // Limitation: a connected part of the hull without any viewing edge (every
-// vertex a triple point or on the box) is not reached by the walk; none
-// occurs on the synthetic scenes or the 414 walk frames (docs/results/hull.md).
+// vertex a triple point or on the box) is not reached by the walk. None
+// occurs on the synthetic test scenes, but the 0.7 px walk has 207 such parts
+// on 147 of its 414 frames (convex, 0.02-39 mm across, up to 85 mm from the
+// rest of the hull): there the EPVH mesh is the face-by-face mesh without
+// them, which is why kFaceByFace stays the default (docs/results/hull.md,
+// sessions 8 and 9).
 #pragma once
 
 #include <string>

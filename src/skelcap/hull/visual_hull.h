@@ -76,11 +76,14 @@ struct Box3 {
   double Diagonal() const { return IsEmpty() ? 0.0 : (max - min).norm(); }
 };
 
-// How the hull is computed; both give the same mesh (the same exact
-// predicates on the same planes; tested on the synthetic scenes and the walk).
+// How the hull is computed. Both ask the same exact predicates of the same
+// planes and give byte-identical meshes, except that kEpvh omits the parts
+// of the hull that hold no viewing edge (hull/epvh.h; 147 of the 414 walk
+// frames have such parts, mm to cm convex slivers). Tested on the synthetic
+// scenes and the walk.
 enum class HullMethod {
-  kFaceByFace,  // every cone face clipped by the others (this header's algorithm)
-  kEpvh,        // viewing edges, walked cone-cone edges, faces (hull/epvh.h)
+  kFaceByFace,  // every cone face clipped by the others (this header's algorithm; complete)
+  kEpvh,        // viewing edges, walked cone-cone edges, faces (hull/epvh.h; ~2x faster)
 };
 const char* HullMethodName(HullMethod method);
 
