@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "skelcap/core/error.h"
+#include "skelcap/fit/length_adaptation.h"
 
 namespace skelcap {
 namespace {
@@ -494,6 +495,9 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
   SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
                   "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
+  SKELCAP_REQUIRE(adapt_lengths_frames >= 1, "TrackerOptions.adapt_lengths_frames must be >= 1");
+  SKELCAP_REQUIRE(adapt_lengths_stride >= 1, "TrackerOptions.adapt_lengths_stride must be >= 1");
+  adapt.Check();
   SKELCAP_REQUIRE(max_fit_points == 0 || max_fit_points >= fit.min_points,
                   "TrackerOptions.max_fit_points must be 0 (no budget) or >= fit.min_points (" +
                       std::to_string(fit.min_points) + "), got " +
@@ -544,11 +548,61 @@ std::string TrackResult::BriefReport() const {
 }
 
 Tracker::Tracker(const BodyModel& model, const TrackerOptions& options)
-    : model_(model), options_(options), fitter_(&model_), rng_(options.seed) {
+    : start_model_(model), model_(model), options_(options), fitter_(&model_), rng_(options.seed) {
   options_.Check();
+  length_factors_.fill(1.0);
+}
+
+void Tracker::SetLengthFactors(const std::array<double, kNumSegments>& factors) {
+  length_factors_ = factors;
+  model_ = BodyModel(ScaleSegmentLengths(start_model_.spec(), factors), start_model_.height_m());
+}
+
+void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                           TrackResult* result) {
+  if (!options_.adapt_lengths || adapt_points_.size() >= static_cast<size_t>(
+                                                            options_.adapt_lengths_frames)) {
+    return;
+  }
+  const bool good = result->status == FrameStatus::kInitialized ||
+                    result->status == FrameStatus::kTracked ||
+                    result->status == FrameStatus::kLimbRecovered;
+  if (!good || result->frame % options_.adapt_lengths_stride != 0) return;
+  adapt_points_.push_back(points);
+  adapt_poses_.push_back(*pose);
+  if (adapt_points_.size() < static_cast<size_t>(options_.adapt_lengths_frames)) return;
+  // Adapt on the collected frames with the floor at its own height (a model
+  // of the right size stands on it), then measure the floor offset again.
+  FitOptions fit_options = options_.fit;
+  fit_options.floor_contact_offset_m = 0.0;
+  const LengthAdaptResult adapted =
+      AdaptSegmentLengths(model_, adapt_points_, fit_options, options_.adapt, &adapt_poses_);
+  std::array<double, kNumSegments> factors{};
+  for (int s = 0; s < kNumSegments; ++s) factors[s] = length_factors_[s] * adapted.factors[s];
+  SetLengthFactors(factors);
+  *pose = adapt_poses_.back();
+  options_.fit.floor_contact_offset_m = 0.0;
+  if (options_.floor_from_top && options_.fit.floor_contact_sigma_m > 0) {
+    const double excess = StatureExcess(model_, *pose, points);
+    if (excess > options_.floor_from_top_tolerance_m) {
+      options_.fit.floor_contact_offset_m = -excess;
+    }
+  }
+  *fit = fitter_.Fit(points, options_.fit, pose);
+  result->lengths_adapted = true;
+  std::ostringstream os;
+  os << "; segment lengths adapted on " << adapt_points_.size() << " frames (" << adapted.Brief()
+     << ")";
+  result->message += os.str();
+  // The collected frames are not needed any more (the count stays full).
+  adapt_points_.assign(adapt_points_.size(), {});
+  adapt_poses_.assign(adapt_poses_.size(), Pose());
 }
 
 void Tracker::Reset() {
+  SetLengthFactors(std::array<double, kNumSegments>{1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1});
+  adapt_points_.clear();
+  adapt_poses_.clear();
   initialized_ = false;
   have_before_last_ = false;
   recent_ll_.clear();
@@ -572,6 +626,9 @@ TrackerState Tracker::state() const {
   st.limb_failures = limb_failures_;
   st.floor_offset_m = options_.fit.floor_contact_offset_m;
   st.travel = travel_;
+  st.length_factors.assign(length_factors_.begin(), length_factors_.end());
+  st.adapt_points = adapt_points_;
+  st.adapt_poses = adapt_poses_;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -602,6 +659,22 @@ void Tracker::Restore(const TrackerState& st) {
   limb_failures_ = st.limb_failures;
   options_.fit.floor_contact_offset_m = st.floor_offset_m;
   travel_ = st.travel;
+  SKELCAP_REQUIRE(st.length_factors.empty() || st.length_factors.size() == kNumSegments,
+                  "tracker state: " << st.length_factors.size() << " length factors, not "
+                                    << kNumSegments);
+  SKELCAP_REQUIRE(st.adapt_points.size() == st.adapt_poses.size(),
+                  "tracker state: " << st.adapt_points.size() << " adaptation frames but "
+                                    << st.adapt_poses.size() << " poses");
+  std::array<double, kNumSegments> factors{};
+  factors.fill(1.0);
+  for (size_t s = 0; s < st.length_factors.size(); ++s) {
+    SKELCAP_REQUIRE(std::isfinite(st.length_factors[s]) && st.length_factors[s] > 0,
+                    "tracker state: length factor " << s << " is not a positive number");
+    factors[s] = st.length_factors[s];
+  }
+  SetLengthFactors(factors);
+  adapt_points_ = st.adapt_points;
+  adapt_poses_ = st.adapt_poses;
 }
 
 Pose Tracker::Predict() {
@@ -866,8 +939,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     // The travel window restarts after a flag, flagged or re-initialized.
     if (backwards) travel_.clear();
   }
+  AdaptLengths(points, &pose, &fit, &result);
   result.fit = fit;
   result.floor_offset_m = options_.fit.floor_contact_offset_m;
+  result.length_factors = length_factors_;
   Fill(pose, &result);
   // A limb whose support is back may be re-seeded at once when it is lost
   // again; a fresh start forgets the waits.
@@ -883,7 +958,8 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
   const bool good =
       result.status == FrameStatus::kTracked || result.status == FrameStatus::kLimbRecovered;
   before_last_ = last_;
-  have_before_last_ = initialized_ && frames_since_pose_ == 1 && good && last_good_;
+  have_before_last_ =
+      initialized_ && frames_since_pose_ == 1 && good && last_good_ && !result.lengths_adapted;
   last_good_ = good || result.status == FrameStatus::kInitialized;
   last_ = pose;
   last_joints_ = result.joints;

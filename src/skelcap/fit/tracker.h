@@ -22,6 +22,7 @@
 
 #include "skelcap/body/skeleton_model.h"
 #include "skelcap/fit/flexed_arm_seeds.h"
+#include "skelcap/fit/length_adaptation.h"
 #include "skelcap/fit/pose_fitter.h"
 
 namespace skelcap {
@@ -230,6 +231,18 @@ struct TrackerOptions {
   // and kick give 760-1 600 (unchanged by 2000); docs/results/tracking.md,
   // session 8. 0 = no budget; else >= FitOptions::min_points.
   int max_fit_points = 2000;
+  // The body model adapts to the person (fit/length_adaptation.h): once
+  // adapt_lengths_frames frames have a pose (initialized, tracked or a limb
+  // recovered; one every adapt_lengths_stride frames from the start),
+  // AdaptSegmentLengths estimates the 12 segment lengths from them, and the
+  // track goes on with that model (the floor offset of floor_from_top is
+  // measured again on it); the earlier frames keep their poses. The factors
+  // are in TrackResult::length_factors and that frame's message.
+  // docs/results/size.md, session 9. frames >= 1, stride >= 1.
+  bool adapt_lengths = false;
+  int adapt_lengths_frames = 8;
+  int adapt_lengths_stride = 1;
+  LengthAdaptOptions adapt;
   void Check() const;
 };
 
@@ -279,6 +292,10 @@ struct TrackResult {
   bool walking_backwards = false;  // TrackerOptions::backwards_window_s
   double running_median_log_likelihood = 0.0;
   double floor_offset_m = 0.0;  // floor contact offset in use (TrackerOptions::floor_from_top)
+  // Segment lengths / the starting model's (TrackerOptions::adapt_lengths);
+  // all 1 until they are adapted. lengths_adapted: on this frame.
+  std::array<double, kNumSegments> length_factors{};
+  bool lengths_adapted = false;
   int candidates_tried = 0;  // fits beyond the first (re-initialization)
   double total_ms = 0.0;
   std::string BriefReport() const;
@@ -305,6 +322,12 @@ struct TrackerState {
   // restarted, oldest first (TrackerOptions::backwards_window_s).
   std::vector<std::array<double, 4>> travel;
   std::string rng;                                  // std::mt19937 state (operator<< text)
+  // Length adaptation (TrackerOptions::adapt_lengths): the factors in use
+  // (all 1 = the starting model; empty = all 1), and the frames collected
+  // for it so far (points and poses).
+  std::vector<double> length_factors;
+  std::vector<std::vector<Vec3>> adapt_points;
+  std::vector<Pose> adapt_poses;
 };
 
 class Tracker {
@@ -320,7 +343,10 @@ class Tracker {
   TrackResult Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m);
   // Forgets the track; the next Step initializes.
   void Reset();
+  // The model in use (after a length adaptation, the adapted one).
   const BodyModel& model() const { return model_; }
+  // Segment lengths / the starting model's (all 1 until adapted).
+  const std::array<double, kNumSegments>& length_factors() const { return length_factors_; }
   // Checkpoints (TrackerState).
   TrackerState state() const;
   void Restore(const TrackerState& state);  // throws skelcap::Error on a bad rng text
@@ -340,7 +366,17 @@ class Tracker {
                     Pose* pose, FitSummary* fit, TrackResult* result);
   void Fill(const Pose& pose, TrackResult* result) const;
 
-  BodyModel model_;
+  // The length adaptation's collection and, when due, the adaptation itself
+  // (then *pose, *fit and result's message change).
+  void AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                    TrackResult* result);
+  void SetLengthFactors(const std::array<double, kNumSegments>& factors);
+
+  BodyModel start_model_;  // as given
+  BodyModel model_;        // in use
+  std::array<double, kNumSegments> length_factors_{};
+  std::vector<std::vector<Vec3>> adapt_points_;
+  std::vector<Pose> adapt_poses_;
   TrackerOptions options_;
   PoseFitter fitter_;
   std::mt19937 rng_;

@@ -255,6 +255,17 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "a model that stands taller than the points at the start lowers the floor contact's target by the difference (a shorter one stays on the floor)");
   b.Double("tracker", "floor_from_top_tolerance_m", &t.floor_from_top_tolerance_m,
            "stature difference (m) below which floor_from_top changes nothing");
+  b.Bool("tracker", "adapt_lengths", &t.adapt_lengths,
+         "estimate the 12 segment lengths from the first tracked frames and track on with them");
+  b.Int("tracker", "adapt_lengths_frames", &t.adapt_lengths_frames,
+        "frames the length adaptation uses (from the start, one every adapt_lengths_stride)");
+  b.Int("tracker", "adapt_lengths_stride", &t.adapt_lengths_stride,
+        "one frame of every this many is used by the length adaptation");
+  b.Int("tracker", "adapt_rounds", &t.adapt.rounds, "length adaptation: pose fits + length steps");
+  b.Double("tracker", "adapt_prior_sigma", &t.adapt.prior_sigma,
+           "length adaptation: sigma of each log length factor towards the starting model");
+  b.Double("tracker", "adapt_coverage_weight", &t.adapt.coverage_weight,
+           "length adaptation: weight of the term that keeps a segment from reaching past its points");
   return entries;
 }
 

@@ -1,0 +1,318 @@
+#include "skelcap/fit/length_adaptation.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "skelcap/core/error.h"
+
+namespace skelcap {
+namespace {
+
+double SegmentDistance(const Vec3& x, const Vec3& a, const Vec3& b) {
+  const Vec3 e = b - a;
+  const double ee = e.squaredNorm();
+  const double u = ee > 0 ? std::clamp((x - a).dot(e) / ee, 0.0, 1.0) : 0.0;
+  return (x - a - u * e).norm();
+}
+
+// One frame's attachments at its pose: (point, segment, sqrt(w) / sigma),
+// and each segment's support.
+struct FrameData {
+  std::vector<PointSegmentPair> pairs;
+  std::array<double, kNumSegments> support{};  // sum_i w_ij
+};
+
+// The fit's E-step (pose_fitter.cc: the mixture with priors by primitive
+// length, Gaussian distances, the uniform outlier class), without annealing.
+FrameData Attach(const BodyModel& model, const std::vector<Vec3>& points, const Pose& pose,
+                 const FitOptions& fit) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  std::array<double, kNumSegments> log_c{}, inv_2s2{}, inv_sigma{};
+  double total = 0.0;
+  for (int s = 0; s < kNumSegments; ++s) total += (kin.tip[s] - kin.base[s]).norm();
+  const double inlier = fit.outlier_class ? 1.0 - fit.outlier_probability : 1.0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    const double sigma = model.sigma_m(s) * fit.sigma_scale;
+    const double len = std::max((kin.tip[s] - kin.base[s]).norm(), 1e-6);
+    log_c[s] = std::log(inlier * len / total) - std::log(std::sqrt(2.0 * M_PI) * sigma);
+    inv_2s2[s] = 0.5 / (sigma * sigma);
+    inv_sigma[s] = 1.0 / sigma;
+  }
+  const double log_outlier =
+      fit.outlier_class ? std::log(fit.outlier_probability / fit.outlier_range_m) : -INFINITY;
+  FrameData data;
+  std::array<double, kNumSegments> l{};
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    double lmax = log_outlier;
+    for (int s = 0; s < kNumSegments; ++s) {
+      const double d = SegmentDistance(points[i], kin.base[s], kin.tip[s]);
+      l[s] = log_c[s] - inv_2s2[s] * d * d;
+      lmax = std::max(lmax, l[s]);
+    }
+    double sum = fit.outlier_class ? std::exp(log_outlier - lmax) : 0.0;
+    for (int s = 0; s < kNumSegments; ++s) {
+      l[s] = std::exp(l[s] - lmax);
+      sum += l[s];
+    }
+    for (int s = 0; s < kNumSegments; ++s) {
+      l[s] /= sum;
+      data.support[s] += l[s];
+    }
+    for (int k = 0; k < fit.nearest_segments; ++k) {
+      int best = -1;
+      double wbest = std::max(fit.min_pair_weight, 1e-12);
+      for (int s = 0; s < kNumSegments; ++s) {
+        if (l[s] >= wbest) {
+          wbest = l[s];
+          best = s;
+        }
+      }
+      if (best < 0) break;
+      data.pairs.push_back({i, best, std::sqrt(wbest) * inv_sigma[best]});
+      l[best] = -1.0;
+    }
+  }
+  return data;
+}
+
+using LogFactors = Eigen::Matrix<double, kNumSegments, 1>;
+using PoseStep = Eigen::Matrix<double, kNumPoseParams, 1>;
+
+std::array<double, kNumSegments> Factors(const LogFactors& s) {
+  std::array<double, kNumSegments> f{};
+  for (int j = 0; j < kNumSegments; ++j) f[j] = std::exp(s[j]);
+  return f;
+}
+
+// The pose moved by a tangent step y: translation + y[0..2], rotation
+// R Exp(y[3..5]), angles + y[6..].
+Pose Moved(const Pose& pose, const PoseStep& y) {
+  Pose p = pose;
+  p.world_from_body.translation += y.head<3>();
+  p.world_from_body.rotation = pose.world_from_body.rotation * ExpSO3(y.segment<3>(3));
+  p.angles += y.tail<kNumJointAngles>();
+  return p;
+}
+
+double Excess(double a, double lo, double hi) { return a < lo ? a - lo : a > hi ? a - hi : 0.0; }
+
+// One frame's residuals at a model and pose, the attachments held: the data
+// pairs, the floor contact, the joint limits (as the fit's M-step,
+// fit/skeleton_problem.h).
+void FrameResiduals(const BodyModel& model, const std::vector<Vec3>& x, const Pose& pose,
+                    const FrameData& data, const FitOptions& fit, Eigen::VectorXd* r) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const int n = static_cast<int>(data.pairs.size());
+  r->resize(n + 1 + kNumJointAngles);
+  for (int k = 0; k < n; ++k) {
+    const PointSegmentPair& p = data.pairs[static_cast<size_t>(k)];
+    (*r)[k] = p.scale * SegmentDistance(x[static_cast<size_t>(p.point)], kin.base[p.segment],
+                                        kin.tip[p.segment]);
+  }
+  double floor = 0.0;
+  if (fit.floor_contact_sigma_m > 0) {
+    const double target =
+        model.spec().ankle_height_fraction * model.height_m() + fit.floor_contact_offset_m;
+    floor = (std::min(kin.end[kLShin].z(), kin.end[kRShin].z()) - target) /
+            fit.floor_contact_sigma_m;
+  }
+  (*r)[n] = floor;
+  for (int k = 0; k < kNumModelJoints; ++k) {
+    const SegmentSpec& seg = model.spec().segments[kJointSegment[k]];
+    for (int c = 0; c < 2; ++c) {
+      const auto& lim = c == 0 ? seg.alpha_limits : seg.beta_limits;
+      const double a = pose.angles[2 * k + c];
+      (*r)[n + 1 + 2 * k + c] =
+          fit.limit_sigma_rad > 0 ? Excess(a, lim[0], lim[1]) / fit.limit_sigma_rad : 0.0;
+    }
+  }
+}
+
+// The objective: 1/2 sum of squared residuals + coverage_weight x sum over
+// frames and segments of the support times the log length factor (the
+// 1 / length of a density uniform along the primitive) + the prior.
+struct Objective {
+  const BodyModel& start;
+  const std::vector<std::vector<Vec3>>& frames;
+  const std::vector<FrameData>& data;
+  const FitOptions& fit;
+  const LengthAdaptOptions& options;
+  LogFactors support_total;  // sum over frames of each segment's support
+
+  double Value(const LogFactors& s, const std::vector<Pose>& poses) const {
+    const BodyModel model(ScaleSegmentLengths(start.spec(), Factors(s)), start.height_m());
+    double v = 0.0;
+    Eigen::VectorXd r;
+    for (size_t f = 0; f < frames.size(); ++f) {
+      FrameResiduals(model, frames[f], poses[f], data[f], fit, &r);
+      v += 0.5 * r.squaredNorm();
+    }
+    v += options.coverage_weight * support_total.dot(s);
+    v += 0.5 * (s / options.prior_sigma).squaredNorm();
+    return v;
+  }
+};
+
+}  // namespace
+
+namespace {
+
+// One damped Gauss-Newton step on the lengths and all the poses together
+// (the poses eliminated by their Schur complement; numerical Jacobians).
+// Returns false when no step lowers the objective.
+bool JointStep(const Objective& obj, double* damping, LogFactors* s, std::vector<Pose>* poses) {
+  const size_t nf = obj.frames.size();
+  const ModelSpec& spec0 = obj.start.spec();
+  const double h0 = obj.start.height_m();
+  const BodyModel model(ScaleSegmentLengths(spec0, Factors(*s)), h0);
+  constexpr double kHs = 1e-4, kHy = 1e-5;
+  std::vector<BodyModel> plus, minus;
+  for (int j = 0; j < kNumSegments; ++j) {
+    LogFactors sp = *s, sm = *s;
+    sp[j] += kHs;
+    sm[j] -= kHs;
+    plus.emplace_back(ScaleSegmentLengths(spec0, Factors(sp)), h0);
+    minus.emplace_back(ScaleSegmentLengths(spec0, Factors(sm)), h0);
+  }
+  const double w_prior = 1.0 / (obj.options.prior_sigma * obj.options.prior_sigma);
+  Eigen::Matrix<double, kNumSegments, kNumSegments> C =
+      w_prior * Eigen::Matrix<double, kNumSegments, kNumSegments>::Identity();
+  LogFactors gs = w_prior * *s + obj.options.coverage_weight * obj.support_total;
+  std::vector<Eigen::Matrix<double, kNumPoseParams, kNumPoseParams>> A(nf);
+  std::vector<Eigen::Matrix<double, kNumPoseParams, kNumSegments>> B(nf);
+  std::vector<PoseStep> gy(nf);
+  Eigen::VectorXd r0, rp, rm;
+  for (size_t f = 0; f < nf; ++f) {
+    const Pose& pose = (*poses)[f];
+    FrameResiduals(model, obj.frames[f], pose, obj.data[f], obj.fit, &r0);
+    Eigen::MatrixXd Jy(r0.size(), kNumPoseParams), Js(r0.size(), kNumSegments);
+    for (int k = 0; k < kNumPoseParams; ++k) {
+      PoseStep y = PoseStep::Zero();
+      y[k] = kHy;
+      FrameResiduals(model, obj.frames[f], Moved(pose, y), obj.data[f], obj.fit, &rp);
+      y[k] = -kHy;
+      FrameResiduals(model, obj.frames[f], Moved(pose, y), obj.data[f], obj.fit, &rm);
+      Jy.col(k) = (rp - rm) / (2.0 * kHy);
+    }
+    for (int j = 0; j < kNumSegments; ++j) {
+      FrameResiduals(plus[static_cast<size_t>(j)], obj.frames[f], pose, obj.data[f], obj.fit, &rp);
+      FrameResiduals(minus[static_cast<size_t>(j)], obj.frames[f], pose, obj.data[f], obj.fit,
+                     &rm);
+      Js.col(j) = (rp - rm) / (2.0 * kHs);
+    }
+    A[f] = Jy.transpose() * Jy;
+    B[f] = Jy.transpose() * Js;
+    gy[f] = Jy.transpose() * r0;
+    C += Js.transpose() * Js;
+    gs += Js.transpose() * r0;
+  }
+  const double before = obj.Value(*s, *poses);
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    Eigen::Matrix<double, kNumSegments, kNumSegments> S = C;
+    S.diagonal() *= 1.0 + *damping;
+    LogFactors rhs = gs;
+    std::vector<Eigen::LDLT<Eigen::Matrix<double, kNumPoseParams, kNumPoseParams>>> Ainv(nf);
+    for (size_t f = 0; f < nf; ++f) {
+      Eigen::Matrix<double, kNumPoseParams, kNumPoseParams> Ad = A[f];
+      Ad.diagonal() *= 1.0 + *damping;
+      Ad.diagonal().array() += 1e-9;
+      Ainv[f].compute(Ad);
+      S -= B[f].transpose() * Ainv[f].solve(B[f]);
+      rhs -= B[f].transpose() * Ainv[f].solve(gy[f]);
+    }
+    LogFactors ds = -S.ldlt().solve(rhs);
+    const double largest = ds.cwiseAbs().maxCoeff();
+    if (largest > obj.options.max_step) ds *= obj.options.max_step / largest;
+    const double bound = std::log(1.0 + obj.options.max_change);
+    const LogFactors trial_s = (*s + ds).cwiseMax(-bound).cwiseMin(bound);
+    std::vector<Pose> trial_poses(nf);
+    for (size_t f = 0; f < nf; ++f) {
+      const PoseStep dy = -Ainv[f].solve(gy[f] + B[f] * (trial_s - *s));
+      trial_poses[f] = Moved((*poses)[f], dy);
+    }
+    if (obj.Value(trial_s, trial_poses) < before) {
+      *s = trial_s;
+      *poses = std::move(trial_poses);
+      *damping = std::max(1e-4, *damping * 0.3);
+      return true;
+    }
+    *damping *= 10.0;
+  }
+  return false;
+}
+
+}  // namespace
+
+void LengthAdaptOptions::Check() const {
+  SKELCAP_REQUIRE(rounds >= 1, "LengthAdaptOptions.rounds must be >= 1");
+  SKELCAP_REQUIRE(gauss_newton_steps >= 1, "LengthAdaptOptions.gauss_newton_steps must be >= 1");
+  SKELCAP_REQUIRE(prior_sigma > 0, "LengthAdaptOptions.prior_sigma must be > 0");
+  SKELCAP_REQUIRE(max_step > 0, "LengthAdaptOptions.max_step must be > 0");
+  SKELCAP_REQUIRE(max_change > 0, "LengthAdaptOptions.max_change must be > 0");
+  SKELCAP_REQUIRE(coverage_weight >= 0, "LengthAdaptOptions.coverage_weight must be >= 0");
+}
+
+ModelSpec ScaleSegmentLengths(const ModelSpec& spec,
+                              const std::array<double, kNumSegments>& factors) {
+  ModelSpec out = spec;
+  for (int s = 0; s < kNumSegments; ++s) out.segments[s].length_fraction *= factors[s];
+  return out;
+}
+
+std::string LengthAdaptResult::Brief() const {
+  std::ostringstream os;
+  os.precision(3);
+  for (int s = 0; s < kNumSegments; ++s) {
+    os << (s ? ", " : "") << kSegmentNames[s] << " " << factors[s];
+  }
+  return os.str();
+}
+
+LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
+                                      const std::vector<std::vector<Vec3>>& frames,
+                                      const FitOptions& fit, const LengthAdaptOptions& options,
+                                      std::vector<Pose>* poses) {
+  options.Check();
+  fit.Check();
+  SKELCAP_REQUIRE(poses != nullptr && poses->size() == frames.size(),
+                  "AdaptSegmentLengths: " << frames.size() << " frames but "
+                                          << (poses ? poses->size() : 0) << " poses");
+  LengthAdaptResult result;
+  LogFactors s = LogFactors::Zero();
+  std::vector<FrameData> data(frames.size());
+  const double nf = std::max<double>(1.0, static_cast<double>(frames.size()));
+  auto attach_all = [&](const BodyModel& current, LogFactors* support) {
+    PoseFitter fitter(&current);
+    support->setZero();
+    for (size_t f = 0; f < frames.size(); ++f) {
+      fitter.Fit(frames[f], fit, &(*poses)[f]);
+      data[f] = Attach(current, frames[f], (*poses)[f], fit);
+      for (int j = 0; j < kNumSegments; ++j) (*support)[j] += data[f].support[j];
+    }
+  };
+  double damping = 1e-3;
+  for (int round = 0; round < options.rounds; ++round) {
+    const BodyModel current(ScaleSegmentLengths(model.spec(), Factors(s)), model.height_m());
+    Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
+    attach_all(current, &obj.support_total);
+    if (round == 0) result.cost_before = obj.Value(s, *poses) / nf;
+    for (int step = 0; step < options.gauss_newton_steps; ++step) {
+      if (!JointStep(obj, &damping, &s, poses)) break;
+    }
+    result.rounds = round + 1;
+  }
+  result.factors = Factors(s);
+  result.spec = ScaleSegmentLengths(model.spec(), result.factors);
+  // The poses on the adapted model, and the objective there.
+  const BodyModel adapted(result.spec, model.height_m());
+  Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
+  attach_all(adapted, &obj.support_total);
+  result.cost_after = obj.Value(s, *poses) / nf;
+  return result;
+}
+
+}  // namespace skelcap

@@ -1,0 +1,172 @@
+#include "skelcap/fit/length_adaptation.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "skelcap/body/model_perturbation.h"
+#include "skelcap/core/error.h"
+#include "skelcap/fit/synthetic_points.h"
+#include "skelcap/fit/tracker.h"
+
+namespace skelcap {
+namespace {
+
+// Eight frames of fit/synthetic_points' walk of `truth`, one every 4 (a gait
+// cycle is 30 frames), and the truth poses.
+void WalkFrames(const BodyModel& truth, std::vector<std::vector<Vec3>>* frames,
+                std::vector<Pose>* poses, int count = 8, int stride = 4) {
+  WalkOptions walk;
+  walk.start_heading_rad = 0.7;
+  std::mt19937 rng(21);
+  for (int k = 0; k < count; ++k) {
+    const Pose p = SyntheticWalkPose(truth, walk, stride * k);
+    frames->push_back(SampleMedialPoints(truth, p, PointSamplingOptions(), &rng));
+    poses->push_back(p);
+  }
+}
+
+// Largest relative error of a model's segment lengths against the truth's.
+double WorstLengthError(const BodyModel& model, const BodyModel& truth, int* worst = nullptr) {
+  double e = 0.0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    const double es = std::abs(model.length_m(s) / truth.length_m(s) - 1.0);
+    if (es > e) {
+      e = es;
+      if (worst) *worst = s;
+    }
+  }
+  return e;
+}
+
+// The paper's size experiment in small (body/model_perturbation.h, the
+// bench's 20 %: every segment 20 % too long or too short, signs of seed 5,
+// which folded the walk's head for 85 frames in session 8): from the truth
+// poses on the wrong model, the lengths come back within a few per cent.
+TEST(LengthAdaptationTest, AModelTwentyPercentOffRecoversItsLengths) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses);
+  for (uint64_t seed : {2u, 5u}) {
+    const BodyModel wrong(PerturbSegmentLengths(ModelSpec::Default(), 0.2, seed), 1.75);
+    std::vector<Pose> start = poses;
+    const LengthAdaptResult r =
+        AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, LengthAdaptOptions(), &start);
+    const BodyModel adapted(r.spec, 1.75);
+    int worst = -1;
+    const double after = WorstLengthError(adapted, truth, &worst);
+    double mean = 0.0;
+    for (int s = 0; s < kNumSegments; ++s) {
+      mean += std::abs(adapted.length_m(s) / truth.length_m(s) - 1.0) / kNumSegments;
+    }
+    std::printf("seed %d: %s; worst %s %.1f %%, mean %.1f %%, cost %.1f -> %.1f per frame\n",
+                static_cast<int>(seed), r.Brief().c_str(), kSegmentNames[worst], 100.0 * after,
+                100.0 * mean, r.cost_before, r.cost_after);
+    EXPECT_NEAR(WorstLengthError(wrong, truth), 0.2, 1e-9);
+    // Measured (session 9): worst 10.6 % (seed 2, l_shin) / 6.7 % (seed 5,
+    // l_upper_arm), mean 3-4 %.
+    EXPECT_LT(after, 0.12) << "seed " << seed << ": " << kSegmentNames[worst];
+    EXPECT_LT(mean, 0.05) << "seed " << seed;
+    EXPECT_LT(r.cost_after, r.cost_before);
+  }
+}
+
+// The right model stays the right model.
+TEST(LengthAdaptationTest, TheRightModelKeepsItsLengths) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses);
+  const LengthAdaptResult r =
+      AdaptSegmentLengths(truth, frames, TrackerOptions().fit, LengthAdaptOptions(), &poses);
+  std::printf("right model: %s\n", r.Brief().c_str());
+  // Measured (session 9): within 0.94-1.06 (l_forearm 1.06, l_upper_arm 0.957).
+  for (int s = 0; s < kNumSegments; ++s) EXPECT_NEAR(r.factors[s], 1.0, 0.075) << kSegmentNames[s];
+}
+
+// Through the tracker (TrackerOptions::adapt_lengths): the frame that
+// completes the collection reports the factors and tracks on the adapted
+// model, the later frames keep it, and a checkpoint taken while the frames
+// are being collected resumes to the same results. (How good the lengths
+// are from the tracker's own poses is measured on the size bench,
+// docs/results/size.md: on this synthetic walk, from poses tracked on the
+// wrong model, they were not better than the wrong model's.)
+TEST(LengthAdaptationTest, TheTrackerAdaptsItsModelAndCheckpointsTheCollection) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  const BodyModel wrong(PerturbSegmentLengths(ModelSpec::Default(), 0.2, 5), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses, 6, 2);
+  TrackerOptions options;
+  options.adapt_lengths = true;
+  options.adapt_lengths_frames = 3;
+  options.adapt.rounds = 2;
+  options.adapt.gauss_newton_steps = 2;
+  Tracker tracker(wrong, options);
+  std::vector<TrackResult> results;
+  TrackerState mid;
+  int adapted_at = -1;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    if (f == 1) mid = tracker.state();
+    results.push_back(tracker.Step(frames[f]));
+    ASSERT_TRUE(results.back().has_pose) << f;
+    if (results.back().lengths_adapted) {
+      EXPECT_EQ(adapted_at, -1) << "adapted twice";
+      adapted_at = static_cast<int>(f);
+    }
+  }
+  ASSERT_GE(adapted_at, 2);
+  ASSERT_LT(adapted_at, 5);
+  const TrackResult& at = results[static_cast<size_t>(adapted_at)];
+  EXPECT_NE(at.message.find("segment lengths adapted on 3 frames"), std::string::npos)
+      << at.message;
+  double moved = 0.0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    EXPECT_EQ(results[static_cast<size_t>(adapted_at - 1)].length_factors[s], 1.0);
+    moved = std::max(moved, std::abs(at.length_factors[s] - 1.0));
+    EXPECT_NEAR(tracker.model().length_m(s), wrong.length_m(s) * at.length_factors[s], 1e-12);
+  }
+  EXPECT_GT(moved, 0.01);
+  EXPECT_EQ(results.back().length_factors, at.length_factors);
+  Tracker resumed(wrong, options);
+  resumed.Restore(mid);
+  for (size_t f = 1; f < frames.size(); ++f) {
+    const TrackResult r = resumed.Step(frames[f]);
+    EXPECT_EQ(r.params, results[f].params) << f;
+    EXPECT_EQ(r.length_factors, results[f].length_factors) << f;
+  }
+  // Reset goes back to the starting model.
+  tracker.Reset();
+  EXPECT_EQ(tracker.model().length_m(kSpine), wrong.length_m(kSpine));
+}
+
+TEST(LengthAdaptationTest, ScalesOnlyTheLengths) {
+  std::array<double, kNumSegments> f{};
+  f.fill(1.0);
+  f[kSpine] = 0.8;
+  f[kRShin] = 1.25;
+  const ModelSpec spec = ScaleSegmentLengths(ModelSpec::Default(), f);
+  const ModelSpec d = ModelSpec::Default();
+  EXPECT_DOUBLE_EQ(spec.segments[kSpine].length_fraction, 0.8 * d.segments[kSpine].length_fraction);
+  EXPECT_DOUBLE_EQ(spec.segments[kRShin].length_fraction, 1.25 * d.segments[kRShin].length_fraction);
+  EXPECT_DOUBLE_EQ(spec.segments[kLShin].length_fraction, d.segments[kLShin].length_fraction);
+  EXPECT_DOUBLE_EQ(spec.segments[kRShin].extension_fraction, d.segments[kRShin].extension_fraction);
+}
+
+TEST(LengthAdaptationTest, BadInputThrows) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::vector<Pose> poses(1);
+  LengthAdaptOptions bad;
+  bad.rounds = 0;
+  EXPECT_THROW(AdaptSegmentLengths(model, {{}}, FitOptions(), bad, &poses), Error);
+  EXPECT_THROW(AdaptSegmentLengths(model, {{}, {}}, FitOptions(), LengthAdaptOptions(), &poses),
+               Error);
+  TrackerOptions t;
+  t.adapt_lengths_frames = 0;
+  EXPECT_THROW(t.Check(), Error);
+}
+
+}  // namespace
+}  // namespace skelcap
