@@ -48,13 +48,15 @@ std::string Slurp(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// poses.jsonl without the per-frame timings (the only field allowed to differ).
+// poses.jsonl without the per-frame timings, wall and CPU (the only fields
+// allowed to differ).
 std::string PosesWithoutTimes(const fs::path& p) {
   std::ifstream in(p);
   std::string out;
   for (std::string line; std::getline(in, line);) {
     auto j = nlohmann::json::parse(line);
     j.erase("times_ms");
+    j.erase("cpu_ms");
     out += j.dump() + "\n";
   }
   return out;
