@@ -77,8 +77,12 @@ TEST(TrackerTest, InitializationFindsHeadingAndSidesFromEveryDirection) {
     const Pose truth = SyntheticWalkPose(model, walk, 4);  // mid-stride: knees bent
     const InitResult init = InitializePose(
         model, SampleMedialPoints(model, truth, PointSamplingOptions(), &rng), InitOptions());
-    // Standing arms down / raised, seated at two pelvis heights.
-    EXPECT_EQ(init.num_candidates, 4 * InitOptions().num_headings);
+    // Standing arms down / raised, seated at two pelvis heights; then the
+    // flexed-arm re-seeds of the winner (InitOptions::try_flexed_arms: two
+    // arms x upper-arm directions x face and shoulder).
+    EXPECT_EQ(init.num_candidates,
+              4 * InitOptions().num_headings +
+                  2 * 2 * static_cast<int>(FlexedArmSeedOptions().upper_arm_directions.size()));
     Kinematics kin;
     model.Forward(init.pose, &kin);
     EXPECT_LT(MaxJointError(model.Joints(kin), TruthJoints(model, truth)), 0.06)
