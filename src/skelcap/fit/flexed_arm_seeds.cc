@@ -74,6 +74,12 @@ int ReseedFlexedArms(const BodyModel& model, PoseFitter* fitter, const std::vect
       const FitSummary f = fitter->Fit(points, fit, &seed);
       ++tried;
       if (f.status == FitSummary::Status::kFailed || f.log_likelihood <= needed) continue;
+      if (options.elbow_below_shoulder) {
+        Kinematics kin;
+        model.Forward(seed, &kin);
+        const Vec3 up = seed.world_from_body.rotation.col(2);
+        if ((kin.end[upper_arm] - kin.start[upper_arm]).dot(up) >= 0.0) continue;
+      }
       if (f.log_likelihood > best_fit.log_likelihood && (!acceptable || acceptable(seed))) {
         best = seed;
         best_fit = f;

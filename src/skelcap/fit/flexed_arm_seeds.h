@@ -41,6 +41,12 @@ struct FlexedArmSeedOptions {
   // track's frame 0 right wrist 390 mm off without the margin); CMU 01_01's
   // raised hand gains 0.27-0.30 (docs/results/fit.md, session 9).
   double min_gain_nats = 0.05;
+  // And only if its elbow ends below its shoulder (the seeds' posture): on
+  // the real capture's frame 0 (data/real/uu-4cam, seated, no truth) a right
+  // arm re-seeded so gained 0.06 nats/point with the elbow ending 10 cm
+  // above the shoulder, raised into the head's volume; kept out until a
+  // truth says otherwise (docs/results/fit.md, session 9).
+  bool elbow_below_shoulder = true;
   // Throws skelcap::Error if a direction does not point down or is zero.
   void Check() const;
 };
