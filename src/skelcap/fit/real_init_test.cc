@@ -46,7 +46,13 @@ struct RealFrame {
 // Frames of the bundled capture through the chain of pipeline/track.cc.
 std::vector<RealFrame> MakeRealFrames(const std::vector<int>& indices) {
   Capture capture = Capture::Open(fs::path(SKELCAP_TEST_DATA_DIR) / "real/uu-4cam");
-  CaptureSilhouettes source(&capture, CaptureSilhouetteOptions{});
+  // The contours these tests were written on (0.7 px, the default until
+  // session 9): at 0.8 px the start without the tilt rule is already upright
+  // on frame 0 (13 degrees), so StartsUpright... could no longer show the
+  // rule at work; the rule's own checks pass at 0.8 px too.
+  CaptureSilhouetteOptions silhouette_options;
+  silhouette_options.silhouette.simplify_tolerance_px = 0.7;
+  CaptureSilhouettes source(&capture, silhouette_options);
   const std::vector<Camera>& cameras = capture.cameras();
   std::vector<RealFrame> frames;
   for (int f : indices) {

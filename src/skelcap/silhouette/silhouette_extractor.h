@@ -30,7 +30,10 @@ struct SilhouetteOptions {
   CleanupOptions cleanup;
   // Douglas-Peucker tolerance of the contour polygons, pixels (>= 0; 0 keeps
   // the exact crack polygons, which have a vertex at every boundary turn).
-  double simplify_tolerance_px = 0.7;
+  // 0.8 px (0.7 until session 9): 28 % fewer hull vertices on the walk, hull
+  // and medial stages ~30 % cheaper, walk and kick pose errors unchanged
+  // within their spread (docs/results/tracking.md, session 9).
+  double simplify_tolerance_px = 0.8;
   // Keep the simplified contours of the camera simple and mutually disjoint
   // (SimplifyCrackContours, contour_simplify.h): a Douglas-Peucker shortcut
   // that would cross or touch another contour segment is rejected. Same
