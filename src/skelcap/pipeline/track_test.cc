@@ -88,13 +88,16 @@ TEST_F(TrackTest, TracksTheWalkAndWritesEveryOutput) {
     // The triangulated surface points: the hull's vertices and the 3 cm
     // resampling of its faces (no thinning by default).
     EXPECT_GT(j["surface_points"].get<int>(), j["hull"]["vertices"].get<int>());
-    // Each stage's thread CPU time is its own work: positive, never more
-    // than its wall time (each stage runs on one thread), summed in total.
+    // Each stage's thread CPU time is its own work: positive, not more than
+    // its wall time (each stage runs on one thread), summed in total. The two
+    // clocks are read at slightly different instants, so on an idle machine
+    // (CPU == wall) the CPU time can exceed the wall time by microseconds:
+    // the bound allows 1 % + 0.1 ms, far below a stage counted twice.
     const auto& cpu = j["cpu_ms"];
     double sum = 0.0;
     for (const char* stage : {"silhouettes", "hull", "medial", "fit"}) {
       EXPECT_GT(cpu[stage].get<double>(), 0.0) << stage;
-      EXPECT_LE(cpu[stage].get<double>(), j["times_ms"][stage].get<double>() + 1e-3) << stage;
+      EXPECT_LE(cpu[stage].get<double>(), 1.01 * j["times_ms"][stage].get<double>() + 0.1) << stage;
       sum += cpu[stage].get<double>();
     }
     EXPECT_NEAR(cpu["total"].get<double>(), sum, 1e-9);
