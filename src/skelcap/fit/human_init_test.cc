@@ -107,6 +107,34 @@ void ExpectInitializedOnTheTruth(const HumanFrame& frame, const char* what) {
   EXPECT_LT(worst, 0.150) << what;
 }
 
+// The start as Tracker::Step runs it (InitializePose, then one Fit) at a model
+// height, scored against the truth: the joints and the worst joint's error.
+struct StartResult {
+  JointPositions joints;
+  double worst = 0.0;
+  int worst_joint = 0;
+};
+
+StartResult StartAndScore(double height, const std::vector<Vec3>& points,
+                          const JointPositions& truth) {
+  const BodyModel model(ModelSpec::Default(), height);
+  Pose pose = InitializePose(model, points, InitOptions()).pose;
+  PoseFitter fitter(&model);
+  fitter.Fit(points, FitOptions(), &pose);  // what Tracker::Step does after the start
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  StartResult r;
+  r.joints = model.Joints(kin);
+  for (int k = 0; k < kNumJoints; ++k) {
+    const double e = (r.joints[k] - truth[k]).norm();
+    if (e > r.worst) {
+      r.worst = e;
+      r.worst_joint = k;
+    }
+  }
+  return r;
+}
+
 TEST(HumanInitTest, FirstFrameOfTheWalkStartsFacingTheRightWay) {
   ExpectInitializedOnTheTruth(MakeHumanFrame("104_22.bvh", "walk"), "walk frame 0");
 }
@@ -130,22 +158,10 @@ TEST(HumanInitTest, Cmu0101Frame0StartsWithTheLeftHandAtTheFace) {
   ASSERT_EQ(points.size(), 1550u);
   const JointPositions truth = *ReadJointTable(dir / "0101_frame0_joints3d.csv").rows.at(0).joints;
   for (double height : {1.70, 1.75}) {  // around track's estimate, 1.721 m
-    const BodyModel model(ModelSpec::Default(), height);
-    Pose pose = InitializePose(model, points, InitOptions()).pose;
-    PoseFitter fitter(&model);
-    fitter.Fit(points, FitOptions(), &pose);  // what Tracker::Step does after the start
-    Kinematics kin;
-    model.Forward(pose, &kin);
-    const JointPositions j = model.Joints(kin);
-    double worst = 0.0;
-    int worst_joint = 0;
-    for (int k = 0; k < kNumJoints; ++k) {
-      const double e = (j[k] - truth[k]).norm();
-      if (e > worst) {
-        worst = e;
-        worst_joint = k;
-      }
-    }
+    const StartResult r = StartAndScore(height, points, truth);
+    const JointPositions& j = r.joints;
+    const double worst = r.worst;
+    const int worst_joint = r.worst_joint;
     std::printf("height %.3f m: worst %.1f mm (%s), left wrist %.1f mm\n", height, 1e3 * worst,
                 kJointNames[worst_joint], 1e3 * (j[kLWrist] - truth[kLWrist]).norm());
     EXPECT_LT(worst, 0.080) << "height " << height << ": " << kJointNames[worst_joint];
@@ -172,25 +188,10 @@ TEST(HumanInitTest, TrackedWalkFrame0StartsWithTheRightForearmDown) {
   ASSERT_EQ(points.size(), 958u);
   const JointPositions truth = *truth_table.rows.at(0).joints;
   for (double height : {1.70, 1.72, 1.735, 1.75, 1.77}) {
-    const BodyModel model(ModelSpec::Default(), height);
-    Pose pose = InitializePose(model, points, InitOptions()).pose;
-    PoseFitter fitter(&model);
-    fitter.Fit(points, FitOptions(), &pose);  // what Tracker::Step does after the start
-    Kinematics kin;
-    model.Forward(pose, &kin);
-    const JointPositions j = model.Joints(kin);
-    double worst = 0.0;
-    int worst_joint = 0;
-    for (int k = 0; k < kNumJoints; ++k) {
-      const double e = (j[k] - truth[k]).norm();
-      if (e > worst) {
-        worst = e;
-        worst_joint = k;
-      }
-    }
-    std::printf("height %.3f m: worst %.1f mm (%s)\n", height, 1e3 * worst,
-                kJointNames[worst_joint]);
-    EXPECT_LT(worst, 0.120) << "height " << height << ": " << kJointNames[worst_joint];
+    const StartResult r = StartAndScore(height, points, truth);
+    std::printf("height %.3f m: worst %.1f mm (%s)\n", height, 1e3 * r.worst,
+                kJointNames[r.worst_joint]);
+    EXPECT_LT(r.worst, 0.120) << "height " << height << ": " << kJointNames[r.worst_joint];
   }
 }
 

@@ -6,16 +6,10 @@
 #include <sstream>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/geometry.h"
 
 namespace skelcap {
 namespace {
-
-double SegmentDistance(const Vec3& x, const Vec3& a, const Vec3& b) {
-  const Vec3 e = b - a;
-  const double ee = e.squaredNorm();
-  const double u = ee > 0 ? std::clamp((x - a).dot(e) / ee, 0.0, 1.0) : 0.0;
-  return (x - a - u * e).norm();
-}
 
 // One frame's attachments at its pose: (point, segment, sqrt(w) / sigma),
 // and each segment's support.
@@ -48,7 +42,7 @@ FrameData Attach(const BodyModel& model, const std::vector<Vec3>& points, const 
   for (int i = 0; i < static_cast<int>(points.size()); ++i) {
     double lmax = log_outlier;
     for (int s = 0; s < kNumSegments; ++s) {
-      const double d = SegmentDistance(points[i], kin.base[s], kin.tip[s]);
+      const double d = PointSegmentDistance(points[i], kin.base[s], kin.tip[s]);
       l[s] = log_c[s] - inv_2s2[s] * d * d;
       lmax = std::max(lmax, l[s]);
     }
@@ -110,7 +104,7 @@ void FrameResiduals(const BodyModel& model, const std::vector<Vec3>& x, const Po
   r->resize(n + 1 + kNumJointAngles);
   for (int k = 0; k < n; ++k) {
     const PointSegmentPair& p = data.pairs[static_cast<size_t>(k)];
-    (*r)[k] = p.scale * SegmentDistance(x[static_cast<size_t>(p.point)], kin.base[p.segment],
+    (*r)[k] = p.scale * PointSegmentDistance(x[static_cast<size_t>(p.point)], kin.base[p.segment],
                                         kin.tip[p.segment]);
   }
   double floor = 0.0;

@@ -79,6 +79,7 @@ void BM_WalkEpvh(benchmark::State& state) { WalkHull(state, HullMethod::kEpvh); 
 BENCHMARK(BM_WalkHull)
     ->Arg(35)
     ->Arg(70)
+    ->Arg(80)
     ->Arg(100)
     ->Arg(150)
     ->Arg(200)
@@ -123,8 +124,8 @@ void BM_WalkViewingEdges(benchmark::State& state) {
   state.counters["setup_ms"] = setup_ms / n;
   state.counters["rays_ms"] = rays_ms / n;
 }
-BENCHMARK(BM_WalkEpvh)->Arg(35)->Arg(70)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_WalkViewingEdges)->Arg(35)->Arg(70)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WalkEpvh)->Arg(35)->Arg(70)->Arg(80)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WalkViewingEdges)->Arg(35)->Arg(70)->Arg(80)->Arg(100)->Iterations(30)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace skelcap

@@ -5,18 +5,9 @@
 #include <limits>
 
 #include "skelcap/core/error.h"
+#include "skelcap/core/geometry.h"
 
 namespace skelcap {
-
-
-namespace {
-double SegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double l2 = ab.squaredNorm();
-  const double t = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-}  // namespace
 
 BoneDistanceStats MedialDistanceToBones(const MedialPoints& medial, const JointPositions& joints,
                                         double tolerance_m) {
@@ -28,7 +19,7 @@ BoneDistanceStats MedialDistanceToBones(const MedialPoints& medial, const JointP
     double best = std::numeric_limits<double>::infinity();
     int bone = 0;
     for (int k = 0; k < kNumBones; ++k) {
-      const double d = SegmentDistance(p, joints[kBoneJoints[k][0]], joints[kBoneJoints[k][1]]);
+      const double d = PointSegmentDistance(p, joints[kBoneJoints[k][0]], joints[kBoneJoints[k][1]]);
       if (d < best) {
         best = d;
         bone = k;

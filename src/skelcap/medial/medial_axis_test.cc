@@ -17,7 +17,6 @@ namespace skelcap {
 namespace {
 
 using testing::Capsule;
-using testing::DistanceToSegment;
 using testing::kTestPi;
 
 constexpr double kDeg = kTestPi / 180.0;
@@ -30,7 +29,7 @@ class CapsuleUnionInside : public InsideTest {
     for (size_t i = 0; i < points.size(); ++i) {
       inside[i] = 0;
       for (const Capsule& c : caps_)
-        if (DistanceToSegment(points[i], c.a, c.b) < c.radius_m) inside[i] = 1;
+        if (PointSegmentDistance(points[i], c.a, c.b) < c.radius_m) inside[i] = 1;
     }
   }
 
@@ -47,7 +46,7 @@ std::vector<Vec3> SampleCapsuleUnion(const std::vector<Capsule>& caps, double sp
     for (const Vec3& p : m.vertices) {
       bool covered = false;
       for (size_t j = 0; j < caps.size() && !covered; ++j)
-        covered = j != k && DistanceToSegment(p, caps[j].a, caps[j].b) < caps[j].radius_m;
+        covered = j != k && PointSegmentDistance(p, caps[j].a, caps[j].b) < caps[j].radius_m;
       if (!covered) out.push_back(p);
     }
   }
@@ -188,7 +187,7 @@ TEST(MedialAxis, StickFigurePointsLieOnTheBones) {
     double best = 1e9;
     size_t part = 0;
     for (size_t k = 0; k < caps.size(); ++k) {
-      const double d = DistanceToSegment(p, caps[k].a, caps[k].b);
+      const double d = PointSegmentDistance(p, caps[k].a, caps[k].b);
       if (d < best) {
         best = d;
         part = k;

@@ -94,8 +94,8 @@ TEST(MeshInsideTest, DisjointPartsAndReversedOrientation) {
   int n_in = 0;
   for (int i = 0; i < 4000; ++i) {
     const Vec3 p(u(rng) * 0.7 - 0.1, u(rng) * 0.6 - 0.1, u(rng));
-    const double d1 = testing::DistanceToSegment(p, Vec3(0, 0, 0), Vec3(0, 0, 1));
-    const double d2 = testing::DistanceToSegment(p, Vec3(0.5, 0, 0), Vec3(0.5, 0.4, 0.8));
+    const double d1 = PointSegmentDistance(p, Vec3(0, 0, 0), Vec3(0, 0, 1));
+    const double d2 = PointSegmentDistance(p, Vec3(0.5, 0, 0), Vec3(0.5, 0.4, 0.8));
     const bool in = a.Contains(p);
     ASSERT_EQ(in, b.Contains(p));
     if (d1 < 0.095 || d2 < 0.075) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "skelcap/core/geometry.h"
 #include "skelcap/core/types.h"
 #include "skelcap/hull/hull_mesh.h"
 
@@ -139,12 +140,6 @@ struct Capsule {
   Vec3 a, b;
   double radius_m;
 };
-
-inline double DistanceToSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-  return (a + t * ab - p).norm();
-}
 
 // A 1.75 m stick figure in a walking-like pose (left arm forward and bent,
 // right leg back): 12 capsules on the 12 segments of the skeletal model, with
