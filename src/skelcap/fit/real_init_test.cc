@@ -22,6 +22,7 @@
 #include <filesystem>
 
 #include "skelcap/body/skeleton_model.h"
+#include "skelcap/core/geometry.h"
 #include "skelcap/core/polygon.h"
 #include "skelcap/fit/tracker.h"
 #include "skelcap/hull/visual_hull.h"
@@ -46,10 +47,10 @@ struct RealFrame {
 // Frames of the bundled capture through the chain of pipeline/track.cc.
 std::vector<RealFrame> MakeRealFrames(const std::vector<int>& indices) {
   Capture capture = Capture::Open(fs::path(SKELCAP_TEST_DATA_DIR) / "real/uu-4cam");
-  // The contours these tests were written on (0.7 px, the default until
-  // session 9): at 0.8 px the start without the tilt rule is already upright
-  // on frame 0 (13 degrees), so StartsUpright... could no longer show the
-  // rule at work; the rule's own checks pass at 0.8 px too.
+  // The contours these tests were written on (0.7 px, the default): at 0.8 px
+  // (measured in session 9) the start without the tilt rule is already
+  // upright on frame 0 (13 degrees), so StartsUpright... could no longer show
+  // the rule at work; the rule's own checks pass at 0.8 px too.
   CaptureSilhouetteOptions silhouette_options;
   silhouette_options.silhouette.simplify_tolerance_px = 0.7;
   CaptureSilhouettes source(&capture, silhouette_options);
@@ -101,12 +102,6 @@ struct Verdict {
   }
 };
 
-double DistanceToSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
-  return (p - (a + t * ab)).norm();
-}
-
 Verdict Judge(const BodyModel& model, const RealFrame& frame, const Pose& pose) {
   Verdict v;
   Kinematics kin;
@@ -132,7 +127,7 @@ Verdict Judge(const BodyModel& model, const RealFrame& frame, const Pose& pose) 
   for (const Vec3& p : frame.medial) {
     double d = 1e300;
     for (int s = 0; s < kNumSegments; ++s)
-      d = std::min(d, DistanceToSegment(p, kin.start[s], kin.tip[s]));
+      d = std::min(d, PointSegmentDistance(p, kin.start[s], kin.tip[s]));
     if (d < 0.10) ++near;
   }
   v.covered = frame.medial.empty() ? 0.0 : static_cast<double>(near) / frame.medial.size();

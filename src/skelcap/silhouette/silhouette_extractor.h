@@ -30,10 +30,12 @@ struct SilhouetteOptions {
   CleanupOptions cleanup;
   // Douglas-Peucker tolerance of the contour polygons, pixels (>= 0; 0 keeps
   // the exact crack polygons, which have a vertex at every boundary turn).
-  // 0.8 px (0.7 until session 9): 28 % fewer hull vertices on the walk, hull
-  // and medial stages ~30 % cheaper, walk and kick pose errors unchanged
-  // within their spread (docs/results/tracking.md, session 9).
-  double simplify_tolerance_px = 0.8;
+  // 0.7 px. Session 9 measured 0.8 px: 28 % fewer hull vertices on the walk,
+  // hull and medial stages ~30 % cheaper, walk and kick pose errors unchanged,
+  // but the model-size experiment worse (frames with a bone > 30 deg off per
+  // 100 at 10 % / 20 % size error: 3.6 / 27.4 at 0.7 px, 18.2 / 31.8 at 0.8,
+  // 18.0 / 32.2 at 0.75; docs/results/size.md), so 0.7 stays.
+  double simplify_tolerance_px = 0.7;
   // Keep the simplified contours of the camera simple and mutually disjoint
   // (SimplifyCrackContours, contour_simplify.h): a Douglas-Peucker shortcut
   // that would cross or touch another contour segment is rejected. Same
