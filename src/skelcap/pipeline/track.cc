@@ -11,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -20,6 +19,7 @@
 #include <sstream>
 
 #include "skelcap/body/model_perturbation.h"
+#include "skelcap/core/cpu_timer.h"
 #include "skelcap/core/error.h"
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/capture.h"
@@ -41,11 +41,7 @@ double MsSince(Clock::time_point t0) {
 }
 
 // CPU time of the calling thread, milliseconds.
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+double ThreadCpuMs() { return 1e3 * ThreadCpuSeconds(); }
 
 // Everything computed for one frame before the fit.
 struct FrameWork {

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "skelcap/core/error.h"
-#include "skelcap/synth/cpu_timer.h"
+#include "skelcap/core/cpu_timer.h"
 
 namespace skelcap {
 namespace {

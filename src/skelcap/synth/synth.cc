@@ -18,7 +18,7 @@
 #include "skelcap/io/atomic_file.h"
 #include "skelcap/io/calibration.h"
 #include "skelcap/io/joint_table.h"
-#include "skelcap/synth/cpu_timer.h"
+#include "skelcap/core/cpu_timer.h"
 #include "skelcap/synth/png_writer.h"
 
 namespace skelcap {
