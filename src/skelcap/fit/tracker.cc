@@ -547,10 +547,25 @@ std::string TrackResult::BriefReport() const {
   return os.str();
 }
 
+namespace {
+
+// The length factors of the starting model: every segment x 1.
+std::array<double, kNumSegments> StartingLengthFactors() {
+  std::array<double, kNumSegments> f{};
+  f.fill(1.0);
+  return f;
+}
+
+}  // namespace
+
 Tracker::Tracker(const BodyModel& model, const TrackerOptions& options)
-    : start_model_(model), model_(model), options_(options), fitter_(&model_), rng_(options.seed) {
+    : start_model_(model),
+      model_(model),
+      length_factors_(StartingLengthFactors()),
+      options_(options),
+      fitter_(&model_),
+      rng_(options.seed) {
   options_.Check();
-  length_factors_.fill(1.0);
 }
 
 void Tracker::SetLengthFactors(const std::array<double, kNumSegments>& factors) {
@@ -600,7 +615,7 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
 }
 
 void Tracker::Reset() {
-  SetLengthFactors(std::array<double, kNumSegments>{1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1});
+  SetLengthFactors(StartingLengthFactors());
   adapt_points_.clear();
   adapt_poses_.clear();
   initialized_ = false;
@@ -665,8 +680,7 @@ void Tracker::Restore(const TrackerState& st) {
   SKELCAP_REQUIRE(st.adapt_points.size() == st.adapt_poses.size(),
                   "tracker state: " << st.adapt_points.size() << " adaptation frames but "
                                     << st.adapt_poses.size() << " poses");
-  std::array<double, kNumSegments> factors{};
-  factors.fill(1.0);
+  std::array<double, kNumSegments> factors = StartingLengthFactors();
   for (size_t s = 0; s < st.length_factors.size(); ++s) {
     SKELCAP_REQUIRE(std::isfinite(st.length_factors[s]) && st.length_factors[s] > 0,
                     "tracker state: length factor " << s << " is not a positive number");

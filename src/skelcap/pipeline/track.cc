@@ -348,7 +348,21 @@ JointPositions JointsFromJson(const nlohmann::json& j) {
   return out;
 }
 
+// The length adaptation's collected frames: per frame its points as
+// [x, y, z] (an empty list once the adaptation has run).
+nlohmann::json PointFramesJson(const std::vector<std::vector<Vec3>>& frames) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& points : frames) {
+    nlohmann::json f = nlohmann::json::array();
+    for (const Vec3& p : points) f.push_back({p.x(), p.y(), p.z()});
+    j.push_back(std::move(f));
+  }
+  return j;
+}
+
 nlohmann::json StateJson(const TrackerState& st) {
+  nlohmann::json adapt_poses = nlohmann::json::array();
+  for (const Pose& p : st.adapt_poses) adapt_poses.push_back(PoseJson(p));
   return {{"frame", st.frame},
           {"initialized", st.initialized},
           {"last", PoseJson(st.last)},
@@ -362,6 +376,9 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"limb_failures", st.limb_failures},
           {"floor_offset_m", st.floor_offset_m},
           {"travel", st.travel},
+          {"length_factors", st.length_factors},
+          {"adapt_points", PointFramesJson(st.adapt_points)},
+          {"adapt_poses", std::move(adapt_poses)},
           {"rng", st.rng}};
 }
 
@@ -385,6 +402,27 @@ TrackerState StateFromJson(const nlohmann::json& j) {
       SKELCAP_REQUIRE(t.is_array() && t.size() == 4, "travel: expected 4 numbers per frame");
       st.travel.push_back({JsonDouble(t[0]), JsonDouble(t[1]), JsonDouble(t[2]), JsonDouble(t[3])});
     }
+  }
+  // Absent in checkpoints written before TrackerOptions::adapt_lengths was
+  // checkpointed (then the starting model, nothing collected).
+  if (j.contains("length_factors")) {
+    for (const auto& v : j.at("length_factors")) st.length_factors.push_back(JsonDouble(v));
+  }
+  if (j.contains("adapt_points")) {
+    for (const auto& f : j.at("adapt_points")) {
+      SKELCAP_REQUIRE(f.is_array(), "adapt_points: expected a list of points per frame");
+      std::vector<Vec3> points;
+      points.reserve(f.size());
+      for (const auto& p : f) {
+        Vec3 x;
+        ReadVector(p, &x, 3, "adapt_points point");
+        points.push_back(x);
+      }
+      st.adapt_points.push_back(std::move(points));
+    }
+  }
+  if (j.contains("adapt_poses")) {
+    for (const auto& p : j.at("adapt_poses")) st.adapt_poses.push_back(PoseFromJson(p));
   }
   // Absent in checkpoints written before the back-off.
   for (auto [key, out] : {std::pair{"limb_wait", &st.limb_wait}, {"limb_failures", &st.limb_failures}}) {

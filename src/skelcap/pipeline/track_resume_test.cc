@@ -183,6 +183,45 @@ TEST_F(TrackResumeTest, ResumeRefusesOtherOptionsOrNoCheckpoint) {
   }
 }
 
+// With the length adaptation (TrackerOptions::adapt_lengths) the checkpoint
+// carries the adapted factors and the frames collected for it: a run
+// stopped while collecting (after 2 of the 4 frames) or after the
+// adaptation (frame 3) resumes to the files of one uninterrupted run.
+TEST_F(TrackResumeTest, ResumeKeepsTheAdaptedLengthsAndTheCollectedFrames) {
+  TrackOptions o = Options();
+  o.tracker.adapt_lengths = true;
+  o.tracker.adapt_lengths_frames = 4;
+  o.tracker.adapt.rounds = 2;
+  const fs::path full = Root() / "adapt_full";
+  ASSERT_TRUE(TrackCapture(CaptureDir(), full, o).complete);
+  const std::string poses = Slurp(full / "poses.jsonl");
+  ASSERT_NE(poses.find("segment lengths adapted on 4 frames"), std::string::npos);
+  // The adapted model tracks differently from the starting one.
+  ASSERT_NE(Slurp(full / "joints3d.csv"), Slurp(Root() / "full" / "joints3d.csv"));
+  for (int stop : {2, 6}) {
+    SCOPED_TRACE(stop);
+    const fs::path out = Root() / ("adapt_stop" + std::to_string(stop));
+    TrackOptions s = o;
+    s.stop_after_frames = stop;
+    TrackCapture(CaptureDir(), out, s);
+    const auto ck = nlohmann::json::parse(Slurp(out / "checkpoint.json"));
+    const auto& tracker = ck.at("tracker");
+    ASSERT_EQ(tracker.at("length_factors").size(), static_cast<size_t>(kNumSegments));
+    ASSERT_EQ(tracker.at("adapt_points").size(), stop < 4 ? static_cast<size_t>(stop) : 4u);
+    if (stop < 4) {
+      EXPECT_FALSE(tracker.at("adapt_points").back().empty());
+      EXPECT_EQ(tracker.at("length_factors")[0], 1.0);
+    } else {
+      EXPECT_NE(tracker.at("length_factors")[0], 1.0);
+    }
+    s.stop_after_frames = -1;
+    s.resume = true;
+    const TrackSummary r = TrackCapture(CaptureDir(), out, s);
+    EXPECT_EQ(r.resumed_from, stop);
+    ExpectSameOutputs(full, out);
+  }
+}
+
 // A real kill: a child process tracks into `out`; it is sent SIGKILL as soon
 // as its checkpoint passes frame 4, wherever it is then (inside a fit, in
 // the middle of a journal line or of a checkpoint write).
