@@ -155,10 +155,51 @@ struct Objective {
 
 namespace {
 
+// The segment of the other side (the same segment for the trunk and head).
+int Mirror(int s) {
+  switch (s) {
+    case kLUpperArm: return kRUpperArm;
+    case kRUpperArm: return kLUpperArm;
+    case kLForearm: return kRForearm;
+    case kRForearm: return kLForearm;
+    case kLThigh: return kRThigh;
+    case kRThigh: return kLThigh;
+    case kLShin: return kRShin;
+    case kRShin: return kLShin;
+    default: return s;
+  }
+}
+
+// The free parameters z of the log factors: s = P z (a column per factor
+// estimated; a symmetric pair shares one column; a fixed segment has none).
+Eigen::MatrixXd FreeParameters(const LengthAdaptOptions& options) {
+  const std::array<bool, kNumSegments> adapted = options.AdaptedSegments();
+  std::vector<std::vector<int>> columns;
+  std::array<bool, kNumSegments> done{};
+  for (int s = 0; s < kNumSegments; ++s) {
+    if (!adapted[s] || done[s]) continue;
+    std::vector<int> col{s};
+    done[s] = true;
+    const int m = Mirror(s);
+    if (options.symmetric && m != s) {
+      col.push_back(m);
+      done[m] = true;
+    }
+    columns.push_back(col);
+  }
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(kNumSegments, static_cast<Eigen::Index>(columns.size()));
+  for (size_t c = 0; c < columns.size(); ++c)
+    for (int s : columns[c]) P(s, static_cast<Eigen::Index>(c)) = 1.0;
+  return P;
+}
+
 // One damped Gauss-Newton step on the lengths and all the poses together
-// (the poses eliminated by their Schur complement; numerical Jacobians).
-// Returns false when no step lowers the objective.
-bool JointStep(const Objective& obj, double* damping, LogFactors* s, std::vector<Pose>* poses) {
+// (the poses eliminated by their Schur complement; numerical Jacobians), in
+// the free parameters s = P z. Returns false when no step lowers the
+// objective.
+bool JointStep(const Objective& obj, const Eigen::MatrixXd& P, double* damping, LogFactors* s,
+               std::vector<Pose>* poses) {
+  if (P.cols() == 0) return false;
   const size_t nf = obj.frames.size();
   const ModelSpec& spec0 = obj.start.spec();
   const double h0 = obj.start.height_m();
@@ -205,20 +246,23 @@ bool JointStep(const Objective& obj, double* damping, LogFactors* s, std::vector
     gs += Js.transpose() * r0;
   }
   const double before = obj.Value(*s, *poses);
+  const Eigen::MatrixXd Cz = P.transpose() * C * P;
+  const Eigen::VectorXd gz = P.transpose() * gs;
   for (int attempt = 0; attempt < 6; ++attempt) {
-    Eigen::Matrix<double, kNumSegments, kNumSegments> S = C;
+    Eigen::MatrixXd S = Cz;
     S.diagonal() *= 1.0 + *damping;
-    LogFactors rhs = gs;
+    Eigen::VectorXd rhs = gz;
     std::vector<Eigen::LDLT<Eigen::Matrix<double, kNumPoseParams, kNumPoseParams>>> Ainv(nf);
     for (size_t f = 0; f < nf; ++f) {
       Eigen::Matrix<double, kNumPoseParams, kNumPoseParams> Ad = A[f];
       Ad.diagonal() *= 1.0 + *damping;
       Ad.diagonal().array() += 1e-9;
       Ainv[f].compute(Ad);
-      S -= B[f].transpose() * Ainv[f].solve(B[f]);
-      rhs -= B[f].transpose() * Ainv[f].solve(gy[f]);
+      const Eigen::MatrixXd Bz = B[f] * P;
+      S -= Bz.transpose() * Ainv[f].solve(Bz);
+      rhs -= Bz.transpose() * Ainv[f].solve(gy[f]);
     }
-    LogFactors ds = -S.ldlt().solve(rhs);
+    LogFactors ds = P * (-S.ldlt().solve(rhs));
     const double largest = ds.cwiseAbs().maxCoeff();
     if (largest > obj.options.max_step) ds *= obj.options.max_step / largest;
     const double bound = std::log(1.0 + obj.options.max_change);
@@ -248,6 +292,38 @@ void LengthAdaptOptions::Check() const {
   SKELCAP_REQUIRE(max_step > 0, "LengthAdaptOptions.max_step must be > 0");
   SKELCAP_REQUIRE(max_change > 0, "LengthAdaptOptions.max_change must be > 0");
   SKELCAP_REQUIRE(coverage_weight >= 0, "LengthAdaptOptions.coverage_weight must be >= 0");
+  const std::array<bool, kNumSegments> adapted = AdaptedSegments();
+  if (symmetric) {
+    for (int s = 0; s < kNumSegments; ++s) {
+      SKELCAP_REQUIRE(adapted[s] == adapted[Mirror(s)],
+                      "LengthAdaptOptions.segments: with symmetric, "
+                          << kSegmentNames[s] << " and " << kSegmentNames[Mirror(s)]
+                          << " are adapted together or not at all (segments \"" << segments
+                          << "\")");
+    }
+  }
+}
+
+std::array<bool, kNumSegments> LengthAdaptOptions::AdaptedSegments() const {
+  std::array<bool, kNumSegments> adapted{};
+  if (segments == "all") {
+    adapted.fill(true);
+    return adapted;
+  }
+  std::istringstream in(segments);
+  for (std::string name; std::getline(in, name, ',');) {
+    const size_t a = name.find_first_not_of(" \t"), b = name.find_last_not_of(" \t");
+    name = a == std::string::npos ? "" : name.substr(a, b - a + 1);
+    if (name.empty()) continue;
+    int found = -1;
+    for (int s = 0; s < kNumSegments; ++s)
+      if (name == kSegmentNames[s]) found = s;
+    SKELCAP_REQUIRE(found >= 0, "LengthAdaptOptions.segments: unknown segment \""
+                                    << name << "\" in \"" << segments << "\" (\"all\" or of "
+                                    << "spine, shoulders, hips, head, l_upper_arm, ...)");
+    adapted[found] = true;
+  }
+  return adapted;
 }
 
 ModelSpec ScaleSegmentLengths(const ModelSpec& spec,
@@ -288,6 +364,7 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
       for (int j = 0; j < kNumSegments; ++j) (*support)[j] += data[f].support[j];
     }
   };
+  const Eigen::MatrixXd P = FreeParameters(options);
   double damping = 1e-3;
   for (int round = 0; round < options.rounds; ++round) {
     const BodyModel current(ScaleSegmentLengths(model.spec(), Factors(s)), model.height_m());
@@ -295,7 +372,7 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
     attach_all(current, &obj.support_total);
     if (round == 0) result.cost_before = obj.Value(s, *poses) / nf;
     for (int step = 0; step < options.gauss_newton_steps; ++step) {
-      if (!JointStep(obj, &damping, &s, poses)) break;
+      if (!JointStep(obj, P, &damping, &s, poses)) break;
     }
     result.rounds = round + 1;
   }

@@ -7,20 +7,21 @@
 // AdaptSegmentLengths alternates, over K frames whose poses are known
 // roughly (the tracker's first K frames):
 //   1. each frame's pose is fitted by EM (PoseFitter) on the current model;
-//   2. the E-step's attachments are taken at those poses, and the 12 length
-//      factors (log scale, one per segment) are moved by a few Gauss-Newton
-//      steps on
+//   2. the E-step's attachments are taken at those poses, and the log length
+//      factors and the K poses are moved together by a few damped
+//      Gauss-Newton steps on
 //        sum_frames sum_pairs w_ij d(X_i, s_j(pose, lengths))^2 / sigma_j^2
+//        + coverage_weight sum_frames sum_j support_j log factor_j
 //        + sum_j (log factor_j / prior_sigma)^2
-//        + sum_frames,end segments ((primitive length - the points' reach) / tip_sigma_m)^2
-//      with the poses held (d is the fit's point-to-primitive distance).
+//      (d is the fit's point-to-primitive distance; the floor contact and
+//      joint limits of the fit options are residuals too).
 // The distance alone does not see a segment that reaches past its points
-// (an end segment too long costs nothing), hence the tip term: for the
-// head, forearms and shins, the reach of their points along the primitive
-// (the tip_quantile of the attached points' projections, divided by
-// tip_reach_fraction, the share of the primitive the points cover on a
-// model of the right size). The floor contact of the fit options (if any)
-// is a residual too: the lower ankle at the model's ankle height.
+// (an end segment too long costs nothing), hence the coverage term: the
+// 1 / length of a density uniform along the primitive.
+// Only the segments named in LengthAdaptOptions::segments move, and with
+// `symmetric` a left/right pair moves as one (docs/results/size.md, session
+// 10: on a model of the right size the estimate is biased for the head,
+// hips, upper arms and shins on every motion measured).
 #pragma once
 
 #include <array>
@@ -41,7 +42,17 @@ struct LengthAdaptOptions {
   double max_change = 0.5;
   // Weight of the coverage term (see above); >= 0.
   double coverage_weight = 0.25;
+  // The segments whose length is estimated, as a comma-separated list of
+  // kSegmentNames ("all" = every one); the others keep their starting
+  // length (factor 1). Names not in kSegmentNames are an error.
+  std::string segments = "all";
+  // Left and right segments of a pair (upper arms, forearms, thighs, shins)
+  // share one factor (both must then be in `segments`, or neither).
+  bool symmetric = false;
   void Check() const;
+  // `segments` parsed: true for the segments estimated. Throws
+  // skelcap::Error naming an unknown segment.
+  std::array<bool, kNumSegments> AdaptedSegments() const;
 };
 
 struct LengthAdaptResult {

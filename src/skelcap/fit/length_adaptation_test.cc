@@ -142,6 +142,51 @@ TEST(LengthAdaptationTest, TheTrackerAdaptsItsModelAndCheckpointsTheCollection) 
   EXPECT_EQ(tracker.model().length_m(kSpine), wrong.length_m(kSpine));
 }
 
+// LengthAdaptOptions::segments and ::symmetric: the segments not named keep
+// their length exactly, a left/right pair shares one factor, and the named
+// ones come back towards the truth (a model with the spine 20 % too long,
+// the left thigh 20 % and the right 10 % too short, the rest right).
+TEST(LengthAdaptationTest, OnlyTheNamedSegmentsAdaptAndPairsShareAFactor) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::array<double, kNumSegments> off{};
+  off.fill(1.0);
+  off[kSpine] = 1.2;
+  off[kLThigh] = 0.8;
+  off[kRThigh] = 0.9;
+  const BodyModel wrong(ScaleSegmentLengths(ModelSpec::Default(), off), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses, 4, 8);
+  LengthAdaptOptions options;
+  options.rounds = 4;
+  options.segments = "spine, l_thigh,r_thigh";
+  options.symmetric = true;
+  const LengthAdaptResult r =
+      AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, options, &poses);
+  std::printf("spine and thighs, symmetric: %s\n", r.Brief().c_str());
+  for (int s = 0; s < kNumSegments; ++s) {
+    if (s != kSpine && s != kLThigh && s != kRThigh) EXPECT_EQ(r.factors[s], 1.0) << kSegmentNames[s];
+  }
+  EXPECT_EQ(r.factors[kLThigh], r.factors[kRThigh]);
+  const auto error = [&](int s) {
+    return std::abs(wrong.length_m(s) * r.factors[s] / truth.length_m(s) - 1.0);
+  };
+  EXPECT_LT(error(kSpine), 0.08);                     // was 0.2
+  EXPECT_LT(error(kLThigh) + error(kRThigh), 0.2);  // was 0.3
+  // A pair split by `segments` cannot share a factor; unknown names are named.
+  options.segments = "spine,l_thigh";
+  EXPECT_THROW(options.Check(), Error);
+  options.symmetric = false;
+  EXPECT_NO_THROW(options.Check());
+  options.segments = "spine,neck";
+  try {
+    options.Check();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"neck\""), std::string::npos) << e.what();
+  }
+}
+
 TEST(LengthAdaptationTest, ScalesOnlyTheLengths) {
   std::array<double, kNumSegments> f{};
   f.fill(1.0);

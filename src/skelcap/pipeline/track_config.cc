@@ -266,6 +266,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "length adaptation: sigma of each log length factor towards the starting model");
   b.Double("tracker", "adapt_coverage_weight", &t.adapt.coverage_weight,
            "length adaptation: weight of the term that keeps a segment from reaching past its points");
+  b.String("tracker", "adapt_segments", &t.adapt.segments,
+           "length adaptation: the segments adapted, comma-separated names or \"all\"");
+  b.Bool("tracker", "adapt_symmetric", &t.adapt.symmetric,
+         "length adaptation: left and right segments share one length factor");
   return entries;
 }
 
