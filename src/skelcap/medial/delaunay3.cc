@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "skelcap/core/error.h"
@@ -220,7 +221,31 @@ void Delaunay3Options::Check() const {
                   "Delaunay3Options.hilbert_bits = " << hilbert_bits << " must be in [1, 12]");
 }
 
-Delaunay3::Delaunay3(const Delaunay3Options& options) : options_(options) { options_.Check(); }
+namespace {
+
+#if SKELCAP_DELAUNAY3_AVX2
+bool CpuHasAvx2() {
+  // SKELCAP_MEDIAL_NO_AVX=1 in the environment forces the baseline kernel (as
+  // it forces the medial stage's scalar circumcentres).
+  static const bool has = [] {
+    const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
+    if (no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+           __builtin_cpu_supports("bmi2");
+  }();
+  return has;
+}
+#endif
+
+}  // namespace
+
+Delaunay3::Delaunay3(const Delaunay3Options& options) : options_(options) {
+  options_.Check();
+#if SKELCAP_DELAUNAY3_AVX2
+  avx2_ = options_.use_avx2 && CpuHasAvx2();
+#endif
+}
 
 int Delaunay3::Orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   long long exact = 0;
@@ -481,39 +506,6 @@ bool Delaunay3::MakeFirstTetrahedron(Delaunay3Summary* s) {
   return true;
 }
 
-int Delaunay3::Locate(int p, int start, Delaunay3Summary* s) {
-  int c = start;
-  for (int i = 0; i < 4; ++i)
-    if (cells_[c].v[i] == kInfinite) c = cells_[c].n[i] >> 2;
-  int from = -1;
-  const double* pp = &pts_[p].x;
-  for (;;) {
-    const Cell& cell = cells_[c];
-    if ((cell.v[0] | cell.v[1] | cell.v[2] | cell.v[3]) < 0) return c;  // a ghost
-    rng_ ^= rng_ << 13;
-    rng_ ^= rng_ >> 17;
-    rng_ ^= rng_ << 5;
-    const int r = static_cast<int>(rng_ & 3u);
-    const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
-                          &pts_[cell.v[3]].x};
-    int next = -1;
-    for (int t = 0; t < 4; ++t) {
-      const int i = (r + t) & 3;
-      if (i == from) continue;
-      const double* w[4] = {q[0], q[1], q[2], q[3]};
-      w[i] = pp;
-      if (OrientF(w[0], w[1], w[2], w[3], &s->num_orient_exact) < 0) {
-        next = cell.n[i];
-        break;
-      }
-    }
-    if (next < 0) return c;
-    c = next >> 2;
-    from = next & 3;
-    ++s->num_walk_steps;
-  }
-}
-
 bool Delaunay3::PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s) {
   ++s->num_perturbed;
   int ids[5] = {v[0], v[1], v[2], v[3], p};
@@ -571,122 +563,25 @@ bool Delaunay3::CoplanarHullConflict(const int v[4], int inf_pos, int p, Delauna
   return false;
 }
 
-bool Delaunay3::InConflict(int c, int p, Delaunay3Summary* s) {
-  const Cell& cell = cells_[c];
-  const double* pp = &pts_[p].x;
-  if ((cell.v[0] | cell.v[1] | cell.v[2] | cell.v[3]) >= 0) {
-    const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
-                          &pts_[cell.v[3]].x};
-    const int in = InSphereF(q, pp, &s->num_insphere_exact);
-    if (in != 0) return in > 0;
-    return PerturbedInSphere(cell.v, p, s);
-  }
-  int inf_pos = 0;
-  while (cell.v[inf_pos] != kInfinite) ++inf_pos;
-  const double* q[4];
-  for (int i = 0; i < 4; ++i) q[i] = i == inf_pos ? pp : &pts_[cell.v[i]].x;
-  const int o = OrientF(q[0], q[1], q[2], q[3], &s->num_orient_exact);
-  if (o != 0) return o > 0;
-  return CoplanarHullConflict(cell.v, inf_pos, p, s);
-}
-
-void Delaunay3::Insert(int p, Delaunay3Summary* s) {
-  const int c0 = Locate(p, last_cell_, s);
-  {
-    const Cell& cell = cells_[c0];
-    const P3& pp = pts_[p];
-    for (int i = 0; i < 4; ++i) {
-      if (cell.v[i] < 0) continue;
-      const P3& q = pts_[cell.v[i]];
-      if (q.x == pp.x && q.y == pp.y && q.z == pp.z) {
-        ++s->num_duplicates;
-        return;
-      }
-    }
-  }
-  if (stamp_ >= 127) {
-    std::fill(mark_.begin(), mark_.end(), uint8_t{0});
-    stamp_ = 0;
-  }
-  ++stamp_;
-  const uint8_t in_mark = static_cast<uint8_t>(2 * stamp_);
-  const uint8_t out_mark = static_cast<uint8_t>(2 * stamp_ + 1);
-  // The search works on local copies of the members (the byte-sized mark
-  // stores may alias anything, which would reload every member after each).
-  const Cell* const cells = cells_.data();
-  uint8_t* const mark = mark_.data();
-  int *stack = stack_.data(), *conflict = conflict_.data(), *boundary = boundary_.data();
-  size_t num_stack = 0, num_conflict = 0, num_boundary = 0;
-  auto append = [](std::vector<int>& buffer, int*& data, size_t& size, int x) {
-    if (size == buffer.size()) [[unlikely]] {
-      buffer.resize(std::max<size_t>(64, 2 * buffer.size()));
-      data = buffer.data();
-    }
-    data[size++] = x;
-  };
-  long long num_tests = 0;
-  mark[c0] = in_mark;
-  append(conflict_, conflict, num_conflict, c0);
-  append(stack_, stack, num_stack, c0);
-  while (num_stack > 0) {
-    const int c = stack[--num_stack];
-    // The 4 neighbours are distinct cells: their tests are independent, so
-    // all are done before any result is branched on.
-    int nbs[4];
-    uint8_t ms[4];
-    for (int i = 0; i < 4; ++i) {
-      nbs[i] = cells[c].n[i] >> 2;
-      ms[i] = mark[nbs[i]];
-    }
-    for (int i = 0; i < 4; ++i) {
-      if (ms[i] != in_mark && ms[i] != out_mark) {
-        ++num_tests;
-        ms[i] = InConflict(nbs[i], p, s) ? in_mark : out_mark;
-      }
-    }
-    for (int i = 0; i < 4; ++i) {
-      const int nb = nbs[i];
-      if (ms[i] == in_mark) {
-        if (mark[nb] == in_mark) continue;
-        // Its neighbours are tested soon (a stack): start loading them.
-        for (int j = 0; j < 4; ++j) __builtin_prefetch(&cells[cells[nb].n[j] >> 2]);
-        mark[nb] = in_mark;
-        append(conflict_, conflict, num_conflict, nb);
-        append(stack_, stack, num_stack, nb);
-        continue;
-      }
-      mark[nb] = out_mark;
-      append(boundary_, boundary, num_boundary, c * 4 + i);
-    }
-  }
-  s->num_conflict_tests += num_tests;
-  // The star of p over the boundary of its conflict region. Conflict cells
-  // are freed only afterwards, so their data stay readable.
-  ReserveCells(num_boundary);
-  StarLinker star = BeginStar(num_boundary);
-  Cell* const out = cells_.data();
-  for (size_t k = 0; k < num_boundary; ++k) {
-    const int b = boundary[k];
-    const int c = b >> 2, i = b & 3;
-    const int nc = NewCell();
-    // Copy, then patch in place (patching a stack copy first stalls the
-    // 16-byte copy on store forwarding); n[k != i] are set by Link.
-    Cell& cell = out[nc];
-    cell = out[c];
-    cell.v[i] = p;
-    const int outside = cell.n[i];
-    out[outside >> 2].n[outside & 3] = nc * 4 + i;
-    star.Add(nc, i);
-  }
-  s->num_cells_created += static_cast<long long>(num_boundary);
-  star.Link();
-  for (size_t k = 0; k < num_conflict; ++k) {
-    const int c = conflict[k];
-    out[c].v[0] = kDead;
-    free_.push_back(c);
-  }
-  last_cell_ = star.star[star.size - 1].cell;
-}
+// The insertion kernel, compiled twice: for baseline x86-64 (the build's
+// target) and, on x86-64 with GCC or Clang, for AVX2 + BMI1/2 (VEX
+// three-operand encoding, shlx / sarx / andn), chosen per Build at run time.
+// Both copies perform the same IEEE operations in the same order: the kernel
+// has no FMA in its target and the build is ISO C++ (-ffp-contract=off), and
+// the long double stages are x87 in both. So they give identical tetrahedra
+// in the same order and identical counters (delaunay3_test compares them).
+#define SKELCAP_D3_KERNEL(name) name##Base
+#define SKELCAP_D3_TARGET
+#include "skelcap/medial/delaunay3_kernel.inc"
+#undef SKELCAP_D3_KERNEL
+#undef SKELCAP_D3_TARGET
+#if SKELCAP_DELAUNAY3_AVX2
+#define SKELCAP_D3_KERNEL(name) name##Avx2
+#define SKELCAP_D3_TARGET SKELCAP_DELAUNAY3_AVX2_TARGET
+#include "skelcap/medial/delaunay3_kernel.inc"
+#undef SKELCAP_D3_KERNEL
+#undef SKELCAP_D3_TARGET
+#endif
 
 Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
   Delaunay3Summary s;
@@ -711,8 +606,15 @@ Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
     // Fewer than 4 points or no volume: count the distinct points only.
     return s;
   }
-  for (int p = 0; p < n; ++p)
-    if (!inserted_[p]) Insert(p, &s);
+#if SKELCAP_DELAUNAY3_AVX2
+  s.avx2 = avx2_;
+  if (avx2_)
+    InsertAllAvx2(&s);
+  else
+    InsertAllBase(&s);
+#else
+  InsertAllBase(&s);
+#endif
   for (const Cell& c : cells_) {
     if (c.v[0] < 0 || c.v[1] < 0 || c.v[2] < 0 || c.v[3] < 0) continue;
     tets_.push_back(

@@ -39,6 +39,15 @@
 
 #include "skelcap/core/types.h"
 
+// The insertion kernel's AVX2 + BMI copy (delaunay3.cc) exists on x86-64 with
+// GCC or Clang; elsewhere only the baseline one.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define SKELCAP_DELAUNAY3_AVX2 1
+#define SKELCAP_DELAUNAY3_AVX2_TARGET __attribute__((target("avx2,bmi,bmi2")))
+#else
+#define SKELCAP_DELAUNAY3_AVX2 0
+#endif
+
 namespace skelcap {
 
 struct Delaunay3Options {
@@ -47,6 +56,13 @@ struct Delaunay3Options {
   uint32_t seed = 0x5eed;
   // Number of bits per axis of the Hilbert insertion order, [1, 12].
   int hilbert_bits = 10;
+  // On x86-64: run the insertion kernel compiled for AVX2 + BMI1/2 when the
+  // CPU has them (checked at run time; ~3 % faster per Build on a body's
+  // surface points). false forces the baseline x86-64 kernel, the path of
+  // CPUs without them. Both give identical tetrahedra, in the same order, and
+  // identical counters (tested); SKELCAP_MEDIAL_NO_AVX=1 in the environment
+  // (read once per process) forces the baseline kernel too.
+  bool use_avx2 = true;
   void Check() const;
 };
 
@@ -63,6 +79,7 @@ struct Delaunay3Summary {
   long long num_orient_exact = 0;    // orientation tests that needed the exact fallback
   long long num_insphere_exact = 0;  // in-sphere tests that needed the exact fallback
   long long num_perturbed = 0;       // exact zeros resolved by the perturbation
+  bool avx2 = false;                 // the AVX2 + BMI kernel ran (Delaunay3Options::use_avx2)
 };
 
 class Delaunay3 {
@@ -104,9 +121,18 @@ class Delaunay3 {
 
   void SortPoints(std::span<const Vec3> points);
   bool MakeFirstTetrahedron(Delaunay3Summary* s);
-  void Insert(int p, Delaunay3Summary* s);
-  int Locate(int p, int start, Delaunay3Summary* s);
-  bool InConflict(int cell, int p, Delaunay3Summary* s);
+  // The insertion kernel (delaunay3_kernel.inc), one copy per instruction
+  // set: inserts every point not inserted yet, in the sorted order.
+  void InsertAllBase(Delaunay3Summary* s);
+  void InsertBase(int p, Delaunay3Summary* s);
+  int LocateBase(int p, int start, Delaunay3Summary* s);
+  bool InConflictBase(int cell, int p, Delaunay3Summary* s);
+#if SKELCAP_DELAUNAY3_AVX2
+  SKELCAP_DELAUNAY3_AVX2_TARGET void InsertAllAvx2(Delaunay3Summary* s);
+  SKELCAP_DELAUNAY3_AVX2_TARGET void InsertAvx2(int p, Delaunay3Summary* s);
+  SKELCAP_DELAUNAY3_AVX2_TARGET int LocateAvx2(int p, int start, Delaunay3Summary* s);
+  SKELCAP_DELAUNAY3_AVX2_TARGET bool InConflictAvx2(int cell, int p, Delaunay3Summary* s);
+#endif
   bool PerturbedInSphere(const int v[4], int p, Delaunay3Summary* s);
   bool CoplanarHullConflict(const int v[4], int inf_pos, int p, Delaunay3Summary* s);
   // A free cell (the free list's last, else a new one). Reallocates cells_
@@ -123,6 +149,7 @@ class Delaunay3 {
   int OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const;
 
   Delaunay3Options options_;
+  bool avx2_ = false;  // use_avx2 and the CPU has AVX2 + BMI1/2
   std::vector<P3> pts_;           // sorted order
   std::vector<int> input_index_;  // sorted id -> input index
   std::vector<uint64_t> keys_;

@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <random>
 #include <set>
 
 #include "skelcap/core/error.h"
 #include "skelcap/medial/medial_axis.h"
+#include "skelcap/medial/surface_sampling.h"
 #include "skelcap/medial/test_shapes.h"
 
 namespace skelcap {
@@ -402,6 +404,52 @@ TEST(Delaunay3, BadInputThrows) {
   p[4].y() = std::nan("");
   EXPECT_THROW(dt.Build(p), Error);
   EXPECT_THROW(Delaunay3(Delaunay3Options{.hilbert_bits = 0}), Error);
+}
+
+// The insertion kernel's AVX2 + BMI copy and the baseline one (the path of
+// CPUs without them) on the same input: the same tetrahedra in the same order
+// (vertex order included) and the same counters, on general-position input,
+// exactly degenerate input (a grid, cospherical points, an unjittered
+// capsule: the perturbation) and resampled box faces (near-coplanar: the long
+// double and exact orientation stages). Delaunay3Summary::avx2 says which ran.
+TEST(Delaunay3, Avx2AndBaselineKernelsAreIdentical) {
+  bool expect_avx2 = false;
+#if SKELCAP_DELAUNAY3_AVX2
+  const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
+  __builtin_cpu_init();
+  expect_avx2 = !(no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') &&
+                __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+                __builtin_cpu_supports("bmi2");
+#endif
+  std::vector<std::pair<const char*, std::vector<Vec3>>> sets;
+  sets.emplace_back("random", RandomPoints(2000, 21));
+  sets.emplace_back("grid", Grid(6, 0.1));
+  sets.emplace_back("integer sphere", IntegerSphere(81));
+  sets.emplace_back("capsule",
+                    testing::MakeCapsuleHull(Vec3(0, 0, 0.2), Vec3(0, 0, 0.8), 0.1, 0.03).vertices);
+  std::vector<Vec3> box;
+  SurfaceSampler sampler;
+  sampler.Sample(testing::MakeBoxHull(Vec3(-0.3, -0.2, -0.06), Vec3(0.3, 0.2, 0.06)),
+                 SurfaceSamplingOptions{.spacing_m = 0.015}, &box);
+  sets.emplace_back("resampled box", box);
+  for (const auto& [name, p] : sets) {
+    Delaunay3 fast;
+    Delaunay3 base(Delaunay3Options{.use_avx2 = false});
+    const Delaunay3Summary sf = fast.Build(p);
+    const Delaunay3Summary sb = base.Build(p);
+    EXPECT_EQ(sf.avx2, expect_avx2) << name;
+    EXPECT_FALSE(sb.avx2) << name;
+    EXPECT_EQ(sf.dimension, 3) << name;
+    EXPECT_GT(sf.num_tetrahedra, 0) << name;
+    EXPECT_TRUE(fast.tetrahedra() == base.tetrahedra()) << name;
+    EXPECT_EQ(sf.num_vertices, sb.num_vertices) << name;
+    EXPECT_EQ(sf.num_walk_steps, sb.num_walk_steps) << name;
+    EXPECT_EQ(sf.num_cells_created, sb.num_cells_created) << name;
+    EXPECT_EQ(sf.num_conflict_tests, sb.num_conflict_tests) << name;
+    EXPECT_EQ(sf.num_orient_exact, sb.num_orient_exact) << name;
+    EXPECT_EQ(sf.num_insphere_exact, sb.num_insphere_exact) << name;
+    EXPECT_EQ(sf.num_perturbed, sb.num_perturbed) << name;
+  }
 }
 
 TEST(Delaunay3, WarmBuildKeepsItsBuffers) {

@@ -236,7 +236,9 @@ struct MedialAxisExtractor::Delaunay {
 };
 
 MedialAxisExtractor::MedialAxisExtractor(const MedialOptions& options)
-    : options_(options), delaunay_(std::make_unique<Delaunay>()) {
+    : options_(options),
+      delaunay_(std::make_unique<Delaunay>()),
+      own_delaunay_(Delaunay3Options{.use_avx2 = options.use_avx}) {
   options_.Check();
 }
 

@@ -65,7 +65,9 @@ struct MedialOptions {
   // at once with AVX when the CPU has it (checked at run time). false forces
   // the scalar code, the fallback of CPUs without AVX. Both give bit-identical
   // results (tested); the environment variable SKELCAP_MEDIAL_NO_AVX=1 (read
-  // once per process) forces the scalar code too.
+  // once per process) forces the scalar code too. The same switch selects the
+  // own triangulation's AVX2 kernel (Delaunay3Options::use_avx2; identical
+  // tetrahedra either way).
   bool use_avx = true;
   // Throws skelcap::Error naming the option that is out of range.
   void Check() const;
