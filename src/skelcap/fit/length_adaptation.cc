@@ -170,26 +170,14 @@ int Mirror(int s) {
   }
 }
 
-// The free parameters z of the log factors: s = P z (a column per factor
-// estimated; a symmetric pair shares one column; a fixed segment has none).
+// The free parameters z of the log factors: s = P z (a column per group of
+// LengthAdaptOptions::SegmentGroups; a fixed segment has none).
 Eigen::MatrixXd FreeParameters(const LengthAdaptOptions& options) {
-  const std::array<bool, kNumSegments> adapted = options.AdaptedSegments();
-  std::vector<std::vector<int>> columns;
-  std::array<bool, kNumSegments> done{};
-  for (int s = 0; s < kNumSegments; ++s) {
-    if (!adapted[s] || done[s]) continue;
-    std::vector<int> col{s};
-    done[s] = true;
-    const int m = Mirror(s);
-    if (options.symmetric && m != s) {
-      col.push_back(m);
-      done[m] = true;
-    }
-    columns.push_back(col);
-  }
-  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(kNumSegments, static_cast<Eigen::Index>(columns.size()));
-  for (size_t c = 0; c < columns.size(); ++c)
-    for (int s : columns[c]) P(s, static_cast<Eigen::Index>(c)) = 1.0;
+  const std::array<int, kNumSegments> group = options.SegmentGroups();
+  const int n = *std::max_element(group.begin(), group.end()) + 1;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(kNumSegments, n);
+  for (int s = 0; s < kNumSegments; ++s)
+    if (group[s] >= 0) P(s, group[s]) = 1.0;
   return P;
 }
 
@@ -234,6 +222,10 @@ bool JointStep(const Objective& obj, const Eigen::MatrixXd& P, double* damping, 
       Jy.col(k) = (rp - rm) / (2.0 * kHy);
     }
     for (int j = 0; j < kNumSegments; ++j) {
+      if (P.row(j).isZero()) {  // a fixed segment: its column is not used
+        Js.col(j).setZero();
+        continue;
+      }
       FrameResiduals(plus[static_cast<size_t>(j)], obj.frames[f], pose, obj.data[f], obj.fit, &rp);
       FrameResiduals(minus[static_cast<size_t>(j)], obj.frames[f], pose, obj.data[f], obj.fit,
                      &rm);
@@ -292,38 +284,63 @@ void LengthAdaptOptions::Check() const {
   SKELCAP_REQUIRE(max_step > 0, "LengthAdaptOptions.max_step must be > 0");
   SKELCAP_REQUIRE(max_change > 0, "LengthAdaptOptions.max_change must be > 0");
   SKELCAP_REQUIRE(coverage_weight >= 0, "LengthAdaptOptions.coverage_weight must be >= 0");
-  const std::array<bool, kNumSegments> adapted = AdaptedSegments();
-  if (symmetric) {
-    for (int s = 0; s < kNumSegments; ++s) {
-      SKELCAP_REQUIRE(adapted[s] == adapted[Mirror(s)],
-                      "LengthAdaptOptions.segments: with symmetric, "
-                          << kSegmentNames[s] << " and " << kSegmentNames[Mirror(s)]
-                          << " are adapted together or not at all (segments \"" << segments
-                          << "\")");
-    }
-  }
+  SKELCAP_REQUIRE(min_change >= 0, "LengthAdaptOptions.min_change must be >= 0");
+  SegmentGroups();  // throws on a bad list
 }
 
-std::array<bool, kNumSegments> LengthAdaptOptions::AdaptedSegments() const {
-  std::array<bool, kNumSegments> adapted{};
+std::array<int, kNumSegments> LengthAdaptOptions::SegmentGroups() const {
+  std::array<int, kNumSegments> group{};
+  group.fill(-1);
+  int next = 0;
   if (segments == "all") {
-    adapted.fill(true);
-    return adapted;
+    for (int s = 0; s < kNumSegments; ++s) group[s] = next++;
+  } else {
+    std::istringstream in(segments);
+    for (std::string item; std::getline(in, item, ',');) {
+      bool any = false;
+      std::istringstream names(item);
+      for (std::string name; std::getline(names, name, '+');) {
+        const size_t a = name.find_first_not_of(" \t"), b = name.find_last_not_of(" \t");
+        name = a == std::string::npos ? "" : name.substr(a, b - a + 1);
+        if (name.empty()) continue;
+        int found = -1;
+        for (int s = 0; s < kNumSegments; ++s)
+          if (name == kSegmentNames[s]) found = s;
+        SKELCAP_REQUIRE(found >= 0, "LengthAdaptOptions.segments: unknown segment \""
+                                        << name << "\" in \"" << segments
+                                        << "\" (\"all\" or of spine, shoulders, hips, head, "
+                                           "l_upper_arm, ...)");
+        SKELCAP_REQUIRE(group[found] < 0, "LengthAdaptOptions.segments: " << name
+                                              << " is named twice in \"" << segments << "\"");
+        group[found] = next;
+        any = true;
+      }
+      if (any) ++next;
+    }
   }
-  std::istringstream in(segments);
-  for (std::string name; std::getline(in, name, ',');) {
-    const size_t a = name.find_first_not_of(" \t"), b = name.find_last_not_of(" \t");
-    name = a == std::string::npos ? "" : name.substr(a, b - a + 1);
-    if (name.empty()) continue;
-    int found = -1;
-    for (int s = 0; s < kNumSegments; ++s)
-      if (name == kSegmentNames[s]) found = s;
-    SKELCAP_REQUIRE(found >= 0, "LengthAdaptOptions.segments: unknown segment \""
-                                    << name << "\" in \"" << segments << "\" (\"all\" or of "
-                                    << "spine, shoulders, hips, head, l_upper_arm, ...)");
-    adapted[found] = true;
+  if (symmetric) {
+    for (int s = 0; s < kNumSegments; ++s) {
+      const int m = Mirror(s);
+      if (m == s || group[s] < 0 || group[m] == group[s]) continue;
+      SKELCAP_REQUIRE(group[m] >= 0, "LengthAdaptOptions.segments: with symmetric, "
+                                         << kSegmentNames[s] << " and " << kSegmentNames[m]
+                                         << " are adapted together or not at all (segments \""
+                                         << segments << "\")");
+      const int from = group[m], to = group[s];
+      for (int& g : group)
+        if (g == from) g = to;
+    }
   }
-  return adapted;
+  // Renumber the groups 0, 1, ... in the order of their first segment.
+  std::array<int, kNumSegments> renumber{};
+  renumber.fill(-1);
+  int count = 0;
+  for (int& g : group) {
+    if (g < 0) continue;
+    if (renumber[static_cast<size_t>(g)] < 0) renumber[static_cast<size_t>(g)] = count++;
+    g = renumber[static_cast<size_t>(g)];
+  }
+  return group;
 }
 
 ModelSpec ScaleSegmentLengths(const ModelSpec& spec,
@@ -375,6 +392,12 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
       if (!JointStep(obj, P, &damping, &s, poses)) break;
     }
     result.rounds = round + 1;
+  }
+  result.estimate = Factors(s);
+  const double band = std::log(1.0 + options.min_change);
+  for (int j = 0; j < kNumSegments; ++j) {
+    if (std::abs(s[j]) <= band) s[j] = 0.0;
+    if (s[j] != 0.0) result.changed = true;
   }
   result.factors = Factors(s);
   result.spec = ScaleSegmentLengths(model.spec(), result.factors);

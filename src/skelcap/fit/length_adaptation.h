@@ -43,21 +43,38 @@ struct LengthAdaptOptions {
   // Weight of the coverage term (see above); >= 0.
   double coverage_weight = 0.25;
   // The segments whose length is estimated, as a comma-separated list of
-  // kSegmentNames ("all" = every one); the others keep their starting
-  // length (factor 1). Names not in kSegmentNames are an error.
-  std::string segments = "all";
+  // kSegmentNames ("all" = every one); names joined by '+' share one factor
+  // ("spine+head": the neck-to-head chain scaled as one). The others keep
+  // their starting length (factor 1). Unknown or repeated names are an
+  // error.
+  //
+  // The default is the spine alone: on a model of the right size (first 8
+  // frames of the walk, kick, 131_01, 01_01) its estimate is 0.95-1.02,
+  // where the head's is 1.08-1.30, the hips' 1.05-1.11, the upper arms'
+  // 0.80-0.93, the shins' 0.75-1.12, and the thighs' 1.08 on the walk once
+  // the hips are held (docs/results/size.md, session 10).
+  std::string segments = "spine";
   // Left and right segments of a pair (upper arms, forearms, thighs, shins)
   // share one factor (both must then be in `segments`, or neither).
   bool symmetric = false;
+  // A factor estimated within [1 / (1 + min_change), 1 + min_change] is
+  // not applied (taken as 1): the estimator's bias on a model of the right
+  // size (the spine's 0.95 on the kick) is not evidence of a wrong length.
+  // >= 0 (0 = every estimate applied).
+  double min_change = 0.07;
   void Check() const;
-  // `segments` parsed: true for the segments estimated. Throws
-  // skelcap::Error naming an unknown segment.
-  std::array<bool, kNumSegments> AdaptedSegments() const;
+  // `segments` and `symmetric` parsed: per segment the index of its factor
+  // (0, 1, ... in segment order of first appearance), -1 when it keeps its
+  // length. Throws skelcap::Error naming an unknown segment.
+  std::array<int, kNumSegments> SegmentGroups() const;
 };
 
 struct LengthAdaptResult {
   // New length / starting length, per segment (kSegmentNames order).
   std::array<double, kNumSegments> factors{};
+  // The estimate before min_change (equal to factors where applied).
+  std::array<double, kNumSegments> estimate{};
+  bool changed = false;        // some factor is not 1
   ModelSpec spec;              // the starting spec with the lengths multiplied
   double cost_before = 0.0;    // objective at the start (mean per frame)
   double cost_after = 0.0;     // at the end, poses refitted

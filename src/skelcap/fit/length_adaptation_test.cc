@@ -27,6 +27,15 @@ void WalkFrames(const BodyModel& truth, std::vector<std::vector<Vec3>>* frames,
   }
 }
 
+// The estimator on every segment, every estimate applied (the defaults
+// adapt the spine alone beyond its bias).
+LengthAdaptOptions AllSegments() {
+  LengthAdaptOptions o;
+  o.segments = "all";
+  o.min_change = 0.0;
+  return o;
+}
+
 // Largest relative error of a model's segment lengths against the truth's.
 double WorstLengthError(const BodyModel& model, const BodyModel& truth, int* worst = nullptr) {
   double e = 0.0;
@@ -53,7 +62,7 @@ TEST(LengthAdaptationTest, AModelTwentyPercentOffRecoversItsLengths) {
     const BodyModel wrong(PerturbSegmentLengths(ModelSpec::Default(), 0.2, seed), 1.75);
     std::vector<Pose> start = poses;
     const LengthAdaptResult r =
-        AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, LengthAdaptOptions(), &start);
+        AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, AllSegments(), &start);
     const BodyModel adapted(r.spec, 1.75);
     int worst = -1;
     const double after = WorstLengthError(adapted, truth, &worst);
@@ -79,11 +88,22 @@ TEST(LengthAdaptationTest, TheRightModelKeepsItsLengths) {
   std::vector<std::vector<Vec3>> frames;
   std::vector<Pose> poses;
   WalkFrames(truth, &frames, &poses);
+  std::vector<Pose> start = poses;
   const LengthAdaptResult r =
-      AdaptSegmentLengths(truth, frames, TrackerOptions().fit, LengthAdaptOptions(), &poses);
+      AdaptSegmentLengths(truth, frames, TrackerOptions().fit, AllSegments(), &start);
   std::printf("right model: %s\n", r.Brief().c_str());
   // Measured (session 9): within 0.94-1.06 (l_forearm 1.06, l_upper_arm 0.957).
   for (int s = 0; s < kNumSegments; ++s) EXPECT_NEAR(r.factors[s], 1.0, 0.075) << kSegmentNames[s];
+  // The defaults (the spine alone, estimates within 7 % not applied): the
+  // model stays exactly as it is, the estimate is reported.
+  const LengthAdaptResult d =
+      AdaptSegmentLengths(truth, frames, TrackerOptions().fit, LengthAdaptOptions(), &poses);
+  std::printf("right model, defaults: estimate spine %.4f\n", d.estimate[kSpine]);
+  EXPECT_FALSE(d.changed);
+  for (int s = 0; s < kNumSegments; ++s) EXPECT_EQ(d.factors[s], 1.0) << kSegmentNames[s];
+  EXPECT_NE(d.estimate[kSpine], 1.0);
+  EXPECT_NEAR(d.estimate[kSpine], 1.0, 0.07);
+  for (int s = 1; s < kNumSegments; ++s) EXPECT_EQ(d.estimate[s], 1.0) << kSegmentNames[s];
 }
 
 // Through the tracker (TrackerOptions::adapt_lengths): the frame that
@@ -104,6 +124,8 @@ TEST(LengthAdaptationTest, TheTrackerAdaptsItsModelAndCheckpointsTheCollection) 
   options.adapt_lengths_frames = 3;
   options.adapt.rounds = 2;
   options.adapt.gauss_newton_steps = 2;
+  options.adapt.segments = "all";
+  options.adapt.min_change = 0.0;
   Tracker tracker(wrong, options);
   std::vector<TrackResult> results;
   TrackerState mid;
@@ -178,6 +200,19 @@ TEST(LengthAdaptationTest, OnlyTheNamedSegmentsAdaptAndPairsShareAFactor) {
   EXPECT_THROW(options.Check(), Error);
   options.symmetric = false;
   EXPECT_NO_THROW(options.Check());
+  // '+' joins segments into one factor; symmetric merges a pair's groups.
+  options.segments = "spine+head, r_thigh,l_thigh";
+  const std::array<int, kNumSegments> g = options.SegmentGroups();
+  EXPECT_EQ(g[kSpine], 0);
+  EXPECT_EQ(g[kHeadSegment], 0);
+  EXPECT_EQ(g[kLThigh], 1);  // numbered by the first segment of the group
+  EXPECT_EQ(g[kRThigh], 2);
+  EXPECT_EQ(g[kHips], -1);
+  options.symmetric = true;
+  EXPECT_EQ(options.SegmentGroups()[kRThigh], 1);
+  options.segments = "spine,spine+head";
+  EXPECT_THROW(options.Check(), Error);
+  options.symmetric = false;
   options.segments = "spine,neck";
   try {
     options.Check();

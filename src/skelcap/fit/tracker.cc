@@ -192,6 +192,8 @@ void InitOptions::Check() const {
   SKELCAP_REQUIRE(num_headings >= 1, "InitOptions.num_headings must be >= 1");
   SKELCAP_REQUIRE(limb_seeds >= 1, "InitOptions.limb_seeds must be >= 1");
   SKELCAP_REQUIRE(min_foot_points >= 1, "InitOptions.min_foot_points must be >= 1");
+  SKELCAP_REQUIRE(min_head_forward_fraction >= 0 && min_head_forward_fraction < 0.2,
+                  "InitOptions.min_head_forward_fraction must be in [0, 0.2)");
   SKELCAP_REQUIRE(torso_clearance_fraction >= 0 && torso_clearance_fraction < 0.2,
                   "InitOptions.torso_clearance_fraction must be in [0, 0.2)");
   SKELCAP_REQUIRE(seated_thigh_forward > 0 && seated_thigh_forward <= 1,
@@ -242,6 +244,15 @@ double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::ve
   }
   if (count != nullptr) *count = n;
   return n > 0 ? sum / n : 0.0;
+}
+
+double HeadForwardOffset(const BodyModel& model, const Pose& pose) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const JointPositions joints = model.Joints(kin);
+  const Vec3 x = pose.world_from_body.rotation.col(0);
+  const Vec2 fwd = Vec2(x.x(), x.y()).normalized();
+  return (joints[kHead] - joints[kNeck]).head<2>().dot(fwd);
 }
 
 double ThighsForward(const BodyModel& model, const Pose& pose) {
@@ -398,6 +409,7 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
   bool best_upright = false;  // the best candidate's spine is near vertical
   bool best_forward = false;  // the best candidate faces forward
   bool best_clear = false;    // and keeps its forearms out of the torso
+  bool best_head_forward = false;  // without the feet, its head in front of the neck
   bool best_seated = false;
   for (const Candidate& c : candidates) {
     // A seated candidate's thighs count only if it explains the points
@@ -410,16 +422,21 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
     const bool is_upright = upright(c.pose);
     const bool forward = faces_forward(c.pose, seated_ok);
     const bool is_clear = clear(c.pose);
+    const bool head_forward = !forward && options.min_head_forward_fraction > 0 &&
+                              HeadForwardOffset(model, c.pose) >=
+                                  options.min_head_forward_fraction * model.height_m();
     // Upright beats tilted; then feet forward beats feet backward or
-    // unknown; then forearms out of the torso; then the likelihood.
-    const auto key = std::make_tuple(is_upright, forward, is_clear);
-    const auto best_key = std::make_tuple(best_upright, best_forward, best_clear);
+    // unknown; then forearms out of the torso; then, without the feet, the
+    // head in front of the neck; then the likelihood.
+    const auto key = std::make_tuple(is_upright, forward, is_clear, head_forward);
+    const auto best_key = std::make_tuple(best_upright, best_forward, best_clear, best_head_forward);
     if (!have || key > best_key || (key == best_key && c.fit.log_likelihood > best.fit.log_likelihood)) {
       best.pose = c.pose;
       best.fit = c.fit;
       best_upright = is_upright;
       best_forward = forward;
       best_clear = is_clear;
+      best_head_forward = head_forward;
       best_seated = seated_ok;
       have = true;
     }
@@ -592,6 +609,26 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
   fit_options.floor_contact_offset_m = 0.0;
   const LengthAdaptResult adapted =
       AdaptSegmentLengths(model_, adapt_points_, fit_options, options_.adapt, &adapt_poses_);
+  if (!adapted.changed) {
+    // Every estimate within the estimator's bias: the model, pose and fit
+    // stay as they are.
+    const std::array<int, kNumSegments> group = options_.adapt.SegmentGroups();
+    std::ostringstream os;
+    os.precision(3);
+    os << "; segment lengths kept, estimated on " << adapt_points_.size() << " frames within "
+       << 100.0 * options_.adapt.min_change << " % of the model (";
+    bool first = true;
+    for (int s = 0; s < kNumSegments; ++s) {
+      if (group[s] < 0) continue;
+      os << (first ? "" : ", ") << kSegmentNames[s] << " " << adapted.estimate[s];
+      first = false;
+    }
+    os << ")";
+    result->message += os.str();
+    adapt_points_.assign(adapt_points_.size(), {});
+    adapt_poses_.assign(adapt_poses_.size(), Pose());
+    return;
+  }
   std::array<double, kNumSegments> factors{};
   for (int s = 0; s < kNumSegments; ++s) factors[s] = length_factors_[s] * adapted.factors[s];
   SetLengthFactors(factors);

@@ -54,6 +54,17 @@ struct InitOptions {
   // fewer than min_foot_points such points count as unknown.
   bool prefer_feet_forward = true;
   int min_foot_points = 10;  // >= 1
+  // Without the feet's verdict (too few foot points, or feet behind), a
+  // candidate whose head centre lies at least this fraction of the height in
+  // front of the neck (HeadForwardOffset) beats one whose head does not,
+  // after the upright, feet and forearm rules: a standing person's head sits
+  // forward of the neck (0.043-0.055 H on the walk's and the kick's truth).
+  // The strong-noise walk's feet stand inside a cast shadow, and once the
+  // shadow is out of the masks (silhouette/floor_sheet.h) they have no
+  // points; its mirrored candidates (head 0.010-0.015 H forward) were 0.01
+  // nats/point more likely than the right ones (0.043-0.048 H). 0 disables;
+  // [0, 0.2).
+  double min_head_forward_fraction = 0.03;
   // A seated candidate whose two thighs both point forward by more than this
   // share of their length (ThighsForward; 0.6 = flexed 37 degrees: seated,
   // not walking) also counts as facing forward, whatever its feet say (a
@@ -134,6 +145,10 @@ InitResult InitializePose(const BodyModel& model, const std::vector<Vec3>& point
 // points give 0.
 double FeetForwardOffset(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
                          int* count = nullptr);
+
+// Offset (m) of the head joint from the neck along the body's horizontal
+// forward direction (positive = the head in front of the neck).
+double HeadForwardOffset(const BodyModel& model, const Pose& pose);
 
 // True if a sample of a forearm (elbow to wrist) lies closer than
 // clearance_m to the spine segment (InitOptions::torso_clearance_fraction).
@@ -238,8 +253,12 @@ struct TrackerOptions {
   // track goes on with that model (the floor offset of floor_from_top is
   // measured again on it); the earlier frames keep their poses. The factors
   // are in TrackResult::length_factors and that frame's message.
-  // docs/results/size.md, session 9. frames >= 1, stride >= 1.
-  bool adapt_lengths = false;
+  // docs/results/size.md, session 9. frames >= 1, stride >= 1. On by
+  // default since session 10, for the spine alone and only beyond the
+  // estimator's bias (LengthAdaptOptions::segments, ::min_change): a model
+  // of the right size keeps its lengths (walk, kick byte-identical), the
+  // size bench's 20 % goes 27.4 -> 9.2 frames off per 100.
+  bool adapt_lengths = true;
   int adapt_lengths_frames = 8;
   int adapt_lengths_stride = 1;
   LengthAdaptOptions adapt;

@@ -400,6 +400,10 @@ TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
   auto worst_bones_deg = [&](bool floor_from_top, double* offset_m) {
     TrackerOptions options;
     options.floor_from_top = floor_from_top;
+    // The floor offset alone: with the length adaptation (on by default)
+    // the spine is shortened at frame 7 and the offset measured again on
+    // that model is 0 (the model no longer stands taller).
+    options.adapt_lengths = false;
     Tracker tracker(wrong, options);
     std::array<double, 2> worst{};
     for (size_t f = 0; f < frames.size(); ++f) {

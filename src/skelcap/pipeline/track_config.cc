@@ -267,9 +267,12 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "adapt_coverage_weight", &t.adapt.coverage_weight,
            "length adaptation: weight of the term that keeps a segment from reaching past its points");
   b.String("tracker", "adapt_segments", &t.adapt.segments,
-           "length adaptation: the segments adapted, comma-separated names or \"all\"");
+           "length adaptation: the segments adapted, comma-separated names ('+' joins them "
+           "into one factor) or \"all\"");
   b.Bool("tracker", "adapt_symmetric", &t.adapt.symmetric,
          "length adaptation: left and right segments share one length factor");
+  b.Double("tracker", "adapt_min_change", &t.adapt.min_change,
+           "length adaptation: factors within 1 +- this are not applied (the estimator's bias)");
   return entries;
 }
 

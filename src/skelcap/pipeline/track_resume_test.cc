@@ -183,7 +183,7 @@ TEST_F(TrackResumeTest, ResumeRefusesOtherOptionsOrNoCheckpoint) {
   }
 }
 
-// With the length adaptation (TrackerOptions::adapt_lengths) the checkpoint
+// With the length adaptation (TrackerOptions::adapt_lengths, on every segment) the checkpoint
 // carries the adapted factors and the frames collected for it: a run
 // stopped while collecting (after 2 of the 4 frames) or after the
 // adaptation (frame 3) resumes to the files of one uninterrupted run.
@@ -192,6 +192,8 @@ TEST_F(TrackResumeTest, ResumeKeepsTheAdaptedLengthsAndTheCollectedFrames) {
   o.tracker.adapt_lengths = true;
   o.tracker.adapt_lengths_frames = 4;
   o.tracker.adapt.rounds = 2;
+  o.tracker.adapt.segments = "all";  // every factor, applied however small
+  o.tracker.adapt.min_change = 0.0;
   const fs::path full = Root() / "adapt_full";
   ASSERT_TRUE(TrackCapture(CaptureDir(), full, o).complete);
   const std::string poses = Slurp(full / "poses.jsonl");
