@@ -164,10 +164,11 @@ BENCHMARK(BM_CgalVariant)
     ->ArgsProduct({{0, 1, 2}, {0, 30}})
     ->Unit(benchmark::kMillisecond);
 
-// skelcap's own Delaunay3, warm (buffers kept between frames).
-void BM_OwnDelaunay(benchmark::State& state) {
+// skelcap's own Delaunay3, warm (buffers kept between frames), with the
+// insertion kernel chosen at run time (avx2 = 1: the AVX2 + BMI copy ran).
+void RunOwnDelaunay(benchmark::State& state, const Delaunay3Options& options) {
   const std::vector<Vec3>& p = GetFixture().Points(state.range(0));
-  Delaunay3 dt;
+  Delaunay3 dt(options);
   Delaunay3Summary s;
   for (int i = 0; i < 3; ++i) s = dt.Build(p);
   const long long a0 = g_allocations.load();
@@ -185,8 +186,22 @@ void BM_OwnDelaunay(benchmark::State& state) {
   state.counters["perturbed"] = static_cast<double>(s.num_perturbed);
   state.counters["cells_created"] = static_cast<double>(s.num_cells_created);
   state.counters["conflict_tests"] = static_cast<double>(s.num_conflict_tests);
+  state.counters["avx2"] = s.avx2 ? 1 : 0;
 }
+void BM_OwnDelaunay(benchmark::State& state) { RunOwnDelaunay(state, {}); }
 BENCHMARK(BM_OwnDelaunay)->ArgName("spacing_mm")->Arg(0)->Arg(30)->Unit(benchmark::kMillisecond);
+
+// The same with the baseline x86-64 kernel forced (use_avx2 = false): the
+// path of CPUs without AVX2, and the kernel choice's A/B in one process
+// (identical tetrahedra and counters).
+void BM_OwnDelaunayBaselineKernel(benchmark::State& state) {
+  RunOwnDelaunay(state, Delaunay3Options{.use_avx2 = false});
+}
+BENCHMARK(BM_OwnDelaunayBaselineKernel)
+    ->ArgName("spacing_mm")
+    ->Arg(0)
+    ->Arg(30)
+    ->Unit(benchmark::kMillisecond);
 
 // Triangulation + centres + pruning + inside test (the 4 ms budget).
 void BM_MedialFromSurfacePoints(benchmark::State& state) {
