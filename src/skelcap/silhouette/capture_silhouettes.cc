@@ -1,6 +1,7 @@
 #include "skelcap/silhouette/capture_silhouettes.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 
 #include "skelcap/core/error.h"
@@ -9,6 +10,7 @@ namespace skelcap {
 
 void CaptureSilhouetteOptions::Check() const {
   silhouette.Check();
+  floor_sheet.Check();
   SKELCAP_REQUIRE(plate_frames >= 1,
                   "CaptureSilhouetteOptions: plate_frames must be >= 1, got " << plate_frames);
   SKELCAP_REQUIRE(median_frames >= 3,
@@ -92,6 +94,58 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
   SKELCAP_REQUIRE(f >= 0 && f < capture_->num_frames(),
                   capture_->dir().string() << ": frame index " << f << " out of range [0, "
                                            << capture_->num_frames() << ")");
+  if (!options_.floor_sheet.enabled || capture_->num_cameras() < 3) {
+    GetOne(f, cam, result);
+    return;
+  }
+  if (cached_frame_ != f) {
+    const int n = capture_->num_cameras();
+    const auto t0 = std::chrono::steady_clock::now();
+    cached_frame_ = -1;
+    cached_.resize(n);
+    frame_masks_.resize(n);
+    for (int c = 0; c < n; ++c) {
+      cached_[c] = SilhouetteResult();  // no buffer shared with a result handed out before
+      GetOne(f, c, &cached_[c]);
+      cached_[c].mask.copyTo(frame_masks_[c]);
+    }
+    last_floor_sheet_ = RemoveFloorSheet(capture_->cameras(), options_.floor_sheet, &frame_masks_);
+    for (int c = 0; c < n; ++c) {
+      if (last_floor_sheet_.removed_px.empty() || last_floor_sheet_.removed_px[c] == 0) continue;
+      // Contours of the mask without the sheet; the counters of the first
+      // pass (classifier, clean-up) are kept.
+      SilhouetteResult redone;
+      SilhouetteFromMask(frame_masks_[c], options_.silhouette, &redone);
+      SilhouetteResult& r = cached_[c];
+      const std::string name = capture_->cameras()[c].name;
+      r.status = redone.status;
+      r.mask = redone.mask;
+      r.silhouette = std::move(redone.silhouette);
+      r.foreground_px = redone.foreground_px;
+      r.components = redone.components;
+      r.holes = redone.holes;
+      r.vertices = redone.vertices;
+      r.rejected_shortcuts = redone.rejected_shortcuts;
+      r.touches_border = redone.touches_border;
+      r.simplify_ms += redone.total_ms;
+      r.total_ms += redone.total_ms;
+      r.message = "camera '" + name + "', frame " + std::to_string(capture_->FrameNumber(f)) +
+                  ": " + redone.message + " (" +
+                  std::to_string(last_floor_sheet_.removed_px[c]) +
+                  " floor-sheet pixels removed)";
+    }
+    // The cross-view step's time is shared out over the cameras.
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    double own = 0.0;
+    for (const SilhouetteResult& r : cached_) own += r.total_ms;
+    for (SilhouetteResult& r : cached_) r.total_ms += std::max(0.0, ms - own) / n;
+    cached_frame_ = f;
+  }
+  *result = cached_[cam];
+}
+
+void CaptureSilhouettes::GetOne(int f, int cam, SilhouetteResult* result) {
   const std::string& name = capture_->cameras()[cam].name;
   const int frame_number = capture_->FrameNumber(f);
   if (reads_masks_) {

@@ -11,6 +11,13 @@
 //     is the empty scene wherever the person covers a pixel in fewer than half
 //     of those frames; a person who never moves stays in the background.
 // Models are built lazily, on the first frame asked of each camera.
+//
+// Then, per frame and across all cameras, the floor sheet (floor_sheet.h:
+// foreground lying on the floor that every view agrees on, a cast shadow) is
+// erased from the masks before the contours are traced, read masks and
+// computed ones alike (3 cameras or more). A frame is processed whole on the
+// first Get of one of its cameras (building the background models of all
+// cameras then) and kept until another frame is asked.
 #pragma once
 
 #include <memory>
@@ -18,6 +25,7 @@
 #include <vector>
 
 #include "skelcap/io/capture.h"
+#include "skelcap/silhouette/floor_sheet.h"
 #include "skelcap/silhouette/silhouette_extractor.h"
 
 namespace skelcap {
@@ -31,6 +39,11 @@ struct CaptureSilhouetteOptions {
   int plate_frames = 100;
   // Sequence frames used for the median fallback (>= 3).
   int median_frames = 31;
+  // Cross-view removal of the floor sheet (floor_sheet.h). On by default: it
+  // leaves masks with nothing below the floor unchanged (the exact walk,
+  // byte-identical) and took the strong-noise walk's shadow sheet out of
+  // the hull (docs/results/silhouette.md, session 10).
+  FloorSheetOptions floor_sheet;
 
   void Check() const;  // throws skelcap::Error naming the bad field
 };
@@ -74,6 +87,18 @@ class CaptureSilhouettes {
   std::vector<std::unique_ptr<SilhouetteExtractor>> extractors_;
   std::vector<std::string> sources_;
   std::vector<std::string> warnings_;
+  // The frame processed last (floor sheet on): its results per camera.
+  int cached_frame_ = -1;
+  std::vector<SilhouetteResult> cached_;
+  std::vector<cv::Mat> frame_masks_;
+  FloorSheetStats last_floor_sheet_;
+
+  // One camera's silhouette without the cross-view step.
+  void GetOne(int f, int cam, SilhouetteResult* result);
+
+ public:
+  // The floor-sheet step of the frame processed last (ran = false when off).
+  const FloorSheetStats& last_floor_sheet() const { return last_floor_sheet_; }
 };
 
 }  // namespace skelcap
