@@ -385,5 +385,35 @@ TEST(HumanInitTest, WalkFrame0WithoutFeetDoesNotStartSeated) {
   }
 }
 
+// Frame 0 of the strong-noise walk (the bench's noise_strong capture: per
+// mask 3 holes, 5 blobs, 3 px jitter and a 0.3 m shadow disc at the feet)
+// as `skelcap track` sees it once the shadow is out of the masks
+// (silhouette/floor_sheet.h): the feet stood inside the shadow and went with
+// it, so no candidate has foot points. The mirrored candidates (head
+// 0.010-0.015 H in front of the neck) were 0.01 nats/point more likely than
+// the right ones (0.043-0.048 H) and won: heading 179 deg off, MPJPE 297 mm,
+// and the track stayed mirrored until a re-initialization at frame 23.
+// With InitOptions::min_head_forward_fraction: heading 1 deg off, 79 mm
+// (InitOptions::min_head_forward_fraction = 0 gives the mirrored start again).
+TEST(HumanInitTest, StrongNoiseFrame0WithoutFeetStartsFacingTheRightWay) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const JointPositions truth =
+      *ReadJointTable(dir / "noise_strong_frame0_joints3d.csv").rows.at(0).joints;
+  const std::vector<Vec3> points = ReadMedialPly(dir / "noise_strong_frame0_medial.ply").points;
+  ASSERT_GT(points.size(), 1000u);
+  const BodyModel model(ModelSpec::Default(), 1.733);  // track's estimate
+  int foot_points = -1;
+  InitOptions with;
+  const InitResult init = InitializePose(model, points, with);
+  FeetForwardOffset(model, init.pose, points, &foot_points);
+  EXPECT_LT(foot_points, with.min_foot_points);  // the feet's verdict is missing
+  const double heading_error =
+      std::remainder(init.pose.Heading() - TruthHeading(truth), 2.0 * M_PI);
+  std::printf("strong noise frame 0: heading error %.1f deg, head %.3f m in front of the neck\n",
+              heading_error * 180.0 / M_PI, HeadForwardOffset(model, init.pose));
+  EXPECT_LT(std::abs(heading_error), 20.0 * M_PI / 180.0);
+  EXPECT_GE(HeadForwardOffset(model, init.pose), with.min_head_forward_fraction * model.height_m());
+}
+
 }  // namespace
 }  // namespace skelcap
