@@ -126,11 +126,9 @@ FloorSheetStats RemoveFloorSheet(const std::vector<Camera>& cameras,
   stats.ran = true;
   // 1. The box on the floor's planes where the below-floor hull can be.
   Box2 box;
-  std::vector<cv::Point> nz;
   for (size_t c = 0; c < cameras.size(); ++c) {
-    cv::findNonZero((*masks)[c], nz);
-    if (nz.empty()) return finish();
-    const cv::Rect rect = cv::boundingRect(nz);
+    const cv::Rect rect = cv::boundingRect((*masks)[c]);  // of the nonzero pixels
+    if (rect.area() == 0) return finish();
     Box2 view;
     view.x0 = view.y0 = 1e300;
     view.x1 = view.y1 = -1e300;
