@@ -164,8 +164,14 @@ FloorSheetStats RemoveFloorSheet(const std::vector<Camera>& cameras,
     // margin for the coarse sampling.
     if (16.0 * n * std::pow(options.cell_m, 3) < 0.5 * options.min_sheet_volume_m3) return finish();
   }
-  const double cell = std::max({options.cell_m, (box.x1 - box.x0) / options.max_cells_per_axis,
-                                (box.y1 - box.y0) / options.max_cells_per_axis});
+  // A box wider than the grid at cell_m is not looked at: on coarser cells
+  // a foot's below-floor part reads as litres, and the real capture's
+  // seated person lost the feet (its ceiling lights, foreground in one view,
+  // widen the box).
+  const double cell = options.cell_m;
+  if (box.x1 - box.x0 > cell * options.max_cells_per_axis ||
+      box.y1 - box.y0 > cell * options.max_cells_per_axis)
+    return finish();
   const int nx = std::max(1, static_cast<int>(std::ceil((box.x1 - box.x0) / cell)));
   const int ny = std::max(1, static_cast<int>(std::ceil((box.y1 - box.y0) / cell)));
   const int nz_levels =

@@ -64,8 +64,9 @@ struct FloorSheetOptions {
   // Deepest level examined, m; > min_depth_m. A shadow disc of radius R seen
   // from cameras at elevation e gives a sheet about R tan(e) deep at most.
   double max_depth_m = 0.3;
-  // Grid cell side, m; > 0. Each dimension of the grid is capped at
-  // max_cells_per_axis cells (the cell grows instead).
+  // Grid cell side, m; > 0. A box of more than max_cells_per_axis cells
+  // along x or y is not looked at (nothing removed): coarser cells took a
+  // seated person's feet for a sheet on the real capture.
   double cell_m = 0.01;
   int max_cells_per_axis = 300;  // >= 8
   // Height above the sheet searched for body cells that keep the pixels in
