@@ -196,6 +196,9 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("silhouettes", "update_rate", &s.silhouette.update_rate, "slow background update rate; 0 = off");
   b.Int("silhouettes", "plate_frames", &s.plate_frames, "background video frames used for the model");
   b.Int("silhouettes", "median_frames", &s.median_frames, "frames of the median background without a plate");
+  b.Bool("silhouettes", "floor_sheet", &s.floor_sheet.enabled,
+         "erase foreground lying on the floor that every view agrees on (a cast shadow; silhouette/floor_sheet.h)");
+  b.Double("silhouettes", "floor_z_m", &s.floor_sheet.floor_z_m, "floor height of the floor-sheet step, metres");
   // [hull]
   b.Double("hull", "near_plane_m", &o->hull.near_plane_m, "points nearer to a camera are cut off, metres");
   b.Int("hull", "polar_bins", &o->hull.polar_bins, "polar bins per camera pair");
