@@ -58,7 +58,8 @@ struct InitOptions {
   // candidate whose head centre lies at least this fraction of the height in
   // front of the neck (HeadForwardOffset) beats one whose head does not,
   // after the upright, feet and forearm rules: a standing person's head sits
-  // forward of the neck (0.043-0.055 H on the walk's and the kick's truth).
+  // forward of the neck (at least 0.037 H on the exact walk's truth, 0.043 H on
+  // the kick's).
   // The strong-noise walk's feet stand inside a cast shadow, and once the
   // shadow is out of the masks (silhouette/floor_sheet.h) they have no
   // points; its mirrored candidates (head 0.010-0.015 H forward) were 0.01
