@@ -223,6 +223,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("fit", "nearest_segments", &f.nearest_segments, "segments kept per point in the M-step");
   b.Double("fit", "sigma_scale", &f.sigma_scale, "multiplies every segment sigma");
   b.Bool("fit", "outlier_class", &f.outlier_class, "uniform outlier class in the E-step");
+  b.Double("fit", "angle_prior_sigma_rad", &f.angle_prior_sigma_rad,
+           "pull of the joint angles towards the predicted pose, rad (0 = off)");
   b.Double("fit", "outlier_probability", &f.outlier_probability, "prior of the outlier class");
   b.Choice("fit", "backend", &f.backend, {{"dense", LmBackend::kDenseLm}, {"ceres", LmBackend::kCeres}},
            "Levenberg-Marquardt implementation");
