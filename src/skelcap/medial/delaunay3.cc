@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "skelcap/core/error.h"
+#include "skelcap/medial/simd_override.h"
 
 namespace skelcap {
 namespace {
@@ -228,8 +229,7 @@ bool CpuHasAvx2() {
   // SKELCAP_MEDIAL_NO_AVX=1 in the environment forces the baseline kernel (as
   // it forces the medial stage's scalar circumcentres).
   static const bool has = [] {
-    const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
-    if (no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') return false;
+    if (medial_internal::SimdDisabledByEnvironment()) return false;
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
            __builtin_cpu_supports("bmi2");

@@ -11,6 +11,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/medial/medial_axis.h"
+#include "skelcap/medial/simd_override.h"
 #include "skelcap/medial/surface_sampling.h"
 #include "skelcap/medial/test_shapes.h"
 
@@ -415,9 +416,8 @@ TEST(Delaunay3, BadInputThrows) {
 TEST(Delaunay3, Avx2AndBaselineKernelsAreIdentical) {
   bool expect_avx2 = false;
 #if SKELCAP_DELAUNAY3_AVX2
-  const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
   __builtin_cpu_init();
-  expect_avx2 = !(no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') &&
+  expect_avx2 = !medial_internal::SimdDisabledByEnvironment() &&
                 __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
                 __builtin_cpu_supports("bmi2");
 #endif

@@ -16,6 +16,7 @@
 #endif
 
 #include "skelcap/core/error.h"
+#include "skelcap/medial/simd_override.h"
 
 namespace skelcap {
 namespace {
@@ -59,8 +60,7 @@ bool CpuHasAvx() {
   // SKELCAP_MEDIAL_NO_AVX=1 in the environment forces the scalar fallback
   // (to run a whole test suite or the pipeline on the path of CPUs without AVX).
   static const bool has = [] {
-    const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
-    if (no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0') return false;
+    if (medial_internal::SimdDisabledByEnvironment()) return false;
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx") != 0;
   }();

@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "skelcap/core/error.h"
+#include "skelcap/medial/simd_override.h"
 #include "skelcap/medial/test_shapes.h"
 
 namespace skelcap {
@@ -393,9 +394,8 @@ TEST(MedialAxis, AvxCentresAndScalarFallbackAreBitIdentical) {
       for (int k = 0; k < 5; ++k) grid.emplace_back(0.1 * i, 0.1 * j, 0.1 * k);
   sets.push_back({"grid", grid});
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  const char* no_avx = std::getenv("SKELCAP_MEDIAL_NO_AVX");
-  const bool expect_avx = __builtin_cpu_supports("avx") &&
-                          !(no_avx != nullptr && no_avx[0] != '\0' && no_avx[0] != '0');
+  const bool expect_avx =
+      __builtin_cpu_supports("avx") && !medial_internal::SimdDisabledByEnvironment();
 #else
   const bool expect_avx = false;
 #endif
