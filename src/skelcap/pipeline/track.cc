@@ -244,6 +244,35 @@ nlohmann::json StatsJson(const TimeStats& s) {
   return {{"median_ms", s.median_ms}, {"p95_ms", s.p95_ms}, {"mean_ms", s.mean_ms}};
 }
 
+nlohmann::json StageStatsJson(const StageTimeStats& s) {
+  return {{"silhouettes", StatsJson(s.silhouettes)},
+          {"hull", StatsJson(s.hull)},
+          {"medial", StatsJson(s.medial)},
+          {"fit", StatsJson(s.fit)},
+          {"total", StatsJson(s.total)}};
+}
+
+// One clock's per-frame stage times over a run, summarised at its end.
+class StageSamples {
+ public:
+  void Reserve(int frames) {
+    for (std::vector<double>& v : ms_) v.reserve(static_cast<size_t>(std::max(frames, 0)));
+  }
+  void Add(const StageTimes& t) {
+    ms_[0].push_back(t.silhouettes_ms);
+    ms_[1].push_back(t.hull_ms);
+    ms_[2].push_back(t.medial_ms);
+    ms_[3].push_back(t.fit_ms);
+    ms_[4].push_back(t.total_ms);
+  }
+  StageTimeStats Summarise() const {
+    return {Stats(ms_[0]), Stats(ms_[1]), Stats(ms_[2]), Stats(ms_[3]), Stats(ms_[4])};
+  }
+
+ private:
+  std::array<std::vector<double>, 5> ms_;  // silhouettes, hull, medial, fit, total
+};
+
 nlohmann::json StageTimesJson(const StageTimes& t) {
   return {{"silhouettes", t.silhouettes_ms},
           {"hull", t.hull_ms},
@@ -595,16 +624,8 @@ nlohmann::json TrackSummary::ToJson() const {
   j["input_flagged_frames"] = input_flagged_frames;
   j["height_m"] = height_m;
   j["height_estimated"] = height_estimated;
-  j["stage_times"] = {{"silhouettes", StatsJson(silhouettes)},
-                      {"hull", StatsJson(hull)},
-                      {"medial", StatsJson(medial)},
-                      {"fit", StatsJson(fit)},
-                      {"total", StatsJson(total)}};
-  j["stage_cpu_times"] = {{"silhouettes", StatsJson(cpu.silhouettes)},
-                          {"hull", StatsJson(cpu.hull)},
-                          {"medial", StatsJson(cpu.medial)},
-                          {"fit", StatsJson(cpu.fit)},
-                          {"total", StatsJson(cpu.total)}};
+  j["stage_times"] = StageStatsJson(wall);
+  j["stage_cpu_times"] = StageStatsJson(cpu);
   j["wall_s"] = wall_s;
   j["fps"] = fps;
   j["warnings"] = warnings;
@@ -630,9 +651,9 @@ std::string TrackSummary::Report() const {
   std::snprintf(buf, sizeof buf,
                 "per frame (median / p95 ms): silhouettes %.2f / %.2f, hull %.2f / %.2f, medial "
                 "%.2f / %.2f, fit %.2f / %.2f, total %.2f / %.2f\n",
-                silhouettes.median_ms, silhouettes.p95_ms, hull.median_ms, hull.p95_ms,
-                medial.median_ms, medial.p95_ms, fit.median_ms, fit.p95_ms, total.median_ms,
-                total.p95_ms);
+                wall.silhouettes.median_ms, wall.silhouettes.p95_ms, wall.hull.median_ms,
+                wall.hull.p95_ms, wall.medial.median_ms, wall.medial.p95_ms, wall.fit.median_ms,
+                wall.fit.p95_ms, wall.total.median_ms, wall.total.p95_ms);
   s += buf;
   std::snprintf(buf, sizeof buf,
                 "thread CPU per frame (median ms): silhouettes %.2f, hull %.2f, medial %.2f, fit "
@@ -929,10 +950,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
                     frames_done > 0 ? capture.FrameNumber(options.first_frame) : 0);
     if (frames_done > 0) bvh_out.emplace(out_dir / "motion.bvh", model, options.tracker.fps, frames_done);
   }
-  std::vector<double> t_sil, t_hull, t_med, t_fit, t_total;
-  std::vector<double> c_sil, c_hull, c_med, c_fit, c_total;
-  for (auto* t : {&t_sil, &t_hull, &t_med, &t_fit, &t_total, &c_sil, &c_hull, &c_med, &c_fit, &c_total})
-    t->reserve(static_cast<size_t>(frames_done));
+  StageSamples wall_samples, cpu_samples;
+  wall_samples.Reserve(frames_done);
+  cpu_samples.Reserve(frames_done);
   {
     std::ifstream journal_in(journal_path, std::ios::binary);
     SKELCAP_REQUIRE(journal_in.good(), journal_path.string() << ": cannot read the journal");
@@ -957,16 +977,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       if (r.empty_silhouettes > 0 || r.full_silhouettes > 0 || r.border_silhouettes > 0 ||
           r.point_groups > 1)
         summary.input_flagged_frames.push_back(r.frame_number);
-      t_sil.push_back(r.times.silhouettes_ms);
-      t_hull.push_back(r.times.hull_ms);
-      t_med.push_back(r.times.medial_ms);
-      t_fit.push_back(r.times.fit_ms);
-      t_total.push_back(r.times.total_ms);
-      c_sil.push_back(r.cpu_times.silhouettes_ms);
-      c_hull.push_back(r.cpu_times.hull_ms);
-      c_med.push_back(r.cpu_times.medial_ms);
-      c_fit.push_back(r.cpu_times.fit_ms);
-      c_total.push_back(r.cpu_times.total_ms);
+      wall_samples.Add(r.times);
+      cpu_samples.Add(r.cpu_times);
       if (summary.complete) {
         JointTable::Row row;
         row.frame = r.frame_number;
@@ -980,16 +992,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     SKELCAP_REQUIRE(line_no == frames_done, journal_path.string() << ": " << line_no << " frames, "
                                                                   << frames_done << " were tracked");
   }
-  summary.silhouettes = Stats(std::move(t_sil));
-  summary.hull = Stats(std::move(t_hull));
-  summary.medial = Stats(std::move(t_med));
-  summary.fit = Stats(std::move(t_fit));
-  summary.total = Stats(std::move(t_total));
-  summary.cpu.silhouettes = Stats(std::move(c_sil));
-  summary.cpu.hull = Stats(std::move(c_hull));
-  summary.cpu.medial = Stats(std::move(c_med));
-  summary.cpu.fit = Stats(std::move(c_fit));
-  summary.cpu.total = Stats(std::move(c_total));
+  summary.wall = wall_samples.Summarise();
+  summary.cpu = cpu_samples.Summarise();
   if (!summary.complete) {
     summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
     return summary;

@@ -180,7 +180,7 @@ struct TrackSummary {
   std::vector<int> input_flagged_frames;
   double height_m = 0.0;
   bool height_estimated = false;
-  TimeStats silhouettes, hull, medial, fit, total;  // wall clock per frame
+  StageTimeStats wall;  // wall clock per frame and stage
   // Thread CPU time per frame and stage: comparable across machine loads.
   StageTimeStats cpu;
   double wall_s = 0.0;       // the whole run, including reading and writing

@@ -110,7 +110,7 @@ TEST_F(TrackTest, TracksTheWalkAndWritesEveryOutput) {
   EXPECT_TRUE(report["stage_times"]["hull"].contains("p95_ms"));
   EXPECT_GT(report["stage_cpu_times"]["medial"]["median_ms"].get<double>(), 0.0);
   EXPECT_GT(s.cpu.hull.median_ms, 0.0);
-  EXPECT_LE(s.cpu.total.median_ms, s.total.median_ms + 1e-3);
+  EXPECT_LE(s.cpu.total.median_ms, s.wall.total.median_ms + 1e-3);
 }
 
 TEST_F(TrackTest, ThreadsGiveIdenticalResults) {
