@@ -609,11 +609,27 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
   fit_options.floor_contact_offset_m = 0.0;
   const LengthAdaptResult adapted =
       AdaptSegmentLengths(model_, adapt_points_, fit_options, options_.adapt, &adapt_poses_);
-  if (!adapted.changed) {
+  std::ostringstream os;
+  if (adapted.changed) {
+    std::array<double, kNumSegments> factors{};
+    for (int s = 0; s < kNumSegments; ++s) factors[s] = length_factors_[s] * adapted.factors[s];
+    SetLengthFactors(factors);
+    *pose = adapt_poses_.back();
+    options_.fit.floor_contact_offset_m = 0.0;
+    if (options_.floor_from_top && options_.fit.floor_contact_sigma_m > 0) {
+      const double excess = StatureExcess(model_, *pose, points);
+      if (excess > options_.floor_from_top_tolerance_m) {
+        options_.fit.floor_contact_offset_m = -excess;
+      }
+    }
+    *fit = fitter_.Fit(points, options_.fit, pose);
+    result->lengths_adapted = true;
+    os << "; segment lengths adapted on " << adapt_points_.size() << " frames ("
+       << adapted.Brief() << ")";
+  } else {
     // Every estimate within the estimator's bias: the model, pose and fit
     // stay as they are.
     const std::array<int, kNumSegments> group = options_.adapt.SegmentGroups();
-    std::ostringstream os;
     os.precision(3);
     os << "; segment lengths kept, estimated on " << adapt_points_.size() << " frames within "
        << 100.0 * options_.adapt.min_change << " % of the model (";
@@ -624,27 +640,7 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
       first = false;
     }
     os << ")";
-    result->message += os.str();
-    adapt_points_.assign(adapt_points_.size(), {});
-    adapt_poses_.assign(adapt_poses_.size(), Pose());
-    return;
   }
-  std::array<double, kNumSegments> factors{};
-  for (int s = 0; s < kNumSegments; ++s) factors[s] = length_factors_[s] * adapted.factors[s];
-  SetLengthFactors(factors);
-  *pose = adapt_poses_.back();
-  options_.fit.floor_contact_offset_m = 0.0;
-  if (options_.floor_from_top && options_.fit.floor_contact_sigma_m > 0) {
-    const double excess = StatureExcess(model_, *pose, points);
-    if (excess > options_.floor_from_top_tolerance_m) {
-      options_.fit.floor_contact_offset_m = -excess;
-    }
-  }
-  *fit = fitter_.Fit(points, options_.fit, pose);
-  result->lengths_adapted = true;
-  std::ostringstream os;
-  os << "; segment lengths adapted on " << adapt_points_.size() << " frames (" << adapted.Brief()
-     << ")";
   result->message += os.str();
   // The collected frames are not needed any more (the count stays full).
   adapt_points_.assign(adapt_points_.size(), {});
