@@ -187,7 +187,9 @@ TEST(LengthAdaptationTest, OnlyTheNamedSegmentsAdaptAndPairsShareAFactor) {
       AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, options, &poses);
   std::printf("spine and thighs, symmetric: %s\n", r.Brief().c_str());
   for (int s = 0; s < kNumSegments; ++s) {
-    if (s != kSpine && s != kLThigh && s != kRThigh) EXPECT_EQ(r.factors[s], 1.0) << kSegmentNames[s];
+    if (s != kSpine && s != kLThigh && s != kRThigh) {
+      EXPECT_EQ(r.factors[s], 1.0) << kSegmentNames[s];
+    }
   }
   EXPECT_EQ(r.factors[kLThigh], r.factors[kRThigh]);
   const auto error = [&](int s) {

@@ -109,9 +109,10 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
       GetOne(f, c, &cached_[c]);
       cached_[c].mask.copyTo(frame_masks_[c]);
     }
-    last_floor_sheet_ = RemoveFloorSheet(capture_->cameras(), options_.floor_sheet, &frame_masks_);
+    const FloorSheetStats sheet =
+        RemoveFloorSheet(capture_->cameras(), options_.floor_sheet, &frame_masks_);
     for (int c = 0; c < n; ++c) {
-      if (last_floor_sheet_.removed_px.empty() || last_floor_sheet_.removed_px[c] == 0) continue;
+      if (sheet.removed_px.empty() || sheet.removed_px[c] == 0) continue;
       // Contours of the mask without the sheet; the counters of the first
       // pass (classifier, clean-up) are kept.
       SilhouetteResult redone;
@@ -131,7 +132,7 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
       r.total_ms += redone.total_ms;
       r.message = "camera '" + name + "', frame " + std::to_string(capture_->FrameNumber(f)) +
                   ": " + redone.message + " (" +
-                  std::to_string(last_floor_sheet_.removed_px[c]) +
+                  std::to_string(sheet.removed_px[c]) +
                   " floor-sheet pixels removed)";
     }
     // The cross-view step's time is shared out over the cameras.

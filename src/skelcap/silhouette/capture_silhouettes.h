@@ -91,14 +91,9 @@ class CaptureSilhouettes {
   int cached_frame_ = -1;
   std::vector<SilhouetteResult> cached_;
   std::vector<cv::Mat> frame_masks_;
-  FloorSheetStats last_floor_sheet_;
 
   // One camera's silhouette without the cross-view step.
   void GetOne(int f, int cam, SilhouetteResult* result);
-
- public:
-  // The floor-sheet step of the frame processed last (ran = false when off).
-  const FloorSheetStats& last_floor_sheet() const { return last_floor_sheet_; }
 };
 
 }  // namespace skelcap
