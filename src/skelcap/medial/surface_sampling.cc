@@ -18,6 +18,9 @@ void SurfaceSamplingOptions::Check() const {
                        (min_separation_m >= 1e-4 && min_separation_m <= 0.05)),
                   "SurfaceSamplingOptions.min_separation_m = "
                       << min_separation_m << " must be 0 (off) or in [0.0001, 0.05] m");
+  SKELCAP_REQUIRE(max_points == 0 || (max_points >= 64 && max_points <= 10000000),
+                  "SurfaceSamplingOptions.max_points = " << max_points
+                                                         << " must be 0 (off) or in [64, 10^7]");
   SKELCAP_REQUIRE(include_vertices || spacing_m > 0.0,
                   "SurfaceSamplingOptions: include_vertices is false and spacing_m is 0, so no "
                   "surface point would be produced");
@@ -54,16 +57,79 @@ double SquaredDistanceToPolygonBoundary(const std::vector<Vec2>& poly, const Vec
 
 }  // namespace
 
-void SurfaceSampler::Sample(const HullMesh& mesh, const SurfaceSamplingOptions& options,
-                            std::vector<Vec3>* points) {
+SurfaceSamplingSummary SurfaceSampler::Sample(const HullMesh& mesh,
+                                              const SurfaceSamplingOptions& options,
+                                              std::vector<Vec3>* points) {
   options.Check();
   SKELCAP_CHECK(points != nullptr);
+  SurfaceSamplingSummary summary;
   points->clear();
   if (options.include_vertices)
     points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
-  const double h = options.spacing_m;
+  double h = options.spacing_m;
+  double area = 0.0;
+  if (options.max_points > 0 && h > 0.0) {
+    area = mesh.Area();
+    // The count the resampling would give, roughly (a grid node per h^2 of
+    // face): only a hull well over the budget is resampled coarser, so one
+    // within it keeps exactly its unbudgeted points.
+    const double budget_h = 0.7 * std::sqrt(area / options.max_points);
+    if (static_cast<double>(points->size()) + area / (h * h) > options.max_points && budget_h > h)
+      h = budget_h;
+  }
+  summary.spacing_m = h;
   if (h > 0.0) Resample(mesh, h, points);
   if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points);
+  summary.candidates = static_cast<int>(points->size());
+  if (options.max_points > 0 && points->size() > static_cast<size_t>(options.max_points)) {
+    if (area == 0.0) area = mesh.Area();
+    ApplyBudget(area, options.max_points, points, &summary);
+  }
+  summary.points = static_cast<int>(points->size());
+  return summary;
+}
+
+void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
+                                 SurfaceSamplingSummary* summary) {
+  summary->budget_applied = true;
+  const double budget = static_cast<double>(max_points);
+  candidates_.assign(points->begin(), points->end());
+  best_.clear();
+  // Random sequential packing of disks of diameter d on a surface of area A
+  // keeps ~0.7 A / d^2 of them; the greedy thinning in output order is close.
+  double d = std::sqrt(0.7 * std::max(area_m2, 1e-12) / budget);
+  double last_d = d;
+  constexpr int kMaxThinnings = 4;
+  for (int pass = 0; pass < kMaxThinnings; ++pass) {
+    points->assign(candidates_.begin(), candidates_.end());
+    Thin(d, points);
+    last_d = d;
+    ++summary->thinnings;
+    const double kept = static_cast<double>(points->size());
+    if (kept <= budget) {
+      if (points->size() > best_.size()) {
+        best_.swap(*points);
+        summary->separation_m = d;
+      }
+      if (kept >= 0.9 * budget) break;
+      d *= std::sqrt(std::max(kept, 1.0) / budget);  // too few: a smaller separation
+    } else {
+      d *= 1.02 * std::sqrt(kept / budget);  // too many: a larger one
+    }
+  }
+  if (!best_.empty()) {
+    points->swap(best_);
+    return;
+  }
+  // No pass met the budget (the last one was the largest separation, so the
+  // smallest count): an even share of its points, which come in spatially
+  // coherent runs (mesh order, then faces), so every region keeps its share.
+  summary->separation_m = last_d;
+  summary->strided = true;
+  const size_t n = points->size();
+  for (int k = 0; k < max_points; ++k)
+    (*points)[k] = (*points)[static_cast<size_t>(static_cast<double>(k) * n / budget)];
+  points->resize(max_points);
 }
 
 void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>* points) {

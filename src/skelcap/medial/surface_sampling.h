@@ -33,9 +33,36 @@ struct SurfaceSamplingOptions {
   // triangulation as much as any other point. 0 disables; otherwise in
   // [1e-4, 0.05].
   double min_separation_m = 0.0;
+  // Surface-point budget: at most this many points per hull; 0 = off,
+  // otherwise in [64, 10^7]. A hull whose vertices plus resampling stay
+  // within it gets exactly the points it gets without a budget. A larger one
+  // (the real capture's phantom-heavy hull: 20 m^2, ~28 000 points at 3 cm)
+  // is sampled coarser and thinned evenly over its whole surface:
+  //  1. the resampling spacing is raised to 0.7 sqrt(area / max_points)
+  //     when that is above spacing_m (about twice the budget in face points);
+  //  2. the points are thinned (as min_separation_m, vertices first) at the
+  //     separation d that keeps at most max_points: d starts at
+  //     sqrt(0.7 area / max_points) (random sequential packing on a surface)
+  //     and is corrected by sqrt(kept / max_points), at most 4 thinnings; the
+  //     largest count within the budget is kept;
+  //  3. if no thinning met it, every (n / max_points)-th point of the last
+  //     (smallest) one, indices floor(k n / max_points).
+  // Deterministic: the same hull gives the same points in the same order.
+  int max_points = 0;
   // Throws skelcap::Error naming the option that is out of range, or when
   // both sources are disabled.
   void Check() const;
+};
+
+// What one Sample call did (defaults: not run).
+struct SurfaceSamplingSummary {
+  int candidates = 0;         // points before the budget (after min_separation_m)
+  int points = 0;             // points output
+  bool budget_applied = false;  // the budget cut the count
+  double spacing_m = 0.0;     // the resampling spacing used (metres)
+  double separation_m = 0.0;  // the budget's thinning separation (metres; 0 = none)
+  int thinnings = 0;          // thinning passes the budget ran
+  bool strided = false;       // step 3 was needed
 };
 
 // Reusable sampler: keeps its scratch buffers between calls, so sampling
@@ -44,9 +71,10 @@ class SurfaceSampler {
  public:
   // Replaces *points with the surface points of `mesh` (world, metres):
   // vertices first (in mesh order) when enabled, then edge points, then face
-  // interior points. Faces with fewer than 3 vertices or zero area are
-  // skipped. Calls options.Check(). `mesh` faces must index valid vertices.
-  void Sample(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+  // interior points (then the budget, see SurfaceSamplingOptions). Faces with
+  // fewer than 3 vertices or zero area are skipped. Calls options.Check().
+  // `mesh` faces must index valid vertices.
+  SurfaceSamplingSummary Sample(const HullMesh& mesh, const SurfaceSamplingOptions& options,
               std::vector<Vec3>* points);
 
  private:
@@ -56,8 +84,11 @@ class SurfaceSampler {
   std::vector<uint64_t> cell_key_;
   std::vector<int> cell_head_;
   std::vector<int> next_in_cell_;
+  std::vector<Vec3> candidates_, best_;  // budget scratch
   void Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points);
   void Thin(double min_separation_m, std::vector<Vec3>* points);
+  void ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
+                   SurfaceSamplingSummary* summary);
 };
 
 }  // namespace skelcap

@@ -116,6 +116,111 @@ TEST(SurfaceSampler, ThinningKeepsASubsequenceSeparatedAndCoveringTheRest) {
   EXPECT_EQ(all.size() - thin.size(), 10 * corners);
 }
 
+// Largest distance from a random point of the box's surface to its nearest
+// sample (600 queries, every face).
+double BoxCoverageGap(const std::vector<Vec3>& pts, const Vec3& lo, const Vec3& hi) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double worst = 0.0;
+  for (int i = 0; i < 600; ++i) {
+    Vec3 q = lo + (hi - lo).cwiseProduct(Vec3(u(rng), u(rng), u(rng)));
+    const int axis = i % 3;
+    q[axis] = (i / 3) % 2 ? hi[axis] : lo[axis];
+    double best = 1e9;
+    for (const Vec3& p : pts) best = std::min(best, (p - q).squaredNorm());
+    worst = std::max(worst, std::sqrt(best));
+  }
+  return worst;
+}
+
+TEST(SurfaceSampler, BudgetCapsALargeHullAndSpreadsItOverTheWholeSurface) {
+  // A 20 m^2 box (the real capture's phantom-heavy hull has as much surface):
+  // at 3 cm it gives ~22 000 points; the budget keeps at most 2000, spread
+  // over every face (each within twice its area share, no gap larger than
+  // two budget spacings), and the same points on a second call.
+  const Vec3 lo(-1.0, -0.75, 0.0), hi(1.0, 0.75, 2.0);
+  const HullMesh box = testing::MakeBoxHull(lo, hi);
+  SurfaceSamplingOptions options;
+  SurfaceSampler sampler;
+  std::vector<Vec3> all, pts, again;
+  const SurfaceSamplingSummary unbudgeted = sampler.Sample(box, options, &all);
+  ASSERT_GT(all.size(), 15000u);
+  EXPECT_FALSE(unbudgeted.budget_applied);
+  options.max_points = 2000;
+  const SurfaceSamplingSummary s = sampler.Sample(box, options, &pts);
+  EXPECT_TRUE(s.budget_applied);
+  EXPECT_EQ(s.points, static_cast<int>(pts.size()));
+  EXPECT_LE(pts.size(), 2000u);
+  EXPECT_GE(pts.size(), 1600u);
+  EXPECT_GT(s.spacing_m, options.spacing_m);  // resampled coarser, not just thinned
+  for (const Vec3& p : pts) ASSERT_LT(BoxSurfaceDistance(p, lo, hi), 1e-12) << p.transpose();
+  const double area = box.Area();
+  const double budget_spacing = std::sqrt(area / 2000.0);  // ~10 cm
+  EXPECT_LT(BoxCoverageGap(pts, lo, hi), 2.0 * budget_spacing);
+  // Per face (axis, side): its share of the points against its share of the area.
+  for (int axis = 0; axis < 3; ++axis) {
+    const Vec3 ext = hi - lo;
+    const double face_area = ext[(axis + 1) % 3] * ext[(axis + 2) % 3];
+    for (const double plane : {lo[axis], hi[axis]}) {
+      int on_face = 0;
+      for (const Vec3& p : pts) on_face += std::abs(p[axis] - plane) < 1e-12;
+      const double expected = pts.size() * face_area / area;
+      EXPECT_GT(on_face, 0.5 * expected) << "axis " << axis << " plane " << plane;
+      EXPECT_LT(on_face, 2.0 * expected) << "axis " << axis << " plane " << plane;
+    }
+  }
+  SurfaceSampler other;
+  other.Sample(box, options, &again);
+  EXPECT_EQ(again, pts);
+  sampler.Sample(box, options, &again);
+  EXPECT_EQ(again, pts);
+}
+
+TEST(SurfaceSampler, BudgetLeavesAHullWithinItUntouched) {
+  // A body-sized box (2.1 m^2, ~2300 points at 3 cm) under a 3000 budget:
+  // exactly the unbudgeted points, full density.
+  const HullMesh box = testing::MakeBoxHull(Vec3(-0.2, -0.1, 0.0), Vec3(0.2, 0.1, 1.6));
+  SurfaceSamplingOptions options;
+  SurfaceSampler sampler;
+  std::vector<Vec3> all, pts;
+  sampler.Sample(box, options, &all);
+  ASSERT_GT(all.size(), 1000u);
+  ASSERT_LT(all.size(), 3000u);
+  options.max_points = 3000;
+  const SurfaceSamplingSummary s = sampler.Sample(box, options, &pts);
+  EXPECT_FALSE(s.budget_applied);
+  EXPECT_EQ(s.spacing_m, options.spacing_m);
+  EXPECT_EQ(pts, all);
+  // Just over the budget: thinned to it, never below the resampling's density
+  // by more than the cut.
+  options.max_points = static_cast<int>(all.size()) - 100;
+  sampler.Sample(box, options, &pts);
+  EXPECT_LE(pts.size(), all.size() - 100);
+  EXPECT_GE(pts.size(), 0.85 * (all.size() - 100));
+  EXPECT_LT(BoxCoverageGap(pts, Vec3(-0.2, -0.1, 0.0), Vec3(0.2, 0.1, 1.6)), 0.05);
+}
+
+TEST(SurfaceSampler, BudgetHoldsWhenTheVerticesAloneExceedIt) {
+  // 8 corners each in a cluster of 400 vertices within 1.2 mm (no thinning
+  // at a budget's separation can split a cluster, so 8 clusters + faces),
+  // and a budget of 64 on a box whose faces alone need ~100 points at the
+  // budget spacing: the budget still holds, with every face sampled.
+  HullMesh box = testing::MakeBoxHull(Vec3(0.0, 0.0, 0.0), Vec3(0.5, 0.5, 0.5));
+  const size_t corners = box.vertices.size();
+  for (size_t i = 0; i < corners; ++i)
+    for (int k = 1; k < 400; ++k)
+      box.vertices.push_back(box.vertices[i] + 3e-6 * k * Vec3(1.0, (k % 3) - 1.0, 0.5));
+  SurfaceSamplingOptions options;
+  options.max_points = 64;
+  SurfaceSampler sampler;
+  std::vector<Vec3> pts;
+  const SurfaceSamplingSummary s = sampler.Sample(box, options, &pts);
+  EXPECT_TRUE(s.budget_applied);
+  EXPECT_LE(pts.size(), 64u);
+  EXPECT_GE(pts.size(), 40u);
+  EXPECT_LT(BoxCoverageGap(pts, Vec3::Zero(), Vec3::Constant(0.5)), 0.25);
+}
+
 TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   SurfaceSamplingOptions options;
   options.spacing_m = 2.0;
@@ -127,6 +232,11 @@ TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   options.min_separation_m = 0.1;
   EXPECT_THROW(options.Check(), Error);
   options.min_separation_m = -0.001;
+  EXPECT_THROW(options.Check(), Error);
+  options = SurfaceSamplingOptions();
+  options.max_points = 10;
+  EXPECT_THROW(options.Check(), Error);
+  options.max_points = -1;
   EXPECT_THROW(options.Check(), Error);
   HullMesh m = testing::MakeBoxHull(Vec3::Zero(), Vec3::Ones());
   m.faces.push_back({0, 1});     // a 2-gon: skipped

@@ -215,6 +215,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "use the hull vertices as surface points");
   b.Double("medial", "min_separation_m", &o->medial.sampling.min_separation_m,
            "drop a surface point closer than this to one kept before it, metres; 0 = off");
+  b.Int("medial", "max_surface_points", &o->medial.sampling.max_points,
+        "surface-point budget per frame: a larger hull is resampled coarser and thinned evenly; 0 = off");
   // [fit]
   FitOptions& f = o->tracker.fit;
   b.Int("fit", "max_em_iterations", &f.max_em_iterations, "E+M rounds per frame");
