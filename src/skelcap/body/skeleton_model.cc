@@ -454,7 +454,8 @@ BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), heig
 }
 
 double BodyModel::rest_pelvis_height_m() const {
-  return length_m_[kLThigh] + length_m_[kLShin] + spec_.ankle_height_fraction * height_m_;
+  return std::min(length_m_[kLThigh] + length_m_[kLShin], length_m_[kRThigh] + length_m_[kRShin]) +
+         spec_.ankle_height_fraction * height_m_;
 }
 
 void BodyModel::Forward(const Pose& pose, Kinematics* kin) const {

@@ -207,7 +207,11 @@ class BodyModel {
   // Joints (indices) whose angles move segment s, root side first.
   const std::vector<int>& ancestor_joints(int segment) const { return ancestor_joints_[segment]; }
   // Standing height of the pelvis above the floor at rest (m): thigh + shin
-  // + the ankle height (ModelSpec::ankle_height_fraction of the height).
+  // of the shorter leg + the ankle height (ModelSpec::ankle_height_fraction
+  // of the height). The shorter leg: a model whose legs differ (the size
+  // experiment's random lengths) stands on it with the other knee bent; the
+  // left leg's height left a 30 %-off model's initial candidates 25 cm above
+  // the person's pelvis (docs/results/size.md, session 11).
   double rest_pelvis_height_m() const;
 
   void Forward(const Pose& pose, Kinematics* kin) const;

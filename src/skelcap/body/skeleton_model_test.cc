@@ -72,6 +72,26 @@ TEST(SkeletonModelTest, DefaultModelStandsAtRestWithDocumentedProportions) {
   }
 }
 
+// A model whose legs differ stands on the shorter one: at rest that leg's
+// ankle is at the ankle height, the longer one reaches below the floor.
+TEST(SkeletonModelTest, RestPelvisHeightIsTheShorterLegs) {
+  ModelSpec spec = ModelSpec::Default();
+  spec.segments[kLThigh].length_fraction *= 1.3;
+  spec.segments[kLShin].length_fraction *= 1.3;
+  spec.segments[kRThigh].length_fraction *= 0.7;
+  const BodyModel model(spec, 1.80);
+  const double ankle = spec.ankle_height_fraction * 1.80;
+  EXPECT_NEAR(model.rest_pelvis_height_m(),
+              model.length_m(kRThigh) + model.length_m(kRShin) + ankle, 1e-12);
+  Pose pose;
+  pose.world_from_body.translation = Vec3(0.0, 0.0, model.rest_pelvis_height_m());
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const JointPositions j = model.Joints(kin);
+  EXPECT_NEAR(j[kRAnkle].z(), ankle, 1e-9);
+  EXPECT_LT(j[kLAnkle].z(), ankle - 0.1);
+}
+
 // The flesh offsets move the fit's primitive, never the joints: base =
 // start + R o0, tip = start + (1 + e) (end - start) + R (-e o0 + (1 + e) o1).
 TEST(SkeletonModelTest, PrimitiveFollowsTheFleshOffsetsAndJointsStayOnTheBone) {
