@@ -199,6 +199,13 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Bool("silhouettes", "floor_sheet", &s.floor_sheet.enabled,
          "erase foreground lying on the floor that every view agrees on (a cast shadow; silhouette/floor_sheet.h)");
   b.Double("silhouettes", "floor_z_m", &s.floor_sheet.floor_z_m, "floor height of the floor-sheet step, metres");
+  b.Bool("silhouettes", "gap_vote", &s.gap_vote.enabled,
+         "restore a view's small gaps (holes, thin cuts) that the other views see solid (silhouette/gap_vote.h)");
+  b.Int("silhouettes", "gap_close_radius_px", &s.gap_vote.close_radius_px,
+        "gap vote: a gap is what a closing of this radius fills, pixels");
+  b.Int("silhouettes", "gap_max_dissenting_views", &s.gap_vote.max_dissenting_views,
+        "gap vote: other views that may see background at the restoring point");
+  b.Double("silhouettes", "gap_step_m", &s.gap_vote.step_m, "gap vote: step along a pixel's ray, metres");
   // [hull]
   b.Double("hull", "near_plane_m", &o->hull.near_plane_m, "points nearer to a camera are cut off, metres");
   b.Int("hull", "polar_bins", &o->hull.polar_bins, "polar bins per camera pair");

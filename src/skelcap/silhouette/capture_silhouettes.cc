@@ -11,6 +11,7 @@ namespace skelcap {
 void CaptureSilhouetteOptions::Check() const {
   silhouette.Check();
   floor_sheet.Check();
+  gap_vote.Check();
   SKELCAP_REQUIRE(plate_frames >= 1,
                   "CaptureSilhouetteOptions: plate_frames must be >= 1, got " << plate_frames);
   SKELCAP_REQUIRE(median_frames >= 3,
@@ -94,7 +95,8 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
   SKELCAP_REQUIRE(f >= 0 && f < capture_->num_frames(),
                   capture_->dir().string() << ": frame index " << f << " out of range [0, "
                                            << capture_->num_frames() << ")");
-  if (!options_.floor_sheet.enabled || capture_->num_cameras() < 3) {
+  if ((!options_.floor_sheet.enabled && !options_.gap_vote.enabled) ||
+      capture_->num_cameras() < 3) {
     GetOne(f, cam, result);
     return;
   }
@@ -109,11 +111,15 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
       GetOne(f, c, &cached_[c]);
       cached_[c].mask.copyTo(frame_masks_[c]);
     }
+    const GapVoteStats gaps =
+        RestoreVotedGaps(capture_->cameras(), options_.gap_vote, &frame_masks_);
     const FloorSheetStats sheet =
         RemoveFloorSheet(capture_->cameras(), options_.floor_sheet, &frame_masks_);
     for (int c = 0; c < n; ++c) {
-      if (sheet.removed_px.empty() || sheet.removed_px[c] == 0) continue;
-      // Contours of the mask without the sheet; the counters of the first
+      const int restored = gaps.restored_px.empty() ? 0 : gaps.restored_px[c];
+      const int removed = sheet.removed_px.empty() ? 0 : sheet.removed_px[c];
+      if (restored == 0 && removed == 0) continue;
+      // Contours of the mask with the gaps and without the sheet; the counters of the first
       // pass (classifier, clean-up) are kept.
       SilhouetteResult redone;
       SilhouetteFromMask(frame_masks_[c], options_.silhouette, &redone);
@@ -130,10 +136,13 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
       r.touches_border = redone.touches_border;
       r.simplify_ms += redone.total_ms;
       r.total_ms += redone.total_ms;
+      std::string changes;
+      if (restored > 0) changes += std::to_string(restored) + " gap pixels restored";
+      if (removed > 0)
+        changes += (changes.empty() ? "" : ", ") + std::to_string(removed) +
+                   " floor-sheet pixels removed";
       r.message = "camera '" + name + "', frame " + std::to_string(capture_->FrameNumber(f)) +
-                  ": " + redone.message + " (" +
-                  std::to_string(sheet.removed_px[c]) +
-                  " floor-sheet pixels removed)";
+                  ": " + redone.message + " (" + changes + ")";
     }
     // The cross-view step's time is shared out over the cameras.
     const double ms =

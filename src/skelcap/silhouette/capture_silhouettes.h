@@ -12,7 +12,9 @@
 //     of those frames; a person who never moves stays in the background.
 // Models are built lazily, on the first frame asked of each camera.
 //
-// Then, per frame and across all cameras, the floor sheet (floor_sheet.h:
+// Then, per frame and across all cameras (3 or more): first the small gaps
+// (holes, thin cuts) of one view that the other views all see solid are
+// restored (gap_vote.h), then the floor sheet (floor_sheet.h:
 // foreground lying on the floor that every view agrees on, a cast shadow) is
 // erased from the masks before the contours are traced, read masks and
 // computed ones alike (3 cameras or more). A frame is processed whole on the
@@ -26,6 +28,7 @@
 
 #include "skelcap/io/capture.h"
 #include "skelcap/silhouette/floor_sheet.h"
+#include "skelcap/silhouette/gap_vote.h"
 #include "skelcap/silhouette/silhouette_extractor.h"
 
 namespace skelcap {
@@ -44,6 +47,9 @@ struct CaptureSilhouetteOptions {
   // byte-identical) and took the strong-noise walk's shadow sheet out of
   // the hull (docs/results/silhouette.md, session 10).
   FloorSheetOptions floor_sheet;
+  // Cross-view restoration of small gaps (gap_vote.h), before the floor
+  // sheet; it reads the masks as the first pass left them. Off by default.
+  GapVoteOptions gap_vote;
 
   void Check() const;  // throws skelcap::Error naming the bad field
 };
@@ -87,7 +93,7 @@ class CaptureSilhouettes {
   std::vector<std::unique_ptr<SilhouetteExtractor>> extractors_;
   std::vector<std::string> sources_;
   std::vector<std::string> warnings_;
-  // The frame processed last (floor sheet on): its results per camera.
+  // The frame processed last (a cross-view step on): its results per camera.
   int cached_frame_ = -1;
   std::vector<SilhouetteResult> cached_;
   std::vector<cv::Mat> frame_masks_;
