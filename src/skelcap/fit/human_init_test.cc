@@ -8,10 +8,12 @@
 // fits the right forearm folded up onto the upper arm.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
+#include "skelcap/body/model_perturbation.h"
 #include "skelcap/body/skeleton_model.h"
 #include "skelcap/fit/pose_from_joints.h"
 #include "skelcap/fit/tracker.h"
@@ -193,6 +195,42 @@ TEST(HumanInitTest, TrackedWalkFrame0StartsWithTheRightForearmDown) {
                 kJointNames[r.worst_joint]);
     EXPECT_LT(r.worst, 0.120) << "height " << height << ": " << kJointNames[r.worst_joint];
   }
+}
+
+// The size experiment's 30 % seed 5 (body/model_perturbation.h: spine and
+// head 30 % too long, shoulders and hips 30 % too short) on the same frame,
+// at the height the bench's 100-frame run estimates: the most likely
+// candidates put the neck at the chin and the head level with it (head
+// bone ~90 degrees from vertical, the walk then 95 of 100 frames off). With
+// InitOptions::max_start_head_tilt_rad the start keeps its head up
+// (measured: without the rule 103.9 degrees from vertical, 62.8 from the
+// truth's head bone; with it 75.2 and 35.9, the tracker's first fit then
+// hangs the model from its head, TrackerOptions::floor_from_top).
+TEST(HumanInitTest, AModelWithTheTrunkThirtyPercentLongStartsWithTheHeadUp) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const std::vector<Vec3> points = ReadMedialPly(dir / "walk_track_frame0_medial.ply").points;
+  const JointPositions truth =
+      *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(PerturbSegmentLengths(ModelSpec::Default(), 0.3, 5), 1.7378);
+  auto head_bone = [&](const InitOptions& options) {
+    const Pose pose = InitializePose(model, points, options).pose;
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const JointPositions j = model.Joints(kin);
+    return Vec3(j[kHead] - j[kNeck]).normalized();
+  };
+  const Vec3 truth_head = (truth[kHead] - truth[kNeck]).normalized();
+  auto deg = [](double c) { return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI; };
+  InitOptions off;
+  off.max_start_head_tilt_rad = M_PI;
+  const Vec3 folded = head_bone(off);
+  const Vec3 up = head_bone(InitOptions());
+  std::printf("head bone from vertical: without the rule %.1f deg (%.1f from the truth), with "
+              "%.1f deg (%.1f)\n",
+              deg(folded.z()), deg(folded.dot(truth_head)), deg(up.z()), deg(up.dot(truth_head)));
+  EXPECT_GT(deg(folded.z()), 80.0);  // the failure the rule is for
+  EXPECT_LT(deg(up.z()), 80.0);
+  EXPECT_LT(deg(up.dot(truth_head)), 45.0);
 }
 
 // The "initialize from the truth" experiment on the same frame: the truth

@@ -203,6 +203,9 @@ void InitOptions::Check() const {
   SKELCAP_REQUIRE(max_start_spine_tilt_rad > 0 && max_start_spine_tilt_rad <= M_PI,
                   "InitOptions.max_start_spine_tilt_rad must be in (0, pi]");
   SKELCAP_REQUIRE(min_limb_support >= 0, "InitOptions.min_limb_support must be >= 0");
+  SKELCAP_REQUIRE(standing_from_top_min_m >= 0, "InitOptions.standing_from_top_min_m must be >= 0");
+  SKELCAP_REQUIRE(max_start_head_tilt_rad > 0 && max_start_head_tilt_rad <= M_PI,
+                  "InitOptions.max_start_head_tilt_rad must be in (0, pi]");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "InitOptions.min_support_ratio must be in [0, 1)");
   fit.Check();
@@ -366,8 +369,16 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
     bool arms_raised;
     double pelvis_z;
   };
-  std::vector<Kind> kinds = {{false, false, model.rest_pelvis_height_m()}};
-  if (options.try_arms_raised) kinds.push_back({false, true, model.rest_pelvis_height_m()});
+  std::vector<double> standing_z = {model.rest_pelvis_height_m()};
+  if (options.standing_from_top_min_m > 0 &&
+      std::abs(seated_pelvis_z[1] - standing_z[0]) > options.standing_from_top_min_m) {
+    standing_z.push_back(seated_pelvis_z[1]);  // hung from the points' top
+  }
+  std::vector<Kind> kinds;
+  for (double z : standing_z) {
+    kinds.push_back({false, false, z});
+    if (options.try_arms_raised) kinds.push_back({false, true, z});
+  }
   if (options.try_seated) {
     for (double z : seated_pelvis_z) kinds.push_back({true, false, z});
   }
@@ -405,8 +416,16 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
     const Vec3 d = kin.end[kSpine] - kin.start[kSpine];
     return d.z() > std::cos(options.max_start_spine_tilt_rad) * d.norm();
   };
+  auto head_up = [&](const Pose& pose) {
+    Kinematics kin;
+    model.Forward(pose, &kin);
+    const JointPositions joints = model.Joints(kin);
+    const Vec3 d = joints[kHead] - joints[kNeck];
+    return d.z() >= std::cos(options.max_start_head_tilt_rad) * d.norm();
+  };
   bool have = false;
   bool best_upright = false;  // the best candidate's spine is near vertical
+  bool best_head_up = false;  // and its head above the neck
   bool best_forward = false;  // the best candidate faces forward
   bool best_clear = false;    // and keeps its forearms out of the torso
   bool best_head_forward = false;  // without the feet, its head in front of the neck
@@ -420,20 +439,24 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
     const bool seated_ok =
         c.seated && c.fit.log_likelihood >= most_likely - options.seated_likelihood_margin;
     const bool is_upright = upright(c.pose);
+    const bool is_head_up = head_up(c.pose);
     const bool forward = faces_forward(c.pose, seated_ok);
     const bool is_clear = clear(c.pose);
     const bool head_forward = !forward && options.min_head_forward_fraction > 0 &&
                               HeadForwardOffset(model, c.pose) >=
                                   options.min_head_forward_fraction * model.height_m();
-    // Upright beats tilted; then feet forward beats feet backward or
+    // Upright beats tilted; then the head up beats a head folded down;
+    // then feet forward beats feet backward or
     // unknown; then forearms out of the torso; then, without the feet, the
     // head in front of the neck; then the likelihood.
-    const auto key = std::make_tuple(is_upright, forward, is_clear, head_forward);
-    const auto best_key = std::make_tuple(best_upright, best_forward, best_clear, best_head_forward);
+    const auto key = std::make_tuple(is_upright, is_head_up, forward, is_clear, head_forward);
+    const auto best_key =
+        std::make_tuple(best_upright, best_head_up, best_forward, best_clear, best_head_forward);
     if (!have || key > best_key || (key == best_key && c.fit.log_likelihood > best.fit.log_likelihood)) {
       best.pose = c.pose;
       best.fit = c.fit;
       best_upright = is_upright;
+      best_head_up = is_head_up;
       best_forward = forward;
       best_clear = is_clear;
       best_head_forward = head_forward;
@@ -447,9 +470,10 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
   // A re-seeded limb must not turn the winner away from forward (a thigh
   // re-seeded downwards on the real seated capture did).
   // Nor push a forearm into the torso (or keep it there: a re-seed that
-  // takes it out is accepted even if less likely).
+  // takes it out is accepted even if less likely), nor fold the head down.
   std::function<bool(const Pose&)> keeps_forward = [&](const Pose& pose) {
-    return (!best_forward || faces_forward(pose, best_seated)) && clear(pose);
+    return (!best_forward || faces_forward(pose, best_seated)) && clear(pose) &&
+           (!best_head_up || head_up(pose));
   };
   best.num_candidates += ReseedLimbs(model, &fitter, points, options.fit, options.limb_seeds, weak,
                                      &best.pose, &best.fit, keeps_forward);

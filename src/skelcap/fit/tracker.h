@@ -46,6 +46,14 @@ struct InitOptions {
   // raised): the bundled real capture (data/real/uu-4cam) shows a person on
   // a chair, whom no standing candidate fitted (fit/real_init_test).
   bool try_seated = true;
+  // Also stand hung from the points' top (pelvis at the top minus the
+  // model's pelvis-to-head-top) when that height is more than this away from
+  // the rest height: a model whose trunk is much longer or shorter than the
+  // person's (the size experiment at 30 %) folds its head or crouches when
+  // it starts at the rest height (docs/results/size.md, session 11). On a
+  // model of the right size the two heights differ by 0.02-0.08 m, so no
+  // candidate is added. 0 disables; >= 0 (m).
+  double standing_from_top_min_m = 0.1;
   // Feet point forward: among the candidates, prefer the most likely one
   // whose medial points below the ankles (the feet) lie in front of the
   // ankles on average (FeetForwardOffset). A mirrored body (heading + 180
@@ -84,6 +92,15 @@ struct InitOptions {
   // start at some heights (docs/results/experiments.md, session 7). Radians
   // in (0, pi]; pi disables.
   double max_start_spine_tilt_rad = 35.0 * M_PI / 180.0;
+  // Nor folds the head down: a candidate whose head bone (neck -> head
+  // joint) tilts more than this from vertical loses to any whose head is
+  // up, after the upright rule (a model with the spine and head 30 % too
+  // long started with the neck at the chin and the head level with it, and
+  // 95 frames of the walk off; docs/results/size.md, session 11). The
+  // model's head bone leans 34 degrees forward at rest; the truth's leans
+  // 43 degrees at the walk's frame 0, 75 at the kick's (60 was too tight).
+  // Radians in (0, pi]; pi disables.
+  double max_start_head_tilt_rad = 80.0 * M_PI / 180.0;
   // The winner's weak limbs (see TrackerOptions) are re-seeded limb_seeds ways.
   double min_limb_support = 3.0;   // >= 0
   double min_support_ratio = 0.3;  // [0, 1)

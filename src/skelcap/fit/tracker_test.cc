@@ -138,6 +138,7 @@ TEST(TrackerTest, InitializationFindsASeatedPerson) {
   std::mt19937 rng(12);
   InitOptions before;  // the candidates before the seated ones: standing only
   before.try_seated = false;
+  before.standing_from_top_min_m = 0.0;  // nor hung from the top (it finds the sitter too)
   before.seated_thigh_forward = 1.0;
   for (int h = 0; h < 3; ++h) {
     const double heading = -2.5 + 2.1 * h;
@@ -425,8 +426,12 @@ TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
   const std::array<double, 2> held = worst_bones_deg(false, &offset_m);
   EXPECT_EQ(offset_m, 0.0);
   const std::array<double, 2> hung = worst_bones_deg(true, &offset_m);
-  // The floor target lowered by about the spine's excess (11.3 cm).
-  EXPECT_NEAR(offset_m, -0.2 * truth_model.length_m(kSpine), 0.04);
+  // The floor target lowered by about the spine's excess (11.3 cm) and the
+  // right model's excess on these points (+0.052 m, their head spread low;
+  // docs/results/size.md, session 6): the start now stands hung with its
+  // head up (InitOptions::standing_from_top_min_m, max_start_head_tilt_rad;
+  // measured -0.164 m, was -0.113 from a start with the head lower).
+  EXPECT_NEAR(offset_m, -0.2 * truth_model.length_m(kSpine) - 0.052, 0.04);
   EXPECT_GT(held[0], 30.0);
   EXPECT_LT(hung[0], 30.0);
   EXPECT_LT(hung[1], 30.0);

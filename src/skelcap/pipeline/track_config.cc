@@ -287,6 +287,12 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "length adaptation: left and right segments share one length factor");
   b.Double("tracker", "adapt_min_change", &t.adapt.min_change,
            "length adaptation: factors within 1 +- this are not applied (the estimator's bias)");
+  b.Double("tracker", "init_standing_from_top_min_m", &t.init.standing_from_top_min_m,
+           "the automatic initialization also stands the model hung from the points' top when "
+           "that pelvis height is more than this from the rest height (m; 0 = never)");
+  b.Double("tracker", "init_max_head_tilt_rad", &t.init.max_start_head_tilt_rad,
+           "the automatic initialization prefers candidates whose head bone tilts at most this "
+           "from vertical (rad; pi = no preference)");
   return entries;
 }
 
