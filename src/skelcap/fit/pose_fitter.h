@@ -147,6 +147,14 @@ class PoseFitter {
   // skelcap::Error.
   void SetPointRadii(const std::vector<double>* radii_m) { radii_m_ = radii_m; }
 
+  // The angle prior's mean for the following Fit() calls
+  // (FitOptions::angle_prior_sigma_rad): a tracker passes the frame's
+  // prediction, so that a fit started elsewhere (a limb re-seed, the limb
+  // rescue's guess) is pulled towards where the body was, not held at its own
+  // guess. nullptr (the default) = each fit's starting angles. The angles
+  // must outlive those calls.
+  void SetAnglePriorMean(const JointAngles* mean) { prior_mean_ = mean; }
+
  private:
   // EM from *pose (no rescue). outlier_weight (if not null) receives each
   // point's outlier responsibility at the final pose.
@@ -157,6 +165,7 @@ class PoseFitter {
   std::vector<PointSegmentPair> pairs_;
   std::vector<double> outlier_weight_;
   const std::vector<double>* radii_m_ = nullptr;
+  const JointAngles* prior_mean_ = nullptr;
   DenseLmSolver lm_;
 };
 

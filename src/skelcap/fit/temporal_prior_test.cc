@@ -1,15 +1,18 @@
 // The tracking fit's temporal prior (FitOptions::angle_prior_sigma_rad in
 // TrackerOptions::fit, config key fit.angle_prior_sigma_rad): the joint
-// angles pulled towards the predicted pose. Off by default (the paper's fit);
-// measured on the rendered captures in docs/results/fit.md (session 10),
-// here on the fit's own synthetic medial points, drawn afresh every frame.
+// angles pulled towards the predicted pose. On by default since session 11
+// (0.05 rad; 0 = the paper's fit); measured on the rendered captures in
+// docs/results/fit.md (sessions 10 and 11), here on the fit's own synthetic
+// medial points, drawn afresh every frame.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
 
+#include "skelcap/fit/pose_fitter.h"
 #include "skelcap/fit/synthetic_points.h"
 #include "skelcap/fit/tracker.h"
 
@@ -63,10 +66,11 @@ TEST(TemporalPriorTest, LowersTheErrorOnANoisySyntheticWalk) {
     truth.push_back(SyntheticWalkPose(model, walk, f));
     points.push_back(SampleMedialPoints(model, truth.back(), sampling, &rng));
   }
-  const TrackerOptions without;
-  ASSERT_EQ(without.fit.angle_prior_sigma_rad, 0.0);  // off by default
-  TrackerOptions with_prior = without;
-  with_prior.fit.angle_prior_sigma_rad = 0.05;
+  TrackerOptions with_prior;
+  ASSERT_EQ(with_prior.angle_prior_rad_per_s, 1.35);  // the tracking default
+  with_prior.fps = 27.0;                                // sigma 0.05 rad
+  TrackerOptions without = with_prior;
+  without.angle_prior_rad_per_s = 0.0;  // the paper's fit
   const TrackError a = TrackSequence(model, with_prior, truth, points);
   const TrackError b = TrackSequence(model, without, truth, points);
   std::printf("mean joint error: with the prior %.2f mm (worst %.1f), without %.2f mm (worst %.1f)\n",
@@ -75,11 +79,78 @@ TEST(TemporalPriorTest, LowersTheErrorOnANoisySyntheticWalk) {
   EXPECT_LT(a.worst_m, 0.10);
 }
 
+// The truth pose with the left elbow bent and the right shoulder raised,
+// fitted from a start 0.35 rad off on those four angles.
+struct PriorScene {
+  BodyModel model{ModelSpec::Default(), 1.75};
+  Pose truth;
+  Pose start;
+  std::vector<Vec3> points;
+  int elbow = 0;     // joint index of the left forearm
+  int shoulder = 0;  // joint index of the right upper arm
+  PriorScene() {
+    WalkOptions walk;
+    truth = SyntheticWalkPose(model, walk, 5);
+    elbow = model.segment_joint(kLForearm);
+    shoulder = model.segment_joint(kRUpperArm);
+    start = truth;
+    start.angles[2 * elbow] += 0.35;
+    start.angles[2 * shoulder + 1] -= 0.35;
+    PointSamplingOptions sampling;
+    sampling.num_points = 1500;
+    sampling.num_phantom_blobs = 0;
+    sampling.outlier_fraction = 0.0;
+    std::mt19937 rng(5);
+    points = SampleMedialPoints(model, truth, sampling, &rng);
+  }
+  double AngleError(const Pose& pose, int joint) const {
+    return std::hypot(pose.angles[2 * joint] - truth.angles[2 * joint],
+                      pose.angles[2 * joint + 1] - truth.angles[2 * joint + 1]);
+  }
+};
+
+// PoseFitter::SetAnglePriorMean: the prior pulls towards the given mean, not
+// towards the fit's start (the tracker passes its prediction, so that a
+// re-seed's guess is not held; docs/results/fit.md, session 11).
+TEST(TemporalPriorTest, ThePriorPullsTowardsTheGivenMeanNotTheStart) {
+  const PriorScene scene;
+  FitOptions options;
+  options.angle_prior_sigma_rad = 0.002;  // tight: the prior decides
+  PoseFitter fitter(&scene.model);
+  Pose held = scene.start;
+  fitter.Fit(scene.points, options, &held);  // mean = its own start
+  Pose pulled = scene.start;
+  fitter.SetAnglePriorMean(&scene.truth.angles);
+  fitter.Fit(scene.points, options, &pulled);
+  fitter.SetAnglePriorMean(nullptr);
+  EXPECT_GT(scene.AngleError(held, scene.elbow), 0.25);
+  EXPECT_GT(scene.AngleError(held, scene.shoulder), 0.25);
+  EXPECT_LT(scene.AngleError(pulled, scene.elbow), 0.02);
+  EXPECT_LT(scene.AngleError(pulled, scene.shoulder), 0.02);
+}
+
 // A negative sigma is refused by the fit's check (and so by the track config).
 TEST(TemporalPriorTest, ANegativeSigmaIsRejected) {
   TrackerOptions options;
   options.fit.angle_prior_sigma_rad = -0.1;
   EXPECT_ANY_THROW(options.fit.Check());
+  options = TrackerOptions();
+  options.angle_prior_rad_per_s = -1.0;
+  EXPECT_ANY_THROW(options.Check());
+}
+
+// The prior's sigma follows the frame rate: the tracker's fit gets
+// angle_prior_rad_per_s / fps (kick at 13.5 fps: 0.1 rad, docs/results/fit.md).
+TEST(TemporalPriorTest, TheSigmaIsTheRateOverTheFrameRate) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  TrackerOptions options;
+  options.fps = 13.5;
+  EXPECT_NEAR(Tracker(model, options).options().fit.angle_prior_sigma_rad, 0.1, 1e-12);
+  options.fps = 27.0;
+  EXPECT_NEAR(Tracker(model, options).options().fit.angle_prior_sigma_rad, 0.05, 1e-12);
+  options.angle_prior_rad_per_s = 0.0;
+  options.fit.angle_prior_sigma_rad = 0.0;
+  EXPECT_EQ(Tracker(model, options).options().fit.angle_prior_sigma_rad, 0.0);
 }
 
 }  // namespace

@@ -522,6 +522,7 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(particle_sigma_rad > 0, "TrackerOptions.particle_sigma_rad must be > 0");
   SKELCAP_REQUIRE(particle_sigma_m > 0, "TrackerOptions.particle_sigma_m must be > 0");
   SKELCAP_REQUIRE(fps > 0, "TrackerOptions.fps must be > 0");
+  SKELCAP_REQUIRE(angle_prior_rad_per_s >= 0, "TrackerOptions.angle_prior_rad_per_s must be >= 0");
   SKELCAP_REQUIRE(min_limb_support >= 0, "TrackerOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
                   "TrackerOptions.min_support_ratio must be in [0, 1)");
@@ -607,6 +608,8 @@ Tracker::Tracker(const BodyModel& model, const TrackerOptions& options)
       fitter_(&model_),
       rng_(options.seed) {
   options_.Check();
+  if (options_.angle_prior_rad_per_s > 0)
+    options_.fit.angle_prior_sigma_rad = options_.angle_prior_rad_per_s / options_.fps;
 }
 
 void Tracker::SetLengthFactors(const std::array<double, kNumSegments>& factors) {
@@ -891,6 +894,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
       t->kept_share_ = 1.0;
     }
   } scaled{this, options_.fit.limb_rescue_min_points, options_.init.min_limb_support};
+  struct PriorMean {
+    PoseFitter* fitter;
+    ~PriorMean() { fitter->SetAnglePriorMean(nullptr); }
+  } prior_mean_guard{&fitter_};
   if (kept_share_ < 1.0) {
     options_.fit.limb_rescue_min_points = static_cast<int>(
         std::ceil(kept_share_ * scaled.rescue_min_points));
@@ -934,6 +941,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     Check(points, pose, fit, &result);
   } else {
     pose = Predict();
+    if (options_.prior_towards_prediction) {
+      prior_mean_ = pose.angles;
+      fitter_.SetAnglePriorMean(&prior_mean_);
+    }
     fit = fitter_.Fit(points, options_.fit, &pose);
     result.status = FrameStatus::kTracked;
     result.message = "ok";
@@ -982,6 +993,7 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     }
     const bool backwards = result.walking_backwards;
     if (options_.reinitialize && (result.low_likelihood || result.too_fast || backwards)) {
+      fitter_.SetAnglePriorMean(nullptr);
       const InitResult init = InitializePose(model_, points, options_.init);
       result.candidates_tried += init.num_candidates;
       // Compare under the tracking fit's mixture (the init may use another).
@@ -1010,6 +1022,7 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     // The travel window restarts after a flag, flagged or re-initialized.
     if (backwards) travel_.clear();
   }
+  fitter_.SetAnglePriorMean(nullptr);
   AdaptLengths(points, &pose, &fit, &result);
   result.fit = fit;
   result.floor_offset_m = options_.fit.floor_contact_offset_m;

@@ -189,7 +189,17 @@ enum class Prediction {
 };
 
 struct TrackerOptions {
-  FitOptions fit;  // per-frame fit
+  // Per-frame fit. Its angle_prior_sigma_rad is set by the tracker from
+  // angle_prior_rad_per_s when that is > 0.
+  FitOptions fit;
+  // The temporal prior (docs/results/fit.md, sessions 10 and 11): every fit
+  // of a tracked frame pulls the 18 joint angles towards the prediction's
+  // with sigma = angle_prior_rad_per_s / fps (0.05 rad at 27 fps), so that
+  // a frame whose points are ambiguous keeps the last pose where they allow
+  // it. Measured on the walk (23.4 -> 21.2 mm, 4 -> 1 frames > 100 mm), the
+  // kick at 27 and 13.5 fps and the size experiment. 0 = the paper's fit
+  // (or fit.angle_prior_sigma_rad as given); >= 0.
+  double angle_prior_rad_per_s = 1.35;
   InitOptions init;
   Prediction prediction = Prediction::kPrevious;
   int num_particles = 100;           // kParticleFilter; >= 1
@@ -218,6 +228,12 @@ struct TrackerOptions {
   double backwards_window_s = 1.0;
   double backwards_min_travel_m = 0.3;  // > 0
   bool reinitialize = true;           // re-initialize flagged frames (else only flag)
+  // With an angle prior (fit.angle_prior_sigma_rad > 0): every fit of a
+  // tracked frame (the fit from the prediction, the limb re-seeds, the
+  // fitter's limb rescue) is pulled towards the prediction's angles; false =
+  // each fit towards its own starting angles (a re-seed towards its guessed
+  // direction). Re-initializations are pulled towards their own start.
+  bool prior_towards_prediction = true;
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
   // Back-off: after the n-th failed re-seed in a row (the limb still
   // unsupported), a limb waits min(2^(n-1) - 1, limb_retry_frames) frames
@@ -382,6 +398,8 @@ class Tracker {
   void Reset();
   // The model in use (after a length adaptation, the adapted one).
   const BodyModel& model() const { return model_; }
+  // The options in use (fit.angle_prior_sigma_rad set from angle_prior_rad_per_s).
+  const TrackerOptions& options() const { return options_; }
   // Segment lengths / the starting model's (all 1 until adapted).
   const std::array<double, kNumSegments>& length_factors() const { return length_factors_; }
   // Checkpoints (TrackerState).
@@ -424,6 +442,7 @@ class Tracker {
   bool last_good_ = false;
   int frames_since_pose_ = 1;
   JointPositions last_joints_{};
+  JointAngles prior_mean_ = JointAngles::Zero();  // the frame's prediction (prior_towards_prediction)
   const std::vector<Vec3>* current_points_ = nullptr;  // valid during Step()
   std::vector<double> recent_ll_;
   std::array<int, kNumLimbChains> limb_wait_{};

@@ -405,6 +405,9 @@ TEST(TrackerTest, AModelTallerThanThePersonHangsFromTheHeadNotTheFloor) {
     // the spine is shortened at frame 7 and the offset measured again on
     // that model is 0 (the model no longer stands taller).
     options.adapt_lengths = false;
+    // Nor the temporal prior (on by default since session 11): it holds the
+    // start's head, folded forward here, for more frames (46 deg worst hung).
+    options.angle_prior_rad_per_s = 0.0;
     Tracker tracker(wrong, options);
     std::array<double, 2> worst{};
     for (size_t f = 0; f < frames.size(); ++f) {

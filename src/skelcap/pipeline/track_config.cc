@@ -232,8 +232,6 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("fit", "nearest_segments", &f.nearest_segments, "segments kept per point in the M-step");
   b.Double("fit", "sigma_scale", &f.sigma_scale, "multiplies every segment sigma");
   b.Bool("fit", "outlier_class", &f.outlier_class, "uniform outlier class in the E-step");
-  b.Double("fit", "angle_prior_sigma_rad", &f.angle_prior_sigma_rad,
-           "pull of the joint angles towards the predicted pose, rad (0 = off)");
   b.Double("fit", "outlier_probability", &f.outlier_probability, "prior of the outlier class");
   b.Choice("fit", "backend", &f.backend, {{"dense", LmBackend::kDenseLm}, {"ceres", LmBackend::kCeres}},
            "Levenberg-Marquardt implementation");
@@ -257,6 +255,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "max_root_speed_mps", &t.max_root_speed_mps, "pelvis speed limit, m/s; 0 = no check");
   b.Double("tracker", "max_joint_speed_mps", &t.max_joint_speed_mps, "joint speed limit, m/s; 0 = no check");
   b.Bool("tracker", "reinitialize", &t.reinitialize, "re-initialize flagged frames");
+  b.Double("tracker", "angle_prior_rad_per_s", &t.angle_prior_rad_per_s,
+           "temporal prior: joint angles pulled towards the prediction with sigma = this / fps (rad/s; 0 = off)");
+  b.Bool("tracker", "prior_towards_prediction", &t.prior_towards_prediction,
+         "with the temporal prior (angle_prior_rad_per_s): every fit of a tracked frame pulled towards the prediction (false: each towards its own start)");
   b.Int("tracker", "limb_seeds", &t.limb_seeds, "directions tried per unsupported limb");
   b.Int("tracker", "limb_retry_frames", &t.limb_retry_frames,
         "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
