@@ -205,8 +205,10 @@ FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& 
   const double inv_n = 1.0 / static_cast<double>(points.size());
   SkeletonProblem problem(model_, &points, &pairs_, options.limit_sigma_rad);
   if (options.angle_prior_sigma_rad > 0) {
-    problem.SetAnglePrior(prior_mean_ != nullptr ? *prior_mean_ : pose->angles,
-                          options.angle_prior_sigma_rad);
+    JointAngles sigma = JointAngles::Constant(options.angle_prior_sigma_rad);
+    for (int i = 0; i < kNumJointAngles; ++i)
+      if (prior_free_[i]) sigma[i] = 0.0;
+    problem.SetAnglePrior(prior_mean_ != nullptr ? *prior_mean_ : pose->angles, sigma);
   }
   if (options.floor_contact_sigma_m > 0) {
     problem.SetFloorContact(

@@ -154,6 +154,10 @@ class PoseFitter {
   // guess. nullptr (the default) = each fit's starting angles. The angles
   // must outlive those calls.
   void SetAnglePriorMean(const JointAngles* mean) { prior_mean_ = mean; }
+  // Angles the prior leaves free in the following Fit() calls (a limb lost
+  // for several frames: the prediction no longer says where it is); all
+  // false by default.
+  void SetAnglePriorFree(const std::array<bool, kNumJointAngles>& free) { prior_free_ = free; }
 
  private:
   // EM from *pose (no rescue). outlier_weight (if not null) receives each
@@ -166,6 +170,7 @@ class PoseFitter {
   std::vector<double> outlier_weight_;
   const std::vector<double>* radii_m_ = nullptr;
   const JointAngles* prior_mean_ = nullptr;
+  std::array<bool, kNumJointAngles> prior_free_{};
   DenseLmSolver lm_;
 };
 

@@ -83,8 +83,13 @@ void SkeletonProblem::SetAnchor(const Pose& pose) {
 }
 
 void SkeletonProblem::SetAnglePrior(const JointAngles& mean, double sigma_rad) {
+  SetAnglePrior(mean, JointAngles::Constant(sigma_rad));
+}
+
+void SkeletonProblem::SetAnglePrior(const JointAngles& mean, const JointAngles& sigma_rad) {
   prior_mean_ = mean;
-  prior_sigma_ = sigma_rad;
+  for (int i = 0; i < kNumJointAngles; ++i)
+    prior_inv_sigma_[i] = sigma_rad[i] > 0 ? 1.0 / sigma_rad[i] : 0.0;
 }
 
 void SkeletonProblem::SetFloorContact(double ankle_height_m, double sigma_m) {
@@ -148,8 +153,8 @@ bool SkeletonProblem::Cost(const Eigen::VectorXd& y, double* cost) {
       const double r = Excess(angle, lo_[i], hi_[i]) / limit_sigma_;
       sum += r * r;
     }
-    if (prior_sigma_ > 0) {
-      const double r = (angle - prior_mean_[i]) / prior_sigma_;
+    if (prior_inv_sigma_[i] > 0) {
+      const double r = (angle - prior_mean_[i]) * prior_inv_sigma_[i];
       sum += r * r;
     }
   }
@@ -194,11 +199,12 @@ bool SkeletonProblem::Linearize(const Eigen::VectorXd& y, double* cost, Eigen::M
         g[6 + i] += r / limit_sigma_;
       }
     }
-    if (prior_sigma_ > 0) {
-      const double r = (angle - prior_mean_[i]) / prior_sigma_;
+    if (prior_inv_sigma_[i] > 0) {
+      const double w = prior_inv_sigma_[i];
+      const double r = (angle - prior_mean_[i]) * w;
       sum += r * r;
-      h(6 + i, 6 + i) += 1.0 / (prior_sigma_ * prior_sigma_);
-      g[6 + i] += r / prior_sigma_;
+      h(6 + i, 6 + i) += w * w;
+      g[6 + i] += r * w;
     }
   }
   // Rows list their indices in increasing order, so h is upper triangular.
@@ -248,9 +254,9 @@ void SkeletonProblem::Evaluate(const double* y_ptr, double* residuals, double* j
         jacobian[rl * kNumPoseParams + 6 + i] = 1.0 / limit_sigma_;
       }
     }
-    if (prior_sigma_ > 0) {
-      residuals[rp] = (angle - prior_mean_[i]) / prior_sigma_;
-      if (jacobian != nullptr) jacobian[rp * kNumPoseParams + 6 + i] = 1.0 / prior_sigma_;
+    if (prior_inv_sigma_[i] > 0) {
+      residuals[rp] = (angle - prior_mean_[i]) * prior_inv_sigma_[i];
+      if (jacobian != nullptr) jacobian[rp * kNumPoseParams + 6 + i] = prior_inv_sigma_[i];
     }
   }
   const int rf = num_pairs + 2 * kNumJointAngles;

@@ -54,6 +54,8 @@ class SkeletonProblem : public DenseLmProblem {
   void SetAnchor(const Pose& pose);
   // An angle prior (e.g. the previous frame's angles); sigma <= 0 disables.
   void SetAnglePrior(const JointAngles& mean, double sigma_rad);
+  // The same with one sigma per angle; an angle with sigma <= 0 is free.
+  void SetAnglePrior(const JointAngles& mean, const JointAngles& sigma_rad);
   // Floor contact: the lower ankle (end of l_shin / r_shin) pulled to z =
   // ankle_height_m with sigma_m; sigma <= 0 disables.
   void SetFloorContact(double ankle_height_m, double sigma_m);
@@ -86,7 +88,7 @@ class SkeletonProblem : public DenseLmProblem {
   Vec3 anchor_translation_ = Vec3::Zero();
   JointAngles anchor_angles_ = JointAngles::Zero();
   JointAngles prior_mean_ = JointAngles::Zero();
-  double prior_sigma_ = 0.0;
+  JointAngles prior_inv_sigma_ = JointAngles::Zero();  // 0 = no prior on that angle
   double floor_height_m_ = 0.0;
   double floor_sigma_ = 0.0;
   std::array<double, kNumJointAngles> lo_{}, hi_{};

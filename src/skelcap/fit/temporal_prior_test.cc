@@ -7,12 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
 
 #include "skelcap/fit/pose_fitter.h"
+#include "skelcap/fit/skeleton_problem.h"
 #include "skelcap/fit/synthetic_points.h"
 #include "skelcap/fit/tracker.h"
 
@@ -127,6 +129,59 @@ TEST(TemporalPriorTest, ThePriorPullsTowardsTheGivenMeanNotTheStart) {
   EXPECT_GT(scene.AngleError(held, scene.shoulder), 0.25);
   EXPECT_LT(scene.AngleError(pulled, scene.elbow), 0.02);
   EXPECT_LT(scene.AngleError(pulled, scene.shoulder), 0.02);
+}
+
+// PoseFitter::SetAnglePriorFree: the free joint follows its points while the
+// prior holds the others at the mean (the tracker frees a limb lost for
+// TrackerOptions::prior_free_after_failures frames).
+TEST(TemporalPriorTest, AFreeJointFollowsItsPointsUnderATightPrior) {
+  const PriorScene scene;
+  FitOptions options;
+  options.angle_prior_sigma_rad = 0.002;
+  PoseFitter fitter(&scene.model);
+  std::array<bool, kNumJointAngles> free{};
+  free[2 * scene.elbow] = free[2 * scene.elbow + 1] = true;
+  fitter.SetAnglePriorMean(&scene.start.angles);
+  fitter.SetAnglePriorFree(free);
+  Pose pose = scene.start;
+  fitter.Fit(scene.points, options, &pose);
+  fitter.SetAnglePriorFree({});
+  fitter.SetAnglePriorMean(nullptr);
+  EXPECT_LT(scene.AngleError(pose, scene.elbow), 0.05);     // freed: back on its points
+  EXPECT_GT(scene.AngleError(pose, scene.shoulder), 0.25);  // held at the start
+}
+
+// SkeletonProblem's per-angle sigmas: a free angle has no prior residual,
+// the others (angle - mean) / sigma, with their Jacobian entries.
+TEST(TemporalPriorTest, PerAngleSigmasGiveThePriorResiduals) {
+  const PriorScene scene;
+  const std::vector<PointSegmentPair> pairs;
+  SkeletonProblem problem(&scene.model, &scene.points, &pairs, 0.0);
+  const JointAngles mean = JointAngles::Constant(0.1);
+  JointAngles sigma = JointAngles::Constant(0.05);
+  sigma[3] = 0.0;  // free
+  sigma[7] = 0.25;
+  problem.SetAnglePrior(mean, sigma);
+  problem.SetAnchor(scene.start);
+  const Eigen::VectorXd y = problem.AnchorVector();
+  const int m = problem.NumResiduals();
+  Eigen::VectorXd r(m);
+  Eigen::Matrix<double, Eigen::Dynamic, kNumPoseParams, Eigen::RowMajor> J(m, kNumPoseParams);
+  J.setZero();
+  problem.Evaluate(y.data(), r.data(), J.data());
+  for (int i = 0; i < kNumJointAngles; ++i) {
+    const int row = kNumJointAngles + i;  // after the 18 limit rows (no data pairs)
+    const double want = sigma[i] > 0 ? (scene.start.angles[i] - 0.1) / sigma[i] : 0.0;
+    EXPECT_NEAR(r[row], want, 1e-12) << "angle " << i;
+    EXPECT_NEAR(J(row, 6 + i), sigma[i] > 0 ? 1.0 / sigma[i] : 0.0, 1e-12) << "angle " << i;
+  }
+  double cost = 0.0;
+  Eigen::MatrixXd jtj;
+  Eigen::VectorXd jtr;
+  ASSERT_TRUE(problem.Linearize(y, &cost, &jtj, &jtr));
+  EXPECT_NEAR(cost, 0.5 * r.squaredNorm(), 1e-9 * (1.0 + cost));
+  EXPECT_NEAR(jtj(6 + 3, 6 + 3), 0.0, 1e-12);
+  EXPECT_NEAR(jtj(6 + 7, 6 + 7), 16.0, 1e-9);
 }
 
 // A negative sigma is refused by the fit's check (and so by the track config).

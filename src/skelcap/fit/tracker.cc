@@ -132,10 +132,22 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
                 const FitOptions& options, int seeds, const std::array<bool, kNumSegments>& weak,
                 Pose* pose, FitSummary* fit,
                 const std::function<bool(const Pose&)>& acceptable = nullptr,
-                bool with_rest = false) {
+                bool with_rest = false,
+                const std::array<bool, kNumLimbChains>* free_chains = nullptr) {
   int tried = 0;
-  for (const Chain& chain : kChains) {
+  for (int c = 0; c < kNumLimbChains; ++c) {
+    const Chain& chain = kChains[c];
     if (!ChainWeak(chain, weak)) continue;
+    // The angle prior (if any) leaves a long-lost chain's joints free.
+    std::array<bool, kNumJointAngles> free{};
+    if (free_chains != nullptr && (*free_chains)[c]) {
+      for (int seg : {chain.proximal, chain.distal}) {
+        if (seg < 0) continue;
+        const int k = model.segment_joint(seg);
+        free[2 * k] = free[2 * k + 1] = true;
+      }
+    }
+    fitter->SetAnglePriorFree(free);
     const Vec3 rest = model.spec().segments[chain.proximal].rest_direction;
     const Vec3 side = rest.unitOrthogonal();
     const Pose base = *pose;
@@ -164,6 +176,7 @@ int ReseedLimbs(const BodyModel& model, PoseFitter* fitter, const std::vector<Ve
       }
     }
   }
+  fitter->SetAnglePriorFree({});
   return tried;
 }
 
@@ -522,6 +535,8 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(particle_sigma_rad > 0, "TrackerOptions.particle_sigma_rad must be > 0");
   SKELCAP_REQUIRE(particle_sigma_m > 0, "TrackerOptions.particle_sigma_m must be > 0");
   SKELCAP_REQUIRE(fps > 0, "TrackerOptions.fps must be > 0");
+  SKELCAP_REQUIRE(prior_free_after_failures >= 0,
+                  "TrackerOptions.prior_free_after_failures must be >= 0");
   SKELCAP_REQUIRE(angle_prior_rad_per_s >= 0, "TrackerOptions.angle_prior_rad_per_s must be >= 0");
   SKELCAP_REQUIRE(min_limb_support >= 0, "TrackerOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
@@ -836,8 +851,15 @@ void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const Fit
 bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
                            const std::array<bool, kNumSegments>& limbs, Pose* pose, FitSummary* fit,
                            TrackResult* result) {
+  // A chain whose re-seeds failed prior_free_after_failures times in a row
+  // is re-seeded outside the angle prior.
+  std::array<bool, kNumLimbChains> free_chains{};
+  for (int c = 0; c < kNumLimbChains; ++c)
+    free_chains[c] = options_.prior_free_after_failures > 0 &&
+                     limb_failures_[c] >= options_.prior_free_after_failures;
   const int tried =
-      ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds, limbs, pose, fit);
+      ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds, limbs, pose, fit,
+                  nullptr, false, &free_chains);
   result->candidates_tried += tried;
   return tried > 0;
 }
@@ -896,7 +918,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
   } scaled{this, options_.fit.limb_rescue_min_points, options_.init.min_limb_support};
   struct PriorMean {
     PoseFitter* fitter;
-    ~PriorMean() { fitter->SetAnglePriorMean(nullptr); }
+    ~PriorMean() {
+      fitter->SetAnglePriorMean(nullptr);
+      fitter->SetAnglePriorFree({});
+    }
   } prior_mean_guard{&fitter_};
   if (kept_share_ < 1.0) {
     options_.fit.limb_rescue_min_points = static_cast<int>(

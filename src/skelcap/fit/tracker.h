@@ -234,6 +234,11 @@ struct TrackerOptions {
   // each fit towards its own starting angles (a re-seed towards its guessed
   // direction). Re-initializations are pulled towards their own start.
   bool prior_towards_prediction = true;
+  // A limb whose re-seeds failed this many frames in a row (still
+  // unsupported) is re-seeded with its joints outside the prior: the
+  // prediction no longer says where it is (a wrong start's arm was held
+  // there for 100 frames). 0 = never; >= 0.
+  int prior_free_after_failures = 2;
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
   // Back-off: after the n-th failed re-seed in a row (the limb still
   // unsupported), a limb waits min(2^(n-1) - 1, limb_retry_frames) frames

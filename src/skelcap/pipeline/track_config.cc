@@ -257,6 +257,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Bool("tracker", "reinitialize", &t.reinitialize, "re-initialize flagged frames");
   b.Double("tracker", "angle_prior_rad_per_s", &t.angle_prior_rad_per_s,
            "temporal prior: joint angles pulled towards the prediction with sigma = this / fps (rad/s; 0 = off)");
+  b.Int("tracker", "prior_free_after_failures", &t.prior_free_after_failures,
+        "a limb whose re-seeds failed this many frames in a row is re-seeded outside the temporal prior (0 = never)");
   b.Bool("tracker", "prior_towards_prediction", &t.prior_towards_prediction,
          "with the temporal prior (angle_prior_rad_per_s): every fit of a tracked frame pulled towards the prediction (false: each towards its own start)");
   b.Int("tracker", "limb_seeds", &t.limb_seeds, "directions tried per unsupported limb");
