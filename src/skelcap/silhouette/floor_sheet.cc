@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "skelcap/core/error.h"
+#include "skelcap/silhouette/view_masks.h"
 
 namespace skelcap {
 
@@ -102,18 +103,7 @@ Box2 FootprintBox(const Camera& cam, const cv::Rect& rect, double z_plane) {
 FloorSheetStats RemoveFloorSheet(const std::vector<Camera>& cameras,
                                  const FloorSheetOptions& options, std::vector<cv::Mat>* masks) {
   options.Check();
-  SKELCAP_CHECK(masks != nullptr);
-  SKELCAP_REQUIRE(masks->size() == cameras.size(),
-                  "RemoveFloorSheet: " << masks->size() << " masks for " << cameras.size()
-                                       << " cameras");
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    const cv::Mat& m = (*masks)[c];
-    SKELCAP_REQUIRE(m.type() == CV_8U && m.cols == cameras[c].width && m.rows == cameras[c].height,
-                    "RemoveFloorSheet: camera '" << cameras[c].name << "': the mask is " << m.cols
-                                                 << "x" << m.rows << " (type " << m.type()
-                                                 << "), the camera " << cameras[c].width << "x"
-                                                 << cameras[c].height << " (8-bit)");
-  }
+  CheckViewMasks("RemoveFloorSheet", cameras, masks);
   const auto t0 = std::chrono::steady_clock::now();
   FloorSheetStats stats;
   stats.removed_px.assign(cameras.size(), 0);

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "skelcap/core/error.h"
+#include "skelcap/silhouette/view_masks.h"
 
 namespace skelcap {
 
@@ -233,18 +234,7 @@ std::vector<GapRegion> FindGapRegions(const cv::Mat& mask, const cv::Mat& closed
 GapVoteStats RestoreVotedGaps(const std::vector<Camera>& cameras, const GapVoteOptions& options,
                               std::vector<cv::Mat>* masks) {
   options.Check();
-  SKELCAP_CHECK(masks != nullptr);
-  SKELCAP_REQUIRE(masks->size() == cameras.size(),
-                  "RestoreVotedGaps: " << masks->size() << " masks for " << cameras.size()
-                                       << " cameras");
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    const cv::Mat& m = (*masks)[c];
-    SKELCAP_REQUIRE(m.type() == CV_8U && m.cols == cameras[c].width && m.rows == cameras[c].height,
-                    "RestoreVotedGaps: camera '" << cameras[c].name << "': the mask is " << m.cols
-                                                 << "x" << m.rows << " (type " << m.type()
-                                                 << "), the camera " << cameras[c].width << "x"
-                                                 << cameras[c].height << " (8-bit)");
-  }
+  CheckViewMasks("RestoreVotedGaps", cameras, masks);
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(cameras.size());
   GapVoteStats stats;
