@@ -993,6 +993,11 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
           any_reseed = true;
         }
       }
+      // The segments that lost their support, named in the message.
+      std::string lost;
+      for (int s = kHeadSegment; s < kNumSegments; ++s) {
+        if (result.unsupported[s]) lost += std::string(lost.empty() ? "" : ", ") + kSegmentNames[s];
+      }
       if (any_reseed) {
         const double before = fit.log_likelihood;
         RecoverLimbs(points, reseed, &pose, &fit, &result);
@@ -1008,12 +1013,12 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
         }
         if (fit.log_likelihood > before && !still) {
           result.status = FrameStatus::kLimbRecovered;
-          result.message = "a limb lost its points and was re-seeded";
+          result.message = "a limb lost its points and was re-seeded (" + lost + ")";
         } else {
-          result.message = "a limb has no supporting points";
+          result.message = "a limb has no supporting points (" + lost + ")";
         }
       } else {
-        result.message = "a limb has no supporting points (re-seed backed off)";
+        result.message = "a limb has no supporting points (" + lost + "; re-seed backed off)";
       }
     }
     const bool backwards = result.walking_backwards;
