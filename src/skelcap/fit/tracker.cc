@@ -1,6 +1,7 @@
 #include "skelcap/fit/tracker.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -104,6 +105,12 @@ constexpr std::array<Chain, kNumLimbChains> kChains = {{{kHeadSegment, -1},
 
 bool ChainWeak(const Chain& chain, const std::array<bool, kNumSegments>& weak) {
   return weak[chain.proximal] || (chain.distal >= 0 && weak[chain.distal]);
+}
+
+// Points the chain's segments explain in the fit.
+double ChainSupport(const Chain& chain, const FitSummary& fit) {
+  return fit.segment_support[chain.proximal] +
+         (chain.distal >= 0 ? fit.segment_support[chain.distal] : 0.0);
 }
 
 // Head and limb segments whose support is below min_support points, or
@@ -550,6 +557,13 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(backwards_min_travel_m > 0,
                   "TrackerOptions.backwards_min_travel_m must be > 0");
   SKELCAP_REQUIRE(limb_retry_frames >= 0, "TrackerOptions.limb_retry_frames must be >= 0");
+  SKELCAP_REQUIRE(limb_patience_window >= 1 && limb_patience_window <= 32,
+                  "TrackerOptions.limb_patience_window must be in [1, 32]");
+  SKELCAP_REQUIRE(limb_patience_frames >= 0 && limb_patience_frames <= limb_patience_window,
+                  "TrackerOptions.limb_patience_frames must be in [0, limb_patience_window]");
+  SKELCAP_REQUIRE(limb_patience_period >= 1, "TrackerOptions.limb_patience_period must be >= 1");
+  SKELCAP_REQUIRE(limb_patience_support_rise >= 0,
+                  "TrackerOptions.limb_patience_support_rise must be >= 0");
   SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
                   "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
   SKELCAP_REQUIRE(adapt_lengths_frames >= 1, "TrackerOptions.adapt_lengths_frames must be >= 1");
@@ -698,6 +712,9 @@ void Tracker::Reset() {
   recent_ll_.clear();
   limb_wait_.fill(0);
   limb_failures_.fill(0);
+  limb_weak_history_.fill(0);
+  limb_patience_wait_.fill(0);
+  limb_failed_support_.fill(0.0);
   travel_.clear();
 }
 
@@ -714,6 +731,9 @@ TrackerState Tracker::state() const {
   st.recent_log_likelihoods = recent_ll_;
   st.limb_wait = limb_wait_;
   st.limb_failures = limb_failures_;
+  st.limb_weak_history = limb_weak_history_;
+  st.limb_patience_wait = limb_patience_wait_;
+  st.limb_failed_support = limb_failed_support_;
   st.floor_offset_m = options_.fit.floor_contact_offset_m;
   st.travel = travel_;
   st.length_factors.assign(length_factors_.begin(), length_factors_.end());
@@ -741,12 +761,18 @@ void Tracker::Restore(const TrackerState& st) {
   last_joints_ = st.last_joints;
   recent_ll_ = st.recent_log_likelihoods;
   for (int c = 0; c < kNumLimbChains; ++c) {
-    SKELCAP_REQUIRE(st.limb_wait[c] >= 0 && st.limb_failures[c] >= 0,
+    SKELCAP_REQUIRE(st.limb_wait[c] >= 0 && st.limb_failures[c] >= 0 &&
+                        st.limb_patience_wait[c] >= 0,
                     "tracker state: a limb wait or failure count is negative");
+    SKELCAP_REQUIRE(std::isfinite(st.limb_failed_support[c]) && st.limb_failed_support[c] >= 0,
+                    "tracker state: a limb's support at its last failed re-seed is not >= 0");
   }
   SKELCAP_REQUIRE(std::isfinite(st.floor_offset_m), "tracker state: the floor offset is not finite");
   limb_wait_ = st.limb_wait;
   limb_failures_ = st.limb_failures;
+  limb_weak_history_ = st.limb_weak_history;
+  limb_patience_wait_ = st.limb_patience_wait;
+  limb_failed_support_ = st.limb_failed_support;
   options_.fit.floor_contact_offset_m = st.floor_offset_m;
   travel_ = st.travel;
   SKELCAP_REQUIRE(st.length_factors.empty() || st.length_factors.size() == kNumSegments,
@@ -846,6 +872,14 @@ void Tracker::Check(const std::vector<Vec3>& points, const Pose& pose, const Fit
       }
     }
   }
+}
+
+bool Tracker::ChainPatient(int chain) const {
+  if (options_.limb_patience_frames <= 0) return false;
+  const uint32_t window = options_.limb_patience_window >= 32
+                              ? ~0u
+                              : (1u << options_.limb_patience_window) - 1u;
+  return std::popcount(limb_weak_history_[chain] & window) >= options_.limb_patience_frames;
 }
 
 bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
@@ -980,10 +1014,26 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
       // Back-off: chains that failed a re-seed lately wait their turn.
       std::array<bool, kNumSegments> reseed = result.unsupported;
       std::array<bool, kNumLimbChains> chain_reseeded{};
+      std::array<double, kNumLimbChains> support{};
+      std::array<bool, kNumLimbChains> patient{};
+      for (int c = 0; c < kNumLimbChains; ++c) patient[c] = ChainPatient(c);
       bool any_reseed = false;
       for (int c = 0; c < kNumLimbChains; ++c) {
         const Chain& chain = kChains[c];
         const bool weak = ChainWeak(chain, result.unsupported);
+        support[c] = ChainSupport(chain, fit);
+        // A patient chain waits its period, unless its support rises.
+        if (weak && patient[c] && limb_patience_wait_[c] > 0) {
+          if (support[c] >
+              limb_failed_support_[c] + options_.limb_patience_support_rise * kept_share_) {
+            limb_patience_wait_[c] = 0;
+          } else {
+            --limb_patience_wait_[c];
+            reseed[chain.proximal] = false;
+            if (chain.distal >= 0) reseed[chain.distal] = false;
+            continue;
+          }
+        }
         if (weak && limb_wait_[c] > 0) {
           --limb_wait_[c];
           reseed[chain.proximal] = false;
@@ -1004,6 +1054,8 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
             limb_failures_[c] = std::min(limb_failures_[c] + 1, 30);
             limb_wait_[c] =
                 std::min((1 << (limb_failures_[c] - 1)) - 1, options_.limb_retry_frames);
+            if (patient[c]) limb_patience_wait_[c] = options_.limb_patience_period - 1;
+            limb_failed_support_[c] = support[c];
           }
         }
         if (fit.log_likelihood > before && !still) {
@@ -1061,6 +1113,16 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
         !ChainWeak(kChains[c], result.unsupported)) {
       limb_wait_[c] = 0;
       limb_failures_[c] = 0;
+    }
+    // Patience: the window of unsupported frames (a fresh start empties it).
+    const bool fresh = result.status == FrameStatus::kInitialized ||
+                       result.status == FrameStatus::kReinitialized;
+    limb_weak_history_[c] =
+        fresh ? 0u
+              : (limb_weak_history_[c] << 1) | (ChainWeak(kChains[c], result.unsupported) ? 1u : 0u);
+    if (fresh || !ChainPatient(c)) {
+      limb_patience_wait_[c] = 0;
+      limb_failed_support_[c] = 0.0;
     }
   }
   // Constant velocity only between two consecutive well-tracked frames.

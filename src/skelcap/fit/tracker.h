@@ -253,6 +253,26 @@ struct TrackerOptions {
   // for a capture with a chair or a hidden limb, 10 cuts the fit from 81 to
   // 7 ms per frame (median, data/real/uu-4cam frames 0-59).
   int limb_retry_frames = 0;
+  // Patience: a limb (chain) unsupported on at least limb_patience_frames
+  // of the last limb_patience_window frames is re-seeded at most once every
+  // limb_patience_period frames, or sooner on the first frame its support
+  // (the points its segments explain after the fit from the prediction)
+  // exceeds its support when its last re-seed failed by more than
+  // limb_patience_support_rise points (scaled, like min_limb_support, by
+  // the share of points the budget keeps). Meanwhile the limb stays where
+  // the fit from the prediction puts it (under the temporal prior: near the
+  // prediction). A window, not the failures in a row of limb_retry_frames:
+  // on the bundled real capture (data/real/uu-4cam, a chair, 4 cameras on
+  // one side) a limb is unsupported on 109 of frames 0-149 in runs of 2-23
+  // broken by single supported frames, and its 6 re-seeds on each of them
+  // doubled the fit's CPU (62 -> 129 ms median, docs/results/fit.md session
+  // 11); limb_retry_frames's early waits cost the kick its legs (session 4).
+  // docs/results/tracking.md, session 12. frames: 0 = never, else in
+  // [1, window]; window in [1, 32]; period >= 1; rise >= 0.
+  int limb_patience_frames = 0;
+  int limb_patience_window = 16;
+  int limb_patience_period = 10;
+  double limb_patience_support_rise = 3.0;
   // A model of the wrong proportions (paper §5: segment lengths 20 % off)
   // cannot both stand on the floor and reach the head's points: with a
   // spine too long and the feet held on the floor (FitOptions::
@@ -375,6 +395,13 @@ struct TrackerState {
   // Frames each limb chain still waits before its next re-seed (back-off).
   std::array<int, kNumLimbChains> limb_wait{};
   std::array<int, kNumLimbChains> limb_failures{};  // failed re-seeds in a row
+  // Patience (TrackerOptions::limb_patience_frames), per chain: bit k set =
+  // unsupported k + 1 frames ago (bit 0: the last frame); frames left
+  // before the next re-seed; the support (points) after the fit from the
+  // prediction on the frame its last re-seed failed.
+  std::array<uint32_t, kNumLimbChains> limb_weak_history{};
+  std::array<int, kNumLimbChains> limb_patience_wait{};
+  std::array<double, kNumLimbChains> limb_failed_support{};
   double floor_offset_m = 0.0;  // of the floor contact (TrackerOptions::floor_from_top)
   // Pelvis (x, y) and facing (x, y) of the frames since the travel window
   // restarted, oldest first (TrackerOptions::backwards_window_s).
@@ -422,6 +449,9 @@ class Tracker {
   Pose Predict();
   void Check(const std::vector<Vec3>& points, const Pose& pose, const FitSummary& fit,
              TrackResult* result) const;
+  // TrackerOptions::limb_patience_frames: the chain was unsupported often
+  // enough lately.
+  bool ChainPatient(int chain) const;
   bool RecoverLimbs(const std::vector<Vec3>& points, const std::array<bool, kNumSegments>& limbs,
                     Pose* pose, FitSummary* fit, TrackResult* result);
   void Fill(const Pose& pose, TrackResult* result) const;
@@ -452,6 +482,9 @@ class Tracker {
   std::vector<double> recent_ll_;
   std::array<int, kNumLimbChains> limb_wait_{};
   std::array<int, kNumLimbChains> limb_failures_{};
+  std::array<uint32_t, kNumLimbChains> limb_weak_history_{};
+  std::array<int, kNumLimbChains> limb_patience_wait_{};
+  std::array<double, kNumLimbChains> limb_failed_support_{};
   std::vector<std::array<double, 4>> travel_;  // TrackerState::travel
   // Point budget (max_fit_points): the kept points and radii of this frame,
   // and the share kept (scales the support thresholds; 1 without thinning).

@@ -283,9 +283,11 @@ TEST(TrackerTest, AnUnsupportedLimbBacksOffBetweenReseeds) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   TrackerOptions every_frame;
   every_frame.limb_retry_frames = 0;
+  every_frame.limb_patience_frames = 0;
   const auto eager = TrackWithoutLeftForearm(model, every_frame, 15);
   TrackerOptions backoff;  // waits 0, 1, 3, 7
   backoff.limb_retry_frames = 10;
+  backoff.limb_patience_frames = 0;
   const auto patient = TrackWithoutLeftForearm(model, backoff, 15);
   std::printf("frames re-seeding the left arm: every frame %d, back-off %d of 14\n",
               FramesWithReseeds(eager), FramesWithReseeds(patient));
@@ -307,6 +309,69 @@ TEST(TrackerTest, AnUnsupportedLimbBacksOffBetweenReseeds) {
     EXPECT_EQ(resumed[f].candidates_tried, patient[f].candidates_tried) << f;
     EXPECT_EQ(resumed[f].params, patient[f].params) << f;
   }
+}
+
+// Patience (TrackerOptions::limb_patience_frames): a forearm without points
+// on K of the last W frames is re-seeded every M frames only, or when its
+// support rises; the window, the wait and the support at the failure are
+// part of the checkpoint state.
+TEST(TrackerTest, ALimbLostForLongIsReseededOnlyNowAndThen) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  constexpr int kFrames = 24;
+  TrackerOptions eager_options;
+  eager_options.limb_patience_frames = 0;
+  const auto eager = TrackWithoutLeftForearm(model, eager_options, kFrames);
+  TrackerOptions patient_options;
+  patient_options.limb_patience_frames = 3;
+  patient_options.limb_patience_window = 6;
+  patient_options.limb_patience_period = 10;
+  patient_options.limb_patience_support_rise = 1e9;  // the period alone
+  const auto patient = TrackWithoutLeftForearm(model, patient_options, kFrames);
+  std::printf("frames re-seeding the left arm of %d: every frame %d, patient %d\n", kFrames - 1,
+              FramesWithReseeds(eager), FramesWithReseeds(patient));
+  // Without patience nearly every frame re-seeds the arm (the test's
+  // premise); with it, 3 unsupported frames then one try per 10 frames.
+  EXPECT_GE(FramesWithReseeds(eager), kFrames - 6);
+  EXPECT_LE(FramesWithReseeds(patient), FramesWithReseeds(eager) / 2);
+  EXPECT_GE(FramesWithReseeds(patient), 3);
+  // Between the tries the arm is tracked (from the prediction), not lost.
+  for (int f = 1; f < kFrames; ++f) EXPECT_TRUE(patient[f].has_pose) << f;
+  // A wait ends when the support rises: with any rise counted the arm
+  // is re-seeded more often than on the period alone.
+  TrackerOptions rising_options = patient_options;
+  rising_options.limb_patience_support_rise = 0.0;
+  const auto rising = TrackWithoutLeftForearm(model, rising_options, kFrames);
+  std::printf("support rise 0: %d frames re-seeding\n", FramesWithReseeds(rising));
+  EXPECT_GT(FramesWithReseeds(rising), FramesWithReseeds(patient));
+  // Restored from a checkpoint in the middle: identical results.
+  for (const TrackerOptions& options : {patient_options, rising_options}) {
+    const auto uninterrupted = TrackWithoutLeftForearm(model, options, kFrames);
+    const auto resumed = TrackWithoutLeftForearm(model, options, kFrames, 9);
+    for (int f = 0; f < kFrames; ++f) {
+      EXPECT_EQ(resumed[f].candidates_tried, uninterrupted[f].candidates_tried) << f;
+      EXPECT_EQ(resumed[f].params, uninterrupted[f].params) << f;
+    }
+  }
+}
+
+TEST(TrackerTest, PatienceOptionsAreChecked) {
+  TrackerOptions o;
+  o.Check();
+  o.limb_patience_frames = -1;
+  EXPECT_THROW(o.Check(), Error);
+  o = TrackerOptions();
+  o.limb_patience_window = 33;
+  EXPECT_THROW(o.Check(), Error);
+  o = TrackerOptions();
+  o.limb_patience_window = 4;
+  o.limb_patience_frames = 5;  // more than the window
+  EXPECT_THROW(o.Check(), Error);
+  o = TrackerOptions();
+  o.limb_patience_period = 0;
+  EXPECT_THROW(o.Check(), Error);
+  o = TrackerOptions();
+  o.limb_patience_support_rise = -1.0;
+  EXPECT_THROW(o.Check(), Error);
 }
 
 TEST(TrackerTest, PredictionModesAllTrack) {

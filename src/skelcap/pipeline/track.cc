@@ -403,6 +403,9 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"recent_log_likelihoods", st.recent_log_likelihoods},
           {"limb_wait", st.limb_wait},
           {"limb_failures", st.limb_failures},
+          {"limb_weak_history", st.limb_weak_history},
+          {"limb_patience_wait", st.limb_patience_wait},
+          {"limb_failed_support", st.limb_failed_support},
           {"floor_offset_m", st.floor_offset_m},
           {"travel", st.travel},
           {"length_factors", st.length_factors},
@@ -460,6 +463,28 @@ TrackerState StateFromJson(const nlohmann::json& j) {
     SKELCAP_REQUIRE(w.is_array() && w.size() == out->size(),
                     key << ": expected " << out->size() << " integers");
     for (size_t c = 0; c < out->size(); ++c) (*out)[c] = w[c].get<int>();
+  }
+  // Absent in checkpoints written before TrackerOptions::limb_patience_frames.
+  if (j.contains("limb_weak_history")) {
+    const auto& w = j.at("limb_weak_history");
+    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_weak_history.size(),
+                    "limb_weak_history: expected " << st.limb_weak_history.size() << " integers");
+    for (size_t c = 0; c < st.limb_weak_history.size(); ++c)
+      st.limb_weak_history[c] = w[c].get<uint32_t>();
+  }
+  if (j.contains("limb_patience_wait")) {
+    const auto& w = j.at("limb_patience_wait");
+    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_patience_wait.size(),
+                    "limb_patience_wait: expected " << st.limb_patience_wait.size() << " integers");
+    for (size_t c = 0; c < st.limb_patience_wait.size(); ++c)
+      st.limb_patience_wait[c] = w[c].get<int>();
+  }
+  if (j.contains("limb_failed_support")) {
+    const auto& w = j.at("limb_failed_support");
+    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_failed_support.size(),
+                    "limb_failed_support: expected " << st.limb_failed_support.size() << " numbers");
+    for (size_t c = 0; c < st.limb_failed_support.size(); ++c)
+      st.limb_failed_support[c] = JsonDouble(w[c]);
   }
   return st;
 }

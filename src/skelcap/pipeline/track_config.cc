@@ -264,6 +264,14 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("tracker", "limb_seeds", &t.limb_seeds, "directions tried per unsupported limb");
   b.Int("tracker", "limb_retry_frames", &t.limb_retry_frames,
         "longest wait between re-seeds of a limb that stays unsupported (0, 1, 3, 7 ... frames); 0 = every frame");
+  b.Int("tracker", "limb_patience_frames", &t.limb_patience_frames,
+        "a limb unsupported on this many of the last limb_patience_window frames is re-seeded only every limb_patience_period frames, or when its support rises (0 = never)");
+  b.Int("tracker", "limb_patience_window", &t.limb_patience_window,
+        "frames (1-32) over which limb_patience_frames counts a limb's unsupported frames");
+  b.Int("tracker", "limb_patience_period", &t.limb_patience_period,
+        "frames between re-seeds of a patient limb (limb_patience_frames)");
+  b.Double("tracker", "limb_patience_support_rise", &t.limb_patience_support_rise,
+           "points of support above its last failed re-seed's that end a patient limb's wait at once");
   b.Int("tracker", "init_headings", &t.init.num_headings, "headings tried by the automatic initialization");
   b.Bool("tracker", "init_flexed_arms", &t.init.try_flexed_arms,
          "the automatic initialization also re-seeds each arm with its forearm flexed up (hand at the face or shoulder)");
