@@ -21,6 +21,11 @@ void SurfaceSamplingOptions::Check() const {
   SKELCAP_REQUIRE(max_points == 0 || (max_points >= 64 && max_points <= 10000000),
                   "SurfaceSamplingOptions.max_points = " << max_points
                                                          << " must be 0 (off) or in [64, 10^7]");
+  SKELCAP_REQUIRE(std::isfinite(keep_thinner_than_m) &&
+                      (keep_thinner_than_m == 0.0 ||
+                       (keep_thinner_than_m >= 0.01 && keep_thinner_than_m <= 1.0)),
+                  "SurfaceSamplingOptions.keep_thinner_than_m = "
+                      << keep_thinner_than_m << " must be 0 (off) or in [0.01, 1] m");
   SKELCAP_REQUIRE(include_vertices || spacing_m > 0.0,
                   "SurfaceSamplingOptions: include_vertices is false and spacing_m is 0, so no "
                   "surface point would be produced");
@@ -63,30 +68,124 @@ SurfaceSamplingSummary SurfaceSampler::Sample(const HullMesh& mesh,
   options.Check();
   SKELCAP_CHECK(points != nullptr);
   SurfaceSamplingSummary summary;
+  const bool keep_thin = options.max_points > 0 && options.keep_thinner_than_m > 0.0;
+  const double area = options.max_points > 0 ? mesh.Area() : 0.0;
+  if (keep_thin && EstimatedCount(mesh, options, area) > options.max_points) {
+    SampleKeepingThinParts(mesh, options, area, points, &summary);
+  } else {
+    SampleUniform(mesh, options, area, /*apply_budget=*/!keep_thin, points, &summary);
+    // Within the budget by the estimate but not by the count: sampled again.
+    if (keep_thin && points->size() > static_cast<size_t>(options.max_points)) {
+      summary = SurfaceSamplingSummary();
+      SampleKeepingThinParts(mesh, options, area, points, &summary);
+    }
+  }
+  summary.points = static_cast<int>(points->size());
+  return summary;
+}
+
+double SurfaceSampler::EstimatedCount(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+                                      double area_m2) {
+  // A grid node per h^2 of face (edges included, roughly).
+  const double h = options.spacing_m;
+  return (options.include_vertices ? static_cast<double>(mesh.vertices.size()) : 0.0) +
+         (h > 0.0 ? area_m2 / (h * h) : 0.0);
+}
+
+void SurfaceSampler::SampleUniform(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+                                   double area_m2, bool apply_budget, std::vector<Vec3>* points,
+                                   SurfaceSamplingSummary* summary) {
   points->clear();
   if (options.include_vertices)
     points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
   double h = options.spacing_m;
-  double area = 0.0;
-  if (options.max_points > 0 && h > 0.0) {
-    area = mesh.Area();
-    // The count the resampling would give, roughly (a grid node per h^2 of
-    // face): only a hull well over the budget is resampled coarser, so one
-    // within it keeps exactly its unbudgeted points.
-    const double budget_h = 0.7 * std::sqrt(area / options.max_points);
-    if (static_cast<double>(points->size()) + area / (h * h) > options.max_points && budget_h > h)
-      h = budget_h;
+  if (apply_budget && options.max_points > 0 && h > 0.0) {
+    // Only a hull well over the budget is resampled coarser, so one within it
+    // keeps exactly its unbudgeted points.
+    const double budget_h = 0.7 * std::sqrt(area_m2 / options.max_points);
+    if (EstimatedCount(mesh, options, area_m2) > options.max_points && budget_h > h) h = budget_h;
   }
-  summary.spacing_m = h;
+  summary->spacing_m = h;
   if (h > 0.0) Resample(mesh, h, points);
   if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points);
-  summary.candidates = static_cast<int>(points->size());
-  if (options.max_points > 0 && points->size() > static_cast<size_t>(options.max_points)) {
-    if (area == 0.0) area = mesh.Area();
-    ApplyBudget(area, options.max_points, points, &summary);
+  summary->candidates = static_cast<int>(points->size());
+  if (apply_budget && options.max_points > 0 &&
+      points->size() > static_cast<size_t>(options.max_points))
+    ApplyBudget(area_m2, options.max_points, points, summary);
+}
+
+void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
+                                            const SurfaceSamplingOptions& options, double area_m2,
+                                            std::vector<Vec3>* points,
+                                            SurfaceSamplingSummary* summary) {
+  summary->budget_applied = true;  // entered only for a hull over the budget
+  const double budget = static_cast<double>(options.max_points);
+  const double thin_m = options.keep_thinner_than_m;
+  thickness_.Compute(mesh, thin_m, &face_thickness_);
+  const size_t nf = mesh.faces.size();
+  face_thin_.assign(nf, 0);
+  vertex_thin_.assign(mesh.vertices.size(), 0);
+  double thin_area = 0.0;
+  for (size_t f = 0; f < nf; ++f) {
+    if (!(face_thickness_[f] < thin_m)) continue;
+    face_thin_[f] = 1;
+    ++summary->thin_faces;
+    const auto& face = mesh.faces[f];
+    Vec3 normal = Vec3::Zero();
+    for (size_t i = 0; i < face.size(); ++i)
+      normal += mesh.vertices[face[i]].cross(mesh.vertices[face[(i + 1) % face.size()]]);
+    thin_area += 0.5 * normal.norm();
+    for (int v : face) vertex_thin_[v] = 1;
   }
-  summary.points = static_cast<int>(points->size());
-  return summary;
+  const double thick_area = std::max(area_m2 - thin_area, 0.0);
+  const double h = options.spacing_m;
+  double thin_estimate = h > 0.0 ? thin_area / (h * h) : 0.0;
+  if (options.include_vertices)
+    for (uint8_t t : vertex_thin_) thin_estimate += t;
+  if (thin_estimate > 0.75 * budget) {
+    summary->uniform_fallback = true;
+    SampleUniform(mesh, options, area_m2, /*apply_budget=*/true, points, summary);
+    return;
+  }
+  const double rest = budget - thin_estimate;
+  double thick_h = h;
+  if (h > 0.0) thick_h = std::max(h, 0.7 * std::sqrt(thick_area / rest));
+  summary->spacing_m = h;
+  summary->thick_spacing_m = thick_h;
+
+  points->clear();
+  point_thin_.clear();
+  if (options.include_vertices) {
+    points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
+    point_thin_.insert(point_thin_.end(), vertex_thin_.begin(), vertex_thin_.end());
+  }
+  if (h > 0.0) Resample(mesh, h, points, &face_thin_, thick_h, &point_thin_);
+  if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points, &point_thin_);
+  summary->candidates = static_cast<int>(points->size());
+  size_t thin_count = 0;
+  for (uint8_t t : point_thin_) thin_count += t;
+  if (static_cast<double>(thin_count) > 0.75 * budget) {
+    summary->uniform_fallback = true;
+    summary->thick_spacing_m = 0.0;
+    summary->spacing_m = thick_h;  // the thick faces' points are among the candidates
+    ApplyBudget(area_m2, options.max_points, points, summary);
+    return;
+  }
+  // Thin points first (in order), then the thick ones, thinned to the rest.
+  thick_points_.clear();
+  size_t kept = 0;
+  for (size_t i = 0; i < points->size(); ++i) {
+    if (point_thin_[i])
+      (*points)[kept++] = (*points)[i];
+    else
+      thick_points_.push_back((*points)[i]);
+  }
+  points->resize(kept);
+  summary->thin_points = static_cast<int>(kept);
+  const int rest_points = options.max_points - static_cast<int>(kept);
+  if (thick_points_.size() > static_cast<size_t>(rest_points))
+    ApplyBudget(thick_area, rest_points, &thick_points_, summary);
+  points->insert(points->end(), thick_points_.begin(), thick_points_.end());
 }
 
 void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
@@ -132,30 +231,43 @@ void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec
   points->resize(max_points);
 }
 
-void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>* points) {
+void SurfaceSampler::Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points,
+                              const std::vector<uint8_t>* face_thin, double thick_spacing_m,
+                              std::vector<uint8_t>* point_thin) {
+  const bool by_face = face_thin != nullptr;
+  SKELCAP_CHECK(!by_face || (point_thin != nullptr && face_thin->size() == mesh.faces.size() &&
+                             thick_spacing_m > 0.0));
 
   // Edges: each undirected edge of a closed oriented mesh appears once in each
   // direction, so sampling only a < b visits it once. (An open boundary edge
   // traversed b -> a only is skipped; hull meshes are closed.)
+  // With face_thin: an edge is thin when both its ends are (a thin vertex
+  // lies on a thin face).
   for (const auto& face : mesh.faces) {
     const size_t n = face.size();
     for (size_t i = 0; i < n; ++i) {
       const int a = face[i];
       const int b = face[(i + 1) % n];
       if (a >= b) continue;
+      const uint8_t thin = by_face ? (vertex_thin_[a] && vertex_thin_[b]) : 0;
+      const double h = by_face && !thin ? thick_spacing_m : spacing_m;
       const Vec3& pa = mesh.vertices[a];
       const Vec3& pb = mesh.vertices[b];
       const int steps = static_cast<int>(std::ceil((pb - pa).norm() / h));
       for (int k = 1; k < steps; ++k) points->push_back(pa + (pb - pa) * (double(k) / steps));
+      if (by_face && steps > 1) point_thin->insert(point_thin->end(), steps - 1, thin);
     }
   }
 
   // Interiors: a square grid in the face plane, aligned with the longest edge
   // so that strip-like cone faces are covered with few rejected nodes.
-  const double min_d2 = 0.25 * h * h;
-  for (const auto& face : mesh.faces) {
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
     const size_t n = face.size();
     if (n < 3) continue;
+    const uint8_t thin = by_face ? (*face_thin)[f] : 0;
+    const double h = by_face && !thin ? thick_spacing_m : spacing_m;
+    const double min_d2 = 0.25 * h * h;
     Vec3 normal = Vec3::Zero();  // Newell's method: robust for any planar polygon
     int longest = 0;
     double longest2 = -1.0;
@@ -197,14 +309,17 @@ void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>*
         if (!InsidePolygon(face_2d_, q)) continue;
         if (SquaredDistanceToPolygonBoundary(face_2d_, q) < min_d2) continue;
         points->push_back(origin + q.x() * e1 + q.y() * e2);
+        if (by_face) point_thin->push_back(thin);
       }
     }
   }
 }
 
-void SurfaceSampler::Thin(double min_separation_m, std::vector<Vec3>* points) {
+void SurfaceSampler::Thin(double min_separation_m, std::vector<Vec3>* points,
+                          std::vector<uint8_t>* flags) {
   std::vector<Vec3>& pts = *points;
   const size_t n = pts.size();
+  SKELCAP_CHECK(flags == nullptr || flags->size() == n);
   if (n == 0) return;
   // Grid cells of side 2 min_separation_m: a point closer than
   // min_separation_m to p lies in p's cell or, per axis, in the neighbour on
@@ -258,11 +373,174 @@ void SurfaceSampler::Thin(double min_separation_m, std::vector<Vec3>* points) {
       cell_head_[s] = -1;
     }
     pts[kept] = p;
+    if (flags != nullptr) (*flags)[kept] = (*flags)[i];
     next_in_cell_[kept] = cell_head_[s];
     cell_head_[s] = static_cast<int>(kept);
     ++kept;
   }
   pts.resize(kept);
+  if (flags != nullptr) flags->resize(kept);
+}
+
+}  // namespace skelcap
+
+namespace skelcap {
+
+namespace {
+
+// Even-odd test of a point in a face's plane, in the two coordinates other
+// than drop_axis.
+bool InsideFace(const HullMesh& mesh, const std::vector<int>& face, int drop_axis, const Vec3& x) {
+  const int iu = (drop_axis + 1) % 3;
+  const int iv = (drop_axis + 2) % 3;
+  const double pu = x[iu], pv = x[iv];
+  bool inside = false;
+  const size_t n = face.size();
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec3& a = mesh.vertices[face[j]];
+    const Vec3& b = mesh.vertices[face[i]];
+    if ((a[iv] > pv) != (b[iv] > pv)) {
+      const double u = a[iu] + (pv - a[iv]) * (b[iu] - a[iu]) / (b[iv] - a[iv]);
+      if (pu < u) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+}  // namespace
+
+void FaceThickness::Compute(const HullMesh& mesh, double max_m, std::vector<double>* thickness_m) {
+  SKELCAP_CHECK(thickness_m != nullptr && max_m > 0.0 && std::isfinite(max_m));
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const size_t nf = mesh.faces.size();
+  thickness_m->assign(nf, kInf);
+  if (nf == 0 || mesh.vertices.empty()) return;
+  Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
+  for (const Vec3& v : mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  planes_.resize(nf);
+  for (size_t f = 0; f < nf; ++f) {
+    const auto& face = mesh.faces[f];
+    FacePlane& pl = planes_[f];
+    pl.drop_axis = -1;
+    if (face.size() < 3) continue;
+    Vec3 normal = Vec3::Zero(), sum = Vec3::Zero();
+    for (size_t i = 0; i < face.size(); ++i) {
+      const Vec3& p = mesh.vertices[face[i]];
+      normal += p.cross(mesh.vertices[face[(i + 1) % face.size()]]);
+      sum += p;
+    }
+    const double len = normal.norm();
+    if (!(len > 0.0)) continue;
+    pl.normal = normal / len;
+    pl.centroid = sum / static_cast<double>(face.size());
+    pl.normal.cwiseAbs().maxCoeff(&pl.drop_axis);
+  }
+
+  // The grid: cells of max_m / 4 (a ray of max_m crosses ~12 of them), at
+  // most 2^21 cells.
+  const Vec3 extent = hi - lo;
+  double g = 0.25 * max_m;
+  int dims[3];
+  for (;;) {
+    double cells = 1.0;
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = static_cast<int>(std::floor(extent[k] / g)) + 1;
+      cells *= dims[k];
+    }
+    if (cells <= double(1 << 21)) break;
+    g *= 1.25;
+  }
+  const int ncells = dims[0] * dims[1] * dims[2];
+  auto cell_of = [&](int i, int j, int k) { return (k * dims[1] + j) * dims[0] + i; };
+  auto index_of = [&](double x, int axis) {
+    return std::clamp(static_cast<int>(std::floor((x - lo[axis]) / g)), 0, dims[axis] - 1);
+  };
+  // A face goes into the cells of its bounding box that its plane crosses.
+  pairs_.clear();
+  for (size_t f = 0; f < nf; ++f) {
+    const FacePlane& pl = planes_[f];
+    if (pl.drop_axis < 0) continue;
+    Vec3 flo = Vec3::Constant(kInf), fhi = Vec3::Constant(-kInf);
+    for (int v : mesh.faces[f]) {
+      flo = flo.cwiseMin(mesh.vertices[v]);
+      fhi = fhi.cwiseMax(mesh.vertices[v]);
+    }
+    int a[3], b[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = index_of(flo[k], k);
+      b[k] = index_of(fhi[k], k);
+    }
+    const double reach = 0.5 * g * pl.normal.cwiseAbs().sum() * (1.0 + 1e-9) + 1e-12;
+    const double offset = pl.normal.dot(pl.centroid);
+    for (int k = a[2]; k <= b[2]; ++k)
+      for (int j = a[1]; j <= b[1]; ++j)
+        for (int i = a[0]; i <= b[0]; ++i) {
+          const Vec3 centre = lo + g * Vec3(i + 0.5, j + 0.5, k + 0.5);
+          if (std::abs(pl.normal.dot(centre) - offset) <= reach)
+            pairs_.emplace_back(cell_of(i, j, k), static_cast<int>(f));
+        }
+  }
+  cell_start_.assign(ncells + 1, 0);
+  for (const auto& [c, f] : pairs_) ++cell_start_[c + 1];
+  for (int c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_faces_.resize(pairs_.size());
+  stamp_.assign(ncells, 0);  // fill cursor per cell first
+  for (const auto& [c, f] : pairs_) cell_faces_[cell_start_[c] + stamp_[c]++] = f;
+
+  // One ray per face, cell by cell (Amanatides-Woo), stopping at the first
+  // hit nearer than the next cell boundary.
+  stamp_.assign(nf, -1);
+  constexpr double kMinT = 1e-6;  // a hit nearer than 1 micron is the face's own edge
+  for (size_t f = 0; f < nf; ++f) {
+    const FacePlane& pl = planes_[f];
+    if (pl.drop_axis < 0) continue;
+    const Vec3 o = pl.centroid;
+    const Vec3 d = -pl.normal;
+    int idx[3], step[3];
+    double t_max[3], t_delta[3];
+    for (int k = 0; k < 3; ++k) {
+      idx[k] = index_of(o[k], k);
+      if (d[k] > 0.0) {
+        step[k] = 1;
+        t_max[k] = (lo[k] + (idx[k] + 1) * g - o[k]) / d[k];
+        t_delta[k] = g / d[k];
+      } else if (d[k] < 0.0) {
+        step[k] = -1;
+        t_max[k] = (lo[k] + idx[k] * g - o[k]) / d[k];
+        t_delta[k] = -g / d[k];
+      } else {
+        step[k] = 0;
+        t_max[k] = kInf;
+        t_delta[k] = kInf;
+      }
+    }
+    double best = kInf;
+    for (;;) {
+      const int c = cell_of(idx[0], idx[1], idx[2]);
+      for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+        const int other = cell_faces_[s];
+        if (other == static_cast<int>(f) || stamp_[other] == static_cast<int>(f)) continue;
+        stamp_[other] = static_cast<int>(f);
+        const FacePlane& q = planes_[other];
+        const double denom = q.normal.dot(d);
+        if (std::abs(denom) < 1e-12) continue;
+        const double t = q.normal.dot(q.centroid - o) / denom;
+        if (!(t > kMinT && t < best && t <= max_m)) continue;
+        if (InsideFace(mesh, mesh.faces[other], q.drop_axis, o + t * d)) best = t;
+      }
+      const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
+                                           : (t_max[1] < t_max[2] ? 1 : 2);
+      const double exit_t = t_max[axis];
+      if (best <= exit_t || exit_t > max_m) break;
+      idx[axis] += step[axis];
+      if (idx[axis] < 0 || idx[axis] >= dims[axis]) break;
+      t_max[axis] += t_delta[axis];
+    }
+    (*thickness_m)[f] = best;
+  }
 }
 
 }  // namespace skelcap

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "skelcap/core/types.h"
@@ -49,6 +50,28 @@ struct SurfaceSamplingOptions {
   //     (smallest) one, indices floor(k n / max_points).
   // Deterministic: the same hull gives the same points in the same order.
   int max_points = 0;
+  // Thickness-aware budget (metres; 0 = off: the budget above is
+  // area-uniform; otherwise in [0.01, 1]; used only with max_points > 0, on
+  // a hull over the budget). The hull's thin parts (the limbs, medial radius
+  // 2-8 cm) need their full sampling density for Voronoi centres near their
+  // axes, its thick parts (the torso, and the phantom volume of a capture
+  // with few cameras, which can be most of the area) do not. Each face's
+  // thickness is measured (FaceThickness: from its centroid along its inward
+  // normal to the first surface crossed); a face thinner than this is thin,
+  // a vertex is thin when one of its faces is, an edge when both its ends
+  // are. Then:
+  //  1. the thin faces and edges are resampled at spacing_m and their points
+  //     and the thin vertices are kept (min_separation_m still applies);
+  //  2. the thick part takes the rest of the budget, max_points - (thin
+  //     points), with the steps above on its own area: its spacing raised to
+  //     0.7 sqrt(thick area / rest) when that is above spacing_m, then
+  //     thinned evenly to the rest;
+  //  3. if the thin points alone would take more than 3/4 of the budget
+  //     (estimated before resampling, or counted after), the whole hull gets
+  //     the area-uniform budget instead (summary.uniform_fallback).
+  // Output order in this mode: the thin points (vertices, edges, faces), then
+  // the kept thick ones (same order). Deterministic.
+  double keep_thinner_than_m = 0.0;
   // Throws skelcap::Error naming the option that is out of range, or when
   // both sources are disabled.
   void Check() const;
@@ -58,11 +81,42 @@ struct SurfaceSamplingOptions {
 struct SurfaceSamplingSummary {
   int candidates = 0;         // points before the budget (after min_separation_m)
   int points = 0;             // points output
-  bool budget_applied = false;  // the budget cut the count
+  bool budget_applied = false;  // the budget cut the count (or changed the sampling)
   double spacing_m = 0.0;     // the resampling spacing used (metres)
   double separation_m = 0.0;  // the budget's thinning separation (metres; 0 = none)
   int thinnings = 0;          // thinning passes the budget ran
   bool strided = false;       // step 3 was needed
+  // keep_thinner_than_m (all 0 / false when it did not run):
+  int thin_faces = 0;         // faces measured thinner than keep_thinner_than_m
+  int thin_points = 0;        // points output from the thin part
+  double thick_spacing_m = 0.0;  // resampling spacing of the thick faces (metres)
+  bool uniform_fallback = false;  // step 3: the area-uniform budget was used
+};
+
+// Thickness of a closed polygonal hull at each face: the distance from the
+// face's centroid (the mean of its vertices) along its inward normal (the
+// mesh is counter-clockwise seen from outside) to the first other face the
+// ray crosses. On a tube of radius r the side faces measure ~2r, on a box
+// the distance to the opposite face. Faces are binned in a uniform grid of
+// cells ~max_m / 4 (coarser when the bounding box would need more than
+// 2^21 cells) and the ray walks only the cells it crosses, up to max_m.
+// Reusable: keeps its buffers between calls.
+class FaceThickness {
+ public:
+  // Replaces *thickness_m with #F values: the distance (metres), or +infinity
+  // when no face is crossed within max_m (> 0) and for faces with fewer than 3
+  // vertices or zero area. `mesh` faces must index valid vertices.
+  void Compute(const HullMesh& mesh, double max_m, std::vector<double>* thickness_m);
+
+ private:
+  struct FacePlane {
+    Vec3 normal;    // outward, unit
+    Vec3 centroid;  // mean of the vertices
+    int drop_axis;  // the normal's largest component (the polygon test drops it)
+  };
+  std::vector<FacePlane> planes_;
+  std::vector<std::pair<int, int>> pairs_;  // (cell, face) before sorting
+  std::vector<int> cell_start_, cell_faces_, stamp_;
 };
 
 // Reusable sampler: keeps its scratch buffers between calls, so sampling
@@ -85,8 +139,32 @@ class SurfaceSampler {
   std::vector<int> cell_head_;
   std::vector<int> next_in_cell_;
   std::vector<Vec3> candidates_, best_;  // budget scratch
-  void Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points);
-  void Thin(double min_separation_m, std::vector<Vec3>* points);
+  // Thickness scratch: per face / vertex thin flags, per point flags.
+  FaceThickness thickness_;
+  std::vector<double> face_thickness_;
+  std::vector<uint8_t> face_thin_, vertex_thin_, point_thin_;
+  std::vector<Vec3> thick_points_;
+  // Edge and face samples at spacing_m; with face_thin (#F) non-null, thin
+  // faces at spacing_m and the others at thick_spacing_m, and *point_thin
+  // gets one flag per point appended.
+  void Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points,
+                const std::vector<uint8_t>* face_thin = nullptr, double thick_spacing_m = 0.0,
+                std::vector<uint8_t>* point_thin = nullptr);
+  // Keeps a subsequence; `flags`, when non-null, is compacted alongside.
+  void Thin(double min_separation_m, std::vector<Vec3>* points,
+            std::vector<uint8_t>* flags = nullptr);
+  // Vertices + resampling at spacing_m, roughly.
+  static double EstimatedCount(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+                               double area_m2);
+  // Vertices, resampling, min_separation_m, and (apply_budget) the
+  // area-uniform budget.
+  void SampleUniform(const HullMesh& mesh, const SurfaceSamplingOptions& options, double area_m2,
+                     bool apply_budget, std::vector<Vec3>* points,
+                     SurfaceSamplingSummary* summary);
+  // The thickness-aware budget (keep_thinner_than_m), steps 1-3.
+  void SampleKeepingThinParts(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+                              double area_m2, std::vector<Vec3>* points,
+                              SurfaceSamplingSummary* summary);
   void ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
                    SurfaceSamplingSummary* summary);
 };

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "skelcap/core/error.h"
@@ -221,6 +223,137 @@ TEST(SurfaceSampler, BudgetHoldsWhenTheVerticesAloneExceedIt) {
   EXPECT_LT(BoxCoverageGap(pts, Vec3::Zero(), Vec3::Constant(0.5)), 0.25);
 }
 
+TEST(FaceThickness, BoxAndCylinderFacesMeasureTheDistanceToTheOppositeSide) {
+  // A box: each face's thickness is the box's size along its normal.
+  const Vec3 lo(-0.1, 0.2, 0.0), hi(0.3, 0.5, 1.0);
+  const HullMesh box = testing::MakeBoxHull(lo, hi);
+  FaceThickness thickness;
+  std::vector<double> t;
+  thickness.Compute(box, 2.0, &t);
+  ASSERT_EQ(t.size(), box.faces.size());
+  auto normal_axis = [](const HullMesh& m, int f) {
+    const auto& face = m.faces[f];
+    const Vec3 n = (m.vertices[face[1]] - m.vertices[face[0]])
+                       .cross(m.vertices[face[2]] - m.vertices[face[1]]);
+    int axis = 0;
+    n.cwiseAbs().maxCoeff(&axis);
+    return axis;
+  };
+  for (size_t f = 0; f < box.faces.size(); ++f)
+    EXPECT_NEAR(t[f], (hi - lo)[normal_axis(box, f)], 1e-12) << "face " << f;
+  // Nothing within max_m: +infinity.
+  thickness.Compute(box, 0.35, &t);
+  for (size_t f = 0; f < box.faces.size(); ++f) {
+    if (normal_axis(box, f) == 1)
+      EXPECT_NEAR(t[f], 0.3, 1e-12);
+    else
+      EXPECT_EQ(t[f], std::numeric_limits<double>::infinity()) << "face " << f;
+  }
+  // A 24-gon cylinder of circumradius 5 cm, 0.6 m high: a side face is
+  // 2 r cos(pi / 24) from the opposite one, a cap the height from the other.
+  HullMesh cylinder = testing::MakeCylinderHull(0.05, 0.6, 24);
+  for (Vec3& v : cylinder.vertices) v += Vec3(1.0, -2.0, 0.5);  // off the origin
+  cylinder.faces.push_back({0, 0, 0});  // zero area
+  thickness.Compute(cylinder, 1.0, &t);
+  ASSERT_EQ(t.size(), 27u);
+  for (int f = 0; f < 24; ++f)
+    EXPECT_NEAR(t[f], 2.0 * 0.05 * std::cos(testing::kTestPi / 24), 1e-9) << "face " << f;
+  EXPECT_NEAR(t[24], 0.6, 1e-9);
+  EXPECT_NEAR(t[25], 0.6, 1e-9);
+  EXPECT_EQ(t[26], std::numeric_limits<double>::infinity());
+}
+
+// A thick 1 x 0.8 x 1.2 m box (5.9 m^2, ~6600 points at 3 cm) with a thin
+// cylinder beside it (radius 4 cm, 0.8 m long, 32 sides, x > 0.7 m; ~900
+// points at 3 cm, most on its side edges).
+HullMesh BoxBesideCylinder() {
+  HullMesh m = testing::MakeBoxHull(Vec3(-0.5, -0.4, 0.0), Vec3(0.5, 0.4, 1.2));
+  HullMesh cylinder = testing::MakeCylinderHull(0.04, 0.8, 32);
+  for (Vec3& v : cylinder.vertices) v += Vec3(0.8, 0.0, 0.6);
+  testing::AppendHull(cylinder, &m);
+  return m;
+}
+
+// Points on the cylinder's side (caps excluded), in order.
+std::vector<Vec3> CylinderSidePoints(const std::vector<Vec3>& pts) {
+  std::vector<Vec3> side;
+  for (const Vec3& p : pts)
+    if (p.x() > 0.7 && std::abs(p.z() - 0.6) < 0.4 - 1e-9) side.push_back(p);
+  return side;
+}
+
+TEST(SurfaceSampler, ThicknessBudgetKeepsAThinCylinderBesideAThickBox) {
+  const HullMesh mesh = BoxBesideCylinder();
+  SurfaceSamplingOptions options;
+  SurfaceSampler sampler;
+  std::vector<Vec3> all, pts, uniform, again;
+  sampler.Sample(mesh, options, &all);
+  ASSERT_GT(all.size(), 6000u);
+  const std::vector<Vec3> side_all = CylinderSidePoints(all);
+  ASSERT_GT(side_all.size(), 200u);
+
+  options.max_points = 2000;
+  const SurfaceSamplingSummary su = sampler.Sample(mesh, options, &uniform);
+  options.keep_thinner_than_m = 0.15;
+  const SurfaceSamplingSummary s = sampler.Sample(mesh, options, &pts);
+  EXPECT_TRUE(s.budget_applied);
+  EXPECT_FALSE(s.uniform_fallback);
+  EXPECT_EQ(s.thin_faces, 32);  // the sides; the caps are 0.8 m thick
+  EXPECT_EQ(s.points, static_cast<int>(pts.size()));
+  EXPECT_LE(pts.size(), 2000u);
+  EXPECT_GE(pts.size(), 1600u);
+  EXPECT_GT(s.thick_spacing_m, options.spacing_m);
+  // The cylinder's sides keep exactly their unbudgeted points...
+  EXPECT_EQ(CylinderSidePoints(pts), side_all);
+  EXPECT_EQ(s.thin_points, static_cast<int>(side_all.size()) + 64);  // + the 64 vertices
+  // ...where the area-uniform budget keeps less than 60 % of them.
+  EXPECT_LT(CylinderSidePoints(uniform).size(), 0.6 * side_all.size());
+  EXPECT_FALSE(su.uniform_fallback);
+  EXPECT_EQ(su.thin_faces, 0);
+  // The box takes the rest, spread over its whole surface.
+  std::vector<Vec3> box_pts;
+  for (const Vec3& p : pts)
+    if (p.x() < 0.6) box_pts.push_back(p);
+  EXPECT_GE(box_pts.size(), 0.8 * (2000 - s.thin_points));
+  const double budget_spacing = std::sqrt(mesh.Area() / 2000.0);
+  EXPECT_LT(BoxCoverageGap(box_pts, Vec3(-0.5, -0.4, 0.0), Vec3(0.5, 0.4, 1.2)),
+            2.0 * budget_spacing);
+  // Deterministic, reused or fresh sampler.
+  sampler.Sample(mesh, options, &again);
+  EXPECT_EQ(again, pts);
+  SurfaceSampler other;
+  other.Sample(mesh, options, &again);
+  EXPECT_EQ(again, pts);
+  // Within the budget: the unbudgeted points exactly, no thickness pass.
+  options.max_points = static_cast<int>(all.size()) + 500;
+  const SurfaceSamplingSummary within = sampler.Sample(mesh, options, &again);
+  EXPECT_EQ(again, all);
+  EXPECT_FALSE(within.budget_applied);
+  EXPECT_EQ(within.thin_faces, 0);
+}
+
+TEST(SurfaceSampler, ThicknessBudgetFallsBackToUniformWhenThinPartsFillIt) {
+  // Twenty thin cylinders (~4 800 points at 3 cm), a budget of 1000: the thin
+  // points alone exceed 3/4 of it, so the budget is the area-uniform one.
+  HullMesh mesh;
+  for (int i = 0; i < 20; ++i) {
+    HullMesh c = testing::MakeCylinderHull(0.04, 0.8, 16);
+    for (Vec3& v : c.vertices) v += Vec3(0.2 * (i % 5), 0.2 * (i / 5), 0.4);
+    testing::AppendHull(c, &mesh);
+  }
+  SurfaceSamplingOptions options;
+  options.max_points = 1000;
+  options.keep_thinner_than_m = 0.15;
+  SurfaceSampler sampler;
+  std::vector<Vec3> pts;
+  const SurfaceSamplingSummary s = sampler.Sample(mesh, options, &pts);
+  EXPECT_TRUE(s.uniform_fallback);
+  EXPECT_TRUE(s.budget_applied);
+  EXPECT_LE(pts.size(), 1000u);
+  EXPECT_GE(pts.size(), 800u);
+  EXPECT_EQ(s.thin_faces, 20 * 16);
+}
+
 TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   SurfaceSamplingOptions options;
   options.spacing_m = 2.0;
@@ -237,6 +370,13 @@ TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   options.max_points = 10;
   EXPECT_THROW(options.Check(), Error);
   options.max_points = -1;
+  EXPECT_THROW(options.Check(), Error);
+  options = SurfaceSamplingOptions();
+  options.keep_thinner_than_m = 0.005;
+  EXPECT_THROW(options.Check(), Error);
+  options.keep_thinner_than_m = 1.5;
+  EXPECT_THROW(options.Check(), Error);
+  options.keep_thinner_than_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(options.Check(), Error);
   HullMesh m = testing::MakeBoxHull(Vec3::Zero(), Vec3::Ones());
   m.faces.push_back({0, 1});     // a 2-gon: skipped
