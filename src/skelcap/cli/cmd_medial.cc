@@ -76,6 +76,22 @@ void Run(MedialArgs& a) {
     std::printf("the hull mesh failed its check: inside test by the silhouettes\n");
   const MedialSummary& s = hm.summary;
   std::printf("%s\n", s.BriefReport().c_str());
+  {
+    // The sampling's own summary (a second, identical sampling of the mesh).
+    SurfaceSampler sampler;
+    std::vector<Vec3> surface;
+    const SurfaceSamplingSummary ss = sampler.Sample(hull.mesh, a.options.sampling, &surface);
+    std::printf(
+        "surface points: %d of %d candidates (hull area %.2f m^2, spacing %.1f mm); budget %s",
+        ss.points, ss.candidates, hull.mesh.Area(), 1e3 * ss.spacing_m,
+        ss.budget_applied ? "applied" : "not applied");
+    if (ss.budget_applied) std::printf(", separation %.1f mm", 1e3 * ss.separation_m);
+    if (a.options.sampling.keep_thinner_than_m > 0.0 && ss.budget_applied)
+      std::printf("; thin faces %d of %zu, thin points %d, thick spacing %.1f mm%s", ss.thin_faces,
+                  hull.mesh.faces.size(), ss.thin_points, 1e3 * ss.thick_spacing_m,
+                  ss.uniform_fallback ? ", uniform fallback" : "");
+    std::printf("\n");
+  }
   WriteMedialPly(a.out, medial);
   std::printf("wrote %s (%zu points)\n", a.out.c_str(), medial.size());
   // With ground truth: how many points lie near the true bones.
@@ -111,6 +127,13 @@ void Setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--spacing", args->options.sampling.spacing_m,
                   "Resample hull faces every this many metres (0 = hull vertices only)")
+      ->capture_default_str();
+  cmd->add_option("--max-surface-points", args->options.sampling.max_points,
+                  "Surface-point budget (0 = off, else [64, 10^7])")
+      ->capture_default_str();
+  cmd->add_option("--keep-thinner-than", args->options.sampling.keep_thinner_than_m,
+                  "With a budget: hull parts thinner than this keep their sampling (metres; 0 = "
+                  "off: an area-uniform budget)")
       ->capture_default_str();
   cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
                   "Use the hull vertices as surface points")

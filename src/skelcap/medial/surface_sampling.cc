@@ -120,72 +120,96 @@ void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
                                             SurfaceSamplingSummary* summary) {
   summary->budget_applied = true;  // entered only for a hull over the budget
   const double budget = static_cast<double>(options.max_points);
-  const double thin_m = options.keep_thinner_than_m;
-  thickness_.Compute(mesh, thin_m, &face_thickness_);
+  const double cap_m = options.keep_thinner_than_m;
+  // A sheet thinner than twice the medial stage's default min_radius_m (2 cm)
+  // has no Voronoi centre the stage keeps: sampled as coarsely as a part at
+  // the cap.
+  constexpr double sheet_m = 0.04;
+  thickness_.Compute(mesh, cap_m, &face_thickness_);
+  // Thickness levels: half octaves below the cap, level 0 = the cap (or no
+  // surface within it); a face's level is that of its thickness, a vertex's
+  // the thinnest of its faces', an edge sample's the thinner end's.
+  constexpr int kLevels = 12;
+  auto level_of = [&](double t) {
+    if (!(t < cap_m) || t < sheet_m) return 0;
+    const int l = static_cast<int>(std::floor(2.0 * std::log2(cap_m / std::max(t, 1e-4))));
+    return std::clamp(l, 0, kLevels - 1);
+  };
   const size_t nf = mesh.faces.size();
-  face_thin_.assign(nf, 0);
+  face_thin_.assign(nf, 0);  // here: the face's level
   vertex_thin_.assign(mesh.vertices.size(), 0);
-  double thin_area = 0.0;
+  double level_area[kLevels] = {};
   for (size_t f = 0; f < nf; ++f) {
-    if (!(face_thickness_[f] < thin_m)) continue;
-    face_thin_[f] = 1;
-    ++summary->thin_faces;
+    const int l = level_of(face_thickness_[f]);
+    face_thin_[f] = static_cast<uint8_t>(l);
+    if (l > 0) ++summary->thin_faces;
     const auto& face = mesh.faces[f];
     Vec3 normal = Vec3::Zero();
     for (size_t i = 0; i < face.size(); ++i)
       normal += mesh.vertices[face[i]].cross(mesh.vertices[face[(i + 1) % face.size()]]);
-    thin_area += 0.5 * normal.norm();
-    for (int v : face) vertex_thin_[v] = 1;
+    level_area[l] += 0.5 * normal.norm();
+    for (int v : face) vertex_thin_[v] = std::max<uint8_t>(vertex_thin_[v], face_thin_[f]);
   }
-  const double thick_area = std::max(area_m2 - thin_area, 0.0);
+  (void)area_m2;
   const double h = options.spacing_m;
-  double thin_estimate = h > 0.0 ? thin_area / (h * h) : 0.0;
-  if (options.include_vertices)
-    for (uint8_t t : vertex_thin_) thin_estimate += t;
-  if (thin_estimate > 0.75 * budget) {
-    summary->uniform_fallback = true;
-    SampleUniform(mesh, options, area_m2, /*apply_budget=*/true, points, summary);
-    return;
-  }
-  const double rest = budget - thin_estimate;
-  double thick_h = h;
-  if (h > 0.0) thick_h = std::max(h, 0.7 * std::sqrt(thick_area / rest));
   summary->spacing_m = h;
-  summary->thick_spacing_m = thick_h;
-
   points->clear();
   point_thin_.clear();
   if (options.include_vertices) {
     points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
     point_thin_.insert(point_thin_.end(), vertex_thin_.begin(), vertex_thin_.end());
   }
-  if (h > 0.0) Resample(mesh, h, points, &face_thin_, thick_h, &point_thin_);
+  if (h > 0.0) Resample(mesh, h, points, &face_thin_, h, &point_thin_);
   if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points, &point_thin_);
   summary->candidates = static_cast<int>(points->size());
-  size_t thin_count = 0;
-  for (uint8_t t : point_thin_) thin_count += t;
-  if (static_cast<double>(thin_count) > 0.75 * budget) {
-    summary->uniform_fallback = true;
-    summary->thick_spacing_m = 0.0;
-    summary->spacing_m = thick_h;  // the thick faces' points are among the candidates
-    ApplyBudget(area_m2, options.max_points, points, summary);
-    return;
+  if (points->size() <= static_cast<size_t>(options.max_points)) return;
+  // The points by level, in order.
+  level_points_.resize(kLevels);
+  for (auto& v : level_points_) v.clear();
+  for (size_t i = 0; i < points->size(); ++i) level_points_[point_thin_[i]].push_back((*points)[i]);
+  // Separation c * t at level thickness t = cap 2^(-l/2); c from the packing
+  // estimate sum 0.7 A_l / (c t_l)^2 = budget, then corrected as ApplyBudget.
+  // The separation grows as the square root of the thickness: proportional
+  // (alpha 1) starved the limbs on the walk (frame 100: 750 medial points for
+  // 952 with the uniform budget), 0.5 kept them (1009).
+  constexpr double alpha = 0.5;
+  auto level_t = [&](int l) { return cap_m * std::pow(2.0, -0.5 * alpha * (l + 0.5 * (l > 0))); };
+  double sum = 0.0;
+  for (int l = 0; l < kLevels; ++l) sum += 0.7 * level_area[l] / (level_t(l) * level_t(l));
+  double c = std::sqrt(std::max(sum, 1e-12) / budget);
+  best_.clear();
+  constexpr int kMaxThinnings = 5;
+  for (int pass = 0; pass < kMaxThinnings; ++pass) {
+    candidates_.clear();
+    for (int l = 0; l < kLevels; ++l) {
+      thick_points_.assign(level_points_[l].begin(), level_points_[l].end());
+      const double d = c * level_t(l);
+      if (d >= 1e-5 && !thick_points_.empty()) Thin(d, &thick_points_);
+      candidates_.insert(candidates_.end(), thick_points_.begin(), thick_points_.end());
+    }
+    ++summary->thinnings;
+    const double kept = static_cast<double>(candidates_.size());
+    if (kept <= budget) {
+      if (candidates_.size() > best_.size()) {
+        best_.swap(candidates_);
+        summary->separation_m = c * level_t(0);
+        summary->thick_spacing_m = c;  // the separation per metre of thickness
+      }
+      if (kept >= 0.9 * budget) break;
+      c *= std::sqrt(std::max(kept, 1.0) / budget);
+    } else {
+      c *= 1.02 * std::sqrt(kept / budget);
+    }
   }
-  // Thin points first (in order), then the thick ones, thinned to the rest.
-  thick_points_.clear();
-  size_t kept = 0;
-  for (size_t i = 0; i < points->size(); ++i) {
-    if (point_thin_[i])
-      (*points)[kept++] = (*points)[i];
-    else
-      thick_points_.push_back((*points)[i]);
+  if (best_.empty()) {  // the last pass kept the fewest: an even share of it
+    summary->strided = true;
+    best_.clear();
+    const size_t n = candidates_.size();
+    for (int k = 0; k < options.max_points; ++k)
+      best_.push_back(candidates_[static_cast<size_t>(static_cast<double>(k) * n / budget)]);
   }
-  points->resize(kept);
-  summary->thin_points = static_cast<int>(kept);
-  const int rest_points = options.max_points - static_cast<int>(kept);
-  if (thick_points_.size() > static_cast<size_t>(rest_points))
-    ApplyBudget(thick_area, rest_points, &thick_points_, summary);
-  points->insert(points->end(), thick_points_.begin(), thick_points_.end());
+  points->swap(best_);
+  summary->thin_points = 0;
 }
 
 void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
@@ -249,7 +273,7 @@ void SurfaceSampler::Resample(const HullMesh& mesh, double spacing_m, std::vecto
       const int a = face[i];
       const int b = face[(i + 1) % n];
       if (a >= b) continue;
-      const uint8_t thin = by_face ? (vertex_thin_[a] && vertex_thin_[b]) : 0;
+      const uint8_t thin = by_face ? std::min(vertex_thin_[a], vertex_thin_[b]) : 0;
       const double h = by_face && !thin ? thick_spacing_m : spacing_m;
       const Vec3& pa = mesh.vertices[a];
       const Vec3& pb = mesh.vertices[b];

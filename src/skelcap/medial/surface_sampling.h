@@ -144,6 +144,7 @@ class SurfaceSampler {
   std::vector<double> face_thickness_;
   std::vector<uint8_t> face_thin_, vertex_thin_, point_thin_;
   std::vector<Vec3> thick_points_;
+  std::vector<std::vector<Vec3>> level_points_;
   // Edge and face samples at spacing_m; with face_thin (#F) non-null, thin
   // faces at spacing_m and the others at thick_spacing_m, and *point_thin
   // gets one flag per point appended.
