@@ -164,6 +164,42 @@ TEST(LengthAdaptationTest, TheTrackerAdaptsItsModelAndCheckpointsTheCollection) 
   EXPECT_EQ(tracker.model().length_m(kSpine), wrong.length_m(kSpine));
 }
 
+// The default tracker shortens a spine 20 % too long on its 4th frame
+// (session 12: the frames before the adaptation are tracked on the wrong
+// model; with the session-10 default of 8 frames nothing has changed by
+// then), and the frames after it keep the adapted model.
+TEST(LengthAdaptationTest, TheDefaultTrackerShortensALongSpineByTheFourthFrame) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::array<double, kNumSegments> off{};
+  off.fill(1.0);
+  off[kSpine] = 1.2;
+  const BodyModel wrong(ScaleSegmentLengths(ModelSpec::Default(), off), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses, 6, 1);
+  Tracker tracker(wrong, TrackerOptions());
+  int adapted_at = -1;
+  std::array<double, kNumSegments> factors{};
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const TrackResult r = tracker.Step(frames[f]);
+    ASSERT_TRUE(r.has_pose) << f;
+    if (r.lengths_adapted) {
+      EXPECT_EQ(adapted_at, -1) << "adapted twice";
+      adapted_at = static_cast<int>(f);
+      factors = r.length_factors;
+      std::printf("adapted at frame %d: %s\n", adapted_at, r.message.c_str());
+    }
+    if (adapted_at >= 0) EXPECT_EQ(r.length_factors, factors) << f;
+  }
+  ASSERT_EQ(adapted_at, 3);
+  // Wanted 1 / 1.2 = 0.833; the band (min_change) leaves [0.935, 1.07] at 1.
+  EXPECT_LT(factors[kSpine], 0.93);
+  EXPECT_GT(factors[kSpine], 0.75);
+  for (int s = 0; s < kNumSegments; ++s) {
+    if (s != kSpine) EXPECT_EQ(factors[s], 1.0) << kSegmentNames[s];
+  }
+}
+
 // LengthAdaptOptions::segments and ::symmetric: the segments not named keep
 // their length exactly, a left/right pair shares one factor, and the named
 // ones come back towards the truth (a model with the spine 20 % too long,

@@ -296,9 +296,14 @@ struct TrackerOptions {
   // default since session 10, for the spine alone and only beyond the
   // estimator's bias (LengthAdaptOptions::segments, ::min_change): a model
   // of the right size keeps its lengths (walk, kick byte-identical), the
-  // size bench's 20 % goes 27.4 -> 9.2 frames off per 100.
+  // size bench's 20 % goes 27.4 -> 9.2 frames off per 100. Four frames
+  // since session 12: the frames before the adaptation are tracked on the
+  // wrong model (a spine 20 % long folds the head until it is shortened),
+  // and four give the spine's estimate as well as eight (size bench 20 %:
+  // 34 -> 17 frames off per 500; on the right-size captures it stays
+  // within min_change, 0.99-1.01; docs/results/size.md, session 12).
   bool adapt_lengths = true;
-  int adapt_lengths_frames = 8;
+  int adapt_lengths_frames = 4;
   int adapt_lengths_stride = 1;
   LengthAdaptOptions adapt;
   void Check() const;
