@@ -86,10 +86,9 @@ void Run(MedialArgs& a) {
         ss.points, ss.candidates, hull.mesh.Area(), 1e3 * ss.spacing_m,
         ss.budget_applied ? "applied" : "not applied");
     if (ss.budget_applied) std::printf(", separation %.1f mm", 1e3 * ss.separation_m);
-    if (a.options.sampling.keep_thinner_than_m > 0.0 && ss.budget_applied)
-      std::printf("; thin faces %d of %zu, thin points %d, thick spacing %.1f mm%s", ss.thin_faces,
-                  hull.mesh.faces.size(), ss.thin_points, 1e3 * ss.thick_spacing_m,
-                  ss.uniform_fallback ? ", uniform fallback" : "");
+    if (a.options.sampling.thickness_cap_m > 0.0 && ss.budget_applied)
+      std::printf("; graded faces %d of %zu, separation at the cap %.1f mm", ss.graded_faces,
+                  hull.mesh.faces.size(), 1e3 * ss.separation_scale * a.options.sampling.thickness_cap_m);
     std::printf("\n");
   }
   WriteMedialPly(a.out, medial);
@@ -131,9 +130,9 @@ void Setup(CLI::App& app) {
   cmd->add_option("--max-surface-points", args->options.sampling.max_points,
                   "Surface-point budget (0 = off, else [64, 10^7])")
       ->capture_default_str();
-  cmd->add_option("--keep-thinner-than", args->options.sampling.keep_thinner_than_m,
-                  "With a budget: hull parts thinner than this keep their sampling (metres; 0 = "
-                  "off: an area-uniform budget)")
+  cmd->add_option("--budget-thickness-cap", args->options.sampling.thickness_cap_m,
+                  "With a budget: thin at a separation growing with the square root of the local "
+                  "thickness, up to this thickness (metres; 0 = off: an area-uniform budget)")
       ->capture_default_str();
   cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
                   "Use the hull vertices as surface points")

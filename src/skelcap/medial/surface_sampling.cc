@@ -21,11 +21,11 @@ void SurfaceSamplingOptions::Check() const {
   SKELCAP_REQUIRE(max_points == 0 || (max_points >= 64 && max_points <= 10000000),
                   "SurfaceSamplingOptions.max_points = " << max_points
                                                          << " must be 0 (off) or in [64, 10^7]");
-  SKELCAP_REQUIRE(std::isfinite(keep_thinner_than_m) &&
-                      (keep_thinner_than_m == 0.0 ||
-                       (keep_thinner_than_m >= 0.01 && keep_thinner_than_m <= 1.0)),
-                  "SurfaceSamplingOptions.keep_thinner_than_m = "
-                      << keep_thinner_than_m << " must be 0 (off) or in [0.01, 1] m");
+  SKELCAP_REQUIRE(std::isfinite(thickness_cap_m) &&
+                      (thickness_cap_m == 0.0 ||
+                       (thickness_cap_m >= 0.01 && thickness_cap_m <= 1.0)),
+                  "SurfaceSamplingOptions.thickness_cap_m = "
+                      << thickness_cap_m << " must be 0 (off) or in [0.01, 1] m");
   SKELCAP_REQUIRE(include_vertices || spacing_m > 0.0,
                   "SurfaceSamplingOptions: include_vertices is false and spacing_m is 0, so no "
                   "surface point would be produced");
@@ -68,16 +68,16 @@ SurfaceSamplingSummary SurfaceSampler::Sample(const HullMesh& mesh,
   options.Check();
   SKELCAP_CHECK(points != nullptr);
   SurfaceSamplingSummary summary;
-  const bool keep_thin = options.max_points > 0 && options.keep_thinner_than_m > 0.0;
+  const bool by_thickness = options.max_points > 0 && options.thickness_cap_m > 0.0;
   const double area = options.max_points > 0 ? mesh.Area() : 0.0;
-  if (keep_thin && EstimatedCount(mesh, options, area) > options.max_points) {
-    SampleKeepingThinParts(mesh, options, area, points, &summary);
+  if (by_thickness && EstimatedCount(mesh, options, area) > options.max_points) {
+    SampleByThickness(mesh, options, points, &summary);
   } else {
-    SampleUniform(mesh, options, area, /*apply_budget=*/!keep_thin, points, &summary);
+    SampleUniform(mesh, options, area, /*apply_budget=*/!by_thickness, points, &summary);
     // Within the budget by the estimate but not by the count: sampled again.
-    if (keep_thin && points->size() > static_cast<size_t>(options.max_points)) {
+    if (by_thickness && points->size() > static_cast<size_t>(options.max_points)) {
       summary = SurfaceSamplingSummary();
-      SampleKeepingThinParts(mesh, options, area, points, &summary);
+      SampleByThickness(mesh, options, points, &summary);
     }
   }
   summary.points = static_cast<int>(points->size());
@@ -114,13 +114,12 @@ void SurfaceSampler::SampleUniform(const HullMesh& mesh, const SurfaceSamplingOp
     ApplyBudget(area_m2, options.max_points, points, summary);
 }
 
-void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
-                                            const SurfaceSamplingOptions& options, double area_m2,
-                                            std::vector<Vec3>* points,
-                                            SurfaceSamplingSummary* summary) {
+void SurfaceSampler::SampleByThickness(const HullMesh& mesh,
+                                       const SurfaceSamplingOptions& options,
+                                       std::vector<Vec3>* points, SurfaceSamplingSummary* summary) {
   summary->budget_applied = true;  // entered only for a hull over the budget
   const double budget = static_cast<double>(options.max_points);
-  const double cap_m = options.keep_thinner_than_m;
+  const double cap_m = options.thickness_cap_m;
   // A sheet thinner than twice the medial stage's default min_radius_m (2 cm)
   // has no Voronoi centre the stage keeps: sampled as coarsely as a part at
   // the cap.
@@ -128,7 +127,7 @@ void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
   thickness_.Compute(mesh, cap_m, &face_thickness_);
   // Thickness levels: half octaves below the cap, level 0 = the cap (or no
   // surface within it); a face's level is that of its thickness, a vertex's
-  // the thinnest of its faces', an edge sample's the thinner end's.
+  // the thinnest of its faces', an edge sample's the thicker end's.
   constexpr int kLevels = 12;
   auto level_of = [&](double t) {
     if (!(t < cap_m) || t < sheet_m) return 0;
@@ -136,37 +135,36 @@ void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
     return std::clamp(l, 0, kLevels - 1);
   };
   const size_t nf = mesh.faces.size();
-  face_thin_.assign(nf, 0);  // here: the face's level
-  vertex_thin_.assign(mesh.vertices.size(), 0);
+  face_level_.assign(nf, 0);
+  vertex_level_.assign(mesh.vertices.size(), 0);
   double level_area[kLevels] = {};
   for (size_t f = 0; f < nf; ++f) {
     const int l = level_of(face_thickness_[f]);
-    face_thin_[f] = static_cast<uint8_t>(l);
-    if (l > 0) ++summary->thin_faces;
+    face_level_[f] = static_cast<uint8_t>(l);
+    if (l > 0) ++summary->graded_faces;
     const auto& face = mesh.faces[f];
     Vec3 normal = Vec3::Zero();
     for (size_t i = 0; i < face.size(); ++i)
       normal += mesh.vertices[face[i]].cross(mesh.vertices[face[(i + 1) % face.size()]]);
     level_area[l] += 0.5 * normal.norm();
-    for (int v : face) vertex_thin_[v] = std::max<uint8_t>(vertex_thin_[v], face_thin_[f]);
+    for (int v : face) vertex_level_[v] = std::max<uint8_t>(vertex_level_[v], face_level_[f]);
   }
-  (void)area_m2;
   const double h = options.spacing_m;
   summary->spacing_m = h;
   points->clear();
-  point_thin_.clear();
+  point_level_.clear();
   if (options.include_vertices) {
     points->insert(points->end(), mesh.vertices.begin(), mesh.vertices.end());
-    point_thin_.insert(point_thin_.end(), vertex_thin_.begin(), vertex_thin_.end());
+    point_level_.insert(point_level_.end(), vertex_level_.begin(), vertex_level_.end());
   }
-  if (h > 0.0) Resample(mesh, h, points, &face_thin_, h, &point_thin_);
-  if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points, &point_thin_);
+  if (h > 0.0) Resample(mesh, h, points, &face_level_, &point_level_);
+  if (options.min_separation_m > 0.0) Thin(options.min_separation_m, points, &point_level_);
   summary->candidates = static_cast<int>(points->size());
   if (points->size() <= static_cast<size_t>(options.max_points)) return;
   // The points by level, in order.
   level_points_.resize(kLevels);
   for (auto& v : level_points_) v.clear();
-  for (size_t i = 0; i < points->size(); ++i) level_points_[point_thin_[i]].push_back((*points)[i]);
+  for (size_t i = 0; i < points->size(); ++i) level_points_[point_level_[i]].push_back((*points)[i]);
   // Separation c * t at level thickness t = cap 2^(-l/2); c from the packing
   // estimate sum 0.7 A_l / (c t_l)^2 = budget, then corrected as ApplyBudget.
   // The separation grows as the square root of the thickness: proportional
@@ -193,7 +191,7 @@ void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
       if (candidates_.size() > best_.size()) {
         best_.swap(candidates_);
         summary->separation_m = c * level_t(0);
-        summary->thick_spacing_m = c;  // the separation per metre of thickness
+        summary->separation_scale = c;
       }
       if (kept >= 0.9 * budget) break;
       c *= std::sqrt(std::max(kept, 1.0) / budget);
@@ -209,7 +207,6 @@ void SurfaceSampler::SampleKeepingThinParts(const HullMesh& mesh,
       best_.push_back(candidates_[static_cast<size_t>(static_cast<double>(k) * n / budget)]);
   }
   points->swap(best_);
-  summary->thin_points = 0;
 }
 
 void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
@@ -255,43 +252,40 @@ void SurfaceSampler::ApplyBudget(double area_m2, int max_points, std::vector<Vec
   points->resize(max_points);
 }
 
-void SurfaceSampler::Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points,
-                              const std::vector<uint8_t>* face_thin, double thick_spacing_m,
-                              std::vector<uint8_t>* point_thin) {
-  const bool by_face = face_thin != nullptr;
-  SKELCAP_CHECK(!by_face || (point_thin != nullptr && face_thin->size() == mesh.faces.size() &&
-                             thick_spacing_m > 0.0));
+void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>* points,
+                              const std::vector<uint8_t>* face_level,
+                              std::vector<uint8_t>* point_level) {
+  const bool by_face = face_level != nullptr;
+  SKELCAP_CHECK(!by_face || (point_level != nullptr && face_level->size() == mesh.faces.size()));
 
   // Edges: each undirected edge of a closed oriented mesh appears once in each
   // direction, so sampling only a < b visits it once. (An open boundary edge
   // traversed b -> a only is skipped; hull meshes are closed.)
-  // With face_thin: an edge is thin when both its ends are (a thin vertex
-  // lies on a thin face).
+  // With levels: an edge sample takes the lower (thicker) of its ends'
+  // levels.
   for (const auto& face : mesh.faces) {
     const size_t n = face.size();
     for (size_t i = 0; i < n; ++i) {
       const int a = face[i];
       const int b = face[(i + 1) % n];
       if (a >= b) continue;
-      const uint8_t thin = by_face ? std::min(vertex_thin_[a], vertex_thin_[b]) : 0;
-      const double h = by_face && !thin ? thick_spacing_m : spacing_m;
+      const uint8_t level = by_face ? std::min(vertex_level_[a], vertex_level_[b]) : 0;
       const Vec3& pa = mesh.vertices[a];
       const Vec3& pb = mesh.vertices[b];
       const int steps = static_cast<int>(std::ceil((pb - pa).norm() / h));
       for (int k = 1; k < steps; ++k) points->push_back(pa + (pb - pa) * (double(k) / steps));
-      if (by_face && steps > 1) point_thin->insert(point_thin->end(), steps - 1, thin);
+      if (by_face && steps > 1) point_level->insert(point_level->end(), steps - 1, level);
     }
   }
 
+  const double min_d2 = 0.25 * h * h;
   // Interiors: a square grid in the face plane, aligned with the longest edge
   // so that strip-like cone faces are covered with few rejected nodes.
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
     const size_t n = face.size();
     if (n < 3) continue;
-    const uint8_t thin = by_face ? (*face_thin)[f] : 0;
-    const double h = by_face && !thin ? thick_spacing_m : spacing_m;
-    const double min_d2 = 0.25 * h * h;
+    const uint8_t level = by_face ? (*face_level)[f] : 0;
     Vec3 normal = Vec3::Zero();  // Newell's method: robust for any planar polygon
     int longest = 0;
     double longest2 = -1.0;
@@ -333,7 +327,7 @@ void SurfaceSampler::Resample(const HullMesh& mesh, double spacing_m, std::vecto
         if (!InsidePolygon(face_2d_, q)) continue;
         if (SquaredDistanceToPolygonBoundary(face_2d_, q) < min_d2) continue;
         points->push_back(origin + q.x() * e1 + q.y() * e2);
-        if (by_face) point_thin->push_back(thin);
+        if (by_face) point_level->push_back(level);
       }
     }
   }

@@ -50,28 +50,25 @@ struct SurfaceSamplingOptions {
   //     (smallest) one, indices floor(k n / max_points).
   // Deterministic: the same hull gives the same points in the same order.
   int max_points = 0;
-  // Thickness-aware budget (metres; 0 = off: the budget above is
+  // Thickness-graded budget (metres; 0 = off: the budget above is
   // area-uniform; otherwise in [0.01, 1]; used only with max_points > 0, on
-  // a hull over the budget). The hull's thin parts (the limbs, medial radius
-  // 2-8 cm) need their full sampling density for Voronoi centres near their
-  // axes, its thick parts (the torso, and the phantom volume of a capture
-  // with few cameras, which can be most of the area) do not. Each face's
-  // thickness is measured (FaceThickness: from its centroid along its inward
-  // normal to the first surface crossed); a face thinner than this is thin,
-  // a vertex is thin when one of its faces is, an edge when both its ends
-  // are. Then:
-  //  1. the thin faces and edges are resampled at spacing_m and their points
-  //     and the thin vertices are kept (min_separation_m still applies);
-  //  2. the thick part takes the rest of the budget, max_points - (thin
-  //     points), with the steps above on its own area: its spacing raised to
-  //     0.7 sqrt(thick area / rest) when that is above spacing_m, then
-  //     thinned evenly to the rest;
-  //  3. if the thin points alone would take more than 3/4 of the budget
-  //     (estimated before resampling, or counted after), the whole hull gets
-  //     the area-uniform budget instead (summary.uniform_fallback).
-  // Output order in this mode: the thin points (vertices, edges, faces), then
-  // the kept thick ones (same order). Deterministic.
-  double keep_thinner_than_m = 0.0;
+  // a hull over the budget). The limbs (medial radius 2-8 cm) need a denser
+  // sampling than the torso or the phantom volume of a capture with few
+  // cameras (most of the real capture's area) for Voronoi centres near their
+  // axes. Each face's thickness t is measured (FaceThickness: from its
+  // centroid along its inward normal to the first surface crossed, up to
+  // this cap) and binned in 12 half-octave levels below the cap; a vertex
+  // takes its thinnest face's level, an edge sample its thicker end's. A
+  // part at or beyond the cap, and a sheet thinner than 4 cm (twice the
+  // medial stage's default min_radius_m: it has no kept centre), are at the
+  // cap's level. The hull is resampled at spacing_m (no coarser spacing),
+  // then each level's points are thinned (as min_separation_m, in order) at
+  // the separation s * sqrt(t_level / cap), s = the cap's separation, and s
+  // is searched as in step 2 above (from the packing estimate of the levels'
+  // areas, at most 5 thinnings, the largest count within the budget kept,
+  // else an even share of the last). Output order: level by level, thickest
+  // first, each in sampling order. Deterministic.
+  double thickness_cap_m = 0.0;
   // Throws skelcap::Error naming the option that is out of range, or when
   // both sources are disabled.
   void Check() const;
@@ -86,11 +83,9 @@ struct SurfaceSamplingSummary {
   double separation_m = 0.0;  // the budget's thinning separation (metres; 0 = none)
   int thinnings = 0;          // thinning passes the budget ran
   bool strided = false;       // step 3 was needed
-  // keep_thinner_than_m (all 0 / false when it did not run):
-  int thin_faces = 0;         // faces measured thinner than keep_thinner_than_m
-  int thin_points = 0;        // points output from the thin part
-  double thick_spacing_m = 0.0;  // resampling spacing of the thick faces (metres)
-  bool uniform_fallback = false;  // step 3: the area-uniform budget was used
+  // thickness_cap_m (0 when it did not run):
+  int graded_faces = 0;          // faces below the cap and not sheets (a level > 0)
+  double separation_scale = 0.0; // the kept thinning's s / thickness_cap_m
 };
 
 // Thickness of a closed polygonal hull at each face: the distance from the
@@ -139,18 +134,17 @@ class SurfaceSampler {
   std::vector<int> cell_head_;
   std::vector<int> next_in_cell_;
   std::vector<Vec3> candidates_, best_;  // budget scratch
-  // Thickness scratch: per face / vertex thin flags, per point flags.
+  // Thickness scratch: per face / vertex / point levels.
   FaceThickness thickness_;
   std::vector<double> face_thickness_;
-  std::vector<uint8_t> face_thin_, vertex_thin_, point_thin_;
+  std::vector<uint8_t> face_level_, vertex_level_, point_level_;
   std::vector<Vec3> thick_points_;
   std::vector<std::vector<Vec3>> level_points_;
-  // Edge and face samples at spacing_m; with face_thin (#F) non-null, thin
-  // faces at spacing_m and the others at thick_spacing_m, and *point_thin
-  // gets one flag per point appended.
+  // Edge and face samples at spacing_m; with face_level (#F) non-null,
+  // *point_level gets each point's level appended.
   void Resample(const HullMesh& mesh, double spacing_m, std::vector<Vec3>* points,
-                const std::vector<uint8_t>* face_thin = nullptr, double thick_spacing_m = 0.0,
-                std::vector<uint8_t>* point_thin = nullptr);
+                const std::vector<uint8_t>* face_level = nullptr,
+                std::vector<uint8_t>* point_level = nullptr);
   // Keeps a subsequence; `flags`, when non-null, is compacted alongside.
   void Thin(double min_separation_m, std::vector<Vec3>* points,
             std::vector<uint8_t>* flags = nullptr);
@@ -162,10 +156,9 @@ class SurfaceSampler {
   void SampleUniform(const HullMesh& mesh, const SurfaceSamplingOptions& options, double area_m2,
                      bool apply_budget, std::vector<Vec3>* points,
                      SurfaceSamplingSummary* summary);
-  // The thickness-aware budget (keep_thinner_than_m), steps 1-3.
-  void SampleKeepingThinParts(const HullMesh& mesh, const SurfaceSamplingOptions& options,
-                              double area_m2, std::vector<Vec3>* points,
-                              SurfaceSamplingSummary* summary);
+  // The thickness-graded budget (thickness_cap_m).
+  void SampleByThickness(const HullMesh& mesh, const SurfaceSamplingOptions& options,
+                         std::vector<Vec3>* points, SurfaceSamplingSummary* summary);
   void ApplyBudget(double area_m2, int max_points, std::vector<Vec3>* points,
                    SurfaceSamplingSummary* summary);
 };

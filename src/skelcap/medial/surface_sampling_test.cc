@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -282,7 +283,7 @@ std::vector<Vec3> CylinderSidePoints(const std::vector<Vec3>& pts) {
   return side;
 }
 
-TEST(SurfaceSampler, ThicknessBudgetKeepsAThinCylinderBesideAThickBox) {
+TEST(SurfaceSampler, ThicknessBudgetKeepsAThinCylinderDenserThanAThickBox) {
   const HullMesh mesh = BoxBesideCylinder();
   SurfaceSamplingOptions options;
   SurfaceSampler sampler;
@@ -290,34 +291,31 @@ TEST(SurfaceSampler, ThicknessBudgetKeepsAThinCylinderBesideAThickBox) {
   sampler.Sample(mesh, options, &all);
   ASSERT_GT(all.size(), 6000u);
   const std::vector<Vec3> side_all = CylinderSidePoints(all);
-  ASSERT_GT(side_all.size(), 200u);
+  ASSERT_GT(side_all.size(), 800u);
 
   options.max_points = 2000;
-  const SurfaceSamplingSummary su = sampler.Sample(mesh, options, &uniform);
-  options.keep_thinner_than_m = 0.15;
+  sampler.Sample(mesh, options, &uniform);
+  const size_t side_uniform = CylinderSidePoints(uniform).size();
+  options.thickness_cap_m = 0.3;
   const SurfaceSamplingSummary s = sampler.Sample(mesh, options, &pts);
   EXPECT_TRUE(s.budget_applied);
-  EXPECT_FALSE(s.uniform_fallback);
-  EXPECT_EQ(s.thin_faces, 32);  // the sides; the caps are 0.8 m thick
+  EXPECT_EQ(s.graded_faces, 32);  // the sides (8 cm); the caps (0.8 m) and the box are at the cap
   EXPECT_EQ(s.points, static_cast<int>(pts.size()));
   EXPECT_LE(pts.size(), 2000u);
   EXPECT_GE(pts.size(), 1600u);
-  EXPECT_GT(s.thick_spacing_m, options.spacing_m);
-  // The cylinder's sides keep exactly their unbudgeted points...
-  EXPECT_EQ(CylinderSidePoints(pts), side_all);
-  EXPECT_EQ(s.thin_points, static_cast<int>(side_all.size()) + 64);  // + the 64 vertices
-  // ...where the area-uniform budget keeps less than 60 % of them.
-  EXPECT_LT(CylinderSidePoints(uniform).size(), 0.6 * side_all.size());
-  EXPECT_FALSE(su.uniform_fallback);
-  EXPECT_EQ(su.thin_faces, 0);
+  // The cylinder keeps a subset of its unbudgeted points, at least twice
+  // as many as the area-uniform budget leaves it.
+  const std::vector<Vec3> side = CylinderSidePoints(pts);
+  EXPECT_GE(side.size(), 2 * side_uniform) << side_uniform << " " << side.size();
+  for (const Vec3& p : side)
+    EXPECT_NE(std::find(side_all.begin(), side_all.end(), p), side_all.end());
   // The box takes the rest, spread over its whole surface.
   std::vector<Vec3> box_pts;
   for (const Vec3& p : pts)
     if (p.x() < 0.6) box_pts.push_back(p);
-  EXPECT_GE(box_pts.size(), 0.8 * (2000 - s.thin_points));
-  const double budget_spacing = std::sqrt(mesh.Area() / 2000.0);
+  EXPECT_GE(box_pts.size(), 0.5 * pts.size());
   EXPECT_LT(BoxCoverageGap(box_pts, Vec3(-0.5, -0.4, 0.0), Vec3(0.5, 0.4, 1.2)),
-            2.0 * budget_spacing);
+            2.0 * std::sqrt(mesh.Area() / box_pts.size())) << s.separation_scale;
   // Deterministic, reused or fresh sampler.
   sampler.Sample(mesh, options, &again);
   EXPECT_EQ(again, pts);
@@ -329,29 +327,29 @@ TEST(SurfaceSampler, ThicknessBudgetKeepsAThinCylinderBesideAThickBox) {
   const SurfaceSamplingSummary within = sampler.Sample(mesh, options, &again);
   EXPECT_EQ(again, all);
   EXPECT_FALSE(within.budget_applied);
-  EXPECT_EQ(within.thin_faces, 0);
+  EXPECT_EQ(within.graded_faces, 0);
 }
 
-TEST(SurfaceSampler, ThicknessBudgetFallsBackToUniformWhenThinPartsFillIt) {
-  // Twenty thin cylinders (~4 800 points at 3 cm), a budget of 1000: the thin
-  // points alone exceed 3/4 of it, so the budget is the area-uniform one.
-  HullMesh mesh;
-  for (int i = 0; i < 20; ++i) {
-    HullMesh c = testing::MakeCylinderHull(0.04, 0.8, 16);
-    for (Vec3& v : c.vertices) v += Vec3(0.2 * (i % 5), 0.2 * (i / 5), 0.4);
-    testing::AppendHull(c, &mesh);
-  }
+TEST(SurfaceSampler, ThicknessBudgetTreatsASheetAsThick) {
+  // A 2 cm thick 1 x 1 m slab (no medial ball over 1 cm fits in it) beside
+  // the same cylinder: the slab's faces are at the cap's level, so the
+  // cylinder keeps more than the area-uniform budget leaves it.
+  HullMesh mesh = testing::MakeBoxHull(Vec3(-0.5, -0.5, 0.0), Vec3(0.5, 0.5, 0.02));
+  HullMesh cylinder = testing::MakeCylinderHull(0.04, 0.8, 32);
+  for (Vec3& v : cylinder.vertices) v += Vec3(0.8, 0.0, 0.6);
+  testing::AppendHull(cylinder, &mesh);
   SurfaceSamplingOptions options;
   options.max_points = 1000;
-  options.keep_thinner_than_m = 0.15;
   SurfaceSampler sampler;
-  std::vector<Vec3> pts;
+  std::vector<Vec3> uniform, pts;
+  sampler.Sample(mesh, options, &uniform);
+  options.thickness_cap_m = 0.3;
   const SurfaceSamplingSummary s = sampler.Sample(mesh, options, &pts);
-  EXPECT_TRUE(s.uniform_fallback);
-  EXPECT_TRUE(s.budget_applied);
+  EXPECT_EQ(s.graded_faces, 32);
   EXPECT_LE(pts.size(), 1000u);
   EXPECT_GE(pts.size(), 800u);
-  EXPECT_EQ(s.thin_faces, 20 * 16);
+  EXPECT_GE(CylinderSidePoints(pts).size(), 2 * CylinderSidePoints(uniform).size())
+      << CylinderSidePoints(uniform).size() << " " << CylinderSidePoints(pts).size();
 }
 
 TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
@@ -372,11 +370,11 @@ TEST(SurfaceSampler, BadOptionsThrowAndDegenerateFacesAreSkipped) {
   options.max_points = -1;
   EXPECT_THROW(options.Check(), Error);
   options = SurfaceSamplingOptions();
-  options.keep_thinner_than_m = 0.005;
+  options.thickness_cap_m = 0.005;
   EXPECT_THROW(options.Check(), Error);
-  options.keep_thinner_than_m = 1.5;
+  options.thickness_cap_m = 1.5;
   EXPECT_THROW(options.Check(), Error);
-  options.keep_thinner_than_m = std::numeric_limits<double>::quiet_NaN();
+  options.thickness_cap_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(options.Check(), Error);
   HullMesh m = testing::MakeBoxHull(Vec3::Zero(), Vec3::Ones());
   m.faces.push_back({0, 1});     // a 2-gon: skipped

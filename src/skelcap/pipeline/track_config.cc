@@ -224,10 +224,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "drop a surface point closer than this to one kept before it, metres; 0 = off");
   b.Int("medial", "max_surface_points", &o->medial.sampling.max_points,
         "surface-point budget per frame: a larger hull is resampled coarser and thinned evenly; 0 = off");
-  b.Double("medial", "keep_thinner_than_m", &o->medial.sampling.keep_thinner_than_m,
-           "with a surface-point budget, hull parts thinner than this (face thickness along the "
-           "inward normal, metres) keep their full sampling and the thicker parts take the rest; "
-           "0 = off (an area-uniform budget)");
+  b.Double("medial", "budget_thickness_cap_m", &o->medial.sampling.thickness_cap_m,
+           "with a surface-point budget: thin the surface points at a separation growing with the "
+           "square root of the hull's local thickness, up to this thickness (metres); 0 = off (an "
+           "area-uniform budget)");
   // [fit]
   FitOptions& f = o->tracker.fit;
   b.Int("fit", "max_em_iterations", &f.max_em_iterations, "E+M rounds per frame");
