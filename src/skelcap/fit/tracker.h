@@ -267,8 +267,12 @@ struct TrackerOptions {
   // broken by single supported frames, and its 6 re-seeds on each of them
   // doubled the fit's CPU (62 -> 129 ms median, docs/results/fit.md session
   // 11); limb_retry_frames's early waits cost the kick its legs (session 4).
-  // docs/results/tracking.md, session 12. frames: 0 = never, else in
-  // [1, window]; window in [1, 32]; period >= 1; rise >= 0.
+  // Off by default: K 8 (W 16, M 10) cuts that capture's fit from 149 to
+  // 29 ms per frame (median, frames 0-149) but makes the size bench's 20 %
+  // seed 1 worse (4 -> 13 frames with a bone > 30 deg off); walk, kick13
+  // unchanged, kick27 35.5 -> 35.4 mm. docs/results/tracking.md, session
+  // 12. frames: 0 = never, else in [1, window]; window in [1, 32]; period
+  // >= 1; rise >= 0.
   int limb_patience_frames = 0;
   int limb_patience_window = 16;
   int limb_patience_period = 10;
