@@ -146,6 +146,8 @@ void FitOptions::Check() const {
                   "FitOptions.limb_rescue_torso_clearance_fraction must be in [0, 1)");
   SKELCAP_REQUIRE(limb_rescue_max_flexion_rad > 0 && limb_rescue_max_flexion_rad <= M_PI,
                   "FitOptions.limb_rescue_max_flexion_rad must be in (0, pi]");
+  SKELCAP_REQUIRE(limb_rescue_free_margin_nats >= 0,
+                  "FitOptions.limb_rescue_free_margin_nats must be >= 0");
   lm.Check();
 }
 
@@ -367,23 +369,50 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
     const int j = model_->segment_joint(s);
     seed.angles[2 * j] = ab[0];
     seed.angles[2 * j + 1] = ab[1];
+    const Pose start = seed;
+    const double held_ll = summary.log_likelihood;
     const FitSummary f = RunEm(points, options, &seed);
     ++tried;
     // The mixture prefers a limb folded onto its parent or a forearm inside
     // the torso where points are sparse (docs/results/fit.md, sessions 4 and
     // 6): a rescue may not end there.
-    Kinematics kr;
-    model_->Forward(seed, &kr);
-    const Vec3 parent_dir = (kr.end[parent] - kr.start[parent]).normalized();
-    const Vec3 child_dir = (kr.end[s] - kr.start[s]).normalized();
-    const bool folded =
-        std::acos(std::clamp(parent_dir.dot(child_dir), -1.0, 1.0)) > options.limb_rescue_max_flexion_rad;
-    const bool in_torso = d < 2 && inside_torso(kr, kr.end[s]);
-    if (f.status != FitSummary::Status::kFailed && !folded && !in_torso &&
-        f.log_likelihood > summary.log_likelihood) {
+    const auto acceptable = [&](const Pose& p, const FitSummary& r) {
+      Kinematics kr;
+      model_->Forward(p, &kr);
+      const Vec3 parent_dir = (kr.end[parent] - kr.start[parent]).normalized();
+      const Vec3 child_dir = (kr.end[s] - kr.start[s]).normalized();
+      const bool folded = std::acos(std::clamp(parent_dir.dot(child_dir), -1.0, 1.0)) >
+                          options.limb_rescue_max_flexion_rad;
+      const bool in_torso = d < 2 && inside_torso(kr, kr.end[s]);
+      return r.status != FitSummary::Status::kFailed && !folded && !in_torso;
+    };
+    const bool ok_prior = acceptable(seed, f);
+    // Under the temporal prior a rescue must beat the held pose by the
+    // margin (FitOptions::limb_rescue_free_margin_nats).
+    const double margin =
+        options.angle_prior_sigma_rad > 0 ? options.limb_rescue_free_margin_nats : 0.0;
+    if (ok_prior && f.log_likelihood > held_ll + margin) {
       *pose = seed;
       summary = f;
       ++accepted;
+    }
+    // The same rescue with the limb's joint outside the angle prior, which
+    // would pull it back to the prediction; the rest of the body stays under
+    // it. The points alone must prefer it to the held pose by the margin.
+    if (margin > 0 && !(prior_free_[2 * j] && prior_free_[2 * j + 1])) {
+      const std::array<bool, kNumJointAngles> saved = prior_free_;
+      prior_free_[2 * j] = prior_free_[2 * j + 1] = true;
+      Pose freed = start;
+      const FitSummary g = RunEm(points, options, &freed);
+      prior_free_ = saved;
+      ++tried;
+      const bool ok_free = acceptable(freed, g);
+      if (ok_free && g.log_likelihood > held_ll + margin &&
+          g.log_likelihood > summary.log_likelihood) {
+        *pose = freed;
+        summary = g;
+        ++accepted;
+      }
     }
   }
   summary.rescues_tried = tried;

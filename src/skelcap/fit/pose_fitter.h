@@ -91,6 +91,19 @@ struct FitOptions {
   // rescue targets for arms. (0, pi] and [0, 1).
   double limb_rescue_max_flexion_rad = 1.9;
   double limb_rescue_torso_clearance_fraction = 0.055;
+  // Rescue on the points' verdict under the angle prior (docs/results/fit.md,
+  // session 12). With angle_prior_sigma_rad > 0, a rescue is kept only when
+  // its mean log-likelihood per point (the points' term, without the prior)
+  // beats the pose held before it by this margin (nats/point), and each
+  // rescue is fitted twice: under the prior (which pulls the limb back
+  // towards the prediction) and with the rescued limb's own joint
+  // (elbow/knee) left out of it, the rest of the body under it; the more
+  // likely acceptable one is kept. Measured on the bench captures: 0.02 (walk
+  // frames 127 and 137, phantom and stray points, gain 0.016-0.018; the
+  // moderate-noise forearm's rescues 0.03-0.2). Without the prior the rule
+  // is the one above (any gain). 0 = the session-11 rescue (no margin, under
+  // the prior only); >= 0.
+  double limb_rescue_free_margin_nats = 0.02;
   LmBackend backend = LmBackend::kDenseLm;
   DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
   int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1

@@ -184,6 +184,109 @@ TEST(TemporalPriorTest, PerAngleSigmasGiveThePriorResiduals) {
   EXPECT_NEAR(jtj(6 + 7, 6 + 7), 16.0, 1e-9);
 }
 
+// The limb rescue outside the prior (FitOptions::limb_rescue_free_margin_nats,
+// docs/results/fit.md, session 12). The points are those of a walking pose;
+// the prediction (the prior's mean, 0.05 rad as when tracking at 27 fps)
+// holds the right forearm turned 1.2 rad away from them, as on frames 9-47 of
+// the moderate-noise capture. The prior is tighter than the tracking default
+// (0.02 rad, 0.05 at 27 fps): on these clean points the forearm's support
+// outweighs a 0.05 rad prior, on the noisy capture's it did not.
+struct HeldForearmScene {
+  BodyModel model{ModelSpec::Default(), 1.75};
+  Pose truth;
+  Pose held;
+  std::vector<Vec3> points;
+  std::vector<double> radii;
+  int elbow = 0;
+  HeldForearmScene() {
+    WalkOptions walk;
+    truth = SyntheticWalkPose(model, walk, 5);
+    elbow = model.segment_joint(kRForearm);
+    held = truth;
+    held.angles[2 * elbow] += 1.2;
+    PointSamplingOptions sampling;
+    sampling.num_points = 1500;
+    sampling.num_phantom_blobs = 0;
+    sampling.outlier_fraction = 0.0;
+    std::mt19937 rng(3);
+    points = SampleMedialPoints(model, truth, sampling, &rng);
+    radii.assign(points.size(), 0.03);  // thin: any point may be a rescue's target
+  }
+  double WristError(const Pose& pose) const {
+    Kinematics a, b;
+    model.Forward(pose, &a);
+    model.Forward(truth, &b);
+    return (model.Joints(a)[kRWrist] - model.Joints(b)[kRWrist]).norm();
+  }
+};
+
+TEST(TemporalPriorTest, ARescueOutsideThePriorFlipsAForearmTheOtherWayHeld) {
+  const HeldForearmScene scene;
+  ASSERT_GT(scene.WristError(scene.held), 0.2);
+  FitOptions options;
+  options.angle_prior_sigma_rad = 0.02;
+  ASSERT_EQ(options.limb_rescue_free_margin_nats, 0.02);  // on by default
+  PoseFitter fitter(&scene.model);
+  fitter.SetPointRadii(&scene.radii);
+  fitter.SetAnglePriorMean(&scene.held.angles);
+  FitOptions off = options;
+  off.limb_rescue_free_margin_nats = 0.0;  // the rescue under the prior alone
+  Pose a = scene.held;
+  const FitSummary fa = fitter.Fit(scene.points, off, &a);
+  Pose b = scene.held;
+  const FitSummary fb = fitter.Fit(scene.points, options, &b);
+  std::printf("right wrist: rescue under the prior %.0f mm (%.4f, %d tried), outside %.0f mm "
+              "(%.4f, %d tried, %d kept)\n",
+              1e3 * scene.WristError(a), fa.log_likelihood, fa.rescues_tried,
+              1e3 * scene.WristError(b), fb.log_likelihood, fb.rescues_tried, fb.rescues_accepted);
+  EXPECT_GE(fa.rescues_tried, 1);
+  EXPECT_GT(scene.WristError(a), 0.1);  // pulled back to the prediction
+  EXPECT_LT(scene.WristError(b), 0.05);
+  EXPECT_GE(fb.rescues_accepted, 1);
+  EXPECT_GT(fb.log_likelihood, fa.log_likelihood + options.limb_rescue_free_margin_nats);
+}
+
+// The forearm is where the prediction says and a line of thin phantom points
+// (a hull's ghost limb, fewer points than the forearm and hand explain) leaves the elbow
+// sideways: the rescue tries it outside the
+// prior, and the points' verdict keeps the forearm.
+TEST(TemporalPriorTest, ARescueOutsideThePriorDoesNotFollowAPhantomLimb) {
+  HeldForearmScene scene;
+  Kinematics kin;
+  scene.model.Forward(scene.truth, &kin);
+  const Vec3 elbow = kin.start[kRForearm];
+  // Out to the person's right and a little down, clear of the torso.
+  const Vec3 dir = (scene.truth.world_from_body.rotation * Vec3(0.0, -1.0, -0.3)).normalized();
+  const double reach = (kin.end[kRForearm] - kin.start[kRForearm]).norm();
+  FitOptions options;
+  options.angle_prior_sigma_rad = 0.02;
+  PoseFitter fitter(&scene.model);
+  fitter.SetAnglePriorMean(&scene.truth.angles);
+  Pose fitted = scene.truth;  // no radii yet: no rescue
+  const double support = fitter.Fit(scene.points, options, &fitted).segment_support[kRForearm];
+  // Enough for a rescue to be tried (limb_rescue_support_ratio 0.75), fewer
+  // than the forearm and hand explain.
+  const int phantom = static_cast<int>(std::ceil(0.85 * support));
+  ASSERT_GE(phantom, 20);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0.0, 0.01);
+  for (int i = 0; i < phantom; ++i) {
+    const double t = reach * (0.3 + 0.7 * i / phantom);
+    scene.points.push_back(elbow + t * dir + Vec3(g(rng), g(rng), g(rng)));
+    scene.radii.push_back(0.03);
+  }
+  fitter.SetPointRadii(&scene.radii);
+  Pose pose = scene.truth;
+  const FitSummary f = fitter.Fit(scene.points, options, &pose);
+  std::printf("forearm support %.1f, %d phantom points: right wrist %.0f mm, %d rescues tried, "
+              "%d kept\n",
+              support, phantom, 1e3 * scene.WristError(pose), f.rescues_tried,
+              f.rescues_accepted);
+  EXPECT_GE(f.rescues_tried, 2);  // under the prior and outside it
+  EXPECT_EQ(f.rescues_accepted, 0);
+  EXPECT_LT(scene.WristError(pose), 0.05);
+}
+
 // A negative sigma is refused by the fit's check (and so by the track config).
 TEST(TemporalPriorTest, ANegativeSigmaIsRejected) {
   TrackerOptions options;
@@ -192,6 +295,9 @@ TEST(TemporalPriorTest, ANegativeSigmaIsRejected) {
   options = TrackerOptions();
   options.angle_prior_rad_per_s = -1.0;
   EXPECT_ANY_THROW(options.Check());
+  options = TrackerOptions();
+  options.fit.limb_rescue_free_margin_nats = -0.01;  // the rescue's margin too
+  EXPECT_ANY_THROW(options.fit.Check());
 }
 
 // The prior's sigma follows the frame rate: the tracker's fit gets

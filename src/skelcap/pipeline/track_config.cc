@@ -240,6 +240,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "the lower ankle pulled to the ankle height above z = 0, metres; 0 = off");
   b.Int("fit", "limb_rescue_min_points", &f.limb_rescue_min_points,
         "unexplained thin medial points along a line from an elbow/knee that make the fit retry that forearm/shin pointed at them; 0 = off");
+  b.Double("fit", "limb_rescue_free_margin_nats", &f.limb_rescue_free_margin_nats,
+           "with the temporal prior: a limb rescue is kept only when the points' log-likelihood beats the held pose's by this margin (nats/point), and is also fitted with the rescued elbow/knee outside the prior; 0 = off (the session-11 rescue)");
   // [tracker]
   TrackerOptions& t = o->tracker;
   b.Choice("tracker", "prediction", &t.prediction,
