@@ -100,7 +100,7 @@ struct FitOptions {
   // (elbow/knee) left out of it, the rest of the body under it; the more
   // likely acceptable one is kept. Measured on the bench captures: 0.02 (walk
   // frames 127 and 137, phantom and stray points, gain 0.016-0.018; the
-  // moderate-noise forearm's rescues 0.03-0.2). Without the prior the rule
+  // moderate-noise forearm's freed rescues 0.007-0.19). Without the prior the rule
   // is the one above (any gain). 0 = the session-11 rescue (no margin, under
   // the prior only); >= 0.
   double limb_rescue_free_margin_nats = 0.02;
