@@ -44,17 +44,13 @@ TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
 }
 
 TEST(TrackConfigTest, TheBundledRealCapturePresetSetsOnlyItsKeys) {
-  // data/configs/real_one_sided.toml (README): the surface budget graded by
-  // thickness and the limb patience; everything else at its default.
+  // data/configs/real_one_sided.toml (README): the limb patience; everything
+  // else at its default.
   TrackOptions o;
   LoadTrackConfig(std::string(SKELCAP_TEST_DATA_DIR) + "/configs/real_one_sided.toml", &o);
   EXPECT_NO_THROW(o.Check());
-  EXPECT_EQ(o.medial.sampling.max_points, 4000);
-  EXPECT_EQ(o.medial.sampling.thickness_cap_m, 0.3);
   EXPECT_EQ(o.tracker.limb_patience_frames, 8);
   TrackOptions d;
-  d.medial.sampling.max_points = o.medial.sampling.max_points;
-  d.medial.sampling.thickness_cap_m = o.medial.sampling.thickness_cap_m;
   d.tracker.limb_patience_frames = o.tracker.limb_patience_frames;
   EXPECT_EQ(TrackConfigToml(o), TrackConfigToml(d));
   EXPECT_NE(TrackConfigToml(o), TrackConfigToml(TrackOptions{}));
