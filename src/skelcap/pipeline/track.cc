@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 
 #include "skelcap/body/model_perturbation.h"
 #include "skelcap/core/cpu_timer.h"
@@ -353,6 +355,21 @@ void ReadVector(const nlohmann::json& j, Vec* out, size_t n, const char* what) {
   for (size_t i = 0; i < n; ++i) (*out)[static_cast<Eigen::Index>(i)] = JsonDouble(j[i]);
 }
 
+// One value per limb chain under `key`, absent in checkpoints written before
+// the field existed (then *out keeps its zeros).
+template <typename T, size_t N>
+void ReadOptionalChainArray(const nlohmann::json& j, const char* key, std::array<T, N>* out) {
+  if (!j.contains(key)) return;
+  const auto& w = j.at(key);
+  SKELCAP_REQUIRE(w.is_array() && w.size() == N, key << ": expected " << N << " numbers");
+  for (size_t c = 0; c < N; ++c) {
+    if constexpr (std::is_floating_point_v<T>)
+      (*out)[c] = JsonDouble(w[c]);
+    else
+      (*out)[c] = w[c].get<T>();
+  }
+}
+
 Pose PoseFromJson(const nlohmann::json& j) {
   Pose p;
   const auto& rot = j.at("rotation");
@@ -456,36 +473,13 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   if (j.contains("adapt_poses")) {
     for (const auto& p : j.at("adapt_poses")) st.adapt_poses.push_back(PoseFromJson(p));
   }
-  // Absent in checkpoints written before the back-off.
-  for (auto [key, out] : {std::pair{"limb_wait", &st.limb_wait}, {"limb_failures", &st.limb_failures}}) {
-    if (!j.contains(key)) continue;
-    const auto& w = j.at(key);
-    SKELCAP_REQUIRE(w.is_array() && w.size() == out->size(),
-                    key << ": expected " << out->size() << " integers");
-    for (size_t c = 0; c < out->size(); ++c) (*out)[c] = w[c].get<int>();
-  }
-  // Absent in checkpoints written before TrackerOptions::limb_patience_frames.
-  if (j.contains("limb_weak_history")) {
-    const auto& w = j.at("limb_weak_history");
-    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_weak_history.size(),
-                    "limb_weak_history: expected " << st.limb_weak_history.size() << " integers");
-    for (size_t c = 0; c < st.limb_weak_history.size(); ++c)
-      st.limb_weak_history[c] = w[c].get<uint32_t>();
-  }
-  if (j.contains("limb_patience_wait")) {
-    const auto& w = j.at("limb_patience_wait");
-    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_patience_wait.size(),
-                    "limb_patience_wait: expected " << st.limb_patience_wait.size() << " integers");
-    for (size_t c = 0; c < st.limb_patience_wait.size(); ++c)
-      st.limb_patience_wait[c] = w[c].get<int>();
-  }
-  if (j.contains("limb_failed_support")) {
-    const auto& w = j.at("limb_failed_support");
-    SKELCAP_REQUIRE(w.is_array() && w.size() == st.limb_failed_support.size(),
-                    "limb_failed_support: expected " << st.limb_failed_support.size() << " numbers");
-    for (size_t c = 0; c < st.limb_failed_support.size(); ++c)
-      st.limb_failed_support[c] = JsonDouble(w[c]);
-  }
+  // Absent in checkpoints written before the back-off (limb_wait,
+  // limb_failures) and before TrackerOptions::limb_patience_frames.
+  ReadOptionalChainArray(j, "limb_wait", &st.limb_wait);
+  ReadOptionalChainArray(j, "limb_failures", &st.limb_failures);
+  ReadOptionalChainArray(j, "limb_weak_history", &st.limb_weak_history);
+  ReadOptionalChainArray(j, "limb_patience_wait", &st.limb_patience_wait);
+  ReadOptionalChainArray(j, "limb_failed_support", &st.limb_failed_support);
   return st;
 }
 
