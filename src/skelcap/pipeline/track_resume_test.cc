@@ -224,6 +224,38 @@ TEST_F(TrackResumeTest, ResumeKeepsTheAdaptedLengthsAndTheCollectedFrames) {
   }
 }
 
+// With the limb patience engaged (TrackerOptions::limb_patience_frames; every
+// limb made "unsupported" by an unreachable support threshold) the checkpoint
+// carries each limb chain's window of unsupported frames, its wait and its
+// support at the last failed re-seed: a run stopped mid-wait resumes to the
+// files of one uninterrupted run.
+TEST_F(TrackResumeTest, ResumeKeepsTheLimbPatience) {
+  TrackOptions o = Options();
+  o.tracker.min_limb_support = 1e6;
+  o.tracker.limb_patience_frames = 1;
+  o.tracker.limb_patience_window = 4;
+  o.tracker.limb_patience_period = 3;
+  const fs::path full = Root() / "patience_full";
+  ASSERT_TRUE(TrackCapture(CaptureDir(), full, o).complete);
+  const fs::path out = Root() / "patience_stop";
+  TrackOptions s = o;
+  s.stop_after_frames = 5;
+  TrackCapture(CaptureDir(), out, s);
+  const auto ck = nlohmann::json::parse(Slurp(out / "checkpoint.json"));
+  const auto& tracker = ck.at("tracker");
+  int weak = 0, waiting = 0;
+  for (const auto& h : tracker.at("limb_weak_history")) weak += h.get<uint32_t>() != 0;
+  for (const auto& w : tracker.at("limb_patience_wait")) waiting += w.get<int>() != 0;
+  EXPECT_GT(weak, 0);
+  EXPECT_GT(waiting, 0);
+  ASSERT_EQ(tracker.at("limb_failed_support").size(), tracker.at("limb_weak_history").size());
+  s.stop_after_frames = -1;
+  s.resume = true;
+  const TrackSummary r = TrackCapture(CaptureDir(), out, s);
+  EXPECT_EQ(r.resumed_from, 5);
+  ExpectSameOutputs(full, out);
+}
+
 // A real kill: a child process tracks into `out`; it is sent SIGKILL as soon
 // as its checkpoint passes frame 4, wherever it is then (inside a fit, in
 // the middle of a journal line or of a checkpoint write).
