@@ -1022,20 +1022,23 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
         const Chain& chain = kChains[c];
         const bool weak = ChainWeak(chain, result.unsupported);
         support[c] = ChainSupport(chain, fit);
-        // A patient chain waits its period, unless its support rises.
+        // A patient chain waits its period, unless its support rises; else
+        // the back-off's wait, if any.
+        bool waits = false;
         if (weak && patient[c] && limb_patience_wait_[c] > 0) {
           if (support[c] >
               limb_failed_support_[c] + options_.limb_patience_support_rise * kept_share_) {
             limb_patience_wait_[c] = 0;
           } else {
             --limb_patience_wait_[c];
-            reseed[chain.proximal] = false;
-            if (chain.distal >= 0) reseed[chain.distal] = false;
-            continue;
+            waits = true;
           }
         }
-        if (weak && limb_wait_[c] > 0) {
+        if (!waits && weak && limb_wait_[c] > 0) {
           --limb_wait_[c];
+          waits = true;
+        }
+        if (waits) {
           reseed[chain.proximal] = false;
           if (chain.distal >= 0) reseed[chain.distal] = false;
         } else if (weak) {
