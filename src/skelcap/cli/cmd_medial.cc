@@ -77,10 +77,7 @@ void Run(MedialArgs& a) {
   const MedialSummary& s = hm.summary;
   std::printf("%s\n", s.BriefReport().c_str());
   {
-    // The sampling's own summary (a second, identical sampling of the mesh).
-    SurfaceSampler sampler;
-    std::vector<Vec3> surface;
-    const SurfaceSamplingSummary ss = sampler.Sample(hull.mesh, a.options.sampling, &surface);
+    const SurfaceSamplingSummary& ss = s.sampling;
     std::printf(
         "surface points: %d of %d candidates (hull area %.2f m^2, spacing %.1f mm); budget %s",
         ss.points, ss.candidates, hull.mesh.Area(), 1e3 * ss.spacing_m,

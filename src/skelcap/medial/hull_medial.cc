@@ -18,9 +18,11 @@ HullMedialResult ExtractHullMedial(const HullResult& hull, const std::vector<Cam
     r.summary = extractor->Extract(hull.mesh, out);
   } else if (hull.status == HullStatus::kFailed && !hull.mesh.vertices.empty()) {
     r.source = HullMedialSource::kSilhouettes;
-    sampler->Sample(hull.mesh, extractor->options().sampling, surface_points);
+    const SurfaceSamplingSummary sampling =
+        sampler->Sample(hull.mesh, extractor->options().sampling, surface_points);
     const SilhouetteInsideTest inside(cameras, silhouettes);
     r.summary = extractor->Extract(*surface_points, inside, out);
+    r.summary.sampling = sampling;
   }
   return r;
 }

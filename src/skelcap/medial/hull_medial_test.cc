@@ -52,6 +52,9 @@ TEST(HullMedial, AClosedHullUsesTheMeshInsideTest) {
   EXPECT_GT(m.size(), 0u);
   EXPECT_EQ(r.summary.num_kept, static_cast<int>(m.size()));
   EXPECT_TRUE(AllInsideSilhouettes(m, s));
+  // The sampling's own summary comes with it (skelcap medial prints it).
+  EXPECT_EQ(r.summary.sampling.points, r.summary.num_surface_points);
+  EXPECT_GT(r.summary.sampling.points, 0);
 }
 
 TEST(HullMedial, AFailedMeshWithVerticesIsTestedAgainstTheSilhouettes) {
@@ -67,6 +70,8 @@ TEST(HullMedial, AFailedMeshWithVerticesIsTestedAgainstTheSilhouettes) {
       ExtractHullMedial(s.hull, s.cameras, s.silhouettes, &extractor, &by_silhouettes);
   EXPECT_EQ(r.source, HullMedialSource::kSilhouettes);
   EXPECT_GT(by_silhouettes.size(), 0u);
+  EXPECT_EQ(r.summary.sampling.points, r.summary.num_surface_points);
+  EXPECT_GT(r.summary.sampling.points, 0);
   // The same surface points, so the same candidates; both inside tests are
   // exact for this hull, so the same points are kept, in the same order.
   EXPECT_EQ(by_silhouettes.points, by_mesh.points);

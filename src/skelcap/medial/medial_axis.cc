@@ -252,11 +252,12 @@ size_t MedialAxisExtractor::BufferCapacityBytes() const {
 
 MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* out) {
   const auto t0 = Clock::now();
-  sampler_.Sample(hull, options_.sampling, &surface_points_);
+  const SurfaceSamplingSummary sampling = sampler_.Sample(hull, options_.sampling, &surface_points_);
   const auto t1 = Clock::now();
   mesh_inside_.Build(hull);
   const auto t2 = Clock::now();
   MedialSummary summary = Extract(surface_points_, mesh_inside_, out);
+  summary.sampling = sampling;
   summary.sampling_s = Seconds(t0, t1);
   summary.inside_build_s = Seconds(t1, t2);
   summary.total_s += summary.sampling_s + summary.inside_build_s;

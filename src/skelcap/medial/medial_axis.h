@@ -109,6 +109,9 @@ struct MedialSummary {
   int num_after_radius = 0;       // rho > min_radius_m
   int num_after_angle = 0;        // ... and theta > min_bisector_angle_rad
   int num_kept = 0;               // ... and inside the hull
+  // The surface sampling (HullMesh entry point, and ExtractHullMedial's
+  // failed-mesh path): counts, spacing, budget.
+  SurfaceSamplingSummary sampling;
   // Wall-clock seconds per phase.
   double sampling_s = 0.0;      // surface points (HullMesh entry point only)
   double inside_build_s = 0.0;  // MeshInsideTest::Build (HullMesh entry only)

@@ -142,12 +142,8 @@ void SurfaceSampler::SampleByThickness(const HullMesh& mesh,
     const int l = level_of(face_thickness_[f]);
     face_level_[f] = static_cast<uint8_t>(l);
     if (l > 0) ++summary->graded_faces;
-    const auto& face = mesh.faces[f];
-    Vec3 normal = Vec3::Zero();
-    for (size_t i = 0; i < face.size(); ++i)
-      normal += mesh.vertices[face[i]].cross(mesh.vertices[face[(i + 1) % face.size()]]);
-    level_area[l] += 0.5 * normal.norm();
-    for (int v : face) vertex_level_[v] = std::max<uint8_t>(vertex_level_[v], face_level_[f]);
+    level_area[l] += thickness_.face_area_m2(f);
+    for (int v : mesh.faces[f]) vertex_level_[v] = std::max<uint8_t>(vertex_level_[v], face_level_[f]);
   }
   const double h = options.spacing_m;
   summary->spacing_m = h;
@@ -443,6 +439,7 @@ void FaceThickness::Compute(const HullMesh& mesh, double max_m, std::vector<doub
     const auto& face = mesh.faces[f];
     FacePlane& pl = planes_[f];
     pl.drop_axis = -1;
+    pl.area = 0.0;
     if (face.size() < 3) continue;
     Vec3 normal = Vec3::Zero(), sum = Vec3::Zero();
     for (size_t i = 0; i < face.size(); ++i) {
@@ -451,6 +448,7 @@ void FaceThickness::Compute(const HullMesh& mesh, double max_m, std::vector<doub
       sum += p;
     }
     const double len = normal.norm();
+    pl.area = 0.5 * len;
     if (!(len > 0.0)) continue;
     pl.normal = normal / len;
     pl.centroid = sum / static_cast<double>(face.size());

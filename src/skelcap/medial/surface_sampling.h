@@ -102,11 +102,15 @@ class FaceThickness {
   // when no face is crossed within max_m (> 0) and for faces with fewer than 3
   // vertices or zero area. `mesh` faces must index valid vertices.
   void Compute(const HullMesh& mesh, double max_m, std::vector<double>* thickness_m);
+  // Face f's area (m^2, by Newell's vector) from the last Compute; 0 for a
+  // face with fewer than 3 vertices.
+  double face_area_m2(size_t f) const { return planes_[f].area; }
 
  private:
   struct FacePlane {
     Vec3 normal;    // outward, unit
     Vec3 centroid;  // mean of the vertices
+    double area;    // m^2
     int drop_axis;  // the normal's largest component (the polygon test drops it)
   };
   std::vector<FacePlane> planes_;
