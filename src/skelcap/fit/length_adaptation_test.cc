@@ -200,6 +200,71 @@ TEST(LengthAdaptationTest, TheDefaultTrackerShortensALongSpineByTheFourthFrame) 
   }
 }
 
+// TrackerOptions::revise_start (on by default): once the lengths are
+// adapted (frame 3), the next frame fits the earlier ones again on the
+// adapted model, backwards from its pose, and carries them; until then every
+// result is revisable. On the same walk with the spine 20 % long, the frames
+// fitted again are nearer the truth than the ones tracked on the wrong
+// model; the track itself is the one without the revision.
+TEST(LengthAdaptationTest, TheFramesBeforeTheAdaptationAreFittedAgainOnTheAdaptedModel) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::array<double, kNumSegments> off{};
+  off.fill(1.0);
+  off[kSpine] = 1.2;
+  const BodyModel wrong(ScaleSegmentLengths(ModelSpec::Default(), off), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(truth, &frames, &poses, 6, 1);
+  const auto joint_error = [&](const TrackResult& r, int f) {
+    Kinematics kin;
+    truth.Forward(poses[f], &kin);
+    const JointPositions want = truth.Joints(kin);
+    double sum = 0;
+    for (int k = 0; k < kNumJoints; ++k) sum += (r.joints[k] - want[k]).norm();
+    return sum / kNumJoints;
+  };
+  Tracker tracker(wrong, TrackerOptions());
+  std::vector<TrackResult> results;
+  for (size_t f = 0; f < frames.size(); ++f) results.push_back(tracker.Step(frames[f]));
+  ASSERT_TRUE(results[3].lengths_adapted);
+  for (int f = 0; f < 4; ++f) {
+    EXPECT_TRUE(results[f].revisable) << f;
+    EXPECT_TRUE(results[f].revised.empty()) << f;
+  }
+  EXPECT_FALSE(results[4].revisable);
+  EXPECT_FALSE(results[5].revisable);
+  EXPECT_TRUE(results[5].revised.empty());
+  ASSERT_EQ(results[4].revised.size(), 4u);
+  double before = 0, after = 0;
+  for (int f = 0; f < 4; ++f) {
+    const TrackResult::Revision& rev = results[4].revised[f];
+    EXPECT_EQ(rev.frame, f);
+    EXPECT_EQ(rev.length_factors, results[4].length_factors);
+    TrackResult revised = results[f];
+    ReviseResult(rev, 4, &revised);
+    EXPECT_EQ(revised.status, results[f].status);
+    EXPECT_FALSE(revised.revisable);
+    std::printf("frame %d: mean joint error %.1f mm tracked, %.1f mm fitted again\n", f,
+                1000 * joint_error(results[f], f), 1000 * joint_error(revised, f));
+    if (f < 3) {  // frame 3 was fitted on the adapted model already
+      before += joint_error(results[f], f);
+      after += joint_error(revised, f);
+    }
+  }
+  EXPECT_LT(after, 0.8 * before);
+  // Off: nothing held back, nothing fitted again, the same track.
+  TrackerOptions no_revision;
+  no_revision.revise_start = false;
+  Tracker plain(wrong, no_revision);
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const TrackResult r = plain.Step(frames[f]);
+    EXPECT_FALSE(r.revisable);
+    EXPECT_TRUE(r.revised.empty());
+    EXPECT_EQ(r.params, results[f].params) << f;
+  }
+  EXPECT_THROW(ReviseResult(results[4].revised[0], 4, &results[1]), Error);
+}
+
 // LengthAdaptOptions::segments and ::symmetric: the segments not named keep
 // their length exactly, a left/right pair shares one factor, and the named
 // ones come back towards the truth (a model with the spine 20 % too long,

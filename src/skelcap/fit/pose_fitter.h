@@ -159,6 +159,7 @@ class PoseFitter {
   // (FitOptions::limb_rescue_min_points); a size mismatch throws
   // skelcap::Error.
   void SetPointRadii(const std::vector<double>* radii_m) { radii_m_ = radii_m; }
+  const std::vector<double>* point_radii() const { return radii_m_; }
 
   // The angle prior's mean for the following Fit() calls
   // (FitOptions::angle_prior_sigma_rad): a tracker passes the frame's

@@ -567,6 +567,8 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(floor_from_top_tolerance_m >= 0,
                   "TrackerOptions.floor_from_top_tolerance_m must be >= 0");
   SKELCAP_REQUIRE(adapt_lengths_frames >= 1, "TrackerOptions.adapt_lengths_frames must be >= 1");
+  SKELCAP_REQUIRE(revise_start_max_loss_nats >= 0,
+                  "TrackerOptions.revise_start_max_loss_nats must be >= 0");
   SKELCAP_REQUIRE(adapt_lengths_stride >= 1, "TrackerOptions.adapt_lengths_stride must be >= 1");
   adapt.Check();
   SKELCAP_REQUIRE(max_fit_points == 0 || max_fit_points >= fit.min_points,
@@ -639,6 +641,7 @@ Tracker::Tracker(const BodyModel& model, const TrackerOptions& options)
   options_.Check();
   if (options_.angle_prior_rad_per_s > 0)
     options_.fit.angle_prior_sigma_rad = options_.angle_prior_rad_per_s / options_.fps;
+  revise_open_ = options_.revise_start && options_.adapt_lengths;
 }
 
 void Tracker::SetLengthFactors(const std::array<double, kNumSegments>& factors) {
@@ -703,10 +706,92 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
   adapt_poses_.assign(adapt_poses_.size(), Pose());
 }
 
+void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
+  const std::vector<double>* radii = fitter_.point_radii();
+  Pose next = pose;
+  JointAngles mean = next.angles;
+  std::vector<TrackResult::Revision> revised;
+  for (size_t i = revise_points_.size(); i-- > 0;) {
+    Pose p = next;
+    mean = next.angles;
+    fitter_.SetAnglePriorMean(&mean);
+    fitter_.SetPointRadii(revise_radii_[i].empty() ? nullptr : &revise_radii_[i]);
+    TrackResult filled;
+    TrackResult::Revision r;
+    r.fit = fitter_.Fit(revise_points_[i], options_.fit, &p);
+    Fill(p, &filled);
+    r.frame = revise_frames_[i];
+    r.params = filled.params;
+    r.segment_start = filled.segment_start;
+    r.segment_end = filled.segment_end;
+    r.joints = filled.joints;
+    r.length_factors = length_factors_;
+    if (r.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
+      revised.push_back(r);
+    next = p;
+  }
+  fitter_.SetAnglePriorMean(nullptr);
+  fitter_.SetPointRadii(radii);
+  result->revised.assign(revised.rbegin(), revised.rend());
+}
+
+void Tracker::UpdateRevision(const std::vector<Vec3>& points, const Pose* pose,
+                             TrackResult* result) {
+  if (!revise_open_) return;
+  if (pose != nullptr && revise_due_) {
+    ReviseWindow(*pose, result);
+    revise_open_ = false;
+  } else if (pose != nullptr) {
+    revise_points_.push_back(points);
+    const std::vector<double>* radii = fitter_.point_radii();
+    revise_radii_.push_back(radii != nullptr ? *radii : std::vector<double>());
+    revise_frames_.push_back(result->frame);
+    revise_ll_.push_back(result->fit.log_likelihood);
+    // The adaptation has run (on this frame or before): the next frame with
+    // a pose revises.
+    revise_due_ =
+        adapt_points_.size() >= static_cast<size_t>(options_.adapt_lengths_frames);
+  }
+  // The writer holds the results back while they are revisable: at most
+  // twice the adaptation's frames and one (then nothing is fitted again).
+  if (frame_ >= 2 * options_.adapt_lengths_frames * options_.adapt_lengths_stride + 1)
+    revise_open_ = false;
+  if (!revise_open_) {
+    revise_due_ = false;
+    revise_points_.clear();
+    revise_radii_.clear();
+    revise_frames_.clear();
+    revise_ll_.clear();
+  }
+  result->revisable = revise_open_;
+}
+
+void ReviseResult(const TrackResult::Revision& revision, int by, TrackResult* result) {
+  SKELCAP_REQUIRE(revision.frame == result->frame && by > result->frame,
+                  "ReviseResult: a revision of frame " << revision.frame << " by frame " << by
+                                                       << " given to frame " << result->frame);
+  result->has_pose = true;
+  result->params = revision.params;
+  result->segment_start = revision.segment_start;
+  result->segment_end = revision.segment_end;
+  result->joints = revision.joints;
+  result->fit = revision.fit;
+  result->length_factors = revision.length_factors;
+  result->revisable = false;
+  result->message += "; fitted again after the length adaptation, " +
+                     std::to_string(by - result->frame) + " frames later";
+}
+
 void Tracker::Reset() {
   SetLengthFactors(StartingLengthFactors());
   adapt_points_.clear();
   adapt_poses_.clear();
+  revise_open_ = false;  // the start only (TrackerOptions::revise_start)
+  revise_due_ = false;
+  revise_points_.clear();
+  revise_radii_.clear();
+  revise_frames_.clear();
+  revise_ll_.clear();
   initialized_ = false;
   have_before_last_ = false;
   recent_ll_.clear();
@@ -739,6 +824,12 @@ TrackerState Tracker::state() const {
   st.length_factors.assign(length_factors_.begin(), length_factors_.end());
   st.adapt_points = adapt_points_;
   st.adapt_poses = adapt_poses_;
+  st.revise_open = revise_open_;
+  st.revise_due = revise_due_;
+  st.revise_points = revise_points_;
+  st.revise_radii = revise_radii_;
+  st.revise_frames = revise_frames_;
+  st.revise_log_likelihoods = revise_ll_;
   std::ostringstream os;
   os << rng_;
   st.rng = os.str();
@@ -788,8 +879,28 @@ void Tracker::Restore(const TrackerState& st) {
     factors[s] = st.length_factors[s];
   }
   SetLengthFactors(factors);
+  SKELCAP_REQUIRE(st.revise_points.size() == st.revise_frames.size() &&
+                      st.revise_radii.size() == st.revise_frames.size() &&
+                      st.revise_log_likelihoods.size() == st.revise_frames.size(),
+                  "tracker state: " << st.revise_points.size() << " frames to revise but "
+                                    << st.revise_frames.size() << " frame indices and "
+                                    << st.revise_radii.size() << " radius lists and "
+                                    << st.revise_log_likelihoods.size() << " log-likelihoods");
+  for (size_t i = 0; i < st.revise_radii.size(); ++i) {
+    SKELCAP_REQUIRE(st.revise_radii[i].empty() ||
+                        st.revise_radii[i].size() == st.revise_points[i].size(),
+                    "tracker state: frame to revise " << i << " has " << st.revise_radii[i].size()
+                                                      << " radii for "
+                                                      << st.revise_points[i].size() << " points");
+  }
   adapt_points_ = st.adapt_points;
   adapt_poses_ = st.adapt_poses;
+  revise_open_ = st.revise_open;
+  revise_due_ = st.revise_due;
+  revise_points_ = st.revise_points;
+  revise_radii_ = st.revise_radii;
+  revise_frames_ = st.revise_frames;
+  revise_ll_ = st.revise_log_likelihoods;
 }
 
 Pose Tracker::Predict() {
@@ -970,6 +1081,7 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     result.status = FrameStatus::kNoPoints;
     result.message = "only " + std::to_string(points.size()) + " points";
     ++frames_since_pose_;
+    UpdateRevision(points, nullptr, &result);
     result.total_ms = Ms(t0, Clock::now());
     return result;
   }
@@ -1158,6 +1270,7 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     }
   }
   current_points_ = nullptr;
+  UpdateRevision(points, &pose, &result);
   result.total_ms = Ms(t0, Clock::now());
   return result;
 }

@@ -330,6 +330,30 @@ struct TrackerOptions {
   int adapt_lengths_frames = 4;
   int adapt_lengths_stride = 1;
   LengthAdaptOptions adapt;
+  // The start fitted again once the lengths are known: on the first frame
+  // with a pose after the length adaptation has run (adapted or kept), every
+  // earlier frame with a pose is fitted again, backwards from that frame's
+  // pose, each from the next one's new pose and under the angle prior
+  // towards it, on the model in use from then on. Their results come in
+  // that frame's TrackResult::revised; until then every result says
+  // TrackResult::revisable, and a writer that streams them holds them back:
+  // the start's output waits adapt_lengths_frames + 1 frames (at most
+  // 2 adapt_lengths_frames adapt_lengths_stride + 1: past it the window
+  // closes and nothing is fitted again). The start only (not after Reset).
+  // The start's own errors, tracked before the track had settled or on the
+  // wrong model (a forearm against the hip on frame 0, a head folded on a
+  // spine too long), are fitted again from a pose found since;
+  // docs/results/size.md, session 13. Needs adapt_lengths.
+  bool revise_start = true;
+  // A frame fitted again is kept only when its points' log-likelihood (per
+  // point, FitSummary::log_likelihood) is at most this much below its first
+  // fit's (nats per point, >= 0); the frames before it are still fitted
+  // from its new pose. Size bench (session 13): the start's errors fixed
+  // lose up to 0.037 (a forearm leaning onto the hip's points explains them
+  // better than the truth's), a head folded by the adaptation at 30 % and
+  // carried back loses 0.048-0.10: 0.04 keeps the first, not the second;
+  // a value fitted to those runs.
+  double revise_start_max_loss_nats = 0.04;
   void Check() const;
 };
 
@@ -385,8 +409,27 @@ struct TrackResult {
   bool lengths_adapted = false;
   int candidates_tried = 0;  // fits beyond the first (re-initialization)
   double total_ms = 0.0;
+  // TrackerOptions::revise_start: this frame's pose may still be replaced by
+  // a later result's `revised` (hold it back when streaming), and the
+  // earlier frames this one fitted again (ReviseResult applies one).
+  bool revisable = false;
+  struct Revision {
+    int frame = 0;  // TrackResult::frame of the frame fitted again
+    PoseParams params = PoseParams::Zero();
+    std::array<Vec3, kNumSegments> segment_start{};
+    std::array<Vec3, kNumSegments> segment_end{};
+    JointPositions joints{};
+    FitSummary fit;
+    std::array<double, kNumSegments> length_factors{};
+  };
+  std::vector<Revision> revised;
   std::string BriefReport() const;
 };
+
+// Puts `revision` (of result->frame) into *result: pose, joints, fit and
+// length factors; the status stays, the message says it was fitted again
+// on frame `by`.
+void ReviseResult(const TrackResult::Revision& revision, int by, TrackResult* result);
 
 // What the tracker remembers between frames, for checkpoints (`skelcap track
 // --resume`, pipeline/track.h): restoring it into a Tracker built with the
@@ -422,6 +465,16 @@ struct TrackerState {
   std::vector<double> length_factors;
   std::vector<std::vector<Vec3>> adapt_points;
   std::vector<Pose> adapt_poses;
+  // TrackerOptions::revise_start: results are still revisable; the
+  // adaptation has run (the next frame with a pose revises); the frames
+  // with a pose so far, to fit again: points, radii (empty = none), Step()
+  // index.
+  bool revise_open = false;
+  bool revise_due = false;
+  std::vector<std::vector<Vec3>> revise_points;
+  std::vector<std::vector<double>> revise_radii;
+  std::vector<int> revise_frames;
+  std::vector<double> revise_log_likelihoods;  // their first fits'
 };
 
 class Tracker {
@@ -470,12 +523,25 @@ class Tracker {
   void AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
                     TrackResult* result);
   void SetLengthFactors(const std::array<double, kNumSegments>& factors);
+  // TrackerOptions::revise_start, at the end of a Step() (pose: its final
+  // pose, nullptr without one): keeps the frame for the revision, or
+  // revises the window (ReviseWindow) when the adaptation has run; closes
+  // the window past its length; sets result->revisable.
+  void UpdateRevision(const std::vector<Vec3>& points, const Pose* pose, TrackResult* result);
+  void ReviseWindow(const Pose& pose, TrackResult* result);
 
   BodyModel start_model_;  // as given
   BodyModel model_;        // in use
   std::array<double, kNumSegments> length_factors_{};
   std::vector<std::vector<Vec3>> adapt_points_;
   std::vector<Pose> adapt_poses_;
+  // TrackerOptions::revise_start (TrackerState::revise_*).
+  bool revise_open_ = false;
+  bool revise_due_ = false;
+  std::vector<std::vector<Vec3>> revise_points_;
+  std::vector<std::vector<double>> revise_radii_;
+  std::vector<int> revise_frames_;
+  std::vector<double> revise_ll_;
   TrackerOptions options_;
   PoseFitter fitter_;
   std::mt19937 rng_;

@@ -406,6 +406,22 @@ nlohmann::json PointFramesJson(const std::vector<std::vector<Vec3>>& frames) {
   return j;
 }
 
+std::vector<std::vector<Vec3>> PointFramesFromJson(const nlohmann::json& j) {
+  std::vector<std::vector<Vec3>> frames;
+  for (const auto& f : j) {
+    SKELCAP_REQUIRE(f.is_array(), "expected a list of points per frame");
+    std::vector<Vec3> points;
+    points.reserve(f.size());
+    for (const auto& p : f) {
+      Vec3 x;
+      ReadVector(p, &x, 3, "point");
+      points.push_back(x);
+    }
+    frames.push_back(std::move(points));
+  }
+  return frames;
+}
+
 nlohmann::json StateJson(const TrackerState& st) {
   nlohmann::json adapt_poses = nlohmann::json::array();
   for (const Pose& p : st.adapt_poses) adapt_poses.push_back(PoseJson(p));
@@ -428,6 +444,12 @@ nlohmann::json StateJson(const TrackerState& st) {
           {"length_factors", st.length_factors},
           {"adapt_points", PointFramesJson(st.adapt_points)},
           {"adapt_poses", std::move(adapt_poses)},
+          {"revise_open", st.revise_open},
+          {"revise_due", st.revise_due},
+          {"revise_points", PointFramesJson(st.revise_points)},
+          {"revise_radii", st.revise_radii},
+          {"revise_frames", st.revise_frames},
+          {"revise_log_likelihoods", st.revise_log_likelihoods},
           {"rng", st.rng}};
 }
 
@@ -457,18 +479,25 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   if (j.contains("length_factors")) {
     for (const auto& v : j.at("length_factors")) st.length_factors.push_back(JsonDouble(v));
   }
-  if (j.contains("adapt_points")) {
-    for (const auto& f : j.at("adapt_points")) {
-      SKELCAP_REQUIRE(f.is_array(), "adapt_points: expected a list of points per frame");
-      std::vector<Vec3> points;
-      points.reserve(f.size());
-      for (const auto& p : f) {
-        Vec3 x;
-        ReadVector(p, &x, 3, "adapt_points point");
-        points.push_back(x);
-      }
-      st.adapt_points.push_back(std::move(points));
+  if (j.contains("adapt_points")) st.adapt_points = PointFramesFromJson(j.at("adapt_points"));
+  // Absent before TrackerOptions::revise_start (then nothing to revise).
+  if (j.contains("revise_open")) st.revise_open = j.at("revise_open").get<bool>();
+  if (j.contains("revise_due")) st.revise_due = j.at("revise_due").get<bool>();
+  if (j.contains("revise_points")) st.revise_points = PointFramesFromJson(j.at("revise_points"));
+  if (j.contains("revise_radii")) {
+    for (const auto& f : j.at("revise_radii")) {
+      SKELCAP_REQUIRE(f.is_array(), "revise_radii: expected a list of radii per frame");
+      std::vector<double> radii;
+      for (const auto& v : f) radii.push_back(JsonDouble(v));
+      st.revise_radii.push_back(std::move(radii));
     }
+  }
+  if (j.contains("revise_frames")) {
+    for (const auto& v : j.at("revise_frames")) st.revise_frames.push_back(v.get<int>());
+  }
+  if (j.contains("revise_log_likelihoods")) {
+    for (const auto& v : j.at("revise_log_likelihoods"))
+      st.revise_log_likelihoods.push_back(JsonDouble(v));
   }
   if (j.contains("adapt_poses")) {
     for (const auto& p : j.at("adapt_poses")) st.adapt_poses.push_back(PoseFromJson(p));
@@ -863,6 +892,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
 
   const int stop = options.stop_after_frames < 0 ? end : std::min(end, start + options.stop_after_frames);
   int since_checkpoint = 0;
+  std::vector<FrameRecord> held;  // revisable results (TrackerOptions::revise_start)
   auto fit_frame = [&](FrameWork& w) {
     FrameRecord rec;
     rec.index = w.index;
@@ -902,13 +932,33 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       NumberedName(name, sizeof name, "ply", rec.frame_number);
       WriteMedialPly(out_dir / "medial" / name, w.medial);
     }
-    journal.Append(FrameJson(rec).dump() + "\n");
-    if (++since_checkpoint == options.checkpoint_every || w.index + 1 == stop) {
+    // Results the tracker may still revise (TrackerOptions::revise_start)
+    // wait here: no journal line and no checkpoint until they are final, so
+    // that a resumed run starts before them. A run that stops early drops
+    // them (its checkpoint is older); the end of the capture writes them.
+    for (const TrackResult::Revision& r : rec.track.revised) {
+      for (FrameRecord& h : held) {
+        if (h.track.frame == r.frame) ReviseResult(r, rec.track.frame, &h.track);
+      }
+    }
+    rec.track.revised.clear();
+    held.push_back(std::move(rec));
+    if (held.back().track.revisable && w.index + 1 < end) {
+      if (w.index + 1 == stop) held.clear();
+      return;
+    }
+    // The tracker's state is the last frame's: one checkpoint after them all.
+    for (FrameRecord& h : held) journal.Append(FrameJson(h).dump() + "\n");
+    since_checkpoint += static_cast<int>(held.size());
+    if (since_checkpoint >= options.checkpoint_every || w.index + 1 == stop) {
       write_checkpoint(w.index + 1);
       since_checkpoint = 0;
     }
-    ++frames_done;
-    if (progress) progress(frames_done, n, rec);
+    for (FrameRecord& h : held) {
+      ++frames_done;
+      if (progress) progress(frames_done, n, h);
+    }
+    held.clear();
   };
 
   if (options.threads == 1) {

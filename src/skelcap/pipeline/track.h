@@ -97,7 +97,9 @@ struct TrackOptions {
   double group_cell_m = 0.15;
   double group_min_fraction = 0.15;
   // Frames between two checkpoints (checkpoint.json); >= 1. A resumed run
-  // re-tracks at most checkpoint_every - 1 frames.
+  // re-tracks at most checkpoint_every - 1 frames, or, killed at the start,
+  // the frames held back until they are fitted again
+  // (TrackerOptions::revise_start: none is written before then).
   int checkpoint_every = 1;
   // Continue the interrupted run whose checkpoint is in the output folder.
   // The options (but threads) and the capture must be those of the

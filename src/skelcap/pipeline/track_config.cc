@@ -293,6 +293,12 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
         "frames the length adaptation uses (from the start, one every adapt_lengths_stride)");
   b.Int("tracker", "adapt_lengths_stride", &t.adapt_lengths_stride,
         "one frame of every this many is used by the length adaptation");
+  b.Bool("tracker", "revise_start", &t.revise_start,
+         "fit the first frames again on the frame after the length adaptation, backwards from "
+         "its pose, on the model in use (their output waits adapt_lengths_frames + 1 frames)");
+  b.Double("tracker", "revise_start_max_loss_nats", &t.revise_start_max_loss_nats,
+           "revise_start: a frame fitted again is kept unless its log-likelihood per point is "
+           "more than this below its first fit's");
   b.Int("tracker", "adapt_rounds", &t.adapt.rounds, "length adaptation: pose fits + length steps");
   b.Double("tracker", "adapt_prior_sigma", &t.adapt.prior_sigma,
            "length adaptation: sigma of each log length factor towards the starting model");

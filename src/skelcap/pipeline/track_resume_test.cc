@@ -34,12 +34,16 @@ fs::path Root() { return fs::path(SKELCAP_TEST_TMP_DIR) / "track_resume_test"; }
 fs::path CaptureDir() { return Root() / "capture"; }
 
 // The options of every run here: given height (no estimate), 4 small views.
+// The start is not fitted again (TrackerOptions::revise_start holds the
+// first frames back, no checkpoint before them): the tests below stop
+// inside those frames; ResumeHoldsTheStartBackUntilItIsFittedAgain has it.
 TrackOptions Options() {
   TrackOptions o;
   o.height_m = 1.75;
   o.num_frames = kFrames;
   o.save_hulls = true;
   o.save_medial = true;
+  o.tracker.revise_start = false;
   return o;
 }
 
@@ -220,6 +224,47 @@ TEST_F(TrackResumeTest, ResumeKeepsTheAdaptedLengthsAndTheCollectedFrames) {
     s.resume = true;
     const TrackSummary r = TrackCapture(CaptureDir(), out, s);
     EXPECT_EQ(r.resumed_from, stop);
+    ExpectSameOutputs(full, out);
+  }
+}
+
+// TrackerOptions::revise_start (the default): the first frames wait until
+// the frame after the length adaptation (frame 3 of the 4 collected) has
+// fitted them again, so a run stopped inside them (after 2 frames) writes
+// neither their journal lines nor a checkpoint past the start, and resumes
+// from frame 0; one stopped after them (6) resumes from there. Both end
+// with the files of one uninterrupted run, whose first frames say they were
+// fitted again and whose later ones are those of the run without it.
+TEST_F(TrackResumeTest, ResumeHoldsTheStartBackUntilItIsFittedAgain) {
+  TrackOptions o = Options();
+  o.tracker.revise_start = true;
+  const fs::path full = Root() / "revise_full";
+  ASSERT_TRUE(TrackCapture(CaptureDir(), full, o).complete);
+  {
+    std::ifstream revised(full / "poses.jsonl"), plain(Root() / "full" / "poses.jsonl");
+    std::string a, b;
+    for (int f = 0; f < kFrames; ++f) {
+      ASSERT_TRUE(std::getline(revised, a) && std::getline(plain, b)) << f;
+      const auto ja = nlohmann::json::parse(a), jb = nlohmann::json::parse(b);
+      const bool again = ja.at("message").get<std::string>().find("fitted again") != std::string::npos;
+      EXPECT_EQ(again, f < 4) << f;
+      if (f >= 4) EXPECT_EQ(ja.at("joints"), jb.at("joints")) << f;
+    }
+  }
+  for (int stop : {2, 6}) {
+    SCOPED_TRACE(stop);
+    const fs::path out = Root() / ("revise_stop" + std::to_string(stop));
+    TrackOptions s = o;
+    s.stop_after_frames = stop;
+    const TrackSummary stopped = TrackCapture(CaptureDir(), out, s);
+    EXPECT_EQ(stopped.frames, stop < 4 ? 0 : stop);
+    const auto ck = nlohmann::json::parse(Slurp(out / "checkpoint.json"));
+    EXPECT_EQ(ck.at("next"), stop < 4 ? 0 : stop);
+    EXPECT_EQ(ck.at("tracker").at("revise_open"), stop < 4);
+    s.stop_after_frames = -1;
+    s.resume = true;
+    const TrackSummary r = TrackCapture(CaptureDir(), out, s);
+    EXPECT_EQ(r.resumed_from, stop < 4 ? 0 : stop);
     ExpectSameOutputs(full, out);
   }
 }
