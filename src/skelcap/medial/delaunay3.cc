@@ -7,6 +7,10 @@
 #include <cmath>
 #include <limits>
 
+#if SKELCAP_DELAUNAY3_AVX2
+#include <immintrin.h>
+#endif
+
 #include "skelcap/core/error.h"
 #include "skelcap/medial/simd_override.h"
 
@@ -58,6 +62,16 @@ inline int OrientFilter(const double* a, const double* b, const double* c, const
   return 0;
 }
 
+// The stages after an undecided double filter (counted in `exact`), as in
+// OrientF below.
+inline int OrientLater(const double* a, const double* b, const double* c, const double* d,
+                       long long* exact) {
+  ++*exact;  // counts the tests the double filter leaves undecided
+  using L = long double;
+  if (const int s = OrientFilter<L>(a, b, c, d, 20 * std::numeric_limits<L>::epsilon())) return s;
+  return OrientExact(a, b, c, d);
+}
+
 // Sign of (b - a) . ((c - a) x (d - a)): the double filter, then the same
 // determinant in long double (x87: 64-bit significands on x86-64 Linux),
 // then Mpzf. The resampled surface points lie within rounding of their
@@ -70,11 +84,64 @@ inline int OrientFilter(const double* a, const double* b, const double* c, const
 inline int OrientF(const double* a, const double* b, const double* c, const double* d,
                    long long* exact) {
   if (const int s = OrientFilter<double>(a, b, c, d, kOrientBound)) return s;
-  ++*exact;  // counts the tests the double filter leaves undecided
-  using L = long double;
-  if (const int s = OrientFilter<L>(a, b, c, d, 20 * std::numeric_limits<L>::epsilon())) return s;
-  return OrientExact(a, b, c, d);
+  return OrientLater(a, b, c, d, exact);
 }
+
+#if SKELCAP_DELAUNAY3_AVX2
+// OrientFilter<double> of the four faces of (q0, q1, q2, q3), face i with p
+// in place of vertex i, in lane i (the walk's tests of one tetrahedron): bit i
+// of *neg set when it says -1, of *und when it is undecided (0), neither when
+// +1. Per lane the same IEEE operations in the same order (no FMA in the
+// target, no contraction in the ISO build), so the same decisions as the
+// scalar filter.
+#define SKELCAP_D3_AVX2_INLINE __attribute__((target("avx2,bmi,bmi2"), always_inline)) inline
+SKELCAP_D3_AVX2_INLINE __m256d AbsPd(__m256d x) {
+  return _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
+}
+// x broadcast to every lane but lane k, which takes y.
+template <int k>
+SKELCAP_D3_AVX2_INLINE __m256d BroadcastBut(const double* x, const double* y) {
+  return _mm256_blend_pd(_mm256_broadcast_sd(x), _mm256_broadcast_sd(y), 1 << k);
+}
+SKELCAP_D3_AVX2_INLINE void OrientFilterBits4(const double* const q[4], const double* p,
+                                              unsigned* neg, unsigned* und) {
+  // Lane i: (a, b, c, d) = (q0, q1, q2, q3) with p in place of q_i.
+  __m256d a[3], b[3], c[3], d[3];
+  for (int j = 0; j < 3; ++j) {
+    a[j] = BroadcastBut<0>(q[0] + j, p + j);
+    b[j] = BroadcastBut<1>(q[1] + j, p + j);
+    c[j] = BroadcastBut<2>(q[2] + j, p + j);
+    d[j] = BroadcastBut<3>(q[3] + j, p + j);
+  }
+  // OrientFilter<double>'s expressions, in its order.
+  const __m256d bx = _mm256_sub_pd(b[0], a[0]), by = _mm256_sub_pd(b[1], a[1]),
+                bz = _mm256_sub_pd(b[2], a[2]);
+  const __m256d cx = _mm256_sub_pd(c[0], a[0]), cy = _mm256_sub_pd(c[1], a[1]),
+                cz = _mm256_sub_pd(c[2], a[2]);
+  const __m256d dx = _mm256_sub_pd(d[0], a[0]), dy = _mm256_sub_pd(d[1], a[1]),
+                dz = _mm256_sub_pd(d[2], a[2]);
+  const __m256d cydz = _mm256_mul_pd(cy, dz), czdy = _mm256_mul_pd(cz, dy),
+                czdx = _mm256_mul_pd(cz, dx), cxdz = _mm256_mul_pd(cx, dz),
+                cxdy = _mm256_mul_pd(cx, dy), cydx = _mm256_mul_pd(cy, dx);
+  const __m256d det = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(bx, _mm256_sub_pd(cydz, czdy)),
+                                                  _mm256_mul_pd(by, _mm256_sub_pd(czdx, cxdz))),
+                                    _mm256_mul_pd(bz, _mm256_sub_pd(cxdy, cydx)));
+  const __m256d perm = _mm256_add_pd(
+      _mm256_add_pd(_mm256_mul_pd(AbsPd(bx), _mm256_add_pd(AbsPd(cydz), AbsPd(czdy))),
+                    _mm256_mul_pd(AbsPd(by), _mm256_add_pd(AbsPd(czdx), AbsPd(cxdz)))),
+      _mm256_mul_pd(AbsPd(bz), _mm256_add_pd(AbsPd(cxdy), AbsPd(cydx))));
+  const __m256d bound = _mm256_mul_pd(_mm256_set1_pd(kOrientBound), perm);
+  const unsigned ok =
+      _mm256_movemask_pd(_mm256_cmp_pd(perm, _mm256_set1_pd(kTinyPermanent), _CMP_GT_OQ));
+  const unsigned pos = ok & _mm256_movemask_pd(_mm256_cmp_pd(det, bound, _CMP_GT_OQ));
+  const unsigned negative =
+      ok & _mm256_movemask_pd(_mm256_cmp_pd(det, _mm256_xor_pd(bound, _mm256_set1_pd(-0.0)),
+                                            _CMP_LT_OQ));  // -bound
+  *neg = negative;
+  *und = 15u & ~(pos | negative);
+}
+#undef SKELCAP_D3_AVX2_INLINE
+#endif
 
 // The lifted determinant: rows (q_i - e, |q_i - e|^2), i = 0..3, expanded by
 // the 2x2 minors of columns (x, y) and (z, w). For a positively oriented
@@ -259,7 +326,8 @@ int Delaunay3::InSphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3&
 
 size_t Delaunay3::BufferCapacityBytes() const {
   return pts_.capacity() * sizeof(P3) + input_index_.capacity() * sizeof(int) +
-         keys_.capacity() * sizeof(uint64_t) + cells_.capacity() * sizeof(Cell) + mark_.capacity() +
+         (keys_.capacity() + keys_scratch_.capacity()) * sizeof(uint64_t) +
+         cells_.capacity() * sizeof(Cell) + mark_.capacity() +
          (free_.capacity() + stack_.capacity() + conflict_.capacity() + boundary_.capacity()) *
              sizeof(int) +
          star_.capacity() * sizeof(StarCell) + vertex_slot_.capacity() * sizeof(VertexSlot) +
@@ -304,9 +372,12 @@ void Delaunay3::SortPoints(std::span<const Vec3> points) {
     // with 1/4, ...: the number of trailing one bits of a hash.
     const int ones = std::countr_one(Mix32(static_cast<uint32_t>(j) ^ Mix32(options_.seed)));
     const uint64_t round = static_cast<uint64_t>(kMaxRound - std::min(ones, kMaxRound));
-    keys_[j] = (round << 60) | (HilbertIndex(g, bits) << kIndexBits) | static_cast<uint64_t>(j);
+    keys_[j] =
+        (((round << (3 * bits)) | HilbertIndex(g, bits)) << kIndexBits) | static_cast<uint64_t>(j);
   }
-  std::sort(keys_.begin(), keys_.end());
+  // ~5x cheaper than std::sort's comparisons for a few thousand points, and
+  // the same order (the keys are distinct).
+  delaunay3_internal::RadixSortKeys(keys_, kIndexBits, 4 + 3 * bits, &keys_scratch_);
   pts_.resize(n);
   input_index_.resize(n);
   const uint64_t index_mask = (uint64_t{1} << kIndexBits) - 1;
@@ -316,6 +387,41 @@ void Delaunay3::SortPoints(std::span<const Vec3> points) {
     pts_[k] = P3{points[j].x(), points[j].y(), points[j].z()};
   }
 }
+
+namespace delaunay3_internal {
+
+void RadixSortKeys(std::span<uint64_t> keys, int index_bits, int key_bits,
+                   std::vector<uint64_t>* scratch) {
+  SKELCAP_CHECK(index_bits >= 0 && key_bits >= 0 && index_bits + key_bits <= 64);
+  const size_t n = keys.size();
+  if (n < 256) {
+    std::sort(keys.begin(), keys.end());
+    return;
+  }
+  // LSD radix by 9-bit digits above the index: stable, and the keys are
+  // ascending in the index as given, so equal digits keep the index order.
+  constexpr int kDigitBits = 9, kBuckets = 1 << kDigitBits;
+  const int passes = (key_bits + kDigitBits - 1) / kDigitBits;
+  scratch->resize(n);
+  uint64_t* src = keys.data();
+  uint64_t* dst = scratch->data();
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = index_bits + pass * kDigitBits;
+    uint32_t start[kBuckets] = {};
+    for (size_t k = 0; k < n; ++k) ++start[(src[k] >> shift) & (kBuckets - 1)];
+    uint32_t sum = 0;
+    for (uint32_t& c : start) {
+      const uint32_t count = c;
+      c = sum;
+      sum += count;
+    }
+    for (size_t k = 0; k < n; ++k) dst[start[(src[k] >> shift) & (kBuckets - 1)]++] = src[k];
+    std::swap(src, dst);
+  }
+  if (src != keys.data()) std::copy(src, src + n, keys.data());
+}
+
+}  // namespace delaunay3_internal
 
 int Delaunay3::NewCell() {
   if (!free_.empty()) {
@@ -571,15 +677,19 @@ bool Delaunay3::CoplanarHullConflict(const int v[4], int inf_pos, int p, Delauna
 // in the same order and identical counters (delaunay3_test compares them).
 #define SKELCAP_D3_KERNEL(name) name##Base
 #define SKELCAP_D3_TARGET
+#define SKELCAP_D3_WALK_LANES 0
 #include "skelcap/medial/delaunay3_kernel.inc"
 #undef SKELCAP_D3_KERNEL
 #undef SKELCAP_D3_TARGET
+#undef SKELCAP_D3_WALK_LANES
 #if SKELCAP_DELAUNAY3_AVX2
 #define SKELCAP_D3_KERNEL(name) name##Avx2
 #define SKELCAP_D3_TARGET SKELCAP_DELAUNAY3_AVX2_TARGET
+#define SKELCAP_D3_WALK_LANES 1
 #include "skelcap/medial/delaunay3_kernel.inc"
 #undef SKELCAP_D3_KERNEL
 #undef SKELCAP_D3_TARGET
+#undef SKELCAP_D3_WALK_LANES
 #endif
 
 Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {

@@ -8,9 +8,12 @@
 // This one is a plain incremental Bowyer-Watson on flat arrays:
 //  - insertion order: BRIO rounds (each point lands in the last round with
 //    probability 1/2, the one before with 1/4, ...), each round in 3D Hilbert
-//    curve order (10 bits per axis over the bounding box);
+//    curve order (10 bits per axis over the bounding box), sorted by a radix
+//    sort of the (round, Hilbert index) keys;
 //  - point location: a visibility walk from the last created tetrahedron
-//    (random first face, never back through the face it came from);
+//    (random first face, never back through the face it came from; the AVX2
+//    kernel filters a tetrahedron's four faces at once, in lanes, and picks
+//    the first exit in the same random order without a branch per face);
 //  - the conflict region (tetrahedra whose circumsphere contains the point) by
 //    a breadth-first search from the located one, replaced by the star of the
 //    point over its boundary;
@@ -58,8 +61,9 @@ struct Delaunay3Options {
   int hilbert_bits = 10;
   // On x86-64: run the insertion kernel compiled for AVX2 + BMI1/2 when the
   // CPU has them (checked at run time; ~3 % faster per Build on a body's
-  // surface points). false forces the baseline x86-64 kernel, the path of
-  // CPUs without them. Both give identical tetrahedra, in the same order, and
+  // surface points, and its walk's face tests in lanes another ~5 %). false
+  // forces the baseline x86-64 kernel, the path of CPUs without them. Both
+  // give identical tetrahedra, in the same order, and
   // identical counters (tested); SKELCAP_MEDIAL_NO_AVX=1 in the environment
   // (read once per process) forces the baseline kernel too.
   bool use_avx2 = true;
@@ -81,6 +85,18 @@ struct Delaunay3Summary {
   long long num_perturbed = 0;       // exact zeros resolved by the perturbation
   bool avx2 = false;                 // the AVX2 + BMI kernel ran (Delaunay3Options::use_avx2)
 };
+
+namespace delaunay3_internal {
+// Sorts `keys` ascending, exactly as std::sort, for keys whose low
+// `index_bits` bits are their position in `keys` as given (so all are
+// distinct and, above those bits, at most `key_bits` bits are set): a radix
+// sort of the bits above the index, stable (equal digits keep the index
+// order); std::sort below 256 keys. `scratch` is a reused buffer (no
+// allocation once it holds keys.size()). Delaunay3's insertion order; exposed
+// for tests.
+void RadixSortKeys(std::span<uint64_t> keys, int index_bits, int key_bits,
+                   std::vector<uint64_t>* scratch);
+}  // namespace delaunay3_internal
 
 class Delaunay3 {
  public:
@@ -149,10 +165,10 @@ class Delaunay3 {
   int OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const;
 
   Delaunay3Options options_;
-  bool avx2_ = false;  // use_avx2 and the CPU has AVX2 + BMI1/2
+  bool avx2_ = false;             // use_avx2 and the CPU has AVX2 + BMI1/2
   std::vector<P3> pts_;           // sorted order
   std::vector<int> input_index_;  // sorted id -> input index
-  std::vector<uint64_t> keys_;
+  std::vector<uint64_t> keys_, keys_scratch_;
   std::vector<Cell> cells_;
   // Per cell: 2 * stamp = in conflict, 2 * stamp + 1 = not (one byte, so the
   // marks of ~16 k cells stay in L1; cleared when the stamp wraps).

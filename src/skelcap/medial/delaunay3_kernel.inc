@@ -20,6 +20,46 @@ SKELCAP_D3_TARGET int Delaunay3::SKELCAP_D3_KERNEL(Locate)(int p, int start, Del
     const int r = static_cast<int>(rng_ & 3u);
     const double* q[4] = {&pts_[cell.v[0]].x, &pts_[cell.v[1]].x, &pts_[cell.v[2]].x,
                           &pts_[cell.v[3]].x};
+#if SKELCAP_D3_WALK_LANES
+    // The double filter of the four faces at once, in lanes (the face the
+    // walk leaves by is random, so a branch per test mispredicts often);
+    // bit i of neg / und: p is beyond face i / face i is undecided.
+    unsigned neg, und;
+    OrientFilterBits4(q, pp, &neg, &und);
+    // The faces in the walk's order (r, r + 1, ...) without the one it came
+    // through: bit t of the rotated masks is face (r + t) & 3.
+    const unsigned valid = from < 0 ? 15u : 15u & ~(1u << from);
+    neg &= valid;
+    und &= valid;
+    const unsigned rneg = ((neg >> r) | (neg << (4 - r))) & 15u;
+    const unsigned rund = ((und >> r) | (und << (4 - r))) & 15u;
+    int next = -1;
+    if (rund == 0 || (rneg != 0 && std::countr_zero(rneg) < std::countr_zero(rund))) [[likely]] {
+      // Decided by the double filter up to the first face p is beyond (the
+      // sequential order below would not test the undecided ones after it).
+      if (rneg == 0) return c;
+      next = cell.n[(r + std::countr_zero(rneg)) & 3];
+    } else {
+      // An undecided face comes first: the sequential order, the undecided
+      // faces through the later stages (and counted, as OrientF does).
+      for (int t = 0; t < 4; ++t) {
+        const int i = (r + t) & 3;
+        if (!(valid >> i & 1u)) continue;
+        if (neg >> i & 1u) {
+          next = cell.n[i];
+          break;
+        }
+        if (!(und >> i & 1u)) continue;
+        const double* w[4] = {q[0], q[1], q[2], q[3]};
+        w[i] = pp;
+        if (OrientLater(w[0], w[1], w[2], w[3], &s->num_orient_exact) < 0) {
+          next = cell.n[i];
+          break;
+        }
+      }
+      if (next < 0) return c;
+    }
+#else
     int next = -1;
     for (int t = 0; t < 4; ++t) {
       const int i = (r + t) & 3;
@@ -32,6 +72,7 @@ SKELCAP_D3_TARGET int Delaunay3::SKELCAP_D3_KERNEL(Locate)(int p, int start, Del
       }
     }
     if (next < 0) return c;
+#endif
     c = next >> 2;
     from = next & 3;
     ++s->num_walk_steps;

@@ -255,9 +255,9 @@ TEST(Delaunay3, InSphereAgreesWithCgalOnPointsWithinRoundingOfASphere) {
   auto point = [](const Vec3& p) { return K::Point_3(p.x(), p.y(), p.z()); };
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> u(-0.9, 0.9);
-  static constexpr int kOffsets[][3] = {{2, 3, 6},  {3, 6, 2},  {6, 2, 3},  {-2, 3, 6}, {3, -6, 2},
-                                        {6, 2, -3}, {0, 0, 7},  {7, 0, 0},  {0, -7, 0}, {-6, -3, 2},
-                                        {2, -6, -3}, {-3, 2, -6}};
+  static constexpr int kOffsets[][3] = {{2, 3, 6},  {3, 6, 2},   {6, 2, 3},   {-2, 3, 6},
+                                        {3, -6, 2}, {6, 2, -3},  {0, 0, 7},   {7, 0, 0},
+                                        {0, -7, 0}, {-6, -3, 2}, {2, -6, -3}, {-3, 2, -6}};
   std::uniform_int_distribution<int> pick(0, 11);
   int count[3] = {0, 0, 0};
   for (int trial = 0; trial < 20000; ++trial) {
@@ -270,7 +270,8 @@ TEST(Delaunay3, InSphereAgreesWithCgalOnPointsWithinRoundingOfASphere) {
       int used[5];
       for (int i = 0; i < 5; ++i) {
         int k;
-        do k = pick(rng); while (std::find(used, used + i, k) != used + i);
+        do k = pick(rng);
+        while (std::find(used, used + i, k) != used + i);
         used[i] = k;
         q[i] = c + step * Vec3(kOffsets[k][0], kOffsets[k][1], kOffsets[k][2]);
       }
@@ -280,9 +281,9 @@ TEST(Delaunay3, InSphereAgreesWithCgalOnPointsWithinRoundingOfASphere) {
       const Vec3 b = q[1] - q[0], c = q[2] - q[0], d = q[3] - q[0];
       const double det = b.dot(c.cross(d));
       if (det == 0) continue;
-      const Vec3 rel =
-          (b.squaredNorm() * c.cross(d) + c.squaredNorm() * d.cross(b) + d.squaredNorm() * b.cross(c)) /
-          (2 * det);
+      const Vec3 rel = (b.squaredNorm() * c.cross(d) + c.squaredNorm() * d.cross(b) +
+                        d.squaredNorm() * b.cross(c)) /
+                       (2 * det);
       q[4] = q[0] + rel + rel.norm() * Vec3(u(rng), u(rng), u(rng)).normalized();
     }
     const int o = Delaunay3::Orient(q[0], q[1], q[2], q[3]);
@@ -416,9 +417,8 @@ TEST(Delaunay3, Avx2AndBaselineKernelsAreIdentical) {
   bool expect_avx2 = false;
 #if SKELCAP_DELAUNAY3_AVX2
   __builtin_cpu_init();
-  expect_avx2 = !medial_internal::SimdDisabledByEnvironment() &&
-                __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
-                __builtin_cpu_supports("bmi2");
+  expect_avx2 = !medial_internal::SimdDisabledByEnvironment() && __builtin_cpu_supports("avx2") &&
+                __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
 #endif
   std::vector<std::pair<const char*, std::vector<Vec3>>> sets;
   sets.emplace_back("random", RandomPoints(2000, 21));
@@ -449,6 +449,39 @@ TEST(Delaunay3, Avx2AndBaselineKernelsAreIdentical) {
     EXPECT_EQ(sf.num_insphere_exact, sb.num_insphere_exact) << name;
     EXPECT_EQ(sf.num_perturbed, sb.num_perturbed) << name;
   }
+}
+
+// The insertion order's sort: the radix sort gives std::sort's order, for
+// keys laid out as Delaunay3's (BRIO round and Hilbert index above the input
+// index) and for keys with few distinct values above the index (long runs of
+// equal digits, where only the stability keeps the index order).
+TEST(Delaunay3, RadixSortOfKeysEqualsStdSort) {
+  std::mt19937_64 rng(5);
+  std::vector<uint64_t> scratch;
+  for (const int key_bits : {7, 34, 40}) {
+    for (const size_t n :
+         {size_t{0}, size_t{5}, size_t{255}, size_t{256}, size_t{2060}, size_t{7449}}) {
+      for (const uint64_t distinct : {uint64_t{0}, uint64_t{3}}) {
+        std::vector<uint64_t> keys(n);
+        for (size_t j = 0; j < n; ++j) {
+          const uint64_t above = distinct == 0 ? rng() >> (64 - key_bits) : rng() % distinct;
+          keys[j] = (above << 24) | j;
+        }
+        std::vector<uint64_t> expected = keys;
+        std::sort(expected.begin(), expected.end());
+        delaunay3_internal::RadixSortKeys(keys, 24, key_bits, &scratch);
+        EXPECT_TRUE(keys == expected)
+            << "key_bits " << key_bits << ", n " << n << ", distinct " << distinct;
+      }
+    }
+  }
+  // The scratch buffer is reused: no growth for a batch of the same size.
+  const size_t capacity = scratch.capacity();
+  std::vector<uint64_t> keys(7449);
+  for (size_t j = 0; j < keys.size(); ++j) keys[j] = ((rng() >> 30) << 24) | j;
+  delaunay3_internal::RadixSortKeys(keys, 24, 34, &scratch);
+  EXPECT_EQ(scratch.capacity(), capacity);
+  EXPECT_TRUE(std::is_sorted(keys.begin(), keys.end()));
 }
 
 TEST(Delaunay3, WarmBuildKeepsItsBuffers) {
