@@ -251,17 +251,26 @@ size_t MedialAxisExtractor::BufferCapacityBytes() const {
 }
 
 MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* out) {
+  SKELCAP_CHECK(out != nullptr);
+  out->clear();
   const auto t0 = Clock::now();
-  const SurfaceSamplingSummary sampling = sampler_.Sample(hull, options_.sampling, &surface_points_);
+  const SurfaceSamplingSummary sampling =
+      sampler_.Sample(hull, options_.sampling, &surface_points_);
   const auto t1 = Clock::now();
-  mesh_inside_.Build(hull);
+  MedialSummary s = Candidates(surface_points_);
+  s.sampling = sampling;
+  s.sampling_s = Seconds(t0, t1);
+  // The inside test is built after the triangulation, just before its
+  // queries: its triangles and grid (~1.3 MB for a walk frame's hull) are then
+  // still in the cache, where the triangulation's cells (~1.5 MB at 7 000
+  // surface points) would have evicted them (walk frame 0: queries 0.55-0.58
+  // instead of 0.74-0.80 ms; docs/results/medial.md, session 13).
   const auto t2 = Clock::now();
-  MedialSummary summary = Extract(surface_points_, mesh_inside_, out);
-  summary.sampling = sampling;
-  summary.sampling_s = Seconds(t0, t1);
-  summary.inside_build_s = Seconds(t1, t2);
-  summary.total_s += summary.sampling_s + summary.inside_build_s;
-  return summary;
+  mesh_inside_.Build(hull);
+  s.inside_build_s = Seconds(t2, Clock::now());
+  if (s.status != MedialStatus::kTooFewSurfacePoints) Keep(mesh_inside_, &s, out);
+  s.total_s += s.sampling_s + s.inside_build_s;
+  return s;
 }
 
 void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, double cos_min,
@@ -335,6 +344,12 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
                                            const InsideTest& inside, MedialPoints* out) {
   SKELCAP_CHECK(out != nullptr);
   out->clear();
+  MedialSummary s = Candidates(surface_points);
+  if (s.status != MedialStatus::kTooFewSurfacePoints) Keep(inside, &s, out);
+  return s;
+}
+
+MedialSummary MedialAxisExtractor::Candidates(std::span<const Vec3> surface_points) {
   MedialSummary s;
   s.delaunay = options_.delaunay;
   s.num_surface_points = static_cast<int>(surface_points.size());
@@ -422,7 +437,14 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
   }
   const auto t2 = Clock::now();
   s.centres_s = Seconds(t1, t2);
+  s.total_s = Seconds(t0, t2);
+  return s;
+}
 
+void MedialAxisExtractor::Keep(const InsideTest& inside, MedialSummary* summary,
+                               MedialPoints* out) {
+  MedialSummary& s = *summary;
+  const auto t2 = Clock::now();
   candidate_inside_.resize(candidates_.size());
   inside.Classify(candidates_, candidate_inside_);
   for (size_t i = 0; i < candidates_.size(); ++i) {
@@ -433,12 +455,11 @@ MedialSummary MedialAxisExtractor::Extract(std::span<const Vec3> surface_points,
   }
   const auto t3 = Clock::now();
   s.inside_s = Seconds(t2, t3);
-  s.total_s = Seconds(t0, t3);
+  s.total_s += s.inside_s;
   s.num_kept = static_cast<int>(out->size());
   s.status = s.num_kept > 0 ? MedialStatus::kOk : MedialStatus::kNoPointsKept;
   // Short literals only (small-string storage): the warm path allocates nothing.
   s.message = s.num_kept > 0 ? "ok" : "all pruned";
-  return s;
 }
 
 MedialSummary ExtractMedialPoints(const HullMesh& hull, const MedialOptions& options,

@@ -162,6 +162,14 @@ class MedialAxisExtractor {
 
  private:
   struct Delaunay;  // CGAL types stay in medial_axis.cc
+  // The triangulation of `surface_points` and the candidates (centres passing
+  // the radius and angle filters) in candidates_; the summary's counters and
+  // timings up to there (status kTooFewSurfacePoints when they span no volume,
+  // else left for Keep).
+  MedialSummary Candidates(std::span<const Vec3> surface_points);
+  // The candidates `inside` keeps, into *out (cleared by the caller); the
+  // summary's inside counters, timing and status.
+  void Keep(const InsideTest& inside, MedialSummary* s, MedialPoints* out);
   // Circumcentre, radius and angle filters of one tetrahedron (any order).
   void AddCandidate(const Vec3 (&q)[4], double r2_min, double cos_min, MedialSummary* s);
   MedialOptions options_;
