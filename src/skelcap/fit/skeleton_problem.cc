@@ -116,6 +116,28 @@ double SkeletonProblem::FloorResidual(const Kinematics& kin,
   return r;
 }
 
+void SkeletonProblem::SetHeadTop(double target_z_m, double sigma_m) {
+  head_top_target_z_m_ = target_z_m;
+  head_top_sigma_ = sigma_m;
+}
+
+double SkeletonProblem::HeadTopResidual(const Kinematics& kin,
+                                        const Eigen::Ref<const Eigen::VectorXd>& y,
+                                        Eigen::Matrix<double, 1, kNumPoseParams>* row) const {
+  const double below = kin.tip[kHeadSegment].z() - head_top_target_z_m_;
+  if (head_top_sigma_ <= 0 || below >= 0) {  // off, or the head reaches the target: no pull
+    if (row != nullptr) row->setZero();
+    return 0.0;
+  }
+  if (row != nullptr) {
+    PointJacobian j_tip;
+    model_->PointJacobianTangent(kin, kHeadSegment, kin.tip[kHeadSegment], &j_tip);
+    *row = j_tip.row(2) / head_top_sigma_;
+    row->segment<3>(3) = row->segment<3>(3) * RightJacobianSO3(y.segment<3>(3));
+  }
+  return below / head_top_sigma_;
+}
+
 Eigen::VectorXd SkeletonProblem::AnchorVector() const {
   Eigen::VectorXd y(kNumPoseParams);
   y.segment<3>(0) = anchor_translation_;
@@ -133,7 +155,7 @@ Pose SkeletonProblem::PoseAt(const Eigen::VectorXd& y) const {
 }
 
 int SkeletonProblem::NumResiduals() const {
-  return static_cast<int>(pairs_->size()) + 2 * kNumJointAngles + 1;
+  return static_cast<int>(pairs_->size()) + 2 * kNumJointAngles + 2;
 }
 
 bool SkeletonProblem::Cost(const Eigen::VectorXd& y, double* cost) {
@@ -159,7 +181,8 @@ bool SkeletonProblem::Cost(const Eigen::VectorXd& y, double* cost) {
     }
   }
   const double rf = FloorResidual(kin, y, nullptr);
-  sum += rf * rf;
+  const double rh = HeadTopResidual(kin, y, nullptr);
+  sum += rf * rf + rh * rh;
   *cost = 0.5 * sum;
   return std::isfinite(*cost);
 }
@@ -216,6 +239,13 @@ bool SkeletonProblem::Linearize(const Eigen::VectorXd& y, double* cost, Eigen::M
     h.noalias() += frow.transpose() * frow;
     g.noalias() += frow.transpose() * rf;
   }
+  if (head_top_sigma_ > 0) {
+    Eigen::Matrix<double, 1, kNumPoseParams> hrow;
+    const double rh = HeadTopResidual(kin, y, &hrow);
+    sum += rh * rh;
+    h.noalias() += hrow.transpose() * hrow;
+    g.noalias() += hrow.transpose() * rh;
+  }
   *jtj = h;
   *jtr = g;
   *cost = 0.5 * sum;
@@ -264,6 +294,11 @@ void SkeletonProblem::Evaluate(const double* y_ptr, double* residuals, double* j
   residuals[rf] = FloorResidual(kin, y, jacobian != nullptr ? &frow : nullptr);
   if (jacobian != nullptr) {
     for (int c = 0; c < kNumPoseParams; ++c) jacobian[rf * kNumPoseParams + c] = frow[c];
+  }
+  const int rh = rf + 1;
+  residuals[rh] = HeadTopResidual(kin, y, jacobian != nullptr ? &frow : nullptr);
+  if (jacobian != nullptr) {
+    for (int c = 0; c < kNumPoseParams; ++c) jacobian[rh * kNumPoseParams + c] = frow[c];
   }
 }
 

@@ -5,6 +5,7 @@
 //        + sum_angles 0.5 (excess over the joint limits / limit_sigma)^2
 //        + sum_angles 0.5 ((angle - prior) / prior_sigma)^2       (optional)
 //        + 0.5 ((z of the lower ankle - ankle height) / floor_sigma)^2  (optional)
+//        + 0.5 (min(0, z of the head tip - head target) / head_sigma)^2  (optional)
 //
 // The last term is the floor contact (FitOptions::floor_contact_sigma_m):
 // one foot on the floor (z = 0), i.e. the lower of the two ankle joints at
@@ -12,6 +13,12 @@
 // its long segments are nearly vertical, and a distance primitive costs
 // nothing where it reaches past its points (a shin through the floor), so
 // without it the whole body floated 30-60 mm up or down on the walk.
+//
+// The head-top term (FitOptions::head_top_sigma_m) pulls the head
+// primitive's far end (Kinematics::tip of the head segment) up to a target
+// height, never down: on a rig whose hull gives the head and upper chest few
+// medial points the data alone let the torso sink onto the dense points
+// below (docs/results/tracking.md, session 13).
 //
 // d(X, s) is the distance from the point to the segment's distance primitive
 // base -> tip (Kinematics: the flesh's medial line, offset from the bone
@@ -59,13 +66,16 @@ class SkeletonProblem : public DenseLmProblem {
   // Floor contact: the lower ankle (end of l_shin / r_shin) pulled to z =
   // ankle_height_m with sigma_m; sigma <= 0 disables.
   void SetFloorContact(double ankle_height_m, double sigma_m);
+  // Head top: the head segment's tip pulled up to z = target_z_m with
+  // sigma_m when it is below (one-sided); sigma <= 0 disables.
+  void SetHeadTop(double target_z_m, double sigma_m);
   // y at the anchor: (t, 0, angles).
   Eigen::VectorXd AnchorVector() const;
   Pose PoseAt(const Eigen::VectorXd& y) const;
 
   int NumParameters() const override { return kNumPoseParams; }
   // Data pairs + 18 limit residuals + 18 prior residuals + 1 floor residual
-  // (zero when off).
+  // + 1 head-top residual (each zero when off).
   int NumResiduals() const;
   bool Cost(const Eigen::VectorXd& y, double* cost) override;
   bool Linearize(const Eigen::VectorXd& y, double* cost, Eigen::MatrixXd* jtj,
@@ -80,6 +90,10 @@ class SkeletonProblem : public DenseLmProblem {
   double FloorResidual(const Kinematics& kin, const Eigen::Ref<const Eigen::VectorXd>& y,
                        Eigen::Matrix<double, 1, kNumPoseParams>* row) const;
 
+  // The head-top residual (0 when off or when the tip reaches the target).
+  double HeadTopResidual(const Kinematics& kin, const Eigen::Ref<const Eigen::VectorXd>& y,
+                         Eigen::Matrix<double, 1, kNumPoseParams>* row) const;
+
   const BodyModel* model_;
   const std::vector<Vec3>* points_;
   const std::vector<PointSegmentPair>* pairs_;
@@ -91,6 +105,8 @@ class SkeletonProblem : public DenseLmProblem {
   JointAngles prior_inv_sigma_ = JointAngles::Zero();  // 0 = no prior on that angle
   double floor_height_m_ = 0.0;
   double floor_sigma_ = 0.0;
+  double head_top_target_z_m_ = 0.0;
+  double head_top_sigma_ = 0.0;
   std::array<double, kNumJointAngles> lo_{}, hi_{};
 };
 

@@ -62,7 +62,10 @@ TEST(SkeletonProblemTest, JacobianMatchesFiniteDifferences) {
     MakeFixture(&rng, &f);
     SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
     problem.SetAnglePrior(JointAngles::Constant(0.1), 0.3);
-    problem.SetFloorContact(0.08, 0.02);  // the last residual: the lower ankle's height
+    problem.SetFloorContact(0.08, 0.02);  // the last but one residual: the lower ankle's height
+    Kinematics kin;
+    f.model.Forward(f.pose, &kin);
+    problem.SetHeadTop(kin.tip[kHeadSegment].z() + 0.8, 0.03);  // the last: the head tip, below
     problem.SetAnchor(f.pose);
     Eigen::VectorXd y = problem.AnchorVector();
     y.segment<3>(3) = Vec3(0.2, -0.3, 0.1);  // away from the anchor: Jr(delta) != I
@@ -70,6 +73,8 @@ TEST(SkeletonProblemTest, JacobianMatchesFiniteDifferences) {
     Eigen::VectorXd r(m), rp(m), rm(m);
     Eigen::Matrix<double, Eigen::Dynamic, kNumPoseParams, Eigen::RowMajor> J(m, kNumPoseParams);
     problem.Evaluate(y.data(), r.data(), J.data());
+    ASSERT_LT(r[m - 1], -1.0);                          // the head-top row is active
+    ASSERT_GT(J.row(m - 1).tail(kNumJointAngles).norm(), 0.0);  // and moves with the angles
     const double eps = 1e-7;
     for (int i = 0; i < kNumPoseParams; ++i) {
       Eigen::VectorXd yp = y, ym = y;
@@ -93,6 +98,7 @@ TEST(SkeletonProblemTest, NormalEquationsAgreeWithTheDenseJacobian) {
   SkeletonProblem problem(&f.model, &f.points, &f.pairs, 0.05);
   problem.SetAnglePrior(JointAngles::Constant(-0.2), 0.5);
   problem.SetFloorContact(0.07, 0.01);
+  problem.SetHeadTop(3.0, 0.05);
   problem.SetAnchor(f.pose);
   Eigen::VectorXd y = problem.AnchorVector();
   y.segment<3>(3) = Vec3(-0.1, 0.05, 0.3);
@@ -122,10 +128,10 @@ TEST(SkeletonProblemTest, PoseAtTheAnchorIsTheAnchor) {
   const Pose back = problem.PoseAt(problem.AnchorVector());
   EXPECT_LT((back.world_from_body.rotation - f.pose.world_from_body.rotation).norm(), 1e-15);
   EXPECT_EQ(back.angles, f.pose.angles);
-  // Limits, prior and floor off: only data residuals contribute.
+  // Limits, prior, floor and head top off: only data residuals contribute.
   Eigen::VectorXd r(problem.NumResiduals());
   problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
-  EXPECT_EQ(r.tail(2 * kNumJointAngles + 1).norm(), 0.0);
+  EXPECT_EQ(r.tail(2 * kNumJointAngles + 2).norm(), 0.0);
 }
 
 // The floor residual is the LOWER ankle's height over the ankle height, in
@@ -145,7 +151,35 @@ TEST(SkeletonProblemTest, FloorContactPullsTheLowerAnkle) {
   ASSERT_LT(kin.end[kRShin].z(), kin.end[kLShin].z());
   Eigen::VectorXd r(problem.NumResiduals());
   problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
-  EXPECT_NEAR(r[problem.NumResiduals() - 1], -5.0, 1e-9);  // the body 5 cm low
+  EXPECT_NEAR(r[problem.NumResiduals() - 2], -5.0, 1e-9);  // the body 5 cm low
+}
+
+// The head-top residual is the head tip's height below the target in units
+// of its sigma, and zero once the tip reaches it: it pulls up, never down.
+TEST(SkeletonProblemTest, HeadTopPullsTheHeadTipUpNeverDown) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const std::vector<Vec3> points;
+  const std::vector<PointSegmentPair> pairs;
+  SkeletonProblem problem(&model, &points, &pairs, 0.0);
+  Pose pose;
+  pose.world_from_body.translation = Vec3(0.3, -0.2, model.rest_pelvis_height_m());
+  pose.angles[0] = 0.4;  // the head bent
+  problem.SetAnchor(pose);
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const double tip_z = kin.tip[kHeadSegment].z();
+  ASSERT_GT(tip_z, kin.end[kHeadSegment].z());  // the tip is past the head's end
+  const int last = problem.NumResiduals() - 1;
+  Eigen::VectorXd r(problem.NumResiduals());
+  problem.SetHeadTop(tip_z + 0.06, 0.02);  // the tip 6 cm low
+  problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
+  EXPECT_NEAR(r[last], -3.0, 1e-9);
+  problem.SetHeadTop(tip_z - 0.06, 0.02);  // the tip above the target: no pull
+  problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
+  EXPECT_EQ(r[last], 0.0);
+  problem.SetHeadTop(tip_z + 0.06, 0.0);  // off
+  problem.Evaluate(problem.AnchorVector().data(), r.data(), nullptr);
+  EXPECT_EQ(r[last], 0.0);
 }
 
 }  // namespace
