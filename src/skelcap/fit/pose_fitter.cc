@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "skelcap/core/error.h"
@@ -54,6 +55,40 @@ inline double SquaredDistanceToSegment(const Vec3& x, const Vec3& a, const Vec3&
   double u = ee > 0 ? (x - a).dot(e) / ee : 0.0;
   u = std::clamp(u, 0.0, 1.0);
   return (x - a - u * e).squaredNorm();
+}
+
+// The top of the person's points above the head (FitOptions::head_top_sigma_m)
+// at kin: the head_top_rank-th highest medial ball top (z + radius) among the
+// points within head_top_radius_m horizontally of the neck, above it, and
+// nearer the head's primitive than every arm's (a raised hand is the arm's).
+// tops is a buffer. False if fewer points qualify.
+bool HeadTopTarget(const Kinematics& kin, const std::vector<Vec3>& points,
+                   const std::vector<double>& radii_m, const FitOptions& options,
+                   std::vector<double>* tops, double* top_z_m) {
+  const Vec3& neck = kin.start[kHeadSegment];
+  const double r2 = options.head_top_radius_m * options.head_top_radius_m;
+  tops->clear();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Vec3& x = points[i];
+    if (x.z() <= neck.z()) continue;
+    const double dx = x.x() - neck.x(), dy = x.y() - neck.y();
+    if (dx * dx + dy * dy > r2) continue;
+    const double d_head =
+        SquaredDistanceToSegment(x, kin.base[kHeadSegment], kin.tip[kHeadSegment]);
+    bool arm = false;
+    for (int s : {kLUpperArm, kLForearm, kRUpperArm, kRForearm}) {
+      if (SquaredDistanceToSegment(x, kin.base[s], kin.tip[s]) < d_head) {
+        arm = true;
+        break;
+      }
+    }
+    if (!arm) tops->push_back(x.z() + radii_m[i]);
+  }
+  const int k = options.head_top_rank;
+  if (static_cast<int>(tops->size()) < k) return false;
+  std::nth_element(tops->begin(), tops->begin() + (k - 1), tops->end(), std::greater<>());
+  *top_z_m = (*tops)[k - 1];
+  return true;
 }
 
 struct Totals {
@@ -148,6 +183,10 @@ void FitOptions::Check() const {
                   "FitOptions.limb_rescue_max_flexion_rad must be in (0, pi]");
   SKELCAP_REQUIRE(limb_rescue_free_margin_nats >= 0,
                   "FitOptions.limb_rescue_free_margin_nats must be >= 0");
+  SKELCAP_REQUIRE(head_top_sigma_m >= 0, "FitOptions.head_top_sigma_m must be >= 0");
+  SKELCAP_REQUIRE(head_top_radius_m > 0, "FitOptions.head_top_radius_m must be > 0");
+  SKELCAP_REQUIRE(std::isfinite(head_top_gap_m), "FitOptions.head_top_gap_m must be finite");
+  SKELCAP_REQUIRE(head_top_rank >= 1, "FitOptions.head_top_rank must be >= 1");
   lm.Check();
 }
 
@@ -188,6 +227,20 @@ double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points
   return totals.log_likelihood / static_cast<double>(points.size());
 }
 
+double HeadTopOfPoints(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
+                       const std::vector<double>& radii_m, const FitOptions& options) {
+  options.Check();
+  SKELCAP_REQUIRE(radii_m.size() == points.size(),
+                  "HeadTopOfPoints: " << radii_m.size() << " radii for " << points.size()
+                                      << " points");
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  std::vector<double> tops;
+  double top_z = 0.0;
+  if (!HeadTopTarget(kin, points, radii_m, options, &tops, &top_z)) return std::nan("");
+  return top_z;
+}
+
 PoseFitter::PoseFitter(const BodyModel* model) : model_(model) { SKELCAP_CHECK(model != nullptr); }
 
 FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& options,
@@ -219,6 +272,7 @@ FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& 
   }
   DenseLmOptions lm_options = options.lm;
   lm_options.max_iterations = options.lm_iterations_per_m_step;
+  const bool head_top = options.head_top_sigma_m > 0 && radii_m_ != nullptr;
 
   Kinematics kin;
   Totals totals;
@@ -241,13 +295,33 @@ FitSummary PoseFitter::RunEm(const std::vector<Vec3>& points, const FitOptions& 
     }
     const auto tm = Clock::now();
     summary.e_step_ms += Ms(te, tm);
+    // The head-top term's target at this pose; EM converges on the points'
+    // log-likelihood plus the term's (a head with a handful of points moves
+    // the likelihood per point by less than em_tolerance).
+    double objective = ll;
+    if (head_top) {
+      double top_z = 0.0;
+      if (HeadTopTarget(kin, points, *radii_m_, options, &head_tops_, &top_z)) {
+        // A far target pulls by steps of 2 sigma per M-step, not at once: a
+        // pull 50 cm strong bends the whole body before the E-step can
+        // follow (fit/pose_fitter_test HeadTopTermLiftsAFoldedHeadThatHasFewPoints).
+        const double target = std::min(top_z - options.head_top_gap_m,
+                                       kin.tip[kHeadSegment].z() + 2.0 * options.head_top_sigma_m);
+        problem.SetHeadTop(target, options.head_top_sigma_m);
+        const double below = std::min(0.0, kin.tip[kHeadSegment].z() - target);
+        objective -= 0.5 * below * below /
+                     (options.head_top_sigma_m * options.head_top_sigma_m) * inv_n;
+      } else {
+        problem.SetHeadTop(0.0, 0.0);
+      }
+    }
     const bool was_annealing = em > 0 && em - 1 < static_cast<int>(c_anneal.size());
     if (em > 0 && !annealing && !was_annealing &&
-        std::abs(ll - previous_ll) < options.em_tolerance) {
+        std::abs(objective - previous_ll) < options.em_tolerance) {
       summary.status = FitSummary::Status::kConverged;
       break;
     }
-    previous_ll = ll;
+    previous_ll = objective;
     problem.SetAnchor(*pose);
     Eigen::VectorXd y = problem.AnchorVector();
     DenseLmSummary lm_summary;
@@ -298,16 +372,16 @@ FitSummary PoseFitter::Fit(const std::vector<Vec3>& points, const FitOptions& op
                       std::to_string(options.min_points) + ")";
     return summary;
   }
+  if (radii_m_ != nullptr && radii_m_->size() != points.size()) {
+    throw Error("PoseFitter: " + std::to_string(radii_m_->size()) + " point radii for " +
+                std::to_string(points.size()) + " points");
+  }
   const bool rescue =
       options.limb_rescue_min_points > 0 && options.outlier_class && radii_m_ != nullptr;
   // The rescue's unexplained points are those of EM's last E-step, which is
   // at the final pose with the final sigmas.
   FitSummary summary = RunEm(points, options, pose, rescue ? &outlier_weight_ : nullptr);
   if (!rescue || summary.status == FitSummary::Status::kFailed) return summary;
-  if (radii_m_->size() != points.size()) {
-    throw Error("PoseFitter: " + std::to_string(radii_m_->size()) + " point radii for " +
-                std::to_string(points.size()) + " points");
-  }
   // Limb rescue: points left to the outlier class within reach of an elbow
   // or knee (FitOptions::limb_rescue_min_points).
   Kinematics kin;

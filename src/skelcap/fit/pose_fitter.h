@@ -104,6 +104,30 @@ struct FitOptions {
   // is the one above (any gain). 0 = the session-11 rescue (no margin, under
   // the prior only); >= 0.
   double limb_rescue_free_margin_nats = 0.02;
+  // Head-top term (fit/skeleton_problem.h; docs/results/tracking.md,
+  // session 13). At each E-step "the top" is found at the current pose: the
+  // head_top_rank-th highest medial ball top (point z + its radius: the
+  // surface above it) among the points within head_top_radius_m
+  // horizontally of the neck, above the neck, and nearer the head's
+  // primitive than every arm's (a raised hand is the arm's; a phantom
+  // beside the body is outside the radius). The M-step then pulls the head
+  // primitive's far end up to that top minus head_top_gap_m, with sigma
+  // head_top_sigma_m, never down, and by at most 2 sigma per M-step (a
+  // target far above pulls by steps: at once it bent the whole body). The
+  // gap: the person's top stands above the model's head tip by 0.085-0.118 m
+  // (p10-p90, median 0.103) on the synthetic walk's tracked frames, so 0.12
+  // leaves a well-tracked head alone. Needs the points' radii
+  // (PoseFitter::SetPointRadii: the tracking fits have them, the automatic
+  // initialization does not); fewer than head_top_rank qualifying points:
+  // no pull in that M-step. Off by default; on in the one-sided-rig preset
+  // (data/configs/real_one_sided.toml, sigma 0.02: the real seated capture's
+  // head 3.5 cm higher, frames with a joint step > 15 cm 32 -> 3; the walk
+  // 21.3 mm either way, kick27 35.6 -> 35.3 mm). sigma 0 disables, >= 0;
+  // radius > 0; gap finite; rank >= 1.
+  double head_top_sigma_m = 0.0;
+  double head_top_radius_m = 0.25;
+  double head_top_gap_m = 0.12;
+  int head_top_rank = 5;
   LmBackend backend = LmBackend::kDenseLm;
   DenseLmOptions lm;    // tolerances of each M-step (max_iterations is overridden)
   int min_points = 20;  // fewer points: status kTooFewPoints, pose unchanged; >= 1
@@ -143,6 +167,13 @@ double PoseLogLikelihood(const BodyModel& model, const std::vector<Vec3>& points
                          const FitOptions& options, const Pose& pose,
                          std::array<double, kNumSegments>* support = nullptr);
 
+// The top of the person's points above the head at a pose, as the head-top
+// term finds it (FitOptions::head_top_sigma_m, _radius_m, _rank; the
+// radii m, one per point): z of the head_top_rank-th highest medial ball
+// top (m), NaN if fewer points qualify. For tests and diagnostics.
+double HeadTopOfPoints(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points,
+                       const std::vector<double>& radii_m, const FitOptions& options);
+
 // Reusable fitter (buffers kept between frames). Not thread-safe; use one per
 // thread. `model` must outlive the fitter.
 class PoseFitter {
@@ -155,8 +186,9 @@ class PoseFitter {
 
   // Medial ball radii of the points of the following Fit() calls (m, same
   // order and size as their points; nullptr = unknown, the default). The
-  // vector must outlive those calls. Only the limb rescue uses them
-  // (FitOptions::limb_rescue_min_points); a size mismatch throws
+  // vector must outlive those calls. Only the limb rescue
+  // (FitOptions::limb_rescue_min_points) and the head-top term
+  // (FitOptions::head_top_sigma_m) use them; a size mismatch throws
   // skelcap::Error.
   void SetPointRadii(const std::vector<double>* radii_m) { radii_m_ = radii_m; }
 
@@ -181,6 +213,7 @@ class PoseFitter {
   const BodyModel* model_;
   std::vector<PointSegmentPair> pairs_;
   std::vector<double> outlier_weight_;
+  std::vector<double> head_tops_;  // FitOptions::head_top_sigma_m's buffer
   const std::vector<double>* radii_m_ = nullptr;
   const JointAngles* prior_mean_ = nullptr;
   std::array<bool, kNumJointAngles> prior_free_{};

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -261,6 +263,144 @@ TEST(PoseFitterTest, LimbRescueTakesTheStrayForearmToItsUnexplainedPoints) {
   fitter.SetPointRadii(&short_radii);
   Pose p = start;
   EXPECT_THROW(fitter.Fit(medial.points, options, &p), Error);
+}
+
+// The head-top term's target (FitOptions::head_top_sigma_m) on the
+// synthetic walk's frame-0 medial points at the truth pose: the top of the
+// head's medial balls, which a raised hand above the head (explained by the
+// raised arm) and a tall phantom beside the body leave where it is.
+TEST(PoseFitterTest, HeadTopOfPointsIsTheHeadsTopNotARaisedHandNorAPhantomBeside) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame0_medial.ply");
+  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  const Pose pose = PoseFromJoints(model, truth).pose;
+  const FitOptions options;
+  const double top = HeadTopOfPoints(model, pose, medial.points, medial.radius_m, options);
+  std::printf("head top of the points %.3f m, truth head joint %.3f, model height %.3f\n", top,
+              truth[kHead].z(), model.height_m());
+  ASSERT_TRUE(std::isfinite(top));
+  EXPECT_GT(top, truth[kHead].z());
+  EXPECT_NEAR(top, model.height_m(), 0.06);  // the person's top, the walk's height
+
+  // The right arm raised above the head, and points along its forearm.
+  Pose raised = pose;
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const Vec3 up_in_body = pose.world_from_body.rotation.transpose() * Vec3::UnitZ();
+  const int ju = model.segment_joint(kRUpperArm);
+  const auto ab = model.AnglesForDirection(kRUpperArm, up_in_body);
+  raised.angles[2 * ju] = ab[0];
+  raised.angles[2 * ju + 1] = ab[1];
+  raised.angles[2 * model.segment_joint(kRForearm)] = 0.0;
+  raised.angles[2 * model.segment_joint(kRForearm) + 1] = 0.0;
+  Kinematics kr;
+  model.Forward(raised, &kr);
+  ASSERT_GT(kr.end[kRForearm].z(), top + 0.15);  // the hand well above the head
+  std::vector<Vec3> points = medial.points;
+  std::vector<double> radii = medial.radius_m;
+  for (int i = 0; i <= 20; ++i) {
+    points.push_back(kr.base[kRForearm] + (i / 20.0) * (kr.tip[kRForearm] - kr.base[kRForearm]));
+    radii.push_back(0.03);
+  }
+  const double with_hand = HeadTopOfPoints(model, raised, points, radii, options);
+  EXPECT_NEAR(with_hand, top, 0.01);
+  // The same points at the pose with the arm down would count as the top:
+  // the arm's primitive is what leaves them out.
+  EXPECT_GT(HeadTopOfPoints(model, pose, points, radii, options), top + 0.1);
+
+  // A phantom column beside the body, 0.35 m from the neck: outside the radius.
+  std::vector<Vec3> phantom = medial.points;
+  std::vector<double> phantom_radii = medial.radius_m;
+  const Vec3 neck = kin.start[kHeadSegment];
+  for (int i = 0; i < 20; ++i) {
+    phantom.push_back(Vec3(neck.x() + 0.35, neck.y(), neck.z() + 0.02 * i));
+    phantom_radii.push_back(0.05);
+  }
+  EXPECT_EQ(HeadTopOfPoints(model, pose, phantom, phantom_radii, options), top);
+  // Too few points above the neck: no target.
+  FitOptions strict = options;
+  strict.head_top_rank = 100000;
+  EXPECT_TRUE(std::isnan(HeadTopOfPoints(model, pose, medial.points, medial.radius_m, strict)));
+}
+
+// The real seated capture's signature (docs/results/tracking.md, sessions
+// 11-13): the head has a handful of medial points and the fit leaves it folded
+// onto the neck. On the walk's frame 0 with the head's points taken away but
+// its 6 highest, from the truth pose with the head folded down: without the
+// term the head stays folded; with it the head tip rises to the target (the
+// top less FitOptions::head_top_gap_m) and the rest of the body stays put.
+TEST(PoseFitterTest, HeadTopTermLiftsAFoldedHeadThatHasFewPoints) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
+  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame0_medial.ply");
+  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const BodyModel model(ModelSpec::Default(), 1.735);
+  const Pose truth_pose = PoseFromJoints(model, truth).pose;
+  // The head's points (above the neck) but the 6 with the highest ball tops.
+  std::vector<int> head;
+  std::vector<Vec3> points;
+  std::vector<double> radii;
+  for (size_t i = 0; i < medial.points.size(); ++i) {
+    if (medial.points[i].z() > truth[kNeck].z()) {
+      head.push_back(static_cast<int>(i));
+    } else {
+      points.push_back(medial.points[i]);
+      radii.push_back(medial.radius_m[i]);
+    }
+  }
+  const auto top_of = [&](int i) { return medial.points[i].z() + medial.radius_m[i]; };
+  std::sort(head.begin(), head.end(), [&](int a, int b) { return top_of(a) > top_of(b); });
+  ASSERT_GT(head.size(), 20u);
+  for (int k = 0; k < 6; ++k) {
+    points.push_back(medial.points[head[k]]);
+    radii.push_back(medial.radius_m[head[k]]);
+  }
+  // The head folded: of its joint's angles at their limits, the lowest tip.
+  const auto tip_z = [&](const Pose& p) {
+    Kinematics k;
+    model.Forward(p, &k);
+    return k.tip[kHeadSegment].z();
+  };
+  Pose start = truth_pose;
+  const int jh = model.segment_joint(kHeadSegment);
+  const SegmentSpec& hs = model.spec().segments[kHeadSegment];
+  for (double a : {hs.alpha_limits[0], hs.alpha_limits[1]}) {
+    for (double b : {hs.beta_limits[0], hs.beta_limits[1]}) {
+      Pose p = truth_pose;
+      p.angles[2 * jh] = a;
+      p.angles[2 * jh + 1] = b;
+      if (tip_z(p) < tip_z(start)) start = p;
+    }
+  }
+  FitOptions on;
+  on.head_top_sigma_m = 0.02;
+  const double target = HeadTopOfPoints(model, start, points, radii, on) - on.head_top_gap_m;
+  ASSERT_TRUE(std::isfinite(target));
+  ASSERT_LT(tip_z(start), target - 0.05);
+  PoseFitter fitter(&model);
+  fitter.SetPointRadii(&radii);
+  Pose off_pose = start, on_pose = start;
+  fitter.Fit(points, FitOptions(), &off_pose);
+  fitter.Fit(points, on, &on_pose);
+  std::printf("head tip z: truth %.3f, start %.3f, target %.3f, off %.3f, on %.3f\n",
+              tip_z(truth_pose), tip_z(start), target, tip_z(off_pose), tip_z(on_pose));
+  EXPECT_LT(tip_z(off_pose), target - 0.04);
+  EXPECT_GT(tip_z(on_pose), target - 0.02);
+  // The legs and pelvis: no further from the truth than the term-free fit's.
+  const auto lower_error = [&](const Pose& p) {
+    Kinematics kt, kp;
+    model.Forward(truth_pose, &kt);
+    model.Forward(p, &kp);
+    const JointPositions jt = model.Joints(kt), jp = model.Joints(kp);
+    double sum = 0.0;
+    for (int j : {kPelvis, kLHip, kRHip, kLKnee, kRKnee, kLAnkle, kRAnkle}) sum += (jt[j] - jp[j]).norm();
+    return sum / 7.0;
+  };
+  std::printf("legs and pelvis, mean error: off %.1f mm, on %.1f mm\n", 1e3 * lower_error(off_pose),
+              1e3 * lower_error(on_pose));
+  EXPECT_LT(lower_error(on_pose), lower_error(off_pose) + 0.005);
 }
 
 }  // namespace

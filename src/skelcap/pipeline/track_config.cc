@@ -242,6 +242,14 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("fit", "min_points", &f.min_points, "fewer medial points: no fit for the frame");
   b.Double("fit", "floor_contact_sigma_m", &f.floor_contact_sigma_m,
            "the lower ankle pulled to the ankle height above z = 0, metres; 0 = off");
+  b.Double("fit", "head_top_sigma_m", &f.head_top_sigma_m,
+           "head-top term: the head's far end pulled up (never down) to the top of the medial balls above the neck, less head_top_gap_m, with this sigma, metres; 0 = off");
+  b.Double("fit", "head_top_radius_m", &f.head_top_radius_m,
+           "head-top term: points within this horizontal distance of the neck count for the top, metres");
+  b.Double("fit", "head_top_gap_m", &f.head_top_gap_m,
+           "head-top term: how far the head's top stands above the model's head tip, metres");
+  b.Int("fit", "head_top_rank", &f.head_top_rank,
+        "head-top term: the top is the medial ball top of this rank from the highest (1 = the highest)");
   b.Int("fit", "limb_rescue_min_points", &f.limb_rescue_min_points,
         "unexplained thin medial points along a line from an elbow/knee that make the fit retry that forearm/shin pointed at them; 0 = off");
   b.Double("fit", "limb_rescue_free_margin_nats", &f.limb_rescue_free_margin_nats,
