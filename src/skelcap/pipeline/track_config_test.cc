@@ -44,14 +44,16 @@ TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
 }
 
 TEST(TrackConfigTest, TheBundledRealCapturePresetSetsOnlyItsKeys) {
-  // data/configs/real_one_sided.toml (README): the limb patience; everything
-  // else at its default.
+  // data/configs/real_one_sided.toml (README): the limb patience and the
+  // head-top term; everything else at its default.
   TrackOptions o;
   LoadTrackConfig(std::string(SKELCAP_TEST_DATA_DIR) + "/configs/real_one_sided.toml", &o);
   EXPECT_NO_THROW(o.Check());
   EXPECT_EQ(o.tracker.limb_patience_frames, 8);
+  EXPECT_EQ(o.tracker.fit.head_top_sigma_m, 0.02);
   TrackOptions d;
   d.tracker.limb_patience_frames = o.tracker.limb_patience_frames;
+  d.tracker.fit.head_top_sigma_m = o.tracker.fit.head_top_sigma_m;
   EXPECT_EQ(TrackConfigToml(o), TrackConfigToml(d));
   EXPECT_NE(TrackConfigToml(o), TrackConfigToml(TrackOptions{}));
 }
