@@ -226,7 +226,11 @@ std::string MedialSummary::BriefReport() const {
       MedialStatusName(status), DelaunayBackendName(delaunay), num_surface_points, num_tetrahedra,
       num_degenerate, num_after_radius, num_after_angle, num_kept, 1e3 * total_s, 1e3 * sampling_s,
       1e3 * inside_build_s, 1e3 * delaunay_s, 1e3 * centres_s, 1e3 * inside_s);
-  return buf;
+  std::string line = buf;
+  if (small_parts.small_parts > 0)
+    line += "; " + std::to_string(small_parts.small_parts) + " of " +
+            std::to_string(small_parts.parts) + " hull parts left out as small";
+  return line;
 }
 
 struct MedialAxisExtractor::Delaunay {
@@ -252,12 +256,24 @@ size_t MedialAxisExtractor::BufferCapacityBytes() const {
 
 MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* out) {
   const auto t0 = Clock::now();
-  const SurfaceSamplingSummary sampling = sampler_.Sample(hull, options_.sampling, &surface_points_);
+  const HullMesh* mesh = &hull;
+  SmallPartsSummary small;
+  if (options_.drop_small_parts) {
+    // The proof (small_parts.h) needs every vertex of the part as a surface
+    // point, or one within the thinning's separation of it.
+    const double radius = options_.sampling.include_vertices
+                              ? options_.min_radius_m - options_.sampling.min_separation_m
+                              : -1.0;
+    small = part_filter_.Filter(hull, radius, &without_small_parts_);
+    if (small.small_parts > 0) mesh = &without_small_parts_;
+  }
+  const SurfaceSamplingSummary sampling = sampler_.Sample(*mesh, options_.sampling, &surface_points_);
   const auto t1 = Clock::now();
-  mesh_inside_.Build(hull);
+  mesh_inside_.Build(*mesh);
   const auto t2 = Clock::now();
   MedialSummary summary = Extract(surface_points_, mesh_inside_, out);
   summary.sampling = sampling;
+  summary.small_parts = small;
   summary.sampling_s = Seconds(t0, t1);
   summary.inside_build_s = Seconds(t1, t2);
   summary.total_s += summary.sampling_s + summary.inside_build_s;

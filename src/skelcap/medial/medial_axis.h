@@ -31,6 +31,7 @@
 #include "skelcap/hull/hull_mesh.h"
 #include "skelcap/medial/delaunay3.h"
 #include "skelcap/medial/point_in_solid.h"
+#include "skelcap/medial/small_parts.h"
 #include "skelcap/medial/surface_sampling.h"
 
 namespace skelcap {
@@ -59,6 +60,20 @@ struct MedialOptions {
   // A tetrahedron is degenerate (dropped) when its volume is below
   // degenerate_volume_ratio * |P2-P1| |P3-P1| |P4-P1| / 6; (0, 1e-3].
   double degenerate_volume_ratio = 1e-9;
+  // Leave out of the surface points and of the inside test every hull part
+  // (connected component) whose vertices all lie within a ball of radius
+  // min_radius_m - sampling.min_separation_m (and whose volume is positive):
+  // no centre that the radius filter keeps can lie inside such a part, so it
+  // gives the fit no point of its own (proof in small_parts.h; it needs the
+  // vertices as surface points: nothing is dropped when
+  // sampling.include_vertices is false; under a surface-point budget's
+  // thinning at separation d the bound is the ball's radius + d). Such parts
+  // are the visual hull's mm-sized phantoms, most of them the parts without
+  // viewing edges that HullMethod::kEpvh leaves out: with this on, both hull
+  // methods give the same medial points whenever every part EPVH misses is
+  // small. HullMesh entry point only (a failed mesh's surface points are
+  // used as they are). MedialSummary::small_parts counts them.
+  bool drop_small_parts = false;
   // Triangulation used (see DelaunayBackend).
   DelaunayBackend delaunay = DelaunayBackend::kOwn;
   // With the own triangulation on x86-64: the circumcentres of 4 tetrahedra
@@ -112,8 +127,10 @@ struct MedialSummary {
   // The surface sampling (HullMesh entry point, and ExtractHullMedial's
   // failed-mesh path): counts, spacing, budget.
   SurfaceSamplingSummary sampling;
+  // MedialOptions::drop_small_parts (HullMesh entry point; default: not run).
+  SmallPartsSummary small_parts;
   // Wall-clock seconds per phase.
-  double sampling_s = 0.0;      // surface points (HullMesh entry point only)
+  double sampling_s = 0.0;      // small parts + surface points (HullMesh entry point only)
   double inside_build_s = 0.0;  // MeshInsideTest::Build (HullMesh entry only)
   double delaunay_s = 0.0;      // triangulation (including spatial sort)
   double centres_s = 0.0;       // circumcentres, rho, theta, radius/angle filters
@@ -140,8 +157,9 @@ class MedialAxisExtractor {
 
   const MedialOptions& options() const { return options_; }
 
-  // Full pipeline on a closed hull mesh: samples its surface, builds the
-  // exact mesh inside test, extracts. Replaces *out. An empty hull gives
+  // Full pipeline on a closed hull mesh: leaves out its small parts
+  // (options.drop_small_parts), samples its surface, builds the exact mesh
+  // inside test, extracts. Replaces *out. An empty hull gives
   // kTooFewSurfacePoints.
   MedialSummary Extract(const HullMesh& hull, MedialPoints* out);
 
@@ -165,6 +183,8 @@ class MedialAxisExtractor {
   // Circumcentre, radius and angle filters of one tetrahedron (any order).
   void AddCandidate(const Vec3 (&q)[4], double r2_min, double cos_min, MedialSummary* s);
   MedialOptions options_;
+  SmallPartFilter part_filter_;
+  HullMesh without_small_parts_;
   SurfaceSampler sampler_;
   MeshInsideTest mesh_inside_;
   std::vector<Vec3> surface_points_;

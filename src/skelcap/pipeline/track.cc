@@ -312,6 +312,7 @@ nlohmann::json FrameJson(const FrameRecord& r) {
                {"parts", r.hull_parts}};
   j["medial_points"] = r.medial_points;
   j["surface_points"] = r.surface_points;
+  j["small_parts"] = r.small_parts;
   j["point_groups"] = r.point_groups;
   j["medial_inside_test"] = r.medial_by_silhouettes ? "silhouettes" : "mesh";
   j["empty_silhouettes"] = r.empty_silhouettes;
@@ -566,6 +567,7 @@ FrameRecord RecordFromJson(const nlohmann::json& j) {
   // Absent in journals written before the CPU times and the surface count.
   if (j.contains("cpu_ms")) r.cpu_times = StageTimesFromJson(j.at("cpu_ms"));
   if (j.contains("surface_points")) r.surface_points = j.at("surface_points").get<int>();
+  if (j.contains("small_parts")) r.small_parts = j.at("small_parts").get<int>();
   return r;
 }
 
@@ -874,6 +876,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     rec.hull_parts = w.hull.num_parts;
     rec.medial_points = static_cast<int>(w.medial.size());
     rec.surface_points = w.medial_summary.num_surface_points;
+    rec.small_parts = w.medial_summary.small_parts.small_parts;
     rec.point_groups = CountPointGroups(w.medial.points, options.group_cell_m, options.group_min_fraction);
     rec.medial_by_silhouettes = w.medial_by_silhouettes;
     rec.empty_silhouettes = w.empty_silhouettes;

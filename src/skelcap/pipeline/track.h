@@ -138,6 +138,9 @@ struct FrameRecord {
   // Points given to the medial triangulation (hull vertices + resampling,
   // after thinning; MedialSummary::num_surface_points).
   int surface_points = 0;
+  // Hull parts left out of the medial stage as small
+  // (MedialOptions::drop_small_parts; MedialSummary::small_parts).
+  int small_parts = 0;
   // Groups of medial points apart on the floor plane, each holding at least
   // group_min_fraction of them (TrackOptions): 1 for one person, 2 or more
   // when several people (or a large phantom) are in the volume.

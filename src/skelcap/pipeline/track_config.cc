@@ -220,6 +220,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("medial", "spacing_m", &o->medial.sampling.spacing_m, "surface resampling spacing, metres");
   b.Bool("medial", "include_vertices", &o->medial.sampling.include_vertices,
          "use the hull vertices as surface points");
+  b.Bool("medial", "drop_small_parts", &o->medial.drop_small_parts,
+         "leave out the hull parts whose vertices lie within a ball of min_radius_m (no kept "
+         "centre can lie inside one): mm-sized phantoms, most of those that hull.method epvh "
+         "leaves out");
   b.Double("medial", "min_separation_m", &o->medial.sampling.min_separation_m,
            "drop a surface point closer than this to one kept before it, metres; 0 = off");
   b.Int("medial", "max_surface_points", &o->medial.sampling.max_points,
