@@ -34,8 +34,11 @@
 // occurs on the synthetic test scenes, but the 0.7 px walk has 207 such parts
 // on 147 of its 414 frames (convex, 0.02-39 mm across, up to 85 mm from the
 // rest of the hull): there the EPVH mesh is the face-by-face mesh without
-// them, which is why kFaceByFace stays the default (docs/results/hull.md,
-// sessions 8 and 9).
+// them, which is why kFaceByFace stays HullOptions' default (docs/results/hull.md,
+// sessions 8 and 9). Every such part measured (session 13: the walk, the
+// kick, the real capture) is too small to hold a kept medial centre, so
+// `skelcap track` uses kEpvh with MedialOptions::drop_small_parts, which
+// gives it face by face's medial points.
 #pragma once
 
 #include <string>

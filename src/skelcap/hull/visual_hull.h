@@ -80,7 +80,8 @@ struct Box3 {
 // planes and give byte-identical meshes, except that kEpvh omits the parts
 // of the hull that hold no viewing edge (hull/epvh.h; 147 of the 414 walk
 // frames have such parts, mm to cm convex slivers). Tested on the synthetic
-// scenes and the walk.
+// scenes and the walk. kFaceByFace is the default here (`skelcap hull`,
+// `skelcap medial`); TrackOptions' is kEpvh (pipeline/track.h).
 enum class HullMethod {
   kFaceByFace,  // every cone face clipped by the others (this header's algorithm; complete)
   kEpvh,        // viewing edges, walked cone-cone edges, faces (hull/epvh.h; ~2x faster)

@@ -52,8 +52,28 @@ namespace skelcap {
 
 struct TrackOptions {
   CaptureSilhouetteOptions silhouettes;
-  HullOptions hull;
-  MedialOptions medial;
+  // Tracking's hull is EPVH, with the medial stage leaving out the hull's
+  // small parts (MedialOptions::drop_small_parts); the library's defaults
+  // (HullOptions: face by face, the complete exact hull, as `skelcap hull`
+  // and `skelcap medial` compute it; MedialOptions: every part) are not
+  // changed. EPVH leaves out the hull parts without viewing edges; every one
+  // of them on the bench's walk (207 on 147 of 414 frames), kick (85 on 54 of
+  // 129) and the real capture (417 on 303 of 426) is small, so with both
+  // defaults the medial points, and the tracking, are byte-identical to face
+  // by face's with the small parts left out, at about half the hull's CPU
+  // (docs/results/hull.md, session 13). `hull.method = "face_by_face"`
+  // gives the same tracking; `medial.drop_small_parts = false` with it, the
+  // tracking of sessions 1-12.
+  HullOptions hull = [] {
+    HullOptions h;
+    h.method = HullMethod::kEpvh;
+    return h;
+  }();
+  MedialOptions medial = [] {
+    MedialOptions m;
+    m.drop_small_parts = true;
+    return m;
+  }();
   TrackerOptions tracker;
   // Body model file (TOML, body/skeleton_model.h); empty = the built-in model.
   std::string model_file;

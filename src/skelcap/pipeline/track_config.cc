@@ -211,8 +211,10 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Int("hull", "polar_bins", &o->hull.polar_bins, "polar bins per camera pair");
   b.Choice("hull", "method", &o->hull.method,
            {{"face_by_face", HullMethod::kFaceByFace}, {"epvh", HullMethod::kEpvh}},
-           "face_by_face: the complete exact hull; epvh: the same exact faces walked from the viewing "
-           "edges, ~2x faster, leaves out hull parts without viewing edges (mm-sized phantoms)");
+           "epvh (tracking's default): the exact faces walked from the viewing edges, ~2x faster, "
+           "leaves out hull parts without viewing edges (mm-sized phantoms, small: with "
+           "medial.drop_small_parts the tracking is face by face's); face_by_face: the complete "
+           "exact hull");
   // [medial]
   b.Double("medial", "min_radius_m", &o->medial.min_radius_m, "keep centres with ball radius above this, metres");
   b.Degrees("medial", "min_bisector_angle_deg", &o->medial.min_bisector_angle_rad,
@@ -222,7 +224,7 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "use the hull vertices as surface points");
   b.Bool("medial", "drop_small_parts", &o->medial.drop_small_parts,
          "leave out the hull parts whose vertices lie within a ball of min_radius_m (no kept "
-         "centre can lie inside one): mm-sized phantoms, most of those that hull.method epvh "
+         "centre can lie inside one): mm-sized phantoms, among them those that hull.method epvh "
          "leaves out");
   b.Double("medial", "min_separation_m", &o->medial.sampling.min_separation_m,
            "drop a surface point closer than this to one kept before it, metres; 0 = off");

@@ -13,7 +13,8 @@ TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
   a.medial.min_bisector_angle_rad = 170.0 * M_PI / 180.0;
   a.tracker.prediction = Prediction::kConstantVelocity;
   a.tracker.fit.backend = LmBackend::kCeres;
-  a.hull.method = HullMethod::kEpvh;
+  a.hull.method = HullMethod::kFaceByFace;  // tracking's default is EPVH
+  a.medial.drop_small_parts = false;
   a.model_file = "my model.toml";
   const std::string text = TrackConfigToml(a);
   TrackOptions b;
@@ -22,7 +23,8 @@ TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
   EXPECT_NEAR(b.medial.min_bisector_angle_rad, a.medial.min_bisector_angle_rad, 1e-15);
   EXPECT_EQ(b.tracker.prediction, Prediction::kConstantVelocity);
   EXPECT_EQ(b.tracker.fit.backend, LmBackend::kCeres);
-  EXPECT_EQ(b.hull.method, HullMethod::kEpvh);
+  EXPECT_EQ(b.hull.method, HullMethod::kFaceByFace);
+  EXPECT_FALSE(b.medial.drop_small_parts);
   EXPECT_EQ(b.model_file, "my model.toml");
   EXPECT_EQ(TrackConfigToml(b), text);
 }
@@ -36,9 +38,9 @@ TEST(TrackConfigTest, EveryEntryIsInThePrintedConfig) {
 
 TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
   TrackOptions o;
-  LoadTrackConfigString("[hull]\npolar_bins = 64\nmethod = \"epvh\"\n[medial]\nmin_radius_m = 0.05\n", "cfg", &o);
+  LoadTrackConfigString("[hull]\npolar_bins = 64\nmethod = \"face_by_face\"\n[medial]\nmin_radius_m = 0.05\n", "cfg", &o);
   EXPECT_EQ(o.hull.polar_bins, 64);
-  EXPECT_EQ(o.hull.method, HullMethod::kEpvh);
+  EXPECT_EQ(o.hull.method, HullMethod::kFaceByFace);
   EXPECT_EQ(o.medial.min_radius_m, 0.05);
   EXPECT_EQ(o.threads, TrackOptions{}.threads);
 }

@@ -131,6 +131,45 @@ TEST_F(TrackTest, ThreadsGiveIdenticalResults) {
   EXPECT_TRUE(fs::exists(*dir_ / "t2/medial/000005.ply"));
 }
 
+TEST_F(TrackTest, TheDefaultEpvhHullTracksAsFaceByFace) {
+  // Tracking's defaults: EPVH and the medial stage without the hull's small
+  // parts. EPVH leaves out parts that face by face finds (here too: the
+  // parts differ), all of them small, so the medial points of every frame
+  // and the joints are face by face's with the small parts left out.
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  auto parts = [](const fs::path& out) {
+    int n = 0, small = 0;
+    std::ifstream in(out / "poses.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      const auto j = nlohmann::json::parse(line);
+      n += j["hull"]["parts"].get<int>();
+      small += j["small_parts"].get<int>();
+    }
+    return std::pair(n, small);
+  };
+  TrackOptions options;
+  ASSERT_EQ(options.hull.method, HullMethod::kEpvh);
+  options.save_medial = true;
+  TrackCapture(*dir_ / "capture", *dir_ / "epvh", options);
+  options.hull.method = HullMethod::kFaceByFace;
+  TrackCapture(*dir_ / "capture", *dir_ / "fbf", options);
+  const auto [epvh_parts, epvh_small] = parts(*dir_ / "epvh");
+  const auto [fbf_parts, fbf_small] = parts(*dir_ / "fbf");
+  EXPECT_GT(fbf_parts, epvh_parts);
+  EXPECT_EQ(fbf_parts - epvh_parts, fbf_small - epvh_small);
+  EXPECT_EQ(slurp(*dir_ / "epvh/joints3d.csv"), slurp(*dir_ / "fbf/joints3d.csv"));
+  int differ = 0;
+  for (int f = 0; f < 12; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "medial/%06d.ply", f);
+    differ += slurp(*dir_ / "epvh" / name) != slurp(*dir_ / "fbf" / name);
+  }
+  EXPECT_EQ(differ, 0);
+}
+
 TEST_F(TrackTest, BadInputIsNamed) {
   TrackOptions options;
   options.first_frame = 1000;
