@@ -6,6 +6,7 @@
 // capture has ground truth, prints the share of points within --truth-tolerance
 // of the true bones, per bone (medial/bone_distance.h).
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -134,6 +135,16 @@ void Setup(CLI::App& app) {
   cmd->add_option("--include-vertices", args->options.sampling.include_vertices,
                   "Use the hull vertices as surface points")
       ->capture_default_str();
+  cmd->add_option("--drop-small-parts", args->options.drop_small_parts,
+                  "Leave out the hull parts whose vertices lie within a ball of --min-radius "
+                  "(on in skelcap track)")
+      ->capture_default_str();
+  cmd->add_option("--hull-method", args->hull.method,
+                  std::string("Hull algorithm: face_by_face or epvh (default ") +
+                      HullMethodName(HullOptions{}.method) + "; skelcap track: epvh)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, HullMethod>{{"face_by_face", HullMethod::kFaceByFace},
+                                            {"epvh", HullMethod::kEpvh}}));
   cmd->add_option("--delaunay", args->delaunay,
                   "3D Delaunay triangulation: own (skelcap's, default) or cgal (the reference)")
       ->check(CLI::IsMember({"own", "cgal"}))
