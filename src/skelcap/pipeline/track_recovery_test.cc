@@ -174,6 +174,9 @@ TEST_F(TrackRecoveryTest, VoxelFallbackWhenTheHullFailsWithoutAMesh) {
   // Plain per-contour Douglas-Peucker: its crossing contours are what breaks
   // the hull (the default disjoint simplification does not).
   o.silhouettes.silhouette.keep_contours_disjoint = false;
+  // The provocation is face by face's: tracking's default EPVH does not fail
+  // without a mesh on these frames.
+  o.hull.method = HullMethod::kFaceByFace;
   const TrackSummary with = TrackCapture(Root() / "capture", Root() / "fallback_on", o);
   o.fallback_voxel_m = 0.0;
   const TrackSummary without = TrackCapture(Root() / "capture", Root() / "fallback_off", o);
