@@ -226,7 +226,11 @@ std::string MedialSummary::BriefReport() const {
       MedialStatusName(status), DelaunayBackendName(delaunay), num_surface_points, num_tetrahedra,
       num_degenerate, num_after_radius, num_after_angle, num_kept, 1e3 * total_s, 1e3 * sampling_s,
       1e3 * inside_build_s, 1e3 * delaunay_s, 1e3 * centres_s, 1e3 * inside_s);
-  return buf;
+  std::string line = buf;
+  if (small_parts.small_parts > 0)
+    line += "; " + std::to_string(small_parts.small_parts) + " of " +
+            std::to_string(small_parts.parts) + " hull parts left out as small";
+  return line;
 }
 
 struct MedialAxisExtractor::Delaunay {
@@ -254,11 +258,22 @@ MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* o
   SKELCAP_CHECK(out != nullptr);
   out->clear();
   const auto t0 = Clock::now();
-  const SurfaceSamplingSummary sampling =
-      sampler_.Sample(hull, options_.sampling, &surface_points_);
+  const HullMesh* mesh = &hull;
+  SmallPartsSummary small;
+  if (options_.drop_small_parts) {
+    // The proof (small_parts.h) needs every vertex of the part as a surface
+    // point, or one within the thinning's separation of it.
+    const double radius = options_.sampling.include_vertices
+                              ? options_.min_radius_m - options_.sampling.min_separation_m
+                              : -1.0;
+    small = part_filter_.Filter(hull, radius, &without_small_parts_);
+    if (small.small_parts > 0) mesh = &without_small_parts_;
+  }
+  const SurfaceSamplingSummary sampling = sampler_.Sample(*mesh, options_.sampling, &surface_points_);
   const auto t1 = Clock::now();
   MedialSummary s = Candidates(surface_points_);
   s.sampling = sampling;
+  s.small_parts = small;
   s.sampling_s = Seconds(t0, t1);
   // The inside test is built after the triangulation, just before its
   // queries: its triangles and grid (~1.3 MB for a walk frame's hull) are then
@@ -266,7 +281,7 @@ MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* o
   // surface points) would have evicted them (walk frame 0: queries 0.55-0.58
   // instead of 0.74-0.80 ms; docs/results/medial.md, session 13).
   const auto t2 = Clock::now();
-  mesh_inside_.Build(hull);
+  mesh_inside_.Build(*mesh);
   s.inside_build_s = Seconds(t2, Clock::now());
   if (s.status != MedialStatus::kTooFewSurfacePoints) Keep(mesh_inside_, &s, out);
   s.total_s += s.sampling_s + s.inside_build_s;
