@@ -1,6 +1,7 @@
 #include "skelcap/pipeline/track_config.h"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -15,11 +16,13 @@ namespace {
 
 using Type = ConfigEntry::Type;
 
+// The shortest text that reads back as the same double (0.7, not
+// 0.69999999999999996), so --print-config shows the values as written.
 std::string FormatDouble(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  SKELCAP_CHECK(ec == std::errc());
+  std::string s(buf, end);
   // TOML floats need a '.' or an exponent.
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;

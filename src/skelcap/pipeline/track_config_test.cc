@@ -29,6 +29,22 @@ TEST(TrackConfigTest, PrintedConfigReadsBackToTheSameOptions) {
   EXPECT_EQ(TrackConfigToml(b), text);
 }
 
+TEST(TrackConfigTest, NumbersArePrintedAsShortAsTheyReadBack) {
+  TrackOptions a;
+  a.medial.min_radius_m = 0.1 + 0.2;  // 0.30000000000000004: needs all its digits
+  a.tracker.fit.floor_contact_sigma_m = 1e-7;
+  const std::string text = TrackConfigToml(a);
+  EXPECT_NE(text.find("\nsimplify_tolerance_px = 0.7\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\nmin_radius_m = 0.30000000000000004\n"), std::string::npos);
+  EXPECT_NE(text.find("\nfloor_contact_sigma_m = 1e-07\n"), std::string::npos);
+  EXPECT_EQ(text.find("99999999"), std::string::npos);
+  TrackOptions b;
+  LoadTrackConfigString(text, "printed", &b);
+  EXPECT_EQ(b.medial.min_radius_m, a.medial.min_radius_m);
+  EXPECT_EQ(b.tracker.fit.floor_contact_sigma_m, 1e-7);
+  EXPECT_EQ(b.silhouettes.simplify_tolerance_px, a.silhouettes.simplify_tolerance_px);
+}
+
 TEST(TrackConfigTest, EveryEntryIsInThePrintedConfig) {
   TrackOptions o;
   const std::string text = TrackConfigToml(o);
