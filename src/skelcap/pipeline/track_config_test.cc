@@ -42,7 +42,7 @@ TEST(TrackConfigTest, NumbersArePrintedAsShortAsTheyReadBack) {
   LoadTrackConfigString(text, "printed", &b);
   EXPECT_EQ(b.medial.min_radius_m, a.medial.min_radius_m);
   EXPECT_EQ(b.tracker.fit.floor_contact_sigma_m, 1e-7);
-  EXPECT_EQ(b.silhouettes.simplify_tolerance_px, a.silhouettes.simplify_tolerance_px);
+  EXPECT_EQ(b.silhouettes.silhouette.simplify_tolerance_px, a.silhouettes.silhouette.simplify_tolerance_px);
 }
 
 TEST(TrackConfigTest, EveryEntryIsInThePrintedConfig) {
