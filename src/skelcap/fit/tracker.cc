@@ -709,7 +709,7 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
 void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
   const std::vector<double>* radii = fitter_.point_radii();
   Pose next = pose;
-  JointAngles mean = next.angles;
+  JointAngles mean;
   std::vector<TrackResult::Revision> revised;
   for (size_t i = revise_points_.size(); i-- > 0;) {
     Pose p = next;
@@ -756,14 +756,17 @@ void Tracker::UpdateRevision(const std::vector<Vec3>& points, const Pose* pose,
   // twice the adaptation's frames and one (then nothing is fitted again).
   if (frame_ >= 2 * options_.adapt_lengths_frames * options_.adapt_lengths_stride + 1)
     revise_open_ = false;
-  if (!revise_open_) {
-    revise_due_ = false;
-    revise_points_.clear();
-    revise_radii_.clear();
-    revise_frames_.clear();
-    revise_ll_.clear();
-  }
+  if (!revise_open_) CloseRevision();
   result->revisable = revise_open_;
+}
+
+void Tracker::CloseRevision() {
+  revise_open_ = false;
+  revise_due_ = false;
+  revise_points_.clear();
+  revise_radii_.clear();
+  revise_frames_.clear();
+  revise_ll_.clear();
 }
 
 void ReviseResult(const TrackResult::Revision& revision, int by, TrackResult* result) {
@@ -786,12 +789,7 @@ void Tracker::Reset() {
   SetLengthFactors(StartingLengthFactors());
   adapt_points_.clear();
   adapt_poses_.clear();
-  revise_open_ = false;  // the start only (TrackerOptions::revise_start)
-  revise_due_ = false;
-  revise_points_.clear();
-  revise_radii_.clear();
-  revise_frames_.clear();
-  revise_ll_.clear();
+  CloseRevision();  // the start only (TrackerOptions::revise_start)
   initialized_ = false;
   have_before_last_ = false;
   recent_ll_.clear();

@@ -529,6 +529,8 @@ class Tracker {
   // the window past its length; sets result->revisable.
   void UpdateRevision(const std::vector<Vec3>& points, const Pose* pose, TrackResult* result);
   void ReviseWindow(const Pose& pose, TrackResult* result);
+  // Closes the revision window: nothing is fitted again from now on.
+  void CloseRevision();
 
   BodyModel start_model_;  // as given
   BodyModel model_;        // in use

@@ -407,6 +407,14 @@ nlohmann::json PointFramesJson(const std::vector<std::vector<Vec3>>& frames) {
   return j;
 }
 
+std::vector<double> DoublesFromJson(const nlohmann::json& j, const char* what) {
+  SKELCAP_REQUIRE(j.is_array(), what << ": expected a list of numbers");
+  std::vector<double> v;
+  v.reserve(j.size());
+  for (const auto& x : j) v.push_back(JsonDouble(x));
+  return v;
+}
+
 std::vector<std::vector<Vec3>> PointFramesFromJson(const nlohmann::json& j) {
   std::vector<std::vector<Vec3>> frames;
   for (const auto& f : j) {
@@ -486,20 +494,14 @@ TrackerState StateFromJson(const nlohmann::json& j) {
   if (j.contains("revise_due")) st.revise_due = j.at("revise_due").get<bool>();
   if (j.contains("revise_points")) st.revise_points = PointFramesFromJson(j.at("revise_points"));
   if (j.contains("revise_radii")) {
-    for (const auto& f : j.at("revise_radii")) {
-      SKELCAP_REQUIRE(f.is_array(), "revise_radii: expected a list of radii per frame");
-      std::vector<double> radii;
-      for (const auto& v : f) radii.push_back(JsonDouble(v));
-      st.revise_radii.push_back(std::move(radii));
-    }
+    for (const auto& f : j.at("revise_radii"))
+      st.revise_radii.push_back(DoublesFromJson(f, "revise_radii (per frame)"));
   }
   if (j.contains("revise_frames")) {
     for (const auto& v : j.at("revise_frames")) st.revise_frames.push_back(v.get<int>());
   }
-  if (j.contains("revise_log_likelihoods")) {
-    for (const auto& v : j.at("revise_log_likelihoods"))
-      st.revise_log_likelihoods.push_back(JsonDouble(v));
-  }
+  if (j.contains("revise_log_likelihoods"))
+    st.revise_log_likelihoods = DoublesFromJson(j.at("revise_log_likelihoods"), "revise_log_likelihoods");
   if (j.contains("adapt_poses")) {
     for (const auto& p : j.at("adapt_poses")) st.adapt_poses.push_back(PoseFromJson(p));
   }
