@@ -239,7 +239,7 @@ TEST(LengthAdaptationTest, TheFramesBeforeTheAdaptationAreFittedAgainOnTheAdapte
   for (int f = 0; f < 4; ++f) {
     const TrackResult::Revision& rev = results[4].revised[f];
     EXPECT_EQ(rev.frame, f);
-    EXPECT_EQ(rev.length_factors, results[4].length_factors);
+    EXPECT_EQ(rev.pose.length_factors, results[4].length_factors);
     TrackResult revised = results[f];
     ReviseResult(rev, 4, &revised);
     EXPECT_EQ(revised.status, results[f].status);

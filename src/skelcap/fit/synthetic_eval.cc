@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <sstream>
+#include <vector>
 
 #include "skelcap/core/error.h"
 
@@ -30,13 +31,22 @@ SyntheticEvalReport EvaluateSyntheticWalk(const SyntheticEvalOptions& o, const M
   rep.num_frames = o.num_frames;
   double em = 0, lm = 0, ms = 0, npts = 0;
   int tracked = 0;
+  // The results are judged once the track is done: a later frame may fit
+  // earlier ones again (TrackerOptions::revise_start), as `skelcap track`
+  // writes them.
+  std::vector<TrackResult> results;
+  std::vector<JointPositions> truth_joints;
+  results.reserve(o.num_frames);
+  truth_joints.reserve(o.num_frames);
   for (int f = 0; f < o.num_frames; ++f) {
     const Pose truth = SyntheticWalkPose(truth_model, o.walk, f);
     Kinematics kin;
     truth_model.Forward(truth, &kin);
-    const JointPositions tj = truth_model.Joints(kin);
+    truth_joints.push_back(truth_model.Joints(kin));
     const std::vector<Vec3> points = SampleMedialPoints(truth_model, truth, o.sampling, &rng);
-    const TrackResult r = tracker.Step(points);
+    TrackResult r = tracker.Step(points);
+    for (const TrackResult::Revision& rev : r.revised) ReviseResult(rev, f, &results[rev.frame]);
+    r.revised.clear();
     rep.status_counts[static_cast<int>(r.status)]++;
     npts += points.size();
     if (f == 0) {
@@ -47,6 +57,11 @@ SyntheticEvalReport EvaluateSyntheticWalk(const SyntheticEvalOptions& o, const M
       lm += r.fit.lm_iterations;
       ++tracked;
     }
+    results.push_back(std::move(r));
+  }
+  for (int f = 0; f < o.num_frames; ++f) {
+    const TrackResult& r = results[f];
+    const JointPositions& tj = truth_joints[f];
     if (!r.has_pose) {
       ++rep.mistracked_frames;
       continue;

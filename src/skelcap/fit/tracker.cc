@@ -717,17 +717,11 @@ void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
     fitter_.SetAnglePriorMean(&mean);
     fitter_.SetPointRadii(revise_radii_[i].empty() ? nullptr : &revise_radii_[i]);
     TrackResult filled;
-    TrackResult::Revision r;
-    r.fit = fitter_.Fit(revise_points_[i], options_.fit, &p);
+    filled.fit = fitter_.Fit(revise_points_[i], options_.fit, &p);
     Fill(p, &filled);
-    r.frame = revise_frames_[i];
-    r.params = filled.params;
-    r.segment_start = filled.segment_start;
-    r.segment_end = filled.segment_end;
-    r.joints = filled.joints;
-    r.length_factors = length_factors_;
-    if (r.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
-      revised.push_back(r);
+    filled.length_factors = length_factors_;
+    if (filled.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
+      revised.push_back({revise_frames_[i], filled});
     next = p;
   }
   fitter_.SetAnglePriorMean(nullptr);
@@ -774,12 +768,7 @@ void ReviseResult(const TrackResult::Revision& revision, int by, TrackResult* re
                   "ReviseResult: a revision of frame " << revision.frame << " by frame " << by
                                                        << " given to frame " << result->frame);
   result->has_pose = true;
-  result->params = revision.params;
-  result->segment_start = revision.segment_start;
-  result->segment_end = revision.segment_end;
-  result->joints = revision.joints;
-  result->fit = revision.fit;
-  result->length_factors = revision.length_factors;
+  static_cast<FittedPose&>(*result) = revision.pose;
   result->revisable = false;
   result->message += "; fitted again after the length adaptation, " +
                      std::to_string(by - result->frame) + " frames later";

@@ -386,16 +386,24 @@ enum class FrameStatus {
 
 const char* FrameStatusName(FrameStatus s);
 
-struct TrackResult {
-  int frame = 0;  // index of the Step() call
-  FrameStatus status = FrameStatus::kNotRun;
-  std::string message = "not run";
-  bool has_pose = false;
+// One frame's fitted pose as the tracker reports it: the parameters, the
+// kinematics, the fit that produced them and the model's segment lengths.
+struct FittedPose {
   PoseParams params = PoseParams::Zero();  // the 24 parameters (skeleton_model.h)
   std::array<Vec3, kNumSegments> segment_start{};
   std::array<Vec3, kNumSegments> segment_end{};
   JointPositions joints{};  // 15-joint table (BodyModel::Joints for the mapping)
   FitSummary fit;           // the fit that produced the pose
+  // Segment lengths / the starting model's (TrackerOptions::adapt_lengths);
+  // all 1 until they are adapted.
+  std::array<double, kNumSegments> length_factors{};
+};
+
+struct TrackResult : FittedPose {
+  int frame = 0;  // index of the Step() call
+  FrameStatus status = FrameStatus::kNotRun;
+  std::string message = "not run";
+  bool has_pose = false;
   // Checks.
   std::array<bool, kNumSegments> unsupported{};
   bool low_likelihood = false;
@@ -403,10 +411,7 @@ struct TrackResult {
   bool walking_backwards = false;  // TrackerOptions::backwards_window_s
   double running_median_log_likelihood = 0.0;
   double floor_offset_m = 0.0;  // floor contact offset in use (TrackerOptions::floor_from_top)
-  // Segment lengths / the starting model's (TrackerOptions::adapt_lengths);
-  // all 1 until they are adapted. lengths_adapted: on this frame.
-  std::array<double, kNumSegments> length_factors{};
-  bool lengths_adapted = false;
+  bool lengths_adapted = false;  // length_factors changed on this frame
   int candidates_tried = 0;  // fits beyond the first (re-initialization)
   double total_ms = 0.0;
   // TrackerOptions::revise_start: this frame's pose may still be replaced by
@@ -415,12 +420,7 @@ struct TrackResult {
   bool revisable = false;
   struct Revision {
     int frame = 0;  // TrackResult::frame of the frame fitted again
-    PoseParams params = PoseParams::Zero();
-    std::array<Vec3, kNumSegments> segment_start{};
-    std::array<Vec3, kNumSegments> segment_end{};
-    JointPositions joints{};
-    FitSummary fit;
-    std::array<double, kNumSegments> length_factors{};
+    FittedPose pose;
   };
   std::vector<Revision> revised;
   std::string BriefReport() const;

@@ -30,6 +30,13 @@ double HullMesh::Volume() const {
   return six_v / 6.0;
 }
 
+Vec3 NewellVector(const std::vector<Vec3>& vertices, const std::vector<int>& face) {
+  Vec3 n = Vec3::Zero();
+  for (size_t k = 0; k < face.size(); ++k)
+    n += vertices[face[k]].cross(vertices[face[(k + 1) % face.size()]]);
+  return n;
+}
+
 double HullMesh::Area() const {
   double area = 0.0;
   for (const auto& f : faces) {
@@ -57,9 +64,7 @@ double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 // (drop the dominant axis of its normal). O(n^2); hull faces are small.
 void EarClip(const std::vector<Vec3>& vertices, const std::vector<int>& f,
              std::vector<std::array<int, 3>>* tris) {
-  Vec3 n = Vec3::Zero();
-  for (size_t k = 0; k < f.size(); ++k)
-    n += vertices[f[k]].cross(vertices[f[(k + 1) % f.size()]]);
+  const Vec3 n = NewellVector(vertices, f);
   int drop = 0;
   n.cwiseAbs().maxCoeff(&drop);
   const int ax = (drop + 1) % 3, ay = (drop + 2) % 3;
@@ -134,9 +139,7 @@ std::vector<std::array<int, 3>> HullMesh::Triangles() const {
     if (g.size() < 3) continue;
     const std::vector<int>& f = g;
     // Convex faces (the common case) are fanned; others are ear-clipped.
-    Vec3 nrm = Vec3::Zero();
-    for (size_t k = 0; k < f.size(); ++k)
-      nrm += vertices[f[k]].cross(vertices[f[(k + 1) % f.size()]]);
+    const Vec3 nrm = NewellVector(vertices, f);
     bool convex = true;
     for (size_t k = 0; k < f.size() && convex; ++k) {
       const Vec3& a = vertices[f[k]];

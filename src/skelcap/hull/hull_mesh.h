@@ -40,6 +40,12 @@ struct HullMesh {
   std::vector<std::array<int, 3>> Triangles() const;
 };
 
+// Newell's vector of a planar polygon: sum over its edges of v_k x v_k+1 (world
+// coordinates, no reference point), = twice the area times the unit normal,
+// pointing out of the hull for a face of HullMesh. Exact in direction for any
+// simple planar polygon, convex or not.
+Vec3 NewellVector(const std::vector<Vec3>& vertices, const std::vector<int>& face);
+
 // Writers; throw skelcap::Error naming the file when it cannot be written.
 // Files are written to a temporary name and renamed, so a failed write leaves
 // no half-written file.

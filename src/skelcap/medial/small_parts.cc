@@ -89,9 +89,7 @@ SmallPartsSummary SmallPartFilter::Filter(const HullMesh& mesh, double radius_m,
   part_volume_.assign(s.parts, 0.0);
   for (const std::vector<int>& f : mesh.faces) {
     if (f.size() < 3) continue;
-    Vec3 area = Vec3::Zero();
-    for (size_t k = 0; k < f.size(); ++k)
-      area += mesh.vertices[f[k]].cross(mesh.vertices[f[(k + 1) % f.size()]]);
+    const Vec3 area = NewellVector(mesh.vertices, f);
     part_volume_[part_of_[f[0]]] += mesh.vertices[f[0]].dot(0.5 * area) / 3.0;
   }
   part_small_.assign(s.parts, 0);

@@ -282,13 +282,12 @@ void SurfaceSampler::Resample(const HullMesh& mesh, double h, std::vector<Vec3>*
     const size_t n = face.size();
     if (n < 3) continue;
     const uint8_t level = by_face ? (*face_level)[f] : 0;
-    Vec3 normal = Vec3::Zero();  // Newell's method: robust for any planar polygon
+    Vec3 normal = NewellVector(mesh.vertices, face);  // robust for any planar polygon
     int longest = 0;
     double longest2 = -1.0;
     for (size_t i = 0; i < n; ++i) {
       const Vec3& p = mesh.vertices[face[i]];
       const Vec3& q = mesh.vertices[face[(i + 1) % n]];
-      normal += p.cross(q);
       const double l2 = (q - p).squaredNorm();
       if (l2 > longest2) {
         longest2 = l2;
@@ -441,12 +440,9 @@ void FaceThickness::Compute(const HullMesh& mesh, double max_m, std::vector<doub
     pl.drop_axis = -1;
     pl.area = 0.0;
     if (face.size() < 3) continue;
-    Vec3 normal = Vec3::Zero(), sum = Vec3::Zero();
-    for (size_t i = 0; i < face.size(); ++i) {
-      const Vec3& p = mesh.vertices[face[i]];
-      normal += p.cross(mesh.vertices[face[(i + 1) % face.size()]]);
-      sum += p;
-    }
+    const Vec3 normal = NewellVector(mesh.vertices, face);
+    Vec3 sum = Vec3::Zero();
+    for (const int v : face) sum += mesh.vertices[v];
     const double len = normal.norm();
     pl.area = 0.5 * len;
     if (!(len > 0.0)) continue;
