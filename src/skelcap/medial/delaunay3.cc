@@ -469,6 +469,21 @@ constexpr EdgeTable kEdge;
 // kOthers[i]: the three positions other than i, ascending.
 constexpr int kOthers[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
 
+// What StarLinker::Add relies on: face kOthers[i][t]'s directed edge is
+// kOthers[i][t + 1] -> kOthers[i][t + 2] (mod 3) for an odd i, the reverse
+// for an even one.
+constexpr bool EdgesFollowTheApexParity() {
+  for (int i = 0; i < 4; ++i)
+    for (int t = 0; t < 3; ++t) {
+      const int k = kOthers[i][t];
+      const int u = kOthers[i][(t + 1) % 3], w = kOthers[i][(t + 2) % 3];
+      const bool odd = i & 1;
+      if (kEdge.a[i][k] != (odd ? u : w) || kEdge.b[i][k] != (odd ? w : u)) return false;
+    }
+  return true;
+}
+static_assert(EdgesFollowTheApexParity());
+
 }  // namespace
 
 struct Delaunay3::StarLinker {
@@ -481,27 +496,40 @@ struct Delaunay3::StarLinker {
   StarCell* star;
   int size;
 
-  // Records new cell c, its apex (the new point) at position i.
+  // Records new cell c, its apex (the new point) at position i: the local
+  // ids of its other three vertices, the faces through the apex by their
+  // directed edges in the table, and where Link reads each face's twin.
   inline void Add(int c, int i) {
     StarCell& sc = star[size++];
     sc.cell = c;
     sc.apex = i;
-    sc.l[i] = 0;
     const Cell& cell = cells[c];
+    int l[3];
     for (int t = 0; t < 3; ++t) {
-      const int j = kOthers[i][t];
-      VertexSlot& vs = slot[static_cast<size_t>(cell.v[j] + 1)];
-      // Branch-free: a vertex is new to this star for ~1 in 6 of its visits.
-      const bool fresh = vs.stamp != stamp;
-      const int local = fresh ? num_local : vs.local;
+      VertexSlot& vs = slot[static_cast<size_t>(cell.v[kOthers[i][t]] + 1)];
+      // Branch-free (a vertex is new to this star for ~1 in 6 of its visits):
+      // the old local id is read either way and selected by a mask.
+      const int fresh = vs.stamp != stamp;
+      const int old = vs.local;
+      const int local = old ^ ((old ^ num_local) & -fresh);
       num_local += fresh;
       vs.stamp = stamp;
       vs.local = local;
-      sc.l[j] = local;
+      l[t] = local;
     }
+    // Face kOthers[i][t]'s edge joins the other two of the three vertices,
+    // l[t + 1] -> l[t + 2] (indices mod 3) for an odd apex position, the
+    // reverse for an even one (kEdge); its twin sees the edge reversed.
+    // Computed from the ids in registers, not through kEdge and the star
+    // record just written (a store-to-load chain per face).
+    const int even = (i & 1) ^ 1;
     for (int t = 0; t < 3; ++t) {
-      const int k = kOthers[i][t];
-      edge[sc.l[kEdge.a[i][k]] * dim + sc.l[kEdge.b[i][k]]] = c * 4 + k;
+      const int u = l[t == 2 ? 0 : t + 1], w = l[t == 0 ? 2 : t - 1];
+      const size_t forward = static_cast<size_t>(u) * dim + static_cast<size_t>(w);
+      const size_t backward = static_cast<size_t>(w) * dim + static_cast<size_t>(u);
+      const size_t own = even ? backward : forward;
+      sc.twin[t] = static_cast<int>(even ? forward : backward);
+      edge[own] = c * 4 + kOthers[i][t];
     }
   }
 
@@ -511,11 +539,8 @@ struct Delaunay3::StarLinker {
     for (int m = 0; m < size; ++m) {
       const StarCell& sc = star[m];
       Cell& cell = cells[sc.cell];
-      const int i = sc.apex;
-      for (int t = 0; t < 3; ++t) {
-        const int k = kOthers[i][t];
-        cell.n[k] = edge[sc.l[kEdge.b[i][k]] * dim + sc.l[kEdge.a[i][k]]];
-      }
+      const int* others = kOthers[sc.apex];
+      for (int t = 0; t < 3; ++t) cell.n[others[t]] = edge[sc.twin[t]];
     }
   }
 };

@@ -178,11 +178,11 @@ class Delaunay3 {
   // Search buffers, used as raw arrays: their size is their capacity (grown
   // by doubling, never shrunk), the entries in use are counted locally.
   std::vector<int> stack_, conflict_, boundary_;
-  // The star being linked: each new cell, its apex position and the local ids
-  // of its other three vertices (l[apex] unused).
+  // The star being linked: each new cell, its apex position and, per face
+  // through the apex (kOthers order), the edge-table entry of its twin.
   struct StarCell {
     int cell, apex;
-    int l[4];
+    int twin[3];
   };
   std::vector<StarCell> star_;
   // Per vertex (id + 1, so the ghost vertex is 0) a local index valid when
