@@ -81,11 +81,15 @@ class Walker {
   // At the vertex {p, q, r} (any order), the line p∩q leaving towards the
   // side of r that its faces keep: queued unless walked already.
   void Queue(int p, int q, int r);
+  // Queue with the state *m of the vertex `key` = PackKey(p, q, r) already
+  // looked up (valid: Queue inserts nothing into the map).
+  void QueueAt(uint8_t* m, uint64_t key, int p, int q, int r);
   // The state of the line at a vertex (`key`, the line omitting plane
   // `omit`): kQueued once a walk from there is queued, kArrived once its
   // edge is emitted (by a walk from its other end, or as a viewing edge).
   static constexpr uint8_t kQueued = 1, kArrived = 8;
   uint8_t& Slot(uint64_t key, int omit, uint8_t* bit);
+  static uint8_t BitOf(uint64_t key, int omit);
   bool InsideSide(int f, int g) const { return cs_.InsideSide(f, g); }
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
@@ -104,10 +108,14 @@ class Walker {
   std::vector<std::pair<int, FaceEdge>>* out_ = nullptr;
 };
 
-uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
+uint8_t Walker::BitOf(uint64_t key, int omit) {
   int id[3];
   UnpackKey(key, id);
-  *bit = static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
+  return static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
+}
+
+uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
+  *bit = BitOf(key, omit);
   return marks_.At(key);
 }
 
@@ -120,10 +128,14 @@ void Walker::Emit(int a, int b, int x, int y) {
 }
 
 void Walker::Queue(int p, int q, int r) {
-  uint8_t bit;
-  uint8_t& m = Slot(PackKey(p, q, r), r, &bit);
-  if (m & (bit * (kQueued | kArrived))) return;
-  m |= bit * kQueued;
+  const uint64_t key = PackKey(p, q, r);
+  QueueAt(&marks_.At(key), key, p, q, r);
+}
+
+void Walker::QueueAt(uint8_t* m, uint64_t key, int p, int q, int r) {
+  const uint8_t bit = BitOf(key, r);
+  if (*m & (bit * (kQueued | kArrived))) return;
+  *m |= bit * kQueued;
   const int a = std::min(p, q), b = std::max(p, q);
   const auto& planes = cs_.planes;
   if (planes[a].ConeCamera() >= 0 && planes[a].ConeCamera() == planes[b].ConeCamera()) {
@@ -156,10 +168,11 @@ void Walker::Queue(int p, int q, int r) {
 void Walker::WalkLine(const Walk& w) {
   const auto& planes = cs_.planes;
   const int a = w.a, b = w.b, z = w.z, sgn = w.sgn;
-  {
-    uint8_t bit;
-    if (Slot(PackKey(a, b, z), z, &bit) & (bit * kArrived)) return;  // walked from its other end
-  }
+  // The start's state (the map is not changed before the edge is emitted,
+  // so the pointer stays valid until then).
+  uint8_t z_bit;
+  uint8_t* z_mark = &Slot(PackKey(a, b, z), z, &z_bit);
+  if (*z_mark & (z_bit * kArrived)) return;  // walked from its other end
   ++res_->num_lines;
   if (NormalsParallel(planes[a].c, planes[b].c)) {
     Problem("a walked line has parallel planes");
@@ -277,13 +290,19 @@ void Walker::WalkLine(const Walk& w) {
     // The current segment [p0, p1] for the pre-test (renewed when p1 moves).
     Vec2 dd = p1 - p0;
     double l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
+    // The parameter of the column boundary shared with the next column
+    // (the same expression either way, so one division per column).
+    double u_shared = 0;
     for (int c = c_first;; c += step) {
       // The t range of the segment in column c (all of it when d is ~0 on
       // the major axis), padded by the margin.
       double ta = t0, tb = t1;
       if (std::abs(dmaj) > 1e-300) {
-        const double u0 = (org[major] + c * g.cell - p0[major]) / dmaj;
-        const double u1 = (org[major] + (c + 1) * g.cell - p0[major]) / dmaj;
+        auto boundary = [&](int k) { return (org[major] + k * g.cell - p0[major]) / dmaj; };
+        const bool first = c == c_first;
+        const double u0 = step < 0 || first ? boundary(c) : u_shared;
+        const double u1 = step > 0 || first ? boundary(c + 1) : u_shared;
+        u_shared = step > 0 ? u1 : u0;
         ta = std::max(t0, std::min(u0, u1) - tm), tb = std::min(t1, std::max(u0, u1) + tm);
       }
       if (ta > t_end + tm) break;
@@ -354,14 +373,15 @@ void Walker::WalkLine(const Walk& w) {
   } else {
     Emit(a, b, e, z);
   }
-  // The far vertex {a, b, e}: this line is done there; its other two start.
-  {
-    uint8_t bit;
-    Slot(PackKey(a, b, e), e, &bit) |= bit * kArrived;
-    Slot(PackKey(a, b, z), z, &bit) |= bit * kArrived;
-  }
-  Queue(a, e, b);
-  Queue(b, e, a);
+  // The far vertex {a, b, e}: this line is done there; its other two start
+  // (one map look-up for the three lines there).
+  *z_mark |= z_bit * kArrived;
+  const uint64_t ke = PackKey(a, b, e);
+  uint8_t e_bit;
+  uint8_t& e_mark = Slot(ke, e, &e_bit);
+  e_mark |= e_bit * kArrived;
+  QueueAt(&e_mark, ke, a, e, b);
+  QueueAt(&e_mark, ke, b, e, a);
 }
 
 bool Walker::Run(const std::vector<LineEdge>& viewing,

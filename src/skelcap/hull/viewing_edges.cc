@@ -74,11 +74,14 @@ class RayClipper {
   void ClipRay(int in, int out, int i, int contour, int vertex);
   // The contour edges of camera j that the projection [p0, p1] of an
   // interval of a ray of camera i can cross (polar bins around the
-  // epipole of i), appended to cand_. Returns the polar bin when cand_ is
-  // exactly one bin's list, kNoBin when no edge lies in that direction,
-  // kSeveral otherwise.
+  // epipole of i), as the range [*first, *last): one polar bin's own list
+  // (not copied: the single-bin copy was ~1.5 % of the EPVH hull), else
+  // cand_. Returns the polar bin when the range is exactly one bin's list,
+  // kNoBin when no edge lies in that direction (empty range), kSeveral
+  // otherwise.
   static constexpr int kNoBin = -1, kSeveral = -2;
-  int Candidates(int j, int i, const Vec2& p0, const Vec2& p1);
+  int Candidates(int j, int i, const Vec2& p0, const Vec2& p1, const int** first,
+                 const int** last);
 
   const ConeSet& cs_;
   const bool make_records_;
@@ -96,14 +99,18 @@ class RayClipper {
   std::vector<ViewingEdge> ray_edges_;
 };
 
-int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
+int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1, const int** first,
+                           const int** last) {
   const int n = static_cast<int>(cs_.cams.size());
   const CamData& cd = cs_.cams[j];
   const PolarBins& pb = cs_.polar[j * n + i];
   const int num_edges = static_cast<int>(cd.segs.size());
+  cand_.clear();
+  *first = *last = cand_.data();
   auto all = [&] {
     cand_.resize(num_edges);
     std::iota(cand_.begin(), cand_.end(), 0);
+    *first = cand_.data(), *last = cand_.data() + cand_.size();
     return kSeveral;
   };
   if (!pb.valid) return all();
@@ -136,7 +143,7 @@ int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
   }
   if (b0 == b1) {
     const int bb = ((b0 % pb.nbins) + pb.nbins) % pb.nbins;
-    cand_.insert(cand_.end(), pb.items.begin() + pb.start[bb], pb.items.begin() + pb.start[bb + 1]);
+    *first = pb.items.data() + pb.start[bb], *last = pb.items.data() + pb.start[bb + 1];
     return bb;
   }
   ++stamp_id_;
@@ -148,6 +155,7 @@ int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1) {
       if (stamp[ei] != stamp_id_) stamp[ei] = stamp_id_, cand_.push_back(ei);
     }
   }
+  *first = cand_.data(), *last = cand_.data() + cand_.size();
   return kSeveral;
 }
 
@@ -213,9 +221,9 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z()), p1(h1.x() / h1.z(), h1.y() / h1.z());
     const Vec2 d01 = p1 - p0;
     const double l01 = d01.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
-    cand_.clear();
-    const int cbin = Candidates(j, i, p0, p1);
-    res_->num_candidates += static_cast<long long>(cand_.size());
+    const int *cand_first, *cand_last;
+    const int cbin = Candidates(j, i, p0, p1, &cand_first, &cand_last);
+    res_->num_candidates += static_cast<long long>(cand_last - cand_first);
     // The status at the span's start in the same scan when the candidates
     // are exactly the list ConeSet::EvenOdd counts at p0 (the polar bin of
     // p0's direction): the same float operations on the same edges, so the
@@ -229,8 +237,8 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     bool inside = false;
     int near[3], num_near = 0;
     cross_.clear();
-    for (int ei : cand_) {
-      const CamData::Seg& sg = cd.segs[ei];
+    for (const int* it = cand_first; it != cand_last; ++it) {
+      const CamData::Seg& sg = cd.segs[*it];
       if (fused) hull_internal::EvenOddEdge(sg, p0, udir0, tol, &inside, near, &num_near);
       const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
       if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
