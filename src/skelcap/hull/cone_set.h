@@ -137,26 +137,29 @@ inline uint64_t PackKey(int a, int b, int c) {
 // A map from vertex keys (PackKey) to small values: open addressing with
 // linear probing, power-of-two capacity, at most half full, in place of
 // std::unordered_map (its node allocations and modulo showed in profiles:
-// ~7 % of the EPVH hull for the walk's state alone). Find() returns nullptr
-// for a missing key; a pointer or reference into the map is valid until the
-// next insertion.
+// ~7 % of the EPVH hull for the walk's state alone). Each key is stored
+// beside its value (one cache line per look-up: the look-ups of new
+// vertices miss the cache, and separate key and value arrays missed twice).
+// Find() returns nullptr for a missing key; a pointer or reference into the
+// map is valid until the next insertion.
 template <typename V>
 class KeyMap {
  public:
   void Reserve(size_t n) { Rehash(NextPow2(std::max<size_t>(64, 2 * n))); }
   // The value of key, inserted as V{} when missing.
   V& At(uint64_t key) {
-    if (2 * (size_ + 1) > keys_.size()) Rehash(std::max<size_t>(64, 2 * keys_.size()));
+    if (2 * (size_ + 1) > slots_.size()) Rehash(std::max<size_t>(64, 2 * slots_.size()));
     size_t h = Hash(key) & mask_;
-    while (keys_[h] != kEmpty && keys_[h] != key) h = (h + 1) & mask_;
-    if (keys_[h] == kEmpty) keys_[h] = key, vals_[h] = V{}, ++size_;
-    return vals_[h];
+    while (slots_[h].key != kEmpty && slots_[h].key != key) h = (h + 1) & mask_;
+    Slot& s = slots_[h];
+    if (s.key == kEmpty) s.key = key, s.val = V{}, ++size_;
+    return s.val;
   }
   const V* Find(uint64_t key) const {
-    if (keys_.empty()) return nullptr;
+    if (slots_.empty()) return nullptr;
     size_t h = Hash(key) & mask_;
-    while (keys_[h] != kEmpty) {
-      if (keys_[h] == key) return &vals_[h];
+    while (slots_[h].key != kEmpty) {
+      if (slots_[h].key == key) return &slots_[h].val;
       h = (h + 1) & mask_;
     }
     return nullptr;
@@ -175,21 +178,23 @@ class KeyMap {
     k ^= k >> 33;
     return static_cast<size_t>(k);
   }
+  struct Slot {
+    uint64_t key = kEmpty;
+    V val{};
+  };
   void Rehash(size_t cap) {
-    if (cap <= keys_.size()) return;
-    std::vector<uint64_t> keys(cap, kEmpty);
-    std::vector<V> vals(cap);
+    if (cap <= slots_.size()) return;
+    std::vector<Slot> slots(cap);
     const size_t mask = cap - 1;
-    for (size_t k = 0; k < keys_.size(); ++k) {
-      if (keys_[k] == kEmpty) continue;
-      size_t h = Hash(keys_[k]) & mask;
-      while (keys[h] != kEmpty) h = (h + 1) & mask;
-      keys[h] = keys_[k], vals[h] = vals_[k];
+    for (const Slot& s : slots_) {
+      if (s.key == kEmpty) continue;
+      size_t h = Hash(s.key) & mask;
+      while (slots[h].key != kEmpty) h = (h + 1) & mask;
+      slots[h] = s;
     }
-    keys_.swap(keys), vals_.swap(vals), mask_ = mask;
+    slots_.swap(slots), mask_ = mask;
   }
-  std::vector<uint64_t> keys_;
-  std::vector<V> vals_;
+  std::vector<Slot> slots_;
   size_t mask_ = 0, size_ = 0;
 };
 

@@ -254,8 +254,15 @@ void Walker::WalkLine(const Walk& w) {
     {
       const double lo[2] = {g.x0 - margin, g.y0 - margin};
       const double hi[2] = {g.x0 + g.nx * g.cell + margin, g.y0 + g.ny * g.cell + margin};
+      // Both ends inside the padded grid (nearly always: the hull projects
+      // into every silhouette): the loop below would leave [0, 1] as it is
+      // (with a <= p0, p1 <= b, rounding is monotonic: (a - p0) / d <= 0
+      // and (b - p0) / d >= 1), so it is skipped.
+      const bool inside = lo[0] <= p0.x() && p0.x() <= hi[0] && lo[1] <= p0.y() &&
+                          p0.y() <= hi[1] && lo[0] <= p1.x() && p1.x() <= hi[0] &&
+                          lo[1] <= p1.y() && p1.y() <= hi[1];
       bool miss = false;
-      for (int k = 0; k < 2 && !miss; ++k) {
+      for (int k = 0; k < 2 && !miss && !inside; ++k) {
         const double o = p0[k], dk = d[k];
         if (std::abs(dk) < 1e-300) {
           miss = o < lo[k] || o > hi[k];
@@ -277,8 +284,13 @@ void Walker::WalkLine(const Walk& w) {
     const double len = d.norm();
     const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
     double t_end = 1.0;                              // the current end e, in t
+    // clamp(floor(t), 0, n - 1) without the floor: for 0 <= t < n it is the
+    // truncation (and NaN gives 0 as the conversion of floor did).
     auto cell_of = [&](int k, double v) {
-      return std::clamp(static_cast<int>(std::floor((v - org[k]) * g.inv)), 0, ncell[k] - 1);
+      const double t = (v - org[k]) * g.inv;
+      if (!(t >= 0)) return 0;
+      if (t >= ncell[k]) return ncell[k] - 1;
+      return static_cast<int>(t);
     };
     const double dmaj = d[major];
     const int c_first = cell_of(major, p0[major] + t0 * dmaj);

@@ -1184,6 +1184,11 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
     int a, b, face, after;
   };
   std::vector<Half> half;
+  {
+    size_t total = 0;
+    for (const auto& face : mesh.faces) total += face.size();
+    half.reserve(total);
+  }
   char buf[200];
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
@@ -1200,23 +1205,28 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
       half.push_back({a, b, static_cast<int>(f), c});
     }
   }
-  std::vector<int> first(nv + 1, 0), out(half.size());
+  // out_b[i] = half[out[i]].b beside out[], so that find() scans one
+  // contiguous range (the indirect reads were most of this function's time).
+  std::vector<int> first(nv + 1, 0), out(half.size()), out_b(half.size());
   for (const Half& h : half) ++first[h.a + 1];
   for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
   {
     std::vector<int> fill(first.begin(), first.end() - 1);
-    for (size_t k = 0; k < half.size(); ++k) out[fill[half[k].a]++] = static_cast<int>(k);
+    for (size_t k = 0; k < half.size(); ++k) {
+      const int i = fill[half[k].a]++;
+      out[i] = static_cast<int>(k), out_b[i] = half[k].b;
+    }
   }
   // The half-edge a -> b, or -1 (a vertex has few edges out: linear scan).
   auto find = [&](int a, int b) -> int {
     for (int i = first[a]; i < first[a + 1]; ++i)
-      if (half[out[i]].b == b) return out[i];
+      if (out_b[i] == b) return out[i];
     return -1;
   };
   for (int v = 0; v < nv; ++v)
     for (int i = first[v]; i < first[v + 1]; ++i)
       for (int j = first[v]; j < i; ++j)
-        if (half[out[i]].b == half[out[j]].b) {
+        if (out_b[i] == out_b[j]) {
           std::snprintf(buf, sizeof(buf),
                         "edge %d->%d is used twice in the same direction (faces %d and %d)", v,
                         half[out[i]].b, std::min(half[out[i]].face, half[out[j]].face),
