@@ -12,11 +12,31 @@ namespace skelcap::hull_internal {
 namespace {
 
 // A uniform grid of one camera's contour edges (pixels): cell (cx, cy) holds
-// the edges whose bounding box, padded by `pad`, meets it. CSR layout.
+// the edges whose bounding box, padded by `pad`, meets it. CSR layout, and a
+// summed-area table of the non-empty cells (a box of cells without any edge
+// in one look-up: nearly half of the walks' visits to a camera meet none).
 struct EdgeGrid {
   double x0 = 0, y0 = 0, cell = 1, inv = 1;
   int nx = 0, ny = 0;
   std::vector<int> start, items;
+  std::vector<int> sat;  // (nx + 1) x (ny + 1): non-empty cells below and left
+  // The cell index along axis k (0: x, 1: y) of coordinate v, clamped to
+  // the grid: clamp(floor(t), 0, n - 1) without the floor (for 0 <= t < n
+  // it is the truncation; NaN gives 0 as the conversion of floor did).
+  int Cell(int k, double v) const {
+    const double t = (v - (k == 0 ? x0 : y0)) * inv;
+    const int n = k == 0 ? nx : ny;
+    if (!(t >= 0)) return 0;
+    if (t >= n) return n - 1;
+    return static_cast<int>(t);
+  }
+  // No edge in the cells [c0, c1] x [r0, r1] (inclusive).
+  bool Empty(int c0, int r0, int c1, int r1) const {
+    const size_t w = static_cast<size_t>(nx) + 1;
+    return sat[(r1 + 1) * w + c1 + 1] - sat[r0 * w + c1 + 1] - sat[(r1 + 1) * w + c0] +
+               sat[r0 * w + c0] ==
+           0;
+  }
   void Build(const CamData& cd, double pad) {
     double xa = 1e300, ya = 1e300, xb = -1e300, yb = -1e300, perimeter = 0;
     for (const CamData::Seg& s : cd.segs) {
@@ -54,6 +74,14 @@ struct EdgeGrid {
       for (int r = r0; r <= r1; ++r)
         for (int c = c0; c <= c1; ++c) items[fill[static_cast<size_t>(r) * nx + c]++] = ei;
     }
+    const size_t w = static_cast<size_t>(nx) + 1;
+    sat.assign(w * (ny + 1), 0);
+    for (int r = 0; r < ny; ++r)
+      for (int c = 0; c < nx; ++c) {
+        const size_t k = static_cast<size_t>(r) * nx + c;
+        sat[(r + 1) * w + c + 1] = (start[k + 1] > start[k]) + sat[r * w + c + 1] +
+                                   sat[(r + 1) * w + c] - sat[r * w + c];
+      }
   }
 };
 
@@ -274,24 +302,29 @@ void Walker::WalkLine(const Walk& w) {
         miss = t0 > t1;
       }
       if (miss) continue;
+      // Every cell the traversal below can visit lies in the box of the
+      // segment padded by the margin (its columns run from p0's to
+      // p0 + d's, its rows between p0 + ta d and p0 + tb d with ta, tb in
+      // [0, 1], less or more the margin): when that box holds no edge, no
+      // candidate is seen and the camera is skipped.
+      if (inside) {
+        const Vec2 q = p0 + d;
+        const int c0 = g.Cell(0, std::min(p0.x(), q.x()) - margin);
+        const int c1 = g.Cell(0, std::max(p0.x(), q.x()) + margin);
+        const int r0 = g.Cell(1, std::min(p0.y(), q.y()) - margin);
+        const int r1 = g.Cell(1, std::max(p0.y(), q.y()) + margin);
+        if (g.Empty(c0, r0, c1, r1)) continue;
+      }
     }
     // The cells along the segment in order, column by column along the
     // longer axis; the segment's end moves nearer at every crossing found.
     const int major = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
     const int minor = 1 - major;
     const double org[2] = {g.x0, g.y0};
-    const int ncell[2] = {g.nx, g.ny};
     const double len = d.norm();
     const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
     double t_end = 1.0;                              // the current end e, in t
-    // clamp(floor(t), 0, n - 1) without the floor: for 0 <= t < n it is the
-    // truncation (and NaN gives 0 as the conversion of floor did).
-    auto cell_of = [&](int k, double v) {
-      const double t = (v - org[k]) * g.inv;
-      if (!(t >= 0)) return 0;
-      if (t >= ncell[k]) return ncell[k] - 1;
-      return static_cast<int>(t);
-    };
+    auto cell_of = [&](int k, double v) { return g.Cell(k, v); };
     const double dmaj = d[major];
     const int c_first = cell_of(major, p0[major] + t0 * dmaj);
     const int c_last = cell_of(major, p0[major] + t1 * dmaj);
