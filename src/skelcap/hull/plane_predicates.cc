@@ -130,12 +130,38 @@ Vec3 IntersectPlanes(const Vec4& p0, const Vec4& p1, const Vec4& p2) {
   Det3(n0, n1, n2, &perm);
   if (std::abs(det) > 1e-3 * perm) {
     // Well conditioned: Gaussian elimination with partial pivoting (backward
-    // stable: the residual is a few ulps).
-    Mat3 m;
-    m.row(0) = n0;
-    m.row(1) = n1;
-    m.row(2) = n2;
-    return m.partialPivLu().solve(Vec3(-p0[3], -p1[3], -p2[3]));
+    // stable: the residual is a few ulps), written out: the same operations
+    // in the same order as Eigen's PartialPivLU<Matrix3d> and its solve
+    // (Eigen 3.4: the first largest pivot, the column divided by it, the
+    // rank-1 update, then the unrolled unit-lower and upper substitutions
+    // with the products of a row summed before the subtraction), so the
+    // same bits (plane_predicates_test compares them), without its generic
+    // set-up (~3 % of the EPVH hull for its ~3.7 k vertices per frame).
+    double m[3][3] = {{n0.x(), n0.y(), n0.z()}, {n1.x(), n1.y(), n1.z()}, {n2.x(), n2.y(), n2.z()}};
+    double r[3] = {-p0[3], -p1[3], -p2[3]};
+    for (int k = 0; k < 2; ++k) {
+      int piv = k;
+      double big = std::abs(m[k][k]);
+      for (int i = k + 1; i < 3; ++i)
+        if (std::abs(m[i][k]) > big) big = std::abs(m[i][k]), piv = i;
+      if (big != 0) {
+        if (piv != k) {
+          for (int j = 0; j < 3; ++j) std::swap(m[k][j], m[piv][j]);
+          std::swap(r[k], r[piv]);
+        }
+        for (int i = k + 1; i < 3; ++i) m[i][k] /= m[k][k];
+      }
+      for (int i = k + 1; i < 3; ++i)
+        for (int j = k + 1; j < 3; ++j) m[i][j] -= m[i][k] * m[k][j];
+    }
+    r[1] -= m[1][0] * r[0];
+    r[2] -= m[2][0] * r[0] + m[2][1] * r[1];
+    r[2] /= m[2][2];
+    r[1] -= m[1][2] * r[2];
+    r[1] /= m[1][1];
+    r[0] -= m[0][1] * r[1] + m[0][2] * r[2];
+    r[0] /= m[0][0];
+    return Vec3(r[0], r[1], r[2]);
   }
   // Nearly dependent normals (Cramer's rule would lose digits): exact minors,
   // rounded once.

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+
+#include <Eigen/LU>
 
 namespace skelcap {
 namespace {
@@ -113,6 +116,42 @@ TEST(PlanePredicates, IntersectionIsAccurateForNearlyDependentPlanes) {
       EXPECT_LT((y - x).norm(), 1e-12);
     }
   }
+}
+
+// IntersectPlanes' well-conditioned branch is Gaussian elimination written
+// out to repeat Eigen's PartialPivLU<Matrix3d> solve operation by operation:
+// the same bits on random planes of every pivot order, on hull-like planes
+// (unit normals, offsets of metres) and on planes near the 1e-3 condition
+// limit where the exact branch takes over.
+TEST(PlanePredicates, IntersectPlanesHasTheBitsOfEigensPartialPivLu) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int compared = 0;
+  for (int it = 0; it < 200000; ++it) {
+    Vec4 p[3];
+    const double squash = it % 3 == 0 ? 1.0 : it % 3 == 1 ? 0.05 : 0.004;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 n(u(rng), u(rng), squash * u(rng));
+      if (it % 2) n.normalize();
+      p[k] << n, 3 * u(rng);
+    }
+    const Vec3 n0 = p[0].head<3>(), n1 = p[1].head<3>(), n2 = p[2].head<3>();
+    const double det = n0.dot(n1.cross(n2));
+    const double perm = std::abs(n0.x()) * (std::abs(n1.y() * n2.z()) + std::abs(n1.z() * n2.y())) +
+                        std::abs(n0.y()) * (std::abs(n1.x() * n2.z()) + std::abs(n1.z() * n2.x())) +
+                        std::abs(n0.z()) * (std::abs(n1.x() * n2.y()) + std::abs(n1.y() * n2.x()));
+    if (!(std::abs(det) > 1.01e-3 * perm)) continue;  // the exact branch
+    Mat3 m;
+    m.row(0) = n0;
+    m.row(1) = n1;
+    m.row(2) = n2;
+    const Vec3 want = m.partialPivLu().solve(Vec3(-p[0][3], -p[1][3], -p[2][3]));
+    const Vec3 got = IntersectPlanes(p[0], p[1], p[2]);
+    ASSERT_EQ(std::memcmp(want.data(), got.data(), sizeof(double) * 3), 0)
+        << it << ": " << want.transpose() << " vs " << got.transpose();
+    ++compared;
+  }
+  EXPECT_GT(compared, 100000);
 }
 
 TEST(PlanePredicates, LinePredicatesAgreeWithTheExactSignsAndDeferNearTies) {
