@@ -12,11 +12,31 @@ namespace skelcap::hull_internal {
 namespace {
 
 // A uniform grid of one camera's contour edges (pixels): cell (cx, cy) holds
-// the edges whose bounding box, padded by `pad`, meets it. CSR layout.
+// the edges whose bounding box, padded by `pad`, meets it. CSR layout, and a
+// summed-area table of the non-empty cells (a box of cells without any edge
+// in one look-up: nearly half of the walks' visits to a camera meet none).
 struct EdgeGrid {
   double x0 = 0, y0 = 0, cell = 1, inv = 1;
   int nx = 0, ny = 0;
   std::vector<int> start, items;
+  std::vector<int> sat;  // (nx + 1) x (ny + 1): non-empty cells below and left
+  // The cell index along axis k (0: x, 1: y) of coordinate v, clamped to
+  // the grid: clamp(floor(t), 0, n - 1) without the floor (for 0 <= t < n
+  // it is the truncation; NaN gives 0 as the conversion of floor did).
+  int Cell(int k, double v) const {
+    const double t = (v - (k == 0 ? x0 : y0)) * inv;
+    const int n = k == 0 ? nx : ny;
+    if (!(t >= 0)) return 0;
+    if (t >= n) return n - 1;
+    return static_cast<int>(t);
+  }
+  // No edge in the cells [c0, c1] x [r0, r1] (inclusive).
+  bool Empty(int c0, int r0, int c1, int r1) const {
+    const size_t w = static_cast<size_t>(nx) + 1;
+    return sat[(r1 + 1) * w + c1 + 1] - sat[r0 * w + c1 + 1] - sat[(r1 + 1) * w + c0] +
+               sat[r0 * w + c0] ==
+           0;
+  }
   void Build(const CamData& cd, double pad) {
     double xa = 1e300, ya = 1e300, xb = -1e300, yb = -1e300, perimeter = 0;
     for (const CamData::Seg& s : cd.segs) {
@@ -54,6 +74,14 @@ struct EdgeGrid {
       for (int r = r0; r <= r1; ++r)
         for (int c = c0; c <= c1; ++c) items[fill[static_cast<size_t>(r) * nx + c]++] = ei;
     }
+    const size_t w = static_cast<size_t>(nx) + 1;
+    sat.assign(w * (ny + 1), 0);
+    for (int r = 0; r < ny; ++r)
+      for (int c = 0; c < nx; ++c) {
+        const size_t k = static_cast<size_t>(r) * nx + c;
+        sat[(r + 1) * w + c + 1] = (start[k + 1] > start[k]) + sat[r * w + c + 1] +
+                                   sat[(r + 1) * w + c] - sat[r * w + c];
+      }
   }
 };
 
@@ -81,11 +109,15 @@ class Walker {
   // At the vertex {p, q, r} (any order), the line p∩q leaving towards the
   // side of r that its faces keep: queued unless walked already.
   void Queue(int p, int q, int r);
+  // Queue with the state *m of the vertex `key` = PackKey(p, q, r) already
+  // looked up (valid: Queue inserts nothing into the map).
+  void QueueAt(uint8_t* m, uint64_t key, int p, int q, int r);
   // The state of the line at a vertex (`key`, the line omitting plane
   // `omit`): kQueued once a walk from there is queued, kArrived once its
   // edge is emitted (by a walk from its other end, or as a viewing edge).
   static constexpr uint8_t kQueued = 1, kArrived = 8;
   uint8_t& Slot(uint64_t key, int omit, uint8_t* bit);
+  static uint8_t BitOf(uint64_t key, int omit);
   bool InsideSide(int f, int g) const { return cs_.InsideSide(f, g); }
   void Problem(const std::string& what) {
     if (problem_.empty()) problem_ = what;
@@ -104,10 +136,14 @@ class Walker {
   std::vector<std::pair<int, FaceEdge>>* out_ = nullptr;
 };
 
-uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
+uint8_t Walker::BitOf(uint64_t key, int omit) {
   int id[3];
   UnpackKey(key, id);
-  *bit = static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
+  return static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
+}
+
+uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
+  *bit = BitOf(key, omit);
   return marks_.At(key);
 }
 
@@ -120,10 +156,14 @@ void Walker::Emit(int a, int b, int x, int y) {
 }
 
 void Walker::Queue(int p, int q, int r) {
-  uint8_t bit;
-  uint8_t& m = Slot(PackKey(p, q, r), r, &bit);
-  if (m & (bit * (kQueued | kArrived))) return;
-  m |= bit * kQueued;
+  const uint64_t key = PackKey(p, q, r);
+  QueueAt(&marks_.At(key), key, p, q, r);
+}
+
+void Walker::QueueAt(uint8_t* m, uint64_t key, int p, int q, int r) {
+  const uint8_t bit = BitOf(key, r);
+  if (*m & (bit * (kQueued | kArrived))) return;
+  *m |= bit * kQueued;
   const int a = std::min(p, q), b = std::max(p, q);
   const auto& planes = cs_.planes;
   if (planes[a].ConeCamera() >= 0 && planes[a].ConeCamera() == planes[b].ConeCamera()) {
@@ -156,10 +196,11 @@ void Walker::Queue(int p, int q, int r) {
 void Walker::WalkLine(const Walk& w) {
   const auto& planes = cs_.planes;
   const int a = w.a, b = w.b, z = w.z, sgn = w.sgn;
-  {
-    uint8_t bit;
-    if (Slot(PackKey(a, b, z), z, &bit) & (bit * kArrived)) return;  // walked from its other end
-  }
+  // The start's state (the map is not changed before the edge is emitted,
+  // so the pointer stays valid until then).
+  uint8_t z_bit;
+  uint8_t* z_mark = &Slot(PackKey(a, b, z), z, &z_bit);
+  if (*z_mark & (z_bit * kArrived)) return;  // walked from its other end
   ++res_->num_lines;
   if (NormalsParallel(planes[a].c, planes[b].c)) {
     Problem("a walked line has parallel planes");
@@ -241,8 +282,15 @@ void Walker::WalkLine(const Walk& w) {
     {
       const double lo[2] = {g.x0 - margin, g.y0 - margin};
       const double hi[2] = {g.x0 + g.nx * g.cell + margin, g.y0 + g.ny * g.cell + margin};
+      // Both ends inside the padded grid (nearly always: the hull projects
+      // into every silhouette): the loop below would leave [0, 1] as it is
+      // (with a <= p0, p1 <= b, rounding is monotonic: (a - p0) / d <= 0
+      // and (b - p0) / d >= 1), so it is skipped.
+      const bool inside = lo[0] <= p0.x() && p0.x() <= hi[0] && lo[1] <= p0.y() &&
+                          p0.y() <= hi[1] && lo[0] <= p1.x() && p1.x() <= hi[0] &&
+                          lo[1] <= p1.y() && p1.y() <= hi[1];
       bool miss = false;
-      for (int k = 0; k < 2 && !miss; ++k) {
+      for (int k = 0; k < 2 && !miss && !inside; ++k) {
         const double o = p0[k], dk = d[k];
         if (std::abs(dk) < 1e-300) {
           miss = o < lo[k] || o > hi[k];
@@ -254,19 +302,29 @@ void Walker::WalkLine(const Walk& w) {
         miss = t0 > t1;
       }
       if (miss) continue;
+      // Every cell the traversal below can visit lies in the box of the
+      // segment padded by the margin (its columns run from p0's to
+      // p0 + d's, its rows between p0 + ta d and p0 + tb d with ta, tb in
+      // [0, 1], less or more the margin): when that box holds no edge, no
+      // candidate is seen and the camera is skipped.
+      if (inside) {
+        const Vec2 q = p0 + d;
+        const int c0 = g.Cell(0, std::min(p0.x(), q.x()) - margin);
+        const int c1 = g.Cell(0, std::max(p0.x(), q.x()) + margin);
+        const int r0 = g.Cell(1, std::min(p0.y(), q.y()) - margin);
+        const int r1 = g.Cell(1, std::max(p0.y(), q.y()) + margin);
+        if (g.Empty(c0, r0, c1, r1)) continue;
+      }
     }
     // The cells along the segment in order, column by column along the
     // longer axis; the segment's end moves nearer at every crossing found.
     const int major = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
     const int minor = 1 - major;
     const double org[2] = {g.x0, g.y0};
-    const int ncell[2] = {g.nx, g.ny};
     const double len = d.norm();
     const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
     double t_end = 1.0;                              // the current end e, in t
-    auto cell_of = [&](int k, double v) {
-      return std::clamp(static_cast<int>(std::floor((v - org[k]) * g.inv)), 0, ncell[k] - 1);
-    };
+    auto cell_of = [&](int k, double v) { return g.Cell(k, v); };
     const double dmaj = d[major];
     const int c_first = cell_of(major, p0[major] + t0 * dmaj);
     const int c_last = cell_of(major, p0[major] + t1 * dmaj);
@@ -277,13 +335,19 @@ void Walker::WalkLine(const Walk& w) {
     // The current segment [p0, p1] for the pre-test (renewed when p1 moves).
     Vec2 dd = p1 - p0;
     double l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
+    // The parameter of the column boundary shared with the next column
+    // (the same expression either way, so one division per column).
+    double u_shared = 0;
     for (int c = c_first;; c += step) {
       // The t range of the segment in column c (all of it when d is ~0 on
       // the major axis), padded by the margin.
       double ta = t0, tb = t1;
       if (std::abs(dmaj) > 1e-300) {
-        const double u0 = (org[major] + c * g.cell - p0[major]) / dmaj;
-        const double u1 = (org[major] + (c + 1) * g.cell - p0[major]) / dmaj;
+        auto boundary = [&](int k) { return (org[major] + k * g.cell - p0[major]) / dmaj; };
+        const bool first = c == c_first;
+        const double u0 = step < 0 || first ? boundary(c) : u_shared;
+        const double u1 = step > 0 || first ? boundary(c + 1) : u_shared;
+        u_shared = step > 0 ? u1 : u0;
         ta = std::max(t0, std::min(u0, u1) - tm), tb = std::min(t1, std::max(u0, u1) + tm);
       }
       if (ta > t_end + tm) break;
@@ -354,14 +418,15 @@ void Walker::WalkLine(const Walk& w) {
   } else {
     Emit(a, b, e, z);
   }
-  // The far vertex {a, b, e}: this line is done there; its other two start.
-  {
-    uint8_t bit;
-    Slot(PackKey(a, b, e), e, &bit) |= bit * kArrived;
-    Slot(PackKey(a, b, z), z, &bit) |= bit * kArrived;
-  }
-  Queue(a, e, b);
-  Queue(b, e, a);
+  // The far vertex {a, b, e}: this line is done there; its other two start
+  // (one map look-up for the three lines there).
+  *z_mark |= z_bit * kArrived;
+  const uint64_t ke = PackKey(a, b, e);
+  uint8_t e_bit;
+  uint8_t& e_mark = Slot(ke, e, &e_bit);
+  e_mark |= e_bit * kArrived;
+  QueueAt(&e_mark, ke, a, e, b);
+  QueueAt(&e_mark, ke, b, e, a);
 }
 
 bool Walker::Run(const std::vector<LineEdge>& viewing,
