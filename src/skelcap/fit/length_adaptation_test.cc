@@ -265,6 +265,65 @@ TEST(LengthAdaptationTest, TheFramesBeforeTheAdaptationAreFittedAgainOnTheAdapte
   EXPECT_THROW(ReviseResult(results[4].revised[0], 4, &results[1]), Error);
 }
 
+// TrackerOptions::revise_start_facing: a start tracked turned round (the
+// body's heading 180 degrees off: the walk's 10 % seed 14 on the size bench)
+// is initialized again on the revising frame and faces forward from there;
+// the frames before it are fitted again from that pose. Frames 0-3 are
+// tracked, then the tracker's state is turned round about the vertical
+// through the pelvis, as if the start had chosen the mirrored heading.
+TEST(LengthAdaptationTest, AStartTurnedRoundIsTurnedBackOnTheRevisingFrame) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(model, &frames, &poses, 6, 1);
+  const auto heading_error = [&](const TrackResult& r, int f) {
+    return std::abs(std::remainder(Pose::FromParams(r.params).Heading() - poses[f].Heading(),
+                                   2.0 * M_PI));
+  };
+  const auto turned = [&](bool revise_facing, std::vector<TrackResult>* results) {
+    TrackerOptions options;
+    options.revise_start_facing = revise_facing;
+    Tracker first(model, options);
+    for (int f = 0; f < 4; ++f) results->push_back(first.Step(frames[f]));
+    TrackerState st = first.state();
+    EXPECT_TRUE(st.revise_due);
+    const Mat3 half_turn = Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix();
+    st.last.world_from_body.rotation = half_turn * st.last.world_from_body.rotation;
+    st.have_before_last = false;
+    Kinematics kin;
+    model.Forward(st.last, &kin);
+    st.last_joints = model.Joints(kin);
+    st.travel.clear();
+    st.recent_log_likelihoods.clear();  // no running median yet: as at the start
+    Tracker tracker(model, options);
+    tracker.Restore(st);
+    for (size_t f = 4; f < frames.size(); ++f) results->push_back(tracker.Step(frames[f]));
+  };
+  std::vector<TrackResult> off, on;
+  turned(false, &off);
+  turned(true, &on);
+  for (int f = 0; f < 4; ++f) EXPECT_LT(heading_error(on[f], f), 0.2) << f;  // tracked forward
+  // Without the check the turned body is tracked on, "tracked".
+  EXPECT_EQ(off[4].status, FrameStatus::kTracked);
+  EXPECT_GT(heading_error(off[4], 4), 0.5 * M_PI);
+  EXPECT_GT(heading_error(off[5], 5), 0.5 * M_PI);
+  // With it frame 4 is re-initialized facing forward, and so is frame 5.
+  std::printf("frame 4 heading error: %.0f deg held, %.0f deg with the check (%s)\n",
+              heading_error(off[4], 4) * 180.0 / M_PI, heading_error(on[4], 4) * 180.0 / M_PI,
+              on[4].message.c_str());
+  EXPECT_EQ(on[4].status, FrameStatus::kReinitialized);
+  EXPECT_LT(heading_error(on[4], 4), 0.2);
+  EXPECT_LT(heading_error(on[5], 5), 0.2);
+  EXPECT_GT(on[4].fit.log_likelihood, off[4].fit.log_likelihood);
+  // The start is fitted again from the re-initialized pose.
+  ASSERT_EQ(on[4].revised.size(), 4u);
+  for (int f = 0; f < 4; ++f) {
+    TrackResult revised = on[f];
+    ReviseResult(on[4].revised[f], 4, &revised);
+    EXPECT_LT(heading_error(revised, f), 0.2) << f;
+  }
+}
+
 // LengthAdaptOptions::segments and ::symmetric: the segments not named keep
 // their length exactly, a left/right pair shares one factor, and the named
 // ones come back towards the truth (a model with the spine 20 % too long,

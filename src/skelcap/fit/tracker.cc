@@ -735,6 +735,23 @@ void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
   result->revised.assign(revised.rbegin(), revised.rend());
 }
 
+void Tracker::ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                           TrackResult* result) {
+  fitter_.SetAnglePriorMean(nullptr);
+  const InitResult init = InitializePose(model_, points, options_.init);
+  result->candidates_tried += init.num_candidates;
+  // Only a body turned round (more than 90 degrees) replaces the tracked one.
+  if (std::cos(init.pose.Heading() - pose->Heading()) >= 0.0) return;
+  const double init_ll = PoseLogLikelihood(model_, points, options_.fit, init.pose);
+  if (init_ll <= fit->log_likelihood) return;
+  *pose = init.pose;
+  *fit = fitter_.Fit(points, options_.fit, pose);
+  result->status = FrameStatus::kReinitialized;
+  result->message = "the start faced the other way; re-initialized on the adapted model";
+  Check(points, *pose, *fit, result);
+  result->too_fast = false;
+}
+
 void Tracker::UpdateRevision(const std::vector<Vec3>& points, const Pose* pose,
                              TrackResult* result) {
   if (!revise_open_) return;
@@ -1206,6 +1223,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
         // pose that was wrong: do not count it against the new one.
         result.too_fast = false;
       }
+    }
+    if (options_.revise_start_facing && revise_open_ && revise_due_ &&
+        result.status != FrameStatus::kReinitialized) {
+      ReviseFacing(points, &pose, &fit, &result);
     }
     if (result.status == FrameStatus::kTracked &&
         (result.low_likelihood || result.too_fast || result.walking_backwards)) {

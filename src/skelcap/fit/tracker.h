@@ -354,6 +354,19 @@ struct TrackerOptions {
   // carried back loses 0.048-0.10: 0.04 keeps the first, not the second;
   // a value fitted to those runs.
   double revise_start_max_loss_nats = 0.04;
+  // The start's facing chosen again on the frame that fits the start again
+  // (revise_start): the automatic initialization runs once more on that
+  // frame's points, on the model in use (the adapted one); when its body
+  // faces more than 90 degrees away from the tracked one and explains the
+  // points better (per point, under the tracking fit's mixture), the frame
+  // is re-initialized from it and the start is fitted again from there.
+  // A standing start is nearly symmetric front to back: on a model 10 %
+  // off the start chose the body turned round (the walk, 10 % seed 14: 73
+  // frames "tracked" facing backwards, the head 46-52 degrees off, until
+  // the person had walked far enough for the travel check at frame 73);
+  // docs/results/size.md, session 14. A start facing the same way leaves
+  // the track unchanged (one initialization's cost). Needs revise_start.
+  bool revise_start_facing = true;
   void Check() const;
 };
 
@@ -529,6 +542,9 @@ class Tracker {
   // the window past its length; sets result->revisable.
   void UpdateRevision(const std::vector<Vec3>& points, const Pose* pose, TrackResult* result);
   void ReviseWindow(const Pose& pose, TrackResult* result);
+  // TrackerOptions::revise_start_facing, on the revising frame.
+  void ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                    TrackResult* result);
   // Closes the revision window: nothing is fitted again from now on.
   void CloseRevision();
 

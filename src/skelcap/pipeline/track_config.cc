@@ -316,6 +316,9 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "revise_start_max_loss_nats", &t.revise_start_max_loss_nats,
            "revise_start: a frame fitted again is kept unless its log-likelihood per point is "
            "more than this below its first fit's");
+  b.Bool("tracker", "revise_start_facing", &t.revise_start_facing,
+         "revise_start: the revising frame is initialized again on the model in use; a body "
+         "facing the other way that explains the points better re-initializes it");
   b.Int("tracker", "adapt_rounds", &t.adapt.rounds, "length adaptation: pose fits + length steps");
   b.Double("tracker", "adapt_prior_sigma", &t.adapt.prior_sigma,
            "length adaptation: sigma of each log length factor towards the starting model");
