@@ -267,10 +267,11 @@ TEST(LengthAdaptationTest, TheFramesBeforeTheAdaptationAreFittedAgainOnTheAdapte
 
 // TrackerOptions::revise_start_facing: a start tracked turned round (the
 // body's heading 180 degrees off: the walk's 10 % seed 14 on the size bench)
-// is initialized again on the revising frame and faces forward from there;
-// the frames before it are fitted again from that pose. Frames 0-3 are
+// is initialized again on the revising frame (4) and faces forward from
+// there; the frames before it are fitted again from that pose. Frame 0 is
 // tracked, then the tracker's state is turned round about the vertical
-// through the pelvis, as if the start had chosen the mirrored heading.
+// through the pelvis, as if the start had chosen the mirrored heading, and
+// frames 1-3 are tracked so.
 TEST(LengthAdaptationTest, AStartTurnedRoundIsTurnedBackOnTheRevisingFrame) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   std::vector<std::vector<Vec3>> frames;
@@ -284,26 +285,29 @@ TEST(LengthAdaptationTest, AStartTurnedRoundIsTurnedBackOnTheRevisingFrame) {
     TrackerOptions options;
     options.revise_start_facing = revise_facing;
     Tracker first(model, options);
-    for (int f = 0; f < 4; ++f) results->push_back(first.Step(frames[f]));
+    results->push_back(first.Step(frames[0]));
     TrackerState st = first.state();
-    EXPECT_TRUE(st.revise_due);
     const Mat3 half_turn = Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix();
     st.last.world_from_body.rotation = half_turn * st.last.world_from_body.rotation;
+    for (Pose& p : st.adapt_poses) p = st.last;
     st.have_before_last = false;
     Kinematics kin;
     model.Forward(st.last, &kin);
     st.last_joints = model.Joints(kin);
     st.travel.clear();
-    st.recent_log_likelihoods.clear();  // no running median yet: as at the start
     Tracker tracker(model, options);
     tracker.Restore(st);
-    for (size_t f = 4; f < frames.size(); ++f) results->push_back(tracker.Step(frames[f]));
+    for (size_t f = 1; f < frames.size(); ++f) results->push_back(tracker.Step(frames[f]));
   };
   std::vector<TrackResult> off, on;
   turned(false, &off);
   turned(true, &on);
-  for (int f = 0; f < 4; ++f) EXPECT_LT(heading_error(on[f], f), 0.2) << f;  // tracked forward
-  // Without the check the turned body is tracked on, "tracked".
+  EXPECT_LT(heading_error(on[0], 0), 0.2);
+  for (int f = 1; f < 4; ++f) {  // tracked turned round, "tracked"
+    EXPECT_GT(heading_error(on[f], f), 0.5 * M_PI) << f;
+    EXPECT_EQ(on[f].status, FrameStatus::kTracked) << f;
+  }
+  // Without the check the turned body is tracked on.
   EXPECT_EQ(off[4].status, FrameStatus::kTracked);
   EXPECT_GT(heading_error(off[4], 4), 0.5 * M_PI);
   EXPECT_GT(heading_error(off[5], 5), 0.5 * M_PI);
@@ -315,13 +319,37 @@ TEST(LengthAdaptationTest, AStartTurnedRoundIsTurnedBackOnTheRevisingFrame) {
   EXPECT_LT(heading_error(on[4], 4), 0.2);
   EXPECT_LT(heading_error(on[5], 5), 0.2);
   EXPECT_GT(on[4].fit.log_likelihood, off[4].fit.log_likelihood);
-  // The start is fitted again from the re-initialized pose.
+  // The start is fitted again from the re-initialized pose: forward.
   ASSERT_EQ(on[4].revised.size(), 4u);
   for (int f = 0; f < 4; ++f) {
     TrackResult revised = on[f];
     ReviseResult(on[4].revised[f], 4, &revised);
     EXPECT_LT(heading_error(revised, f), 0.2) << f;
   }
+}
+
+// ... but only when the frames before it agree: a revising frame whose
+// points alone say the body is turned round (here frame 4's points turned
+// half round about the vertical through the pelvis, one frame of bad masks)
+// leaves the track facing as frames 0-3 did (noise_strong's frame 4 on the
+// bench: +0.09 nats/point on the frame, -0.10 on the frames before it).
+TEST(LengthAdaptationTest, OneFrameTurnedRoundDoesNotTurnTheStart) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> poses;
+  WalkFrames(model, &frames, &poses, 6, 1);
+  const Vec3 pelvis = poses[4].world_from_body.translation;
+  const Mat3 half_turn = Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix();
+  for (Vec3& x : frames[4]) x = pelvis + half_turn * (x - pelvis);
+  Tracker tracker(model, TrackerOptions());
+  std::vector<TrackResult> results;
+  for (size_t f = 0; f < frames.size(); ++f) results.push_back(tracker.Step(frames[f]));
+  std::printf("frame 4: %s\n", results[4].message.c_str());
+  EXPECT_NE(results[4].message.find("a body turned round was more likely"), std::string::npos);
+  EXPECT_NE(results[4].status, FrameStatus::kReinitialized);
+  const double turned = std::abs(std::remainder(
+      Pose::FromParams(results[4].params).Heading() - poses[4].Heading(), 2.0 * M_PI));
+  EXPECT_LT(turned, 0.5 * M_PI);  // still facing as frames 0-3 did
 }
 
 // LengthAdaptOptions::segments and ::symmetric: the segments not named keep

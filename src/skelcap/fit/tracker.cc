@@ -706,18 +706,18 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
   adapt_poses_.assign(adapt_poses_.size(), Pose());
 }
 
-void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
+std::vector<TrackResult::Revision> Tracker::FitWindowAgain(const Pose& pose) {
   const std::vector<double>* radii = fitter_.point_radii();
   Pose next = pose;
   JointAngles mean;
-  std::vector<TrackResult::Revision> revised;
+  std::vector<TrackResult::Revision> fits(revise_points_.size());
   for (size_t i = revise_points_.size(); i-- > 0;) {
     Pose p = next;
     mean = next.angles;
     fitter_.SetAnglePriorMean(&mean);
     fitter_.SetPointRadii(revise_radii_[i].empty() ? nullptr : &revise_radii_[i]);
     TrackResult filled;
-    TrackResult::Revision r;
+    TrackResult::Revision& r = fits[i];
     r.fit = fitter_.Fit(revise_points_[i], options_.fit, &p);
     Fill(p, &filled);
     r.frame = revise_frames_[i];
@@ -726,13 +726,20 @@ void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
     r.segment_end = filled.segment_end;
     r.joints = filled.joints;
     r.length_factors = length_factors_;
-    if (r.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
-      revised.push_back(r);
     next = p;
   }
   fitter_.SetAnglePriorMean(nullptr);
   fitter_.SetPointRadii(radii);
-  result->revised.assign(revised.rbegin(), revised.rend());
+  return fits;
+}
+
+void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
+  const std::vector<TrackResult::Revision> fits = FitWindowAgain(pose);
+  result->revised.clear();
+  for (size_t i = 0; i < fits.size(); ++i) {
+    if (fits[i].fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
+      result->revised.push_back(fits[i]);
+  }
 }
 
 void Tracker::ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
@@ -744,10 +751,28 @@ void Tracker::ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSumma
   if (std::cos(init.pose.Heading() - pose->Heading()) >= 0.0) return;
   const double init_ll = PoseLogLikelihood(model_, points, options_.fit, init.pose);
   if (init_ll <= fit->log_likelihood) return;
-  *pose = init.pose;
-  *fit = fitter_.Fit(points, options_.fit, pose);
+  // More likely on this frame; it must also explain the frames before it
+  // better than their first fits (on average per point): one frame of noisy
+  // masks can prefer a body turned round (noise_strong's frame 4, +0.09).
+  Pose turned = init.pose;
+  const FitSummary turned_fit = fitter_.Fit(points, options_.fit, &turned);
+  const std::vector<TrackResult::Revision> fits = FitWindowAgain(turned);
+  double gain = 0.0;
+  for (size_t i = 0; i < fits.size(); ++i) gain += fits[i].fit.log_likelihood - revise_ll_[i];
+  if (!fits.empty()) gain /= static_cast<double>(fits.size());
+  std::ostringstream os;
+  os.precision(3);
+  os << "frame " << std::showpos << turned_fit.log_likelihood - fit->log_likelihood
+     << ", the frames before it " << gain << std::noshowpos << " nats/point";
+  if (fits.empty() || gain <= 0.0) {
+    result->message += "; a body turned round was more likely (" + os.str() + "), kept";
+    return;
+  }
+  *pose = turned;
+  *fit = turned_fit;
   result->status = FrameStatus::kReinitialized;
-  result->message = "the start faced the other way; re-initialized on the adapted model";
+  result->message =
+      "the start faced the other way (" + os.str() + "); re-initialized on the adapted model";
   Check(points, *pose, *fit, result);
   result->too_fast = false;
 }

@@ -358,8 +358,10 @@ struct TrackerOptions {
   // (revise_start): the automatic initialization runs once more on that
   // frame's points, on the model in use (the adapted one); when its body
   // faces more than 90 degrees away from the tracked one and explains the
-  // points better (per point, under the tracking fit's mixture), the frame
-  // is re-initialized from it and the start is fitted again from there.
+  // points better (per point, under the tracking fit's mixture), and the
+  // earlier frames fitted again from it are on average more likely than
+  // their first fits, the frame is re-initialized from it and the start is
+  // fitted again from there.
   // A standing start is nearly symmetric front to back: on a model 10 %
   // off the start chose the body turned round (the walk, 10 % seed 14: 73
   // frames "tracked" facing backwards, the head 46-52 degrees off, until
@@ -542,6 +544,9 @@ class Tracker {
   // the window past its length; sets result->revisable.
   void UpdateRevision(const std::vector<Vec3>& points, const Pose* pose, TrackResult* result);
   void ReviseWindow(const Pose& pose, TrackResult* result);
+  // Every frame of the revision window fitted again backwards from `pose`
+  // (window order; ReviseWindow keeps those within the loss margin).
+  std::vector<TrackResult::Revision> FitWindowAgain(const Pose& pose);
   // TrackerOptions::revise_start_facing, on the revising frame.
   void ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
                     TrackResult* result);

@@ -528,6 +528,10 @@ TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
     options.likelihood_drop = 0.0;
     options.max_root_speed_mps = 0.0;
     options.max_joint_speed_mps = 0.0;
+    // The start's facing chosen again on the revising frame (frame 4, the
+    // frame after the length adaptation) turns this body round there, in
+    // both runs: this test is the travel check's.
+    options.revise_start_facing = false;
     if (!check) options.backwards_window_s = 0.0;
     std::mt19937 rng(11);
     Tracker tracker(model, options);
