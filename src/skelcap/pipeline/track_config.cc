@@ -318,7 +318,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "more than this below its first fit's");
   b.Bool("tracker", "revise_start_facing", &t.revise_start_facing,
          "revise_start: the revising frame is initialized again on the model in use; a body "
-         "facing the other way that explains the points better re-initializes it");
+         "facing the other way that explains its points and (on average) the earlier frames "
+         "fitted again from it better re-initializes it");
   b.Int("tracker", "adapt_rounds", &t.adapt.rounds, "length adaptation: pose fits + length steps");
   b.Double("tracker", "adapt_prior_sigma", &t.adapt.prior_sigma,
            "length adaptation: sigma of each log length factor towards the starting model");
