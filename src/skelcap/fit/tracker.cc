@@ -706,11 +706,11 @@ void Tracker::AdaptLengths(const std::vector<Vec3>& points, Pose* pose, FitSumma
   adapt_poses_.assign(adapt_poses_.size(), Pose());
 }
 
-void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
+std::vector<TrackResult::Revision> Tracker::FitWindowAgain(const Pose& pose) {
   const std::vector<double>* radii = fitter_.point_radii();
   Pose next = pose;
   JointAngles mean;
-  std::vector<TrackResult::Revision> revised;
+  std::vector<TrackResult::Revision> fits(revise_points_.size());
   for (size_t i = revise_points_.size(); i-- > 0;) {
     Pose p = next;
     mean = next.angles;
@@ -720,13 +720,57 @@ void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
     filled.fit = fitter_.Fit(revise_points_[i], options_.fit, &p);
     Fill(p, &filled);
     filled.length_factors = length_factors_;
-    if (filled.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
-      revised.push_back({revise_frames_[i], filled});
+    fits[i] = {revise_frames_[i], filled};
     next = p;
   }
   fitter_.SetAnglePriorMean(nullptr);
   fitter_.SetPointRadii(radii);
-  result->revised.assign(revised.rbegin(), revised.rend());
+  return fits;
+}
+
+void Tracker::ReviseWindow(const Pose& pose, TrackResult* result) {
+  const std::vector<TrackResult::Revision> fits = FitWindowAgain(pose);
+  result->revised.clear();
+  for (size_t i = 0; i < fits.size(); ++i) {
+    if (fits[i].pose.fit.log_likelihood >= revise_ll_[i] - options_.revise_start_max_loss_nats)
+      result->revised.push_back(fits[i]);
+  }
+}
+
+void Tracker::ReviseFacing(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                           TrackResult* result) {
+  fitter_.SetAnglePriorMean(nullptr);
+  const InitResult init = InitializePose(model_, points, options_.init);
+  result->candidates_tried += init.num_candidates;
+  // Only a body turned round (more than 90 degrees) replaces the tracked one.
+  if (std::cos(init.pose.Heading() - pose->Heading()) >= 0.0) return;
+  const double init_ll = PoseLogLikelihood(model_, points, options_.fit, init.pose);
+  if (init_ll <= fit->log_likelihood) return;
+  // More likely on this frame; it must also explain the frames before it
+  // better than their first fits (on average per point): one frame of noisy
+  // masks can prefer a body turned round (noise_strong's frame 4, +0.09).
+  Pose turned = init.pose;
+  const FitSummary turned_fit = fitter_.Fit(points, options_.fit, &turned);
+  const std::vector<TrackResult::Revision> fits = FitWindowAgain(turned);
+  double gain = 0.0;
+  for (size_t i = 0; i < fits.size(); ++i)
+    gain += fits[i].pose.fit.log_likelihood - revise_ll_[i];
+  if (!fits.empty()) gain /= static_cast<double>(fits.size());
+  std::ostringstream os;
+  os.precision(3);
+  os << "frame " << std::showpos << turned_fit.log_likelihood - fit->log_likelihood
+     << ", the frames before it " << gain << std::noshowpos << " nats/point";
+  if (fits.empty() || gain <= 0.0) {
+    result->message += "; a body turned round was more likely (" + os.str() + "), kept";
+    return;
+  }
+  *pose = turned;
+  *fit = turned_fit;
+  result->status = FrameStatus::kReinitialized;
+  result->message =
+      "the start faced the other way (" + os.str() + "); re-initialized on the adapted model";
+  Check(points, *pose, *fit, result);
+  result->too_fast = false;
 }
 
 void Tracker::UpdateRevision(const std::vector<Vec3>& points, const Pose* pose,
@@ -1195,6 +1239,10 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
         // pose that was wrong: do not count it against the new one.
         result.too_fast = false;
       }
+    }
+    if (options_.revise_start_facing && revise_open_ && revise_due_ &&
+        result.status != FrameStatus::kReinitialized) {
+      ReviseFacing(points, &pose, &fit, &result);
     }
     if (result.status == FrameStatus::kTracked &&
         (result.low_likelihood || result.too_fast || result.walking_backwards)) {
