@@ -592,6 +592,51 @@ std::vector<int> ThinPointIndices(int n, int budget) {
   return idx;
 }
 
+namespace {
+
+// The 21 low bits of v spread to every third bit (bit i to bit 3 i).
+uint64_t SpreadBits21(uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+std::vector<int> SpatialOrder(const std::vector<Vec3>& points) {
+  const size_t n = points.size();
+  std::vector<int> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+  if (n == 0) return order;
+  Vec3 lo = points[0];
+  for (const Vec3& p : points) lo = lo.cwiseMin(p);
+  constexpr double kCell = 1e-3;  // m
+  constexpr double kMaxCell = double((1 << 21) - 1);
+  std::vector<uint64_t> key(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = std::min(std::floor((points[i][a] - lo[a]) / kCell), kMaxCell);
+      code |= SpreadBits21(static_cast<uint64_t>(std::max(c, 0.0))) << a;
+    }
+    key[i] = code;
+  }
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    if (key[a] != key[b]) return key[a] < key[b];
+    const Vec3& p = points[a];
+    const Vec3& q = points[b];
+    if (p.x() != q.x()) return p.x() < q.x();
+    if (p.y() != q.y()) return p.y() < q.y();
+    if (p.z() != q.z()) return p.z() < q.z();
+    return a < b;
+  });
+  return order;
+}
+
 const char* FrameStatusName(FrameStatus s) {
   switch (s) {
     case FrameStatus::kNotRun:
@@ -1067,7 +1112,9 @@ const std::vector<Vec3>& Tracker::ApplyBudget(const std::vector<Vec3>& points,
                                               const std::vector<double>** radii) {
   const int n = static_cast<int>(points.size());
   if (options_.max_fit_points <= 0 || n <= options_.max_fit_points) return points;
-  const std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
+  const std::vector<int> order = SpatialOrder(points);
+  std::vector<int> keep = ThinPointIndices(n, options_.max_fit_points);
+  for (int& k : keep) k = order[static_cast<size_t>(k)];
   thin_points_.resize(keep.size());
   for (size_t k = 0; k < keep.size(); ++k) thin_points_[k] = points[static_cast<size_t>(keep[k])];
   if (*radii != nullptr) {

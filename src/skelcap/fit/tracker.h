@@ -297,10 +297,10 @@ struct TrackerOptions {
   bool floor_from_top = true;
   double floor_from_top_tolerance_m = 0.08;
   // Point budget: a frame with more points is tracked on max_fit_points of
-  // them, every (n / max_fit_points)-th in their order (ThinPoints: the
-  // medial points come in the triangulation's spatial order, so this is an
-  // even spread that keeps their distribution, hence the mixture's weights
-  // and the log-likelihood per point). The support thresholds given in
+  // them, every (n / max_fit_points)-th in a spatial order of the set
+  // (SpatialOrder: an even spread that keeps their distribution, hence the
+  // mixture's weights and the log-likelihood per point, and the same subset
+  // whatever order the points come in). The support thresholds given in
   // points (min_limb_support, InitOptions::min_limb_support,
   // FitOptions::limb_rescue_min_points) shrink by the share kept. The fit's
   // time is linear in the points: the real seated capture (data/real/uu-4cam,
@@ -376,6 +376,14 @@ struct TrackerOptions {
 // (all of them when n <= budget or budget <= 0): floor(k n / budget) for k =
 // 0 .. budget - 1, increasing.
 std::vector<int> ThinPointIndices(int n, int budget);
+
+// The points' indices in a spatial order that depends on the set only, not
+// on the order they come in: by the Morton (Z-order) key of their 1 mm grid
+// cell from the points' lower corner, ties by x, y, z, then index. The
+// point budget thins in this order (TrackerOptions::max_fit_points), so the
+// same points give the same fit whatever produced them (the two hull methods
+// give the real capture's medial points in different orders).
+std::vector<int> SpatialOrder(const std::vector<Vec3>& points);
 
 // How much taller (m) the model stands at `pose` than the person the points
 // show: the height of the head primitive's far end (its end plus the head's

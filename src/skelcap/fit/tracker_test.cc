@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -650,6 +651,52 @@ TEST(TrackerTest, APointBudgetFitsAnEvenShareAndScalesTheSupportThresholds) {
   // Unscaled, the threshold would have flagged the weakest limb.
   std::printf("weakest head/limb support of the thinned frames: %.1f points\n", thin_weakest);
   EXPECT_LT(thin_weakest, budget.min_limb_support);
+}
+
+// The budget's subset depends on the points, not on their order: the same
+// frames shuffled give bit for bit the same track (the real capture's medial
+// points come in another order from each hull method).
+TEST(TrackerTest, APointBudgetKeepsTheSameSubsetWhateverTheOrder) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  std::mt19937 rng(5);
+  PointSamplingOptions dense;
+  dense.num_points = 2400;
+  const WalkOptions walk;
+  TrackerOptions options;
+  options.max_fit_points = 700;
+  Tracker a(model, options), b(model, options);
+  for (int f = 0; f < 3; ++f) {
+    std::vector<Vec3> points =
+        SampleMedialPoints(model, SyntheticWalkPose(model, walk, f), dense, &rng);
+    std::vector<double> radii(points.size());
+    for (size_t i = 0; i < points.size(); ++i) radii[i] = 0.03 + 1e-5 * static_cast<double>(i);
+    std::vector<size_t> perm(points.size());
+    for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+    std::shuffle(perm.begin(), perm.end(), rng);
+    std::vector<Vec3> shuffled(points.size());
+    std::vector<double> shuffled_radii(points.size());
+    for (size_t i = 0; i < perm.size(); ++i) {
+      shuffled[i] = points[perm[i]];
+      shuffled_radii[i] = radii[perm[i]];
+    }
+    const TrackResult ra = a.Step(points, radii);
+    const TrackResult rb = b.Step(shuffled, shuffled_radii);
+    ASSERT_TRUE(ra.has_pose && rb.has_pose) << f;
+    EXPECT_EQ(ra.fit.num_points, 700) << f;
+    EXPECT_EQ(ra.params, rb.params) << f << ": " << ra.BriefReport() << " / " << rb.BriefReport();
+  }
+  // SpatialOrder itself: a permutation, the same point sequence for both.
+  const std::vector<Vec3> points =
+      SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), dense, &rng);
+  const std::vector<Vec3> reversed(points.rbegin(), points.rend());
+  const std::vector<int> oa = SpatialOrder(points), ob = SpatialOrder(reversed);
+  ASSERT_EQ(oa.size(), points.size());
+  std::vector<int> seen(points.size(), 0);
+  for (size_t k = 0; k < oa.size(); ++k) {
+    ++seen[static_cast<size_t>(oa[k])];
+    EXPECT_EQ(points[static_cast<size_t>(oa[k])], reversed[static_cast<size_t>(ob[k])]) << k;
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(points.size()));
 }
 
 TEST(TrackerTest, BadOptionsThrow) {
