@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -599,16 +600,25 @@ TEST(TrackerTest, ThinPointIndicesSpreadTheBudgetEvenly) {
 // budget (3000 points, 750) is fitted on the budget, gives the pose the full frame gives, and
 // judges a limb's support by the share kept (a quarter of the points carry
 // a quarter of the support: unscaled, the weakest limb would be flagged).
+// Frames 0 .. num_frames - 1 of the synthetic walk, num_points medial
+// points each, drawn in turn from one generator seeded with `seed`.
+std::vector<std::vector<Vec3>> DenseWalkFrames(const BodyModel& model, uint32_t seed,
+                                               int num_points, int num_frames) {
+  std::mt19937 rng(seed);
+  PointSamplingOptions dense;
+  dense.num_points = num_points;
+  std::vector<std::vector<Vec3>> frames;
+  for (int f = 0; f < num_frames; ++f) {
+    frames.push_back(
+        SampleMedialPoints(model, SyntheticWalkPose(model, WalkOptions(), f), dense, &rng));
+  }
+  return frames;
+}
+
 TEST(TrackerTest, APointBudgetFitsAnEvenShareAndScalesTheSupportThresholds) {
   const BodyModel model(ModelSpec::Default(), 1.75);
-  std::mt19937 rng(11);
-  PointSamplingOptions dense;
-  dense.num_points = 3000;
   const WalkOptions walk;
-  std::vector<std::vector<Vec3>> frames;
-  for (int f = 0; f < 3; ++f) {
-    frames.push_back(SampleMedialPoints(model, SyntheticWalkPose(model, walk, f), dense, &rng));
-  }
+  const std::vector<std::vector<Vec3>> frames = DenseWalkFrames(model, 11, 3000, 3);
   TrackerOptions all;
   all.max_fit_points = 0;
   all.min_support_ratio = 0.0;
@@ -658,16 +668,13 @@ TEST(TrackerTest, APointBudgetFitsAnEvenShareAndScalesTheSupportThresholds) {
 // points come in another order from each hull method).
 TEST(TrackerTest, APointBudgetKeepsTheSameSubsetWhateverTheOrder) {
   const BodyModel model(ModelSpec::Default(), 1.75);
+  const std::vector<std::vector<Vec3>> frames = DenseWalkFrames(model, 5, 2400, 3);
   std::mt19937 rng(5);
-  PointSamplingOptions dense;
-  dense.num_points = 2400;
-  const WalkOptions walk;
   TrackerOptions options;
   options.max_fit_points = 700;
   Tracker a(model, options), b(model, options);
   for (int f = 0; f < 3; ++f) {
-    std::vector<Vec3> points =
-        SampleMedialPoints(model, SyntheticWalkPose(model, walk, f), dense, &rng);
+    const std::vector<Vec3>& points = frames[static_cast<size_t>(f)];
     std::vector<double> radii(points.size());
     for (size_t i = 0; i < points.size(); ++i) radii[i] = 0.03 + 1e-5 * static_cast<double>(i);
     std::vector<size_t> perm(points.size());
@@ -686,8 +693,7 @@ TEST(TrackerTest, APointBudgetKeepsTheSameSubsetWhateverTheOrder) {
     EXPECT_EQ(ra.params, rb.params) << f << ": " << ra.BriefReport() << " / " << rb.BriefReport();
   }
   // SpatialOrder itself: a permutation, the same point sequence for both.
-  const std::vector<Vec3> points =
-      SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), dense, &rng);
+  const std::vector<Vec3>& points = frames[0];
   const std::vector<Vec3> reversed(points.rbegin(), points.rend());
   const std::vector<int> oa = SpatialOrder(points), ob = SpatialOrder(reversed);
   ASSERT_EQ(oa.size(), points.size());
