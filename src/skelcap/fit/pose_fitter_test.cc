@@ -17,6 +17,15 @@
 namespace skelcap {
 namespace {
 
+// Files in fit/testdata: a frame's medial points (PLY) and the first row of
+// a joint table.
+std::filesystem::path TestData(const char* name) {
+  return std::filesystem::path(__FILE__).parent_path() / "testdata" / name;
+}
+JointPositions TestDataJoints(const char* name) {
+  return *ReadJointTable(TestData(name)).rows.at(0).joints;
+}
+
 double MeanJointError(const BodyModel& model, const Pose& a, const BodyModel& truth_model,
                       const Pose& truth) {
   Kinematics ka, kb;
@@ -217,13 +226,9 @@ TEST(SyntheticPointsTest, WalkStaysInsideTheJointLimits) {
 // to the outlier class. The limb rescue finds that line of thin unexplained
 // points from the elbow and takes the forearm there.
 TEST(PoseFitterTest, LimbRescueTakesTheStrayForearmToItsUnexplainedPoints) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
-  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame288_medial.ply");
-  const JointPositions truth =
-      *ReadJointTable(dir / "walk_frame288_joints3d.csv").rows.at(0).joints;
-  const JointPositions tracked =
-      *ReadJointTable(dir / "walk_frame288_tracked_joints3d.csv").rows.at(0).joints;
+  const MedialPoints medial = ReadMedialPly(TestData("walk_track_frame288_medial.ply"));
+  const JointPositions truth = TestDataJoints("walk_frame288_joints3d.csv");
+  const JointPositions tracked = TestDataJoints("walk_frame288_tracked_joints3d.csv");
   const BodyModel model(ModelSpec::Default(), 1.735);
   auto r_wrist_error = [&](const Pose& pose) {
     Kinematics kin;
@@ -270,10 +275,8 @@ TEST(PoseFitterTest, LimbRescueTakesTheStrayForearmToItsUnexplainedPoints) {
 // head's medial balls, which a raised hand above the head (explained by the
 // raised arm) and a tall phantom beside the body leave where it is.
 TEST(PoseFitterTest, HeadTopOfPointsIsTheHeadsTopNotARaisedHandNorAPhantomBeside) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
-  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame0_medial.ply");
-  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const MedialPoints medial = ReadMedialPly(TestData("walk_track_frame0_medial.ply"));
+  const JointPositions truth = TestDataJoints("walk_frame0_joints3d.csv");
   const BodyModel model(ModelSpec::Default(), 1.735);
   const Pose pose = PoseFromJoints(model, truth).pose;
   const FitOptions options;
@@ -332,10 +335,8 @@ TEST(PoseFitterTest, HeadTopOfPointsIsTheHeadsTopNotARaisedHandNorAPhantomBeside
 // term the head stays folded; with it the head tip rises to the target (the
 // top less FitOptions::head_top_gap_m) and the rest of the body stays put.
 TEST(PoseFitterTest, HeadTopTermLiftsAFoldedHeadThatHasFewPoints) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::path(__FILE__).parent_path() / "testdata";
-  const MedialPoints medial = ReadMedialPly(dir / "walk_track_frame0_medial.ply");
-  const JointPositions truth = *ReadJointTable(dir / "walk_frame0_joints3d.csv").rows.at(0).joints;
+  const MedialPoints medial = ReadMedialPly(TestData("walk_track_frame0_medial.ply"));
+  const JointPositions truth = TestDataJoints("walk_frame0_joints3d.csv");
   const BodyModel model(ModelSpec::Default(), 1.735);
   const Pose truth_pose = PoseFromJoints(model, truth).pose;
   // The head's points (above the neck) but the 6 with the highest ball tops.

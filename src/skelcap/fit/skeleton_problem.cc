@@ -18,6 +18,15 @@ struct SparseRow {
   double value[kNumPoseParams];
 };
 
+// The row of a height residual z / sigma (the floor contact, the head top)
+// from the Jacobian of the point it measures: its z row over sigma, the
+// tangent rotation mapped to the anchored delta (d e = Jr(delta) d delta).
+void HeightRow(const PointJacobian& j, double sigma, const Eigen::Ref<const Eigen::VectorXd>& y,
+               Eigen::Matrix<double, 1, kNumPoseParams>* row) {
+  *row = j.row(2) / sigma;
+  row->segment<3>(3) = row->segment<3>(3) * RightJacobianSO3(y.segment<3>(3));
+}
+
 // Computes residual and sparse Jacobian row of pair (X, s) at kin. jr maps
 // the anchored delta to the local rotation increment.
 inline void DataRow(const BodyModel& model, const Kinematics& kin, const Mat3& jr_t_rt,
@@ -109,9 +118,7 @@ double SkeletonProblem::FloorResidual(const Kinematics& kin,
   if (row != nullptr) {
     PointJacobian j_start, j_end;
     model_->SegmentEndJacobians(kin, shin, &j_start, &j_end);
-    *row = j_end.row(2) / floor_sigma_;
-    // Tangent rotation R Exp(e) -> anchored delta: d e = Jr(delta) d delta.
-    row->segment<3>(3) = row->segment<3>(3) * RightJacobianSO3(y.segment<3>(3));
+    HeightRow(j_end, floor_sigma_, y, row);
   }
   return r;
 }
@@ -132,8 +139,7 @@ double SkeletonProblem::HeadTopResidual(const Kinematics& kin,
   if (row != nullptr) {
     PointJacobian j_tip;
     model_->PointJacobianTangent(kin, kHeadSegment, kin.tip[kHeadSegment], &j_tip);
-    *row = j_tip.row(2) / head_top_sigma_;
-    row->segment<3>(3) = row->segment<3>(3) * RightJacobianSO3(y.segment<3>(3));
+    HeightRow(j_tip, head_top_sigma_, y, row);
   }
   return below / head_top_sigma_;
 }
