@@ -39,6 +39,21 @@ bool Contains(const Silhouette& silhouette, const Vec2& p) {
   return inside;
 }
 
+void RowCrossings(const Silhouette& silhouette, double y, std::vector<double>* xs) {
+  xs->clear();
+  for (const Contour& c : silhouette.contours) {
+    const auto& pts = c.points;
+    const size_t n = pts.size();
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      const Vec2& a = pts[j];
+      const Vec2& b = pts[i];
+      if ((a.y() > y) != (b.y() > y))
+        xs->push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+    }
+  }
+  std::sort(xs->begin(), xs->end());
+}
+
 void FixOrientation(Silhouette* silhouette) {
   for (Contour& c : silhouette->contours) {
     const double a = SignedArea(c.points);

@@ -34,6 +34,12 @@ double SignedArea(const std::vector<Vec2>& polygon);
 double Area(const Silhouette& silhouette);
 // Even-odd rule over all contours; points exactly on an edge are undefined.
 bool Contains(const Silhouette& silhouette, const Vec2& point);
+// The x coordinates, sorted, where the contours' edges cross the horizontal
+// line at height y (an edge counts when exactly one end lies below or on y, as
+// in Contains), written to *xs (cleared first). Between xs[2k] and xs[2k+1]
+// the line is inside the silhouette by the even-odd rule: the scanline fill
+// of a mask.
+void RowCrossings(const Silhouette& silhouette, double y, std::vector<double>* xs);
 // Reverses contours whose orientation disagrees with is_hole.
 void FixOrientation(Silhouette* silhouette);
 // Maps every vertex from distorted to ideal pixels of `camera`.

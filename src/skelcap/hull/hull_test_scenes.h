@@ -241,18 +241,9 @@ inline double ProjectionIoU(const HullMesh& mesh, const Camera& cam, const Silho
     RasterizeTriangle(px[t[0]], px[t[1]], px[t[2]], cam.width, cam.height,
                       [&](int c, int r, double, double, double) { a(r, c) = 255; });
   // The silhouette by the exact even-odd rule at pixel centres, row by row.
+  std::vector<double> xs;
   for (int r = 0; r < cam.height; ++r) {
-    std::vector<double> xs;
-    for (const Contour& c : sil.contours) {
-      const size_t n = c.points.size();
-      for (size_t i = 0, j = n - 1; i < n; j = i++) {
-        const Vec2& p = c.points[j];
-        const Vec2& q = c.points[i];
-        if ((p.y() > r) != (q.y() > r))
-          xs.push_back(p.x() + (r - p.y()) * (q.x() - p.x()) / (q.y() - p.y()));
-      }
-    }
-    std::sort(xs.begin(), xs.end());
+    RowCrossings(sil, r, &xs);
     for (size_t k = 0; k + 1 < xs.size(); k += 2) {
       const int c0 = std::max(0, static_cast<int>(std::ceil(xs[k])));
       const int c1 = std::min(cam.width - 1, static_cast<int>(std::floor(xs[k + 1])));
