@@ -155,6 +155,10 @@ class KeyMap {
     if (s.key == kEmpty) s.key = key, s.val = V{}, ++size_;
     return s.val;
   }
+  // Starts loading key's first slot into the cache (no effect on the map).
+  void Prefetch(uint64_t key) const {
+    if (!slots_.empty()) __builtin_prefetch(&slots_[Hash(key) & mask_]);
+  }
   const V* Find(uint64_t key) const {
     if (slots_.empty()) return nullptr;
     size_t h = Hash(key) & mask_;
@@ -313,12 +317,17 @@ class ConeSet {
 };
 
 // An edge a face receives, oriented with the face's outward normal: the
-// vertex keys (PackKey of the three planes), a -> b.
+// vertex keys (PackKey of the three planes), a -> b, the face's plane, and
+// the builder's dense id of vertex a (> 0, the same for every edge with
+// that tail) or 0 when the builder has none (the assembly then finds a's
+// mesh vertex by its key in a hash map).
 struct FaceEdge {
   uint64_t a, b;
+  int plane;
+  int id_a;
 };
 
-// The mesh from the edges every face received, (plane, edge) in any order
+// The mesh from the edges every face received, in any order
 // (visual_hull.cc; shared by the face-by-face and the EPVH builders): per
 // plane the edges are sorted by their tail and linked into loops (one edge
 // in and one out at every vertex, else kFailed), faces with holes are
@@ -327,7 +336,8 @@ struct FaceEdge {
 // The mesh depends only on the set of edges, not on their order. Sets
 // res->status, message, mesh and the face counters; a non-empty `problem`
 // (an earlier stage's failure) gives kFailed with that message.
-void AssembleHull(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+// num_ids: the largest FaceEdge::id_a (0 when the edges carry no ids).
+void AssembleHull(const ConeSet& cs, const std::vector<FaceEdge>& face_edges, int num_ids,
                   std::string problem, HullResult* res);
 
 }  // namespace skelcap::hull_internal

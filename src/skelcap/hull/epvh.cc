@@ -96,16 +96,19 @@ class Walker {
   Walker(const ConeSet& cs, HullResult* res) : cs_(cs), res_(res) {}
   // Walks every edge reachable from the viewing edges; appends the edges
   // of every face to *face_edges. False on an inconsistency (problem()).
-  bool Run(const std::vector<LineEdge>& viewing, std::vector<std::pair<int, FaceEdge>>* face_edges);
+  bool Run(const std::vector<LineEdge>& viewing, std::vector<FaceEdge>* face_edges);
   const std::string& problem() const { return problem_; }
+  // The number of dense vertex ids handed out (FaceEdge::id_a: 1 .. this).
+  int num_ids() const { return num_ids_; }
 
  private:
   // Walks one line; on success emits its edge and queues the lines at its
   // far vertex.
   void WalkLine(const Walk& w);
   // The edge on the line a < b from vertex (a,b,x) to (a,b,y) (x before y
-  // along u), to both faces, oriented as the face-by-face builder does.
-  void Emit(int a, int b, int x, int y);
+  // along u), to both faces, oriented as the face-by-face builder does;
+  // id_x, id_y: the two vertices' dense ids.
+  void Emit(int a, int b, int x, int y, int id_x, int id_y);
   // At the vertex {p, q, r} (any order), the line p∩q leaving towards the
   // side of r that its faces keep: queued unless walked already.
   void Queue(int p, int q, int r);
@@ -116,7 +119,19 @@ class Walker {
   // `omit`): kQueued once a walk from there is queued, kArrived once its
   // edge is emitted (by a walk from its other end, or as a viewing edge).
   static constexpr uint8_t kQueued = 1, kArrived = 8;
-  uint8_t& Slot(uint64_t key, int omit, uint8_t* bit);
+  // Per hull vertex: the state bits of its three lines and its dense id
+  // (1, 2, ... in order of first sight), which the assembly uses instead of
+  // hashing the vertex's key again.
+  struct VertexState {
+    uint8_t mark = 0;
+    int id = 0;
+  };
+  // The state of vertex `key`, inserted (with the next id) when missing.
+  VertexState& State(uint64_t key) {
+    VertexState& st = marks_.At(key);
+    if (st.id == 0) st.id = ++num_ids_;
+    return st;
+  }
   static uint8_t BitOf(uint64_t key, int omit);
   bool InsideSide(int f, int g) const { return cs_.InsideSide(f, g); }
   void Problem(const std::string& what) {
@@ -131,9 +146,10 @@ class Walker {
   std::vector<std::vector<int>> stamp_;
   int stamp_id_ = 0;
   std::vector<int> cam_order_;
-  KeyMap<uint8_t> marks_;  // the walk's state per hull vertex
+  KeyMap<VertexState> marks_;  // the walk's state per hull vertex
+  int num_ids_ = 0;
   std::vector<Walk> queue_;
-  std::vector<std::pair<int, FaceEdge>>* out_ = nullptr;
+  std::vector<FaceEdge>* out_ = nullptr;
 };
 
 uint8_t Walker::BitOf(uint64_t key, int omit) {
@@ -142,22 +158,17 @@ uint8_t Walker::BitOf(uint64_t key, int omit) {
   return static_cast<uint8_t>(1u << (omit == id[0] ? 0 : omit == id[1] ? 1 : 2));
 }
 
-uint8_t& Walker::Slot(uint64_t key, int omit, uint8_t* bit) {
-  *bit = BitOf(key, omit);
-  return marks_.At(key);
-}
-
-void Walker::Emit(int a, int b, int x, int y) {
+void Walker::Emit(int a, int b, int x, int y, int id_x, int id_y) {
   const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
   const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
-  out_->push_back({a, in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx}});
-  out_->push_back({b, in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky}});
+  out_->push_back(in_a ? FaceEdge{kx, ky, a, id_x} : FaceEdge{ky, kx, a, id_y});
+  out_->push_back(in_b ? FaceEdge{ky, kx, b, id_y} : FaceEdge{kx, ky, b, id_x});
   ++res_->num_segments;
 }
 
 void Walker::Queue(int p, int q, int r) {
   const uint64_t key = PackKey(p, q, r);
-  QueueAt(&marks_.At(key), key, p, q, r);
+  QueueAt(&State(key).mark, key, p, q, r);
 }
 
 void Walker::QueueAt(uint8_t* m, uint64_t key, int p, int q, int r) {
@@ -198,9 +209,10 @@ void Walker::WalkLine(const Walk& w) {
   const int a = w.a, b = w.b, z = w.z, sgn = w.sgn;
   // The start's state (the map is not changed before the edge is emitted,
   // so the pointer stays valid until then).
-  uint8_t z_bit;
-  uint8_t* z_mark = &Slot(PackKey(a, b, z), z, &z_bit);
-  if (*z_mark & (z_bit * kArrived)) return;  // walked from its other end
+  const uint64_t kz = PackKey(a, b, z);
+  const uint8_t z_bit = BitOf(kz, z);
+  VertexState* z_state = &State(kz);
+  if (z_state->mark & (z_bit * kArrived)) return;  // walked from its other end
   ++res_->num_lines;
   if (NormalsParallel(planes[a].c, planes[b].c)) {
     Problem("a walked line has parallel planes");
@@ -260,6 +272,9 @@ void Walker::WalkLine(const Walk& w) {
     Problem(buf);
     return;
   }
+  // The far vertex's state is looked up at the end: its slot is fetched
+  // now (a new vertex's slot misses the cache), and again when e changes.
+  marks_.Prefetch(PackKey(a, b, e));
   // The first crossing of another camera's cone face before e.
   const int ca = planes[a].ConeCamera(), cb = planes[b].ConeCamera();
   const int n = static_cast<int>(cs_.cams.size());
@@ -389,6 +404,7 @@ void Walker::WalkLine(const Walk& w) {
             if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) continue;
             if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) continue;
             e = q, se = sq, ve = vq, e_camera = j;
+            marks_.Prefetch(PackKey(a, b, e));
             xe = position(ve, e);
             const Vec3 h = cd.P * xe.homogeneous();
             p1 = Vec2(h.x() / h.z(), h.y() / h.z());
@@ -413,24 +429,24 @@ void Walker::WalkLine(const Walk& w) {
     return;
   }
   ++res_->num_walked_edges;
-  if (sgn > 0) {
-    Emit(a, b, z, e);
-  } else {
-    Emit(a, b, e, z);
-  }
   // The far vertex {a, b, e}: this line is done there; its other two start
-  // (one map look-up for the three lines there).
-  *z_mark |= z_bit * kArrived;
+  // (one map look-up for the three lines there; it invalidates z_state).
+  z_state->mark |= z_bit * kArrived;
+  const int z_id = z_state->id;
   const uint64_t ke = PackKey(a, b, e);
-  uint8_t e_bit;
-  uint8_t& e_mark = Slot(ke, e, &e_bit);
-  e_mark |= e_bit * kArrived;
-  QueueAt(&e_mark, ke, a, e, b);
-  QueueAt(&e_mark, ke, b, e, a);
+  const uint8_t e_bit = BitOf(ke, e);
+  VertexState& e_state = State(ke);
+  if (sgn > 0) {
+    Emit(a, b, z, e, z_id, e_state.id);
+  } else {
+    Emit(a, b, e, z, e_state.id, z_id);
+  }
+  e_state.mark |= e_bit * kArrived;
+  QueueAt(&e_state.mark, ke, a, e, b);
+  QueueAt(&e_state.mark, ke, b, e, a);
 }
 
-bool Walker::Run(const std::vector<LineEdge>& viewing,
-                 std::vector<std::pair<int, FaceEdge>>* face_edges) {
+bool Walker::Run(const std::vector<LineEdge>& viewing, std::vector<FaceEdge>* face_edges) {
   const int n = static_cast<int>(cs_.cams.size());
   out_ = face_edges;
   grid_.resize(n);
@@ -442,12 +458,18 @@ bool Walker::Run(const std::vector<LineEdge>& viewing,
   cam_order_.resize(n);
   std::iota(cam_order_.begin(), cam_order_.end(), 0);
   marks_.Reserve(4 * viewing.size() + 16);
+  // About three walked edges per viewing edge on the walk, two face edges
+  // each (a hint: fewer growth copies).
+  out_->reserve(out_->size() + 8 * viewing.size() + 16);
   // The viewing edges: both ends known, the ray line marked there.
   for (const LineEdge& v : viewing) {
-    Emit(v.a, v.b, v.x, v.y);
-    uint8_t bit;
-    Slot(PackKey(v.a, v.b, v.x), v.x, &bit) |= bit * kArrived;
-    Slot(PackKey(v.a, v.b, v.y), v.y, &bit) |= bit * kArrived;
+    const uint64_t kx = PackKey(v.a, v.b, v.x), ky = PackKey(v.a, v.b, v.y);
+    VertexState& sx = State(kx);
+    sx.mark |= BitOf(kx, v.x) * kArrived;
+    const int id_x = sx.id;  // (before the next insertion moves sx)
+    VertexState& sy = State(ky);
+    sy.mark |= BitOf(ky, v.y) * kArrived;
+    Emit(v.a, v.b, v.x, v.y, id_x, sy.id);
   }
   for (const LineEdge& v : viewing) {
     for (int x : {v.x, v.y}) {
@@ -488,17 +510,19 @@ void ComputeEpvhHull(const std::vector<Camera>& cameras,
   std::string problem;
   ViewingEdgesResult ve;
   std::vector<LineEdge> viewing;
-  std::vector<std::pair<int, FaceEdge>> face_edges;
+  std::vector<FaceEdge> face_edges;
+  int num_ids = 0;
   if (ClipViewingRays(cs, false, &ve, &viewing, &problem)) {
     res->num_viewing_edges = static_cast<long long>(viewing.size());
     res->num_det4 += ve.num_det4;
     res->num_coincident_pieces += ve.num_coincident_pieces;
     Walker walker(cs, res);
     if (!walker.Run(viewing, &face_edges)) problem = walker.problem();
+    num_ids = walker.num_ids();
   }
   const auto t2 = Clock::now();
   res->time_faces_s = Seconds(t1, t2);
-  AssembleHull(cs, face_edges, problem, res);
+  AssembleHull(cs, face_edges, num_ids, problem, res);
   const auto t3 = Clock::now();
   res->num_exact_predicates = ExactPredicateCount() - exact0;
   res->time_weld_s = Seconds(t2, t3);

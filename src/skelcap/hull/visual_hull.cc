@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <numeric>
+#include <span>
 #include <unordered_map>
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
@@ -230,8 +231,8 @@ class Builder {
   std::vector<char> complete_;  // per plane: its face searched every partner
   bool w_empty_ = false;         // the current face's W is empty (FaceCandidates)
   int w_face_ = -1;              // the current face (FaceCandidates)
-  // The edges every face received, in emission order: (plane, edge).
-  std::vector<std::pair<int, FaceEdge>> face_edges_;
+  // The edges every face received, in emission order.
+  std::vector<FaceEdge> face_edges_;
   std::string problem_;
   // Scratch of ProcessLine.
   std::vector<Constraint> cons_;
@@ -738,8 +739,8 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
     ++res_->num_segments;
     const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
-    face_edges_.push_back({a, in_a ? FaceEdge{kx, ky} : FaceEdge{ky, kx}});
-    face_edges_.push_back({b, in_b ? FaceEdge{ky, kx} : FaceEdge{kx, ky}});
+    face_edges_.push_back(in_a ? FaceEdge{kx, ky, a, 0} : FaceEdge{ky, kx, a, 0});
+    face_edges_.push_back(in_b ? FaceEdge{ky, kx, b, 0} : FaceEdge{kx, ky, b, 0});
   };
   int from = lo;
   for (const Crossing& c : cross_) {
@@ -836,18 +837,22 @@ const char* TriangulateWithHoles(const std::vector<std::vector<int>>& loops,
 
 }  // namespace
 
-void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+void AssembleFaces(const ConeSet& cs, const std::vector<FaceEdge>& face_edges, int num_ids,
                    HullResult* res, std::string* problem) {
   const std::vector<Plane>& planes = cs.planes;
   auto Problem = [&](const std::string& what) {
     if (problem->empty()) *problem = what;
   };
   HullMesh& mesh = res->mesh;
-  // Mesh vertex id + 1 per key (0: not emitted yet).
+  // Mesh vertex id + 1 per key (0: not emitted yet): by the builder's dense
+  // id when the edges carry one (an array: no hashing, no 0.5 MB table to
+  // clear per frame), else by key.
   KeyMap<int> out_id;
-  out_id.Reserve(2 * res->num_segments + 16);
-  auto emit_vertex = [&](uint64_t key) {
-    int& slot = out_id.At(key);
+  std::vector<int> out_of_id(static_cast<size_t>(num_ids) + 1, 0);
+  if (num_ids == 0) out_id.Reserve(2 * res->num_segments + 16);
+  auto emit_vertex = [&](const FaceEdge& e) {
+    const uint64_t key = e.a;
+    int& slot = e.id_a > 0 ? out_of_id[e.id_a] : out_id.At(key);
     if (slot > 0) return slot - 1;
     const int id = static_cast<int>(mesh.vertices.size());
     slot = id + 1;
@@ -861,7 +866,6 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
     return id;
   };
   const Vec3 centre = 0.5 * (cs.box.min + cs.box.max);
-  std::vector<FaceEdge> es;
   std::vector<uint64_t> heads;
   std::vector<char> used;
   std::vector<int> lv, owner;
@@ -882,12 +886,16 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
   // The received edges grouped by plane (counting sort, CSR):
   // plane p has edges[first[p] .. first[p+1]).
   std::vector<int> first(planes.size() + 1, 0);
-  for (const auto& pe : face_edges) ++first[pe.first + 1];
-  for (size_t p = 0; p < planes.size(); ++p) first[p + 1] += first[p];
+  for (const FaceEdge& pe : face_edges) ++first[pe.plane + 1];
+  size_t num_faces = 0;  // planes with edges: about one face each
+  for (size_t p = 0; p < planes.size(); ++p) num_faces += first[p + 1] > 0, first[p + 1] += first[p];
+  // The mesh's arrays reserved (hints: the vertices are the distinct tails).
+  mesh.faces.reserve(num_faces), mesh.face_labels.reserve(num_faces);
+  if (num_ids > 0) mesh.vertices.reserve(num_ids), mesh.vertex_generators.reserve(num_ids);
   std::vector<FaceEdge> edges(face_edges.size());
   {
     std::vector<int> fill(first.begin(), first.end() - 1);
-    for (const auto& pe : face_edges) edges[fill[pe.first]++] = pe.second;
+    for (const FaceEdge& pe : face_edges) edges[fill[pe.plane]++] = pe;
   }
   for (int pid = 0; pid < static_cast<int>(planes.size()); ++pid) {
     if (first[pid] == first[pid + 1]) continue;
@@ -904,7 +912,9 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
     bool bad = false;
     // The face's edges sorted by their tail; every vertex must have one
     // edge out and one edge in.
-    es.assign(edges.begin() + first[pid], edges.begin() + first[pid + 1]);
+    // (Sorted in place in the grouped copy: the tails are distinct when
+    // the face is valid, so the order is the same as a sorted copy's.)
+    const std::span<FaceEdge> es(edges.data() + first[pid], edges.data() + first[pid + 1]);
     std::sort(es.begin(), es.end(), [](const FaceEdge& x, const FaceEdge& y) { return x.a < y.a; });
     heads.clear();
     for (const FaceEdge& e : es) heads.push_back(e.b);
@@ -928,7 +938,7 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
       bool closed = false;
       while (true) {
         used[cur] = 1;
-        lv.push_back(emit_vertex(es[cur].a));
+        lv.push_back(emit_vertex(es[cur]));
         const uint64_t to = es[cur].b;
         if (to == start) {
           closed = true;
@@ -1011,11 +1021,11 @@ void AssembleFaces(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>
   }
 }
 
-void AssembleHull(const ConeSet& cs, const std::vector<std::pair<int, FaceEdge>>& face_edges,
+void AssembleHull(const ConeSet& cs, const std::vector<FaceEdge>& face_edges, int num_ids,
                   std::string problem, HullResult* res) {
   res->status = HullStatus::kOk;
   res->message.clear();
-  if (problem.empty()) AssembleFaces(cs, face_edges, res, &problem);
+  if (problem.empty()) AssembleFaces(cs, face_edges, num_ids, res, &problem);
   if (!problem.empty()) {
     res->status = HullStatus::kFailed;
     res->message = problem;
@@ -1167,7 +1177,7 @@ void Builder::Run() {
   const auto t2 = Clock::now();
   res_->time_faces_s = Seconds(t1, t2);
 
-  hull_internal::AssembleHull(cs_, face_edges_, problem_, res_);
+  hull_internal::AssembleHull(cs_, face_edges_, 0, problem_, res_);
   const auto t3 = Clock::now();
   res_->num_exact_predicates = ExactPredicateCount() - exact0;
   res_->time_weld_s = Seconds(t2, t3);
@@ -1178,10 +1188,11 @@ void Builder::Run() {
 
 std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
   const int nv = static_cast<int>(mesh.vertices.size());
-  // Directed half-edges a -> b with their face and the vertex after b in
-  // that face, grouped by their tail a (CSR: out[first[a] .. first[a+1])).
+  // Directed half-edges a -> b with their face and the index of the next
+  // half-edge of that face (b -> the vertex after b), grouped by their tail
+  // a (CSR: out[first[a] .. first[a+1])).
   struct Half {
-    int a, b, face, after;
+    int a, b, face, next;
   };
   std::vector<Half> half;
   {
@@ -1196,13 +1207,15 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
       std::snprintf(buf, sizeof(buf), "face %zu has %zu vertices", f, face.size());
       return buf;
     }
+    const int h0 = static_cast<int>(half.size());
     for (size_t k = 0; k < face.size(); ++k) {
-      const int a = face[k], b = face[(k + 1) % face.size()], c = face[(k + 2) % face.size()];
+      const int a = face[k], b = face[k + 1 < face.size() ? k + 1 : 0];
       if (a < 0 || a >= nv || b < 0 || b >= nv || a == b) {
         std::snprintf(buf, sizeof(buf), "face %zu has a bad or repeated vertex index", f);
         return buf;
       }
-      half.push_back({a, b, static_cast<int>(f), c});
+      const int next = k + 1 < face.size() ? h0 + static_cast<int>(k) + 1 : h0;
+      half.push_back({a, b, static_cast<int>(f), next});
     }
   }
   // out_b[i] = half[out[i]].b beside out[], so that find() scans one
@@ -1239,8 +1252,12 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
     while (parent[f] != f) f = parent[f] = parent[parent[f]];
     return f;
   };
-  for (const Half& h : half) {
-    const int o = find(h.b, h.a);
+  // opp[k]: the opposite of half-edge k (unique: no edge is used twice in
+  // one direction), kept for the fans below.
+  std::vector<int> opp(half.size());
+  for (size_t k = 0; k < half.size(); ++k) {
+    const Half& h = half[k];
+    const int o = opp[k] = find(h.b, h.a);
     if (o < 0) {
       std::snprintf(buf, sizeof(buf), "edge %d->%d has no opposite edge (hole in the mesh)", h.a,
                     h.b);
@@ -1251,7 +1268,8 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
   }
   // One fan per vertex: the incoming edge x -> b is followed in its face by
   // b -> next, whose opposite next -> b is the next incoming edge around b;
-  // count the cycles of incoming edges at every vertex.
+  // count the cycles of incoming edges at every vertex. (Every opposite
+  // exists here, so cur never becomes -1.)
   std::vector<int> seen_cycles(nv, 0);
   std::vector<char> visited(half.size(), 0);
   for (size_t k = 0; k < half.size(); ++k) {
@@ -1261,7 +1279,7 @@ std::string CheckClosedManifold(const HullMesh& mesh, int* num_parts) {
     size_t guard = 0;
     while (cur >= 0 && !visited[cur]) {
       visited[cur] = 1;
-      cur = find(half[cur].after, b);
+      cur = opp[half[cur].next];
       if (++guard > half.size()) break;
     }
     ++seen_cycles[b];
