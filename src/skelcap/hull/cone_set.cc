@@ -24,7 +24,7 @@ bool CleanContour(std::vector<Vec2>* pts, std::vector<int>* orig, double eps) {
     for (size_t i = 0; i < n; ++i) {
       const Vec2& a = out.empty() ? p[n - 1] : out.back();
       const Vec2& b = p[i];
-      const Vec2& c = p[(i + 1) % n];
+      const Vec2& c = p[i + 1 == n ? 0 : i + 1];
       const double len = (c - a).norm();
       const bool dup = (b - a).norm() <= eps;
       const bool collinear = len > 0 && std::abs(Cross2(b - a, c - a)) / len <= eps;
@@ -116,16 +116,27 @@ int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
   const int ny = static_cast<int>((hi.y() - lo.y()) / cell) + 1;
   auto cx = [&](double x) { return std::clamp(static_cast<int>((x - lo.x()) / cell), 0, nx - 1); };
   auto cy = [&](double y) { return std::clamp(static_cast<int>((y - lo.y()) / cell), 0, ny - 1); };
-  std::vector<std::pair<int, int>> items;  // (cell, edge), edge = contour << 20 | index
-  for (size_t c = 0; c < cs.size(); ++c)
-    for (size_t i = 0; i < cs[c].size(); ++i) {
-      const Vec2& a = cs[c][i];
-      const Vec2& b = cs[c][(i + 1) % cs[c].size()];
-      for (int y = cy(std::min(a.y(), b.y()) - touch); y <= cy(std::max(a.y(), b.y()) + touch); ++y)
-        for (int x = cx(std::min(a.x(), b.x()) - touch); x <= cx(std::max(a.x(), b.x()) + touch); ++x)
-          items.push_back({y * nx + x, static_cast<int>((c << 20) | i)});
-    }
-  std::sort(items.begin(), items.end());
+  // Cell k holds items[start[k] .. start[k+1]): edge = contour << 20 |
+  // index, in increasing order (a counting sort, filled in edge order: the
+  // order a sort of (cell, edge) pairs gives).
+  auto for_cells = [&](auto&& f) {
+    for (size_t c = 0; c < cs.size(); ++c)
+      for (size_t i = 0; i < cs[c].size(); ++i) {
+        const Vec2& a = cs[c][i];
+        const Vec2& b = cs[c][i + 1 == cs[c].size() ? 0 : i + 1];
+        for (int y = cy(std::min(a.y(), b.y()) - touch); y <= cy(std::max(a.y(), b.y()) + touch); ++y)
+          for (int x = cx(std::min(a.x(), b.x()) - touch); x <= cx(std::max(a.x(), b.x()) + touch); ++x)
+            f(y * nx + x, static_cast<int>((c << 20) | i));
+      }
+  };
+  std::vector<int> start(static_cast<size_t>(nx) * ny + 1, 0);
+  for_cells([&](int cell, int) { ++start[cell + 1]; });
+  for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<int> items(start.back());
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for_cells([&](int cell, int edge) { items[fill[cell]++] = edge; });
+  }
   std::vector<std::vector<Vec2>> moved = cs;
   int num_moved = 0;
   for (size_t c = 0; c < cs.size(); ++c) {
@@ -133,10 +144,9 @@ int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
     for (size_t i = 0; i < n; ++i) {
       const Vec2& v = cs[c][i];
       const int key = cy(v.y()) * nx + cx(v.x());
-      auto it = std::lower_bound(items.begin(), items.end(), std::make_pair(key, -1));
-      for (; it != items.end() && it->first == key; ++it) {
-        const size_t ec = static_cast<size_t>(it->second) >> 20;
-        const size_t ei = static_cast<size_t>(it->second) & ((1u << 20) - 1);
+      for (int it = start[key]; it < start[key + 1]; ++it) {
+        const size_t ec = static_cast<size_t>(items[it]) >> 20;
+        const size_t ei = static_cast<size_t>(items[it]) & ((1u << 20) - 1);
         const size_t m = cs[ec].size();
         if (ec == c && (ei == i || (ei + 1) % m == i)) continue;  // its own edges
         const Vec2& a = cs[ec][ei];
@@ -340,7 +350,14 @@ bool ConeSet::Setup(const std::vector<Silhouette>& sils) {
     }
     SeparateTouchingVertices(&cd.contours, opt.contour_epsilon_px);
   }
-  // Cone planes.
+  // Cone planes (one per contour edge), then the near and box planes:
+  // reserved at once (the growth copied ~0.4 MB of planes per frame).
+  {
+    size_t total = 0;
+    for (const CamData& cd : cams)
+      for (const auto& c : cd.contours) total += c.size();
+    planes.reserve(total + n + 6);
+  }
   for (int k = 0; k < n; ++k) {
     CamData& cd = cams[k];
     for (size_t c = 0; c < cd.contours.size(); ++c) {
@@ -415,6 +432,10 @@ bool ConeSet::Setup(const std::vector<Silhouette>& sils) {
 
 void ConeSet::BuildBins() {
   const int n = static_cast<int>(cams.size());
+  // Scratch of both bin kinds, reused across cameras and pairs.
+  std::vector<int> fill;
+  std::vector<std::pair<int, int>> arcs;
+  std::vector<double> vang, vlen, eturn;
   // Slab bins per camera and polar bins per camera pair.
   for (int k = 0; k < n; ++k) {
     CamData& cd = cams[k];
@@ -424,15 +445,31 @@ void ConeSet::BuildBins() {
     const int ns = std::clamp(static_cast<int>(cd.edges.size() / 4), 1, 4096);
     cd.slab_y0 = y0;
     cd.slab_h = std::max((y1 - y0) / ns, 1e-9);
-    cd.slabs.assign(ns, {});
-    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
+    cd.num_slabs = ns;
+    // Two passes (count, fill) into one CSR array: every slab's edges in
+    // edge order, as one vector per slab held them (~50 allocations per
+    // camera and frame less).
+    auto slab_range = [&](size_t ei, int* s0, int* s1) {
       const Vec2& a = cd.segs[ei].a;
       const Vec2& b = cd.segs[ei].b;
       const double lo = std::min(a.y(), b.y()) - opt.on_edge_tolerance_px;
       const double hi = std::max(a.y(), b.y()) + opt.on_edge_tolerance_px;
-      const int s0 = std::clamp(static_cast<int>(std::floor((lo - y0) / cd.slab_h)), 0, ns - 1);
-      const int s1 = std::clamp(static_cast<int>(std::floor((hi - y0) / cd.slab_h)), 0, ns - 1);
-      for (int s = s0; s <= s1; ++s) cd.slabs[s].push_back(static_cast<int>(ei));
+      *s0 = std::clamp(static_cast<int>(std::floor((lo - y0) / cd.slab_h)), 0, ns - 1);
+      *s1 = std::clamp(static_cast<int>(std::floor((hi - y0) / cd.slab_h)), 0, ns - 1);
+    };
+    cd.slab_start.assign(ns + 1, 0);
+    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
+      int s0, s1;
+      slab_range(ei, &s0, &s1);
+      for (int s = s0; s <= s1; ++s) ++cd.slab_start[s + 1];
+    }
+    for (int s = 0; s < ns; ++s) cd.slab_start[s + 1] += cd.slab_start[s];
+    cd.slab_items.resize(cd.slab_start[ns]);
+    fill.assign(cd.slab_start.begin(), cd.slab_start.end() - 1);
+    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
+      int s0, s1;
+      slab_range(ei, &s0, &s1);
+      for (int s = s0; s <= s1; ++s) cd.slab_items[fill[s]++] = static_cast<int>(ei);
     }
   }
   polar.assign(n * n, {});
@@ -453,19 +490,28 @@ void ConeSet::BuildBins() {
       const double ref = AngleOf(cd.contours[0][0] - pb.e);
       double lo = 1e300, hi = -1e300;
       bool winds = false;
+      // Each vertex's angle and distance from the epipole, and each edge's
+      // turn (the arcs below use the same values: flat vertex index = flat
+      // edge index of the edge leaving it).
+      vang.resize(cd.edges.size()), vlen.resize(cd.edges.size()), eturn.resize(cd.edges.size());
+      size_t base = 0;
       for (const auto& c : cd.contours) {
         // (Each vertex's angle computed once, no modulo per vertex.)
         double cur = AngleOf(c[0] - pb.e);
         double ang = WrapPi(cur - ref), total = 0;
         for (size_t j = 0; j < c.size(); ++j) {
           lo = std::min(lo, ang), hi = std::max(hi, ang);
+          vang[base + j] = cur;
+          vlen[base + j] = (c[j] - pb.e).norm();
           const double next = AngleOf(c[j + 1 == c.size() ? 0 : j + 1] - pb.e);
           const double d = WrapPi(next - cur);
+          eturn[base + j] = d;
           cur = next;
           ang += d;
           total += d;
         }
         if (std::abs(total) > kHalfTurn) winds = true;
+        base += c.size();
       }
       const double pad = 1e-6;  // (pseudo-angle units, >= radians) covers points within the on-edge tolerance
       if (winds || hi - lo + 2 * pad >= kTurn - 1e-6) {
@@ -477,11 +523,14 @@ void ConeSet::BuildBins() {
       }
       pb.nbins = std::clamp(static_cast<int>(cd.edges.size()), 16, opt.polar_bins);
       // Two passes (count, fill) over the edges' arcs.
-      std::vector<std::pair<int, int>> arcs(cd.edges.size());
+      arcs.resize(cd.edges.size());
       for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
         const Vec2 a = cd.segs[ei].a - pb.e;
         const Vec2 b = cd.segs[ei].b - pb.e;
-        const double la = a.norm(), lb = b.norm();
+        // b's flat index: the next vertex of the same contour.
+        const int e = cd.edges[ei].second;
+        const size_t ib = ei - e + (e + 1 == static_cast<int>(cd.contours[cd.edges[ei].first].size()) ? 0 : e + 1);
+        const double la = vlen[ei], lb = vlen[ib];
         const Vec2 ab = b - a;
         const double dist = std::abs(Cross2(a, b)) / std::max(ab.norm(), 1e-300);
         if (dist <= 2 * opt.on_edge_tolerance_px + 1e-12 * (la + lb) || la == 0 || lb == 0) {
@@ -489,9 +538,9 @@ void ConeSet::BuildBins() {
           continue;
         }
         // Angular arc (< pi) from a to b, widened by the on-edge tolerance.
-        double ra = AngleOf(a) - pb.a0;
+        double ra = vang[ei] - pb.a0;
         ra -= kTurn * std::floor(ra / kTurn);
-        const double d = WrapPi(AngleOf(b) - AngleOf(a));
+        const double d = eturn[ei];  // WrapPi(AngleOf(b) - AngleOf(a))
         const double epad = 2 * opt.on_edge_tolerance_px / std::min(la, lb) + 1e-12;
         double r0 = ra + std::min(0.0, d) - epad, r1 = ra + std::max(0.0, d) + epad;
         if (pb.span < kTurn && r0 > pb.span + 1) r0 -= kTurn, r1 -= kTurn;
@@ -510,7 +559,10 @@ void ConeSet::BuildBins() {
       // this function's time).
       auto for_bins = [&](const std::pair<int, int>& arc, auto&& f) {
         const int nb = pb.nbins;
-        int bb = ((arc.first % nb) + nb) % nb;
+        // (The modulo only when the arc starts outside [0, nb): two integer
+        // divisions per arc and pass were ~10 % of this function.)
+        int bb = arc.first;
+        if (bb < 0 || bb >= nb) bb = ((bb % nb) + nb) % nb;
         for (int k = arc.first; k <= arc.second; ++k) {
           f(bb);
           if (++bb == nb) bb = 0;
@@ -519,7 +571,7 @@ void ConeSet::BuildBins() {
       for (const auto& arc : arcs) for_bins(arc, [&](int bb) { ++pb.start[bb + 1]; });
       for (int bb = 0; bb < pb.nbins; ++bb) pb.start[bb + 1] += pb.start[bb];
       pb.items.resize(pb.start[pb.nbins]);
-      std::vector<int> fill(pb.start.begin(), pb.start.end() - 1);
+      fill.assign(pb.start.begin(), pb.start.end() - 1);
       for (size_t ei = 0; ei < arcs.size(); ++ei)
         for_bins(arcs[ei], [&](int bb) { pb.items[fill[bb]++] = static_cast<int>(ei); });
     }  for (int q = cams[0].near_plane; q < static_cast<int>(planes.size()); ++q) shared.push_back(q);
@@ -571,9 +623,9 @@ int ConeSet::EvenOdd(int j, const Vec3& x, int src, double tol, int near[3], int
   } else {
     dir = Vec2(1, 0);
     const int s = static_cast<int>(std::floor((p.y() - cd.slab_y0) / cd.slab_h));
-    if (s < 0 || s >= static_cast<int>(cd.slabs.size())) return 0;
-    cbeg = cd.slabs[s].data();
-    cend = cbeg + cd.slabs[s].size();
+    if (s < 0 || s >= cd.num_slabs) return 0;
+    cbeg = cd.slab_items.data() + cd.slab_start[s];
+    cend = cd.slab_items.data() + cd.slab_start[s + 1];
   }
   dir.normalize();
   bool inside = false;

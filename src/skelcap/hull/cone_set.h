@@ -82,8 +82,10 @@ struct CamData {
   };
   std::vector<Seg> segs;
   // y-slab bins over all edges, for inside tests without an epipole.
+  // CSR: slab s holds slab_items[slab_start[s] .. slab_start[s+1]).
   double slab_y0 = 0, slab_h = 1;
-  std::vector<std::vector<int>> slabs;
+  int num_slabs = 0;
+  std::vector<int> slab_start, slab_items;
   int near_plane = -1;
 };
 
