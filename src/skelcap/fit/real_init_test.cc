@@ -185,6 +185,26 @@ TEST_F(RealInitTest, SeatedPersonStartsAgreeingWithEverySilhouette) {
   }
 }
 
+// TrackOptions::height_from_pose on the real capture: the seated person's
+// hull top is ~1.77 m, the first pose on that model reaches ~0.73 of its
+// standing extent, so the standing height is ~2.3 m (the images say 2.3-2.5
+// in these units: data/real/uu-4cam/README.md "Scale").
+TEST_F(RealInitTest, TheSeatedStartsPoseGivesAStandingHeightAboveTheHullTop) {
+  const RealFrame& frame = frames_->front();
+  const BodyModel model(ModelSpec::Default(), frame.hull_top_m);
+  Tracker tracker(model, TrackerOptions());
+  const TrackResult r = tracker.Step(frame.medial);
+  ASSERT_TRUE(r.has_pose);
+  const Pose pose = Pose::FromParams(r.params);
+  const double fraction = StandingExtentFraction(model, pose);
+  const double height = StatureFromPose(model, pose, frame.hull_top_m);
+  std::printf("frame 0: hull top %.3f m, the first pose reaches %.3f of standing: height %.3f m\n",
+              frame.hull_top_m, fraction, height);
+  EXPECT_LT(fraction, 0.8);
+  EXPECT_GT(height, 2.15);
+  EXPECT_LT(height, 2.5);
+}
+
 // The checks are not satisfied by any pose: the initialization before the
 // seated candidates and the mirrored body fail them.
 TEST_F(RealInitTest, ChecksRejectTheStandingStartAndTheMirroredBody) {

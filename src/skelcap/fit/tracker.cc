@@ -535,6 +535,33 @@ double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector
   return (head_top.z() - ankle) - (TopZ(points) - ankle_height);
 }
 
+namespace {
+
+// Height of the head primitive's far end above the lower ankle.
+double HeadTopAboveAnkle(const BodyModel& model, const Pose& pose) {
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  const double ext = model.spec().segments[kHeadSegment].extension_fraction;
+  const Vec3 head_top =
+      kin.start[kHeadSegment] + (1.0 + ext) * (kin.end[kHeadSegment] - kin.start[kHeadSegment]);
+  return head_top.z() - std::min(kin.end[kLShin].z(), kin.end[kRShin].z());
+}
+
+}  // namespace
+
+double StandingExtentFraction(const BodyModel& model, const Pose& pose) {
+  return HeadTopAboveAnkle(model, pose) / HeadTopAboveAnkle(model, Pose());
+}
+
+double StatureFromPose(const BodyModel& model, const Pose& pose, double top_m) {
+  const double fraction = StandingExtentFraction(model, pose);
+  if (fraction <= 0.0) return top_m;
+  // The rest extent as a share of the height: the floor to the ankle and
+  // the head's top above its primitive's far end make up the rest.
+  const double e = HeadTopAboveAnkle(model, Pose()) / model.height_m();
+  return top_m / (1.0 - e * (1.0 - fraction));
+}
+
 void TrackerOptions::Check() const {
   fit.Check();
   init.Check();

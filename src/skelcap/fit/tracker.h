@@ -393,6 +393,22 @@ std::vector<int> SpatialOrder(const std::vector<Vec3>& points);
 // give 0.
 double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points);
 
+// How far up a pose reaches compared with standing: the height of the head
+// primitive's far end (as in StatureExcess) above the lower ankle at `pose`,
+// over the same at the rest pose (upright, every joint angle 0). Scaling the
+// model does not change it: 1 standing straight, ~0.7 seated on a chair.
+double StandingExtentFraction(const BodyModel& model, const Pose& pose);
+
+// The standing height H (m) of a person whose top is top_m (z, the measure
+// TrackOptions::height_* takes as a standing person's height) while they hold
+// the pose `pose` fitted on `model`: of the standing height, the part from the
+// ankle to the head primitive's far end (e H, StandingExtentFraction's
+// denominator) shrinks to `fraction` of itself, the floor to the ankle and
+// the head's top above its far end stay, so top = H (1 - e (1 - fraction)).
+// A seated person's hull top is ~0.75 of their height. A fraction <= 0 gives
+// top_m.
+double StatureFromPose(const BodyModel& model, const Pose& pose, double top_m);
+
 // Limb chains of the local re-initialization: head, left arm, right arm,
 // left leg, right leg (TrackerState::limb_wait).
 inline constexpr int kNumLimbChains = 5;

@@ -443,6 +443,57 @@ TEST(TrackerTest, StatureExcessIsHowMuchTallerTheModelStandsThanThePoints) {
   EXPECT_EQ(StatureExcess(truth_model, Pose(), std::vector<Vec3>(10, Vec3::Zero())), 0.0);
 }
 
+// A seated pose (thighs forward, shins down) on a 2.3 m body: its top is ~0.7
+// of its height; the same pose fitted on a model of any height gives back
+// 2.3 m from that top (TrackOptions::height_from_pose). A walking pose keeps
+// the height within a few per cent.
+TEST(TrackerTest, StatureFromPoseGivesASeatedPersonsStandingHeight) {
+  const BodyModel person(ModelSpec::Default(), 2.3), small(ModelSpec::Default(), 1.77);
+  EXPECT_NEAR(StandingExtentFraction(small, Pose()), 1.0, 1e-12);
+  Pose seated;
+  for (int thigh : {kLThigh, kRThigh}) {
+    const auto a = person.AnglesForDirection(thigh, Vec3::UnitX());
+    seated.angles[2 * person.segment_joint(thigh)] = a[0];
+    seated.angles[2 * person.segment_joint(thigh) + 1] = a[1];
+  }
+  Kinematics kin;
+  person.Forward(seated, &kin);
+  for (int shin : {kLShin, kRShin}) {
+    // Straight down in world = the thigh's frame's own view of -z.
+    const Vec3 down = kin.rotation[shin - 1].transpose() * Vec3(0, 0, -1);
+    const auto a = person.AnglesForDirection(shin, down);
+    seated.angles[2 * person.segment_joint(shin)] = a[0];
+    seated.angles[2 * person.segment_joint(shin) + 1] = a[1];
+  }
+  person.Forward(seated, &kin);
+  ASSERT_LT(std::abs(kin.end[kLShin].z() - (kin.start[kLThigh].z() - person.length_m(kLShin))), 1e-9);
+  const double fraction = StandingExtentFraction(person, seated);
+  EXPECT_GT(fraction, 0.6);
+  EXPECT_LT(fraction, 0.8);
+  EXPECT_NEAR(StandingExtentFraction(small, seated), fraction, 1e-12);  // the size does not matter
+  // The seated person's top, its feet on the floor.
+  const double ankle = std::min(kin.end[kLShin].z(), kin.end[kRShin].z());
+  const double ext = person.spec().segments[kHeadSegment].extension_fraction;
+  const double head_tip =
+      kin.start[kHeadSegment].z() + (1.0 + ext) * (kin.end[kHeadSegment].z() - kin.start[kHeadSegment].z());
+  // The head's top stands above its primitive's far end by as much as when standing.
+  Kinematics rest;
+  person.Forward(Pose(), &rest);
+  const double rest_tip =
+      rest.start[kHeadSegment].z() + (1.0 + ext) * (rest.end[kHeadSegment].z() - rest.start[kHeadSegment].z());
+  const double above_tip = person.height_m() - (rest_tip - rest.end[kLShin].z() +
+                                                person.spec().ankle_height_fraction * person.height_m());
+  ASSERT_GT(above_tip, 0.0);
+  const double top = head_tip - ankle + person.spec().ankle_height_fraction * person.height_m() + above_tip;
+  std::printf("seated: fraction %.3f, top %.3f m (%.3f of the height)\n", fraction, top, top / 2.3);
+  EXPECT_NEAR(StatureFromPose(small, seated, top), 2.3, 1e-9);
+  EXPECT_NEAR(StatureFromPose(small, Pose(), 1.77), 1.77, 1e-12);  // standing: the top
+  for (int frame : {0, 7, 15}) {
+    const Pose walking = SyntheticWalkPose(small, WalkOptions(), frame);
+    EXPECT_NEAR(StatureFromPose(small, walking, 1.77), 1.77, 0.03 * 1.77) << frame;
+  }
+}
+
 // Paper §5's size experiment in small: the person is the default model, the
 // tracker's model has a spine 20 % too long (11 cm). Held on the floor by
 // its feet, its neck ends near the chin and the head folds forward (the
