@@ -113,15 +113,22 @@ void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& came
 
 // TrackOptions::height_*: the hull tops of the HeightFrames until
 // height_frames hulls had vertices, and their height_percentile. *reads
-// counts the silhouette reads (replayed on resume).
+// counts the silhouette reads (replayed on resume). *first_work (if not
+// null) receives the silhouettes of the first frame of the range when they
+// are read (else its index is left).
 double EstimateHeight(CaptureSilhouettes* silhouettes, const std::vector<Camera>& cameras,
-                      const TrackOptions& options, int end, const std::filesystem::path& capture_dir, int* reads) {
+                      const TrackOptions& options, int end, const std::filesystem::path& capture_dir, int* reads,
+                      FrameWork* first_work = nullptr) {
   std::vector<double> tops;
   FrameWork w;
   for (int f : HeightFrames(options, end)) {
     if (static_cast<int>(tops.size()) >= options.height_frames) break;
     ReadSilhouettes(silhouettes, cameras, f, &w);
     ++*reads;
+    if (first_work && f == options.first_frame) {
+      first_work->index = w.index;
+      first_work->silhouettes = w.silhouettes;
+    }
     const HullResult hull = ComputeVisualHull(cameras, w.silhouettes, options.hull);
     // A failed mesh still has exact vertices: its top is usable.
     if (hull.mesh.vertices.empty()) continue;
@@ -175,6 +182,24 @@ void ComputeGeometry(const std::vector<Camera>& cameras, const TrackOptions& opt
   }
   w->medial_ms = MsSince(t0);
   w->medial_cpu_ms = ThreadCpuMs() - c0;
+}
+
+// TrackOptions::height_from_pose: the height of the first frame's pose (w:
+// its silhouettes) fitted on the model of the hull top's height `top`.
+double HeightFromFirstPose(const std::vector<Camera>& cameras, const TrackOptions& options,
+                           const ModelSpec& spec, double top, FrameWork* w, TrackSummary* summary) {
+  MedialAxisExtractor extractor(options.medial);
+  ComputeGeometry(cameras, options, &extractor, w);
+  const BodyModel model(spec, top);
+  Tracker probe(model, options.tracker);
+  const TrackResult r = probe.Step(w->medial.points, w->medial.radius_m);
+  if (!r.has_pose) return top;
+  const Pose pose = Pose::FromParams(r.params);
+  summary->height_pose_fraction = StandingExtentFraction(model, pose);
+  const double height = std::clamp(StatureFromPose(model, pose, top), 0.51, 2.49);
+  if (std::abs(height / top - 1.0) <= options.height_from_pose_min_change) return top;  // standing
+  summary->height_top_m = top;
+  return height;
 }
 
 // Groups of points far apart on the floor plane: the occupied cells of a
@@ -676,6 +701,8 @@ nlohmann::json TrackSummary::ToJson() const {
   j["input_flagged_frames"] = input_flagged_frames;
   j["height_m"] = height_m;
   j["height_estimated"] = height_estimated;
+  j["height_top_m"] = height_top_m;
+  j["height_pose_fraction"] = height_pose_fraction;
   j["stage_times"] = StageStatsJson(wall);
   j["stage_cpu_times"] = StageStatsJson(cpu);
   j["wall_s"] = wall_s;
@@ -693,6 +720,13 @@ std::string TrackSummary::Report() const {
                 frames_with_pose, reinitialized_frames, lost_frames, height_m,
                 height_estimated ? " (estimated)" : "");
   s += buf;
+  if (height_top_m > 0.0) {
+    std::snprintf(buf, sizeof buf,
+                  "height from the first pose: the hull top says %.3f m, the first pose reaches %.2f of "
+                  "standing\n",
+                  height_top_m, height_pose_fraction);
+    s += buf;
+  }
   if (hull_failed_frames > 0) {
     std::snprintf(buf, sizeof buf,
                   "%d frames: the exact hull mesh failed its closed/manifold check; their medial "
@@ -773,6 +807,10 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   // long runs).
   int frames_done = 0;
 
+  const ModelSpec spec = PerturbSegmentLengths(
+      options.model_file.empty() ? ModelSpec::Default() : ModelSpec::FromTomlFile(options.model_file),
+      options.segment_length_error, static_cast<uint64_t>(options.segment_length_seed));
+
   // A resumed run: the checkpoint, the journal cut back to it.
   std::optional<TrackerState> restored;
   int start = options.first_frame;
@@ -811,6 +849,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       height = ck.at("height_m").get<double>();
       summary.height_estimated = ck.at("height_estimated").get<bool>();
       height_reads = ck.at("height_reads").get<int>();
+      summary.height_top_m = ck.value("height_top_m", 0.0);
+      summary.height_pose_fraction = ck.value("height_pose_fraction", 0.0);
       restored = StateFromJson(ck.at("tracker"));
       const long bytes = ck.at("journal_bytes").get<long>();
       // Killed after the journal became poses.jsonl: take it back.
@@ -848,17 +888,19 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     // Body height: given, or a percentile of the hull tops of frames spread
     // over the first seconds.
     if (height == 0.0) {
-      height = EstimateHeight(&silhouettes, cameras, options, end, capture_dir, &height_reads);
+      FrameWork first_work;
+      first_work.index = -1;
+      height = EstimateHeight(&silhouettes, cameras, options, end, capture_dir, &height_reads,
+                              options.height_from_pose ? &first_work : nullptr);
       summary.height_estimated = true;
       SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
                       capture_dir.string() << ": the estimated body height " << height
                                            << " m is implausible (the hull top); give the height (--height)");
+      if (first_work.index == options.first_frame)
+        height = HeightFromFirstPose(cameras, options, spec, height, &first_work, &summary);
     }
   }
   summary.height_m = height;
-  const ModelSpec spec = PerturbSegmentLengths(
-      options.model_file.empty() ? ModelSpec::Default() : ModelSpec::FromTomlFile(options.model_file),
-      options.segment_length_error, static_cast<uint64_t>(options.segment_length_seed));
   const BodyModel model(spec, height);
   Tracker tracker(model, options.tracker);
   if (restored) {
@@ -887,6 +929,8 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     ck["height_m"] = height;
     ck["height_estimated"] = summary.height_estimated;
     ck["height_reads"] = height_reads;
+    ck["height_top_m"] = summary.height_top_m;
+    ck["height_pose_fraction"] = summary.height_pose_fraction;
     ck["journal_bytes"] = journal.bytes();
     ck["tracker"] = StateJson(tracker.state());
     ck["options"] = fingerprint;

@@ -94,6 +94,20 @@ struct TrackOptions {
   int height_frames = 10;           // >= 1
   double height_window_s = 4.0;     // >= 0
   double height_percentile = 0.75;  // [0, 1]
+  // A person who does not stand at the start (seated: the hull's top is
+  // ~0.75 of their height) is given the height of their first pose: with
+  // height_m 0, the first frame is tracked once more, on the model of the
+  // hull top's height, and when StatureFromPose (fit/tracker.h: the top
+  // undone by how far up that pose reaches compared with standing) differs
+  // from it by more than height_from_pose_min_change (a share, > 0), the
+  // model takes that height (at most 2.49 m). Measured once, on the hull
+  // top's model: fitted again on the larger model the seated start folds
+  // (the head onto the chest), and a second measure ran away to the 2.49 m
+  // limit (docs/results/tracking.md, session 15). A standing start keeps the
+  // hull top's height (the cost: one fit of the first frame). Off by
+  // default; on in data/configs/real_one_sided.toml.
+  bool height_from_pose = false;
+  double height_from_pose_min_change = 0.1;
   // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
   int first_frame = 0;
   int num_frames = -1;
@@ -205,6 +219,10 @@ struct TrackSummary {
   std::vector<int> input_flagged_frames;
   double height_m = 0.0;
   bool height_estimated = false;
+  // TrackOptions::height_from_pose: the hull top's height it replaced (0 =
+  // not replaced) and the first pose's StandingExtentFraction (0 = not measured).
+  double height_top_m = 0.0;
+  double height_pose_fraction = 0.0;
   StageTimeStats wall;  // wall clock per frame and stage
   // Thread CPU time per frame and stage: comparable across machine loads.
   StageTimeStats cpu;

@@ -156,6 +156,11 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "the height frames are spread over the first seconds (at tracker.fps); 0 = the first frames in a row");
   b.Double("track", "height_percentile", &o->height_percentile,
            "percentile of the height frames' hull tops taken as the height (0.5 = median)");
+  b.Bool("track", "height_from_pose", &o->height_from_pose,
+         "an estimated height is measured again on the first frame's pose (a seated start)");
+  b.Double("track", "height_from_pose_min_change", &o->height_from_pose_min_change,
+           "height_from_pose: the first pose's height replaces the hull top's when they differ by more "
+           "than this share");
   b.Int("track", "first_frame", &o->first_frame, "first frame index to track");
   b.Int("track", "num_frames", &o->num_frames, "frames to track; -1 = to the end");
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");

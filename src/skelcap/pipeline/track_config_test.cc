@@ -62,16 +62,19 @@ TEST(TrackConfigTest, PartialConfigChangesOnlyItsKeys) {
 }
 
 TEST(TrackConfigTest, TheBundledRealCapturePresetSetsOnlyItsKeys) {
-  // data/configs/real_one_sided.toml (README): the limb patience and the
-  // head-top term; everything else at its default.
+  // data/configs/real_one_sided.toml (README): the limb patience, the
+  // head-top term and the height from the first pose; everything else at its
+  // default.
   TrackOptions o;
   LoadTrackConfig(std::string(SKELCAP_TEST_DATA_DIR) + "/configs/real_one_sided.toml", &o);
   EXPECT_NO_THROW(o.Check());
   EXPECT_EQ(o.tracker.limb_patience_frames, 8);
   EXPECT_EQ(o.tracker.fit.head_top_sigma_m, 0.02);
+  EXPECT_TRUE(o.height_from_pose);
   TrackOptions d;
   d.tracker.limb_patience_frames = o.tracker.limb_patience_frames;
   d.tracker.fit.head_top_sigma_m = o.tracker.fit.head_top_sigma_m;
+  d.height_from_pose = o.height_from_pose;
   EXPECT_EQ(TrackConfigToml(o), TrackConfigToml(d));
   EXPECT_NE(TrackConfigToml(o), TrackConfigToml(TrackOptions{}));
 }

@@ -24,6 +24,8 @@ void TrackOptions::Check() const {
                   "track: height_window_s must be >= 0 s, got " << height_window_s);
   SKELCAP_REQUIRE(height_percentile >= 0.0 && height_percentile <= 1.0,
                   "track: height_percentile must be in [0, 1], got " << height_percentile);
+  SKELCAP_REQUIRE(height_from_pose_min_change > 0.0 && std::isfinite(height_from_pose_min_change),
+                  "track: height_from_pose_min_change must be > 0, got " << height_from_pose_min_change);
   SKELCAP_REQUIRE(first_frame >= 0, "track: first frame must be >= 0, got " << first_frame);
   SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,
                   "track: number of frames must be -1 (all) or >= 1, got " << num_frames);

@@ -215,5 +215,36 @@ TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
   EXPECT_THROW(EstimateCaptureHeight(dir / "capture", spread), Error);
 }
 
+// TrackOptions::height_from_pose leaves a standing start's height alone: the
+// kick's first pose (its run-up, the head 11 cm low) reaches within 10 % of
+// standing, so the hull top's height stays, bit for bit, and the track is the
+// one without the option.
+TEST(TrackHeightTest, AStandingStartKeepsTheHullTopsHeightFromItsPose) {
+  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "track_height_pose_test";
+  fs::remove_all(dir);
+  SynthOptions o = synth_test::MotionMasks("10_06.bvh", 3, 0, 2);
+  o.rig.num_cameras = 4;
+  o.rig.width = 390;
+  o.rig.height = 290;
+  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir / "capture");
+  TrackOptions off;
+  TrackOptions on;
+  on.height_from_pose = true;
+  const TrackSummary a = TrackCapture(dir / "capture", dir / "off", off);
+  const TrackSummary b = TrackCapture(dir / "capture", dir / "on", on);
+  std::printf("kick: height %.3f m, the first pose reaches %.3f of standing\n", b.height_m,
+              b.height_pose_fraction);
+  EXPECT_GT(b.height_pose_fraction, 0.9);  // measured
+  EXPECT_EQ(b.height_top_m, 0.0);          // not replaced
+  EXPECT_EQ(b.height_m, a.height_m);
+  std::ifstream ja(dir / "off" / "joints3d.csv"), jb(dir / "on" / "joints3d.csv");
+  const std::string ta((std::istreambuf_iterator<char>(ja)), std::istreambuf_iterator<char>());
+  const std::string tb((std::istreambuf_iterator<char>(jb)), std::istreambuf_iterator<char>());
+  EXPECT_FALSE(ta.empty());
+  EXPECT_EQ(ta, tb);
+  on.height_from_pose_min_change = 0.0;  // checked
+  EXPECT_THROW(TrackCapture(dir / "capture", dir / "bad", on), Error);
+}
+
 }  // namespace
 }  // namespace skelcap
