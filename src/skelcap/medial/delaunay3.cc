@@ -749,11 +749,84 @@ Delaunay3Summary Delaunay3::Build(std::span<const Vec3> points) {
 #else
   InsertAllBase(&s);
 #endif
+  CollectTetrahedra();
+  s.num_tetrahedra = static_cast<int>(tets_.size());
+  s.num_vertices = n - s.num_duplicates;
+  summary_ = s;
+  return s;
+}
+
+void Delaunay3::CollectTetrahedra() {
+  tets_.clear();
   for (const Cell& c : cells_) {
     if (c.v[0] < 0 || c.v[1] < 0 || c.v[2] < 0 || c.v[3] < 0) continue;
     tets_.push_back(
         {input_index_[c.v[0]], input_index_[c.v[1]], input_index_[c.v[2]], input_index_[c.v[3]]});
   }
+}
+
+Delaunay3Summary Delaunay3::Insert(std::span<const Vec3> points) {
+  if (points.empty()) return summary_;
+  const int n0 = static_cast<int>(pts_.size());
+  const size_t total = static_cast<size_t>(n0) + points.size();
+  SKELCAP_REQUIRE(total < (size_t{1} << kIndexBits),
+                  "Delaunay3: " << total << " points, at most " << (1 << kIndexBits)
+                                << " are supported");
+  if (summary_.dimension != 3) {
+    // No volume yet: a Build of all the points (their input order kept).
+    flat_points_.resize(total);
+    for (int k = 0; k < n0; ++k)
+      flat_points_[input_index_[k]] = Vec3(pts_[k].x, pts_[k].y, pts_[k].z);
+    std::copy(points.begin(), points.end(), flat_points_.begin() + n0);
+    return Build(flat_points_);
+  }
+  // The new points in Hilbert order over their own box (few points: a
+  // std::sort of (index, position) keys), after the Build's.
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t j = 0; j < points.size(); ++j) {
+    SKELCAP_REQUIRE(points[j].allFinite(), "Delaunay3: point " << n0 + j << " is not finite");
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], points[j][k]);
+      hi[k] = std::max(hi[k], points[j][k]);
+    }
+  }
+  const int bits = options_.hilbert_bits;
+  const double cells = static_cast<double>((1u << bits) - 1);
+  double extent = 0;
+  for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
+  const double scale = extent > 0 ? cells / extent : 0.0;
+  insert_keys_.resize(points.size());
+  for (size_t j = 0; j < points.size(); ++j) {
+    uint32_t g[3];
+    for (int k = 0; k < 3; ++k)
+      g[k] = static_cast<uint32_t>(std::clamp((points[j][k] - lo[k]) * scale, 0.0, cells));
+    insert_keys_[j] = (HilbertIndex(g, bits) << kIndexBits) | static_cast<uint64_t>(j);
+  }
+  std::sort(insert_keys_.begin(), insert_keys_.end());
+  pts_.resize(total);
+  input_index_.resize(total);
+  inserted_.resize(total, 0);
+  const uint64_t index_mask = (uint64_t{1} << kIndexBits) - 1;
+  for (size_t k = 0; k < points.size(); ++k) {
+    const int j = static_cast<int>(insert_keys_[k] & index_mask);
+    pts_[n0 + k] = P3{points[j].x(), points[j].y(), points[j].z()};
+    input_index_[n0 + k] = n0 + j;
+  }
+  if (vertex_slot_.size() < total + 1) vertex_slot_.resize(total + 1, VertexSlot{0, 0});
+  Delaunay3Summary& s = summary_;
+  s.num_input_points = static_cast<int>(total);
+  const int n = static_cast<int>(total);
+  for (int p = n0; p < n; ++p) {
+#if SKELCAP_DELAUNAY3_AVX2
+    if (avx2_)
+      InsertAvx2(p, &s);
+    else
+      InsertBase(p, &s);
+#else
+    InsertBase(p, &s);
+#endif
+  }
+  CollectTetrahedra();
   s.num_tetrahedra = static_cast<int>(tets_.size());
   s.num_vertices = n - s.num_duplicates;
   return s;

@@ -107,6 +107,16 @@ class Delaunay3 {
   // is not finite or there are more than 2^24 points.
   Delaunay3Summary Build(std::span<const Vec3> points);
 
+  // Adds `points` to the last Build's triangulation, incrementally: the k-th
+  // one gets id (number of points so far) + k in tetrahedra(), after the
+  // Build's points and those of earlier Insert calls. The tetrahedra are
+  // those of a Build of all the points in that order (the perturbation
+  // depends on the point set only), in another order. Returns the summary of
+  // all the points: the counters add this call's work to the Build's. A Build
+  // whose points spanned no volume is redone with all the points. Same
+  // requirements as Build.
+  Delaunay3Summary Insert(std::span<const Vec3> points);
+
   // The finite tetrahedra of the last Build, as indices into its `points`,
   // positively oriented: (p1 - p0) . ((p2 - p0) x (p3 - p0)) > 0 (exactly).
   const std::vector<std::array<int, 4>>& tetrahedra() const { return tets_; }
@@ -197,6 +207,12 @@ class Delaunay3 {
   int edge_dim_ = 0;
   std::vector<uint8_t> inserted_;
   std::vector<std::array<int, 4>> tets_;
+  // The Build (and Insert) calls' result so far; the input points when the
+  // Build had no volume (Insert then rebuilds).
+  Delaunay3Summary summary_;
+  std::vector<Vec3> flat_points_;
+  std::vector<uint64_t> insert_keys_;
+  void CollectTetrahedra();
   int last_cell_ = 0;
   uint32_t rng_ = 1;
 };

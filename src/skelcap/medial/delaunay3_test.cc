@@ -387,6 +387,58 @@ TEST(Delaunay3, DuplicatesAreInsertedOnce) {
   EXPECT_EQ(AsPoints(p, dt.tetrahedra()), AsPoints(unique, ref.tetrahedra()));
 }
 
+TEST(Delaunay3, InsertAfterBuildGivesTheTetrahedraOfABuildOfAllThePoints) {
+  // Random points, a degenerate grid and a capsule's cospherical rings: a
+  // Build of a part, the rest inserted in one or several calls, against a
+  // Build of all of them in the same order.
+  const HullMesh capsule = testing::MakeCapsuleHull(Vec3(0, 0, 0.2), Vec3(0, 0, 0.8), 0.1, 0.03);
+  const std::vector<std::vector<Vec3>> sets = {RandomPoints(800, 21), Grid(6, 0.1),
+                                               capsule.vertices};
+  for (size_t set = 0; set < sets.size(); ++set) {
+    const std::vector<Vec3>& p = sets[set];
+    Delaunay3 all;
+    const Delaunay3Summary sa = all.Build(p);
+    ASSERT_EQ(sa.dimension, 3);
+    for (bool avx2 : {true, false}) {
+      for (int calls : {1, 3}) {
+        Delaunay3 dt(Delaunay3Options{.use_avx2 = avx2});
+        const size_t first = p.size() * 3 / 4;
+        dt.Build(std::span<const Vec3>(p.data(), first));
+        Delaunay3Summary s;
+        size_t done = first;
+        for (int c = 0; c < calls; ++c) {
+          const size_t end = c + 1 == calls ? p.size() : done + (p.size() - first) / calls;
+          s = dt.Insert(std::span<const Vec3>(p.data() + done, end - done));
+          done = end;
+        }
+        EXPECT_EQ(Canonical(dt.tetrahedra()), Canonical(all.tetrahedra()))
+            << "set " << set << " avx2 " << avx2 << " calls " << calls;
+        EXPECT_EQ(s.num_input_points, static_cast<int>(p.size()));
+        EXPECT_EQ(s.num_vertices, sa.num_vertices);
+        EXPECT_EQ(s.num_tetrahedra, sa.num_tetrahedra);
+        EXPECT_EQ(s.dimension, 3);
+        ExpectDelaunay(p, dt.tetrahedra());
+      }
+    }
+  }
+}
+
+TEST(Delaunay3, InsertAfterAFlatBuildRebuildsWithAllThePoints) {
+  std::vector<Vec3> plane;
+  for (int i = 0; i < 20; ++i) plane.emplace_back(0.1 * (i % 5), 0.3 * (i / 5), 0.7);
+  Delaunay3 dt;
+  EXPECT_EQ(dt.Build(plane).dimension, 2);
+  const std::vector<Vec3> above = {Vec3(0.2, 0.4, 0.9), Vec3(0.1, 0.5, 0.4)};
+  const Delaunay3Summary s = dt.Insert(above);
+  std::vector<Vec3> all = plane;
+  all.insert(all.end(), above.begin(), above.end());
+  Delaunay3 ref;
+  ref.Build(all);
+  EXPECT_EQ(s.dimension, 3);
+  EXPECT_EQ(s.num_input_points, 22);
+  EXPECT_EQ(Canonical(dt.tetrahedra()), Canonical(ref.tetrahedra()));
+}
+
 TEST(Delaunay3, FlatInputHasNoTetrahedra) {
   Delaunay3 dt;
   EXPECT_EQ(dt.Build({}).dimension, -1);
