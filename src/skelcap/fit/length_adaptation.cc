@@ -285,6 +285,10 @@ void LengthAdaptOptions::Check() const {
   SKELCAP_REQUIRE(max_change > 0, "LengthAdaptOptions.max_change must be > 0");
   SKELCAP_REQUIRE(coverage_weight >= 0, "LengthAdaptOptions.coverage_weight must be >= 0");
   SKELCAP_REQUIRE(min_change >= 0, "LengthAdaptOptions.min_change must be >= 0");
+  SKELCAP_REQUIRE(restart_change >= 0 && restart_change < 0.5,
+                  "LengthAdaptOptions.restart_change must be in [0, 0.5)");
+  SKELCAP_REQUIRE(restart_head_share >= 0 && restart_head_share <= 1,
+                  "LengthAdaptOptions.restart_head_share must be in [0, 1]");
   SegmentGroups();  // throws on a bad list
 }
 
@@ -368,44 +372,97 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
   SKELCAP_REQUIRE(poses != nullptr && poses->size() == frames.size(),
                   "AdaptSegmentLengths: " << frames.size() << " frames but "
                                           << (poses ? poses->size() : 0) << " poses");
-  LengthAdaptResult result;
-  LogFactors s = LogFactors::Zero();
-  std::vector<FrameData> data(frames.size());
   const double nf = std::max<double>(1.0, static_cast<double>(frames.size()));
-  auto attach_all = [&](const BodyModel& current, LogFactors* support) {
-    PoseFitter fitter(&current);
-    support->setZero();
-    for (size_t f = 0; f < frames.size(); ++f) {
-      fitter.Fit(frames[f], fit, &(*poses)[f]);
-      data[f] = Attach(current, frames[f], (*poses)[f], fit);
-      for (int j = 0; j < kNumSegments; ++j) (*support)[j] += data[f].support[j];
-    }
-  };
   const Eigen::MatrixXd P = FreeParameters(options);
-  double damping = 1e-3;
-  for (int round = 0; round < options.rounds; ++round) {
-    const BodyModel current(ScaleSegmentLengths(model.spec(), Factors(s)), model.height_m());
-    Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
-    attach_all(current, &obj.support_total);
-    if (round == 0) result.cost_before = obj.Value(s, *poses) / nf;
-    for (int step = 0; step < options.gauss_newton_steps; ++step) {
-      if (!JointStep(obj, P, &damping, &s, poses)) break;
+  // One descent from the log factors s0 and the poses *p; the factors with
+  // min_change applied, the poses refitted on that model, and the frames'
+  // mean log-likelihood per point there.
+  struct Descent {
+    LogFactors s = LogFactors::Zero();  // before min_change
+    LogFactors applied = LogFactors::Zero();
+    double cost_before = 0.0, cost_after = 0.0, log_likelihood = 0.0;
+    LogFactors support = LogFactors::Zero();  // per segment, mean over the frames, at the end
+    int rounds = 0;
+    std::vector<Pose> poses;
+  };
+  auto descend = [&](const LogFactors& s0, std::vector<Pose> p) {
+    Descent d;
+    d.s = s0;
+    std::vector<FrameData> data(frames.size());
+    auto attach_all = [&](const BodyModel& current, LogFactors* support, double* ll) {
+      PoseFitter fitter(&current);
+      support->setZero();
+      *ll = 0.0;
+      for (size_t f = 0; f < frames.size(); ++f) {
+        *ll += fitter.Fit(frames[f], fit, &p[f]).log_likelihood / nf;
+        data[f] = Attach(current, frames[f], p[f], fit);
+        for (int j = 0; j < kNumSegments; ++j) (*support)[j] += data[f].support[j];
+      }
+    };
+    double damping = 1e-3, ll = 0.0;
+    for (int round = 0; round < options.rounds; ++round) {
+      const BodyModel current(ScaleSegmentLengths(model.spec(), Factors(d.s)), model.height_m());
+      Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
+      attach_all(current, &obj.support_total, &ll);
+      if (round == 0) d.cost_before = obj.Value(d.s, p) / nf;
+      for (int step = 0; step < options.gauss_newton_steps; ++step) {
+        if (!JointStep(obj, P, &damping, &d.s, &p)) break;
+      }
+      d.rounds = round + 1;
     }
-    result.rounds = round + 1;
+    const double band = std::log(1.0 + options.min_change);
+    d.applied = d.s;
+    for (int j = 0; j < kNumSegments; ++j)
+      if (std::abs(d.applied[j]) <= band) d.applied[j] = 0.0;
+    const BodyModel adapted(ScaleSegmentLengths(model.spec(), Factors(d.applied)),
+                            model.height_m());
+    Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
+    attach_all(adapted, &obj.support_total, &d.log_likelihood);
+    d.cost_after = obj.Value(d.applied, p) / nf;
+    d.support = obj.support_total / nf;
+    d.poses = std::move(p);
+    return d;
+  };
+  Descent best = descend(LogFactors::Zero(), *poses);
+  double points = 0.0;  // mean per frame
+  for (const std::vector<Vec3>& x : frames) points += static_cast<double>(x.size()) / nf;
+  const bool head_unsupported = best.support[kHeadSegment] < options.restart_head_share * points;
+  const double restarts[2] = {1.0 - options.restart_change, 1.0 + options.restart_change};
+  // Two models compared on the frames: each frame fitted from either
+  // descent's pose (the prior off), its more likely fit taken.
+  FitOptions compare_fit = fit;
+  compare_fit.angle_prior_sigma_rad = 0.0;
+  auto likelihood = [&](const LogFactors& applied, const Descent& a, const Descent& b) {
+    const BodyModel m(ScaleSegmentLengths(model.spec(), Factors(applied)), model.height_m());
+    PoseFitter fitter(&m);
+    double ll = 0.0;
+    for (size_t f = 0; f < frames.size(); ++f) {
+      double most = -INFINITY;
+      for (const Descent* d : {&a, &b}) {
+        Pose q = d->poses[f];
+        most = std::max(most, fitter.Fit(frames[f], compare_fit, &q).log_likelihood);
+      }
+      ll += most / nf;
+    }
+    return ll;
+  };
+  for (const double start : restarts) {
+    if (options.restart_change == 0.0 || !head_unsupported) break;
+    const Descent d = descend(P * Eigen::VectorXd::Constant(P.cols(), std::log(start)), *poses);
+    if (d.applied == best.applied) continue;
+    const double ll_best = likelihood(best.applied, best, d), ll_d = likelihood(d.applied, best, d);
+    if (ll_d > ll_best) best = d;
   }
-  result.estimate = Factors(s);
-  const double band = std::log(1.0 + options.min_change);
-  for (int j = 0; j < kNumSegments; ++j) {
-    if (std::abs(s[j]) <= band) s[j] = 0.0;
-    if (s[j] != 0.0) result.changed = true;
-  }
-  result.factors = Factors(s);
+  LengthAdaptResult result;
+  result.estimate = Factors(best.s);
+  result.factors = Factors(best.applied);
+  for (int j = 0; j < kNumSegments; ++j)
+    if (best.applied[j] != 0.0) result.changed = true;
   result.spec = ScaleSegmentLengths(model.spec(), result.factors);
-  // The poses on the adapted model, and the objective there.
-  const BodyModel adapted(result.spec, model.height_m());
-  Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
-  attach_all(adapted, &obj.support_total);
-  result.cost_after = obj.Value(s, *poses) / nf;
+  result.cost_before = best.cost_before;
+  result.cost_after = best.cost_after;
+  result.rounds = best.rounds;
+  *poses = std::move(best.poses);
   return result;
 }
 

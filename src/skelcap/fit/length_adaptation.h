@@ -18,6 +18,8 @@
 // The distance alone does not see a segment that reaches past its points
 // (an end segment too long costs nothing), hence the coverage term: the
 // 1 / length of a density uniform along the primitive.
+// A descent that leaves the head without points is run again from two other
+// starts (LengthAdaptOptions::restart_change); the more likely result is kept.
 // Only the segments named in LengthAdaptOptions::segments move, and with
 // `symmetric` a left/right pair moves as one (docs/results/size.md, session
 // 10: on a model of the right size the estimate is biased for the head,
@@ -62,6 +64,27 @@ struct LengthAdaptOptions {
   // size (the spine's 0.95 on the kick) is not evidence of a wrong length.
   // >= 0 (0 = every estimate applied).
   double min_change = 0.07;
+  // The objective has local minima in the lengths: a spine too long that
+  // reaches into the skull takes the head's points, and the head, hung above
+  // them with none, gives the spine no reason to shorten (the walk, 20 %
+  // seed 13: spine +20 %, legs +20 %, head -20 %; the descent from the
+  // starting model keeps 0.999 with the head's support 0.9 points per frame
+  // of ~960, where every other run of the size bench's seeds 1-15 at 10-20 %
+  // and the right model give it 26-53). When the head's support at the end
+  // of that descent is below restart_head_share of the points (mean per
+  // frame), the descent is also started with every free factor at
+  // 1 - restart_change and at 1 + restart_change, and the result whose
+  // model (min_change applied) explains the frames better is kept: each
+  // frame fitted on it from either descent's pose with the angle prior off,
+  // the more likely fit taken, the mean log-likelihood per point compared.
+  // A result with the same applied factors as the one kept is not compared.
+  // Not for every run: on a head that has its points the likelihood
+  // prefers a spine shortened for a head too long (20 % seeds 2 and 7: 0.74
+  // for 0.83 wanted, 0 -> 9 frames off); docs/results/size.md, session 15.
+  // restart_change in [0, 0.5) (0 = one descent), restart_head_share in
+  // [0, 1].
+  double restart_change = 0.15;
+  double restart_head_share = 0.01;
   void Check() const;
   // `segments` and `symmetric` parsed: per segment the index of its factor
   // (0, 1, ... in segment order of first appearance), -1 when it keeps its

@@ -356,6 +356,50 @@ TEST(LengthAdaptationTest, OneFrameTurnedRoundDoesNotTurnTheStart) {
 // their length exactly, a left/right pair shares one factor, and the named
 // ones come back towards the truth (a model with the spine 20 % too long,
 // the left thigh 20 % and the right 10 % too short, the rest right).
+// The restarts of the descent (LengthAdaptOptions::restart_change) run only
+// when the first descent leaves the head without points (the size bench's
+// 20 % seed 13: 0.9 points per frame). The signs of seed 13 in small (spine
+// and legs 20 % long, head 20 % short) on fit/synthetic_points' walk from the
+// truth poses: the head keeps its points, so the result is the one descent's
+// bit for bit (spine 0.897); the restarts forced on every run
+// (restart_head_share 1) change it, and for the worse (0.756 for 0.833
+// wanted: the likelihood shortens the spine for the short head, as on the
+// bench's seeds 2 and 7), which is why they are gated.
+TEST(LengthAdaptationTest, TheDescentIsStartedAgainOnlyForAHeadWithoutPoints) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::array<double, kNumSegments> perturbed{};
+  const BodyModel wrong(PerturbSegmentLengths(ModelSpec::Default(), 0.2, 13, &perturbed), 1.75);
+  ASSERT_EQ(perturbed[kSpine], 1.2);
+  ASSERT_EQ(perturbed[kHeadSegment], 0.8);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> truth_poses;
+  WalkFrames(truth, &frames, &truth_poses, 4);
+  auto adapt = [&](double change, double head_share, std::vector<Pose>* poses) {
+    LengthAdaptOptions o;
+    o.restart_change = change;
+    o.restart_head_share = head_share;
+    *poses = truth_poses;
+    return AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, o, poses);
+  };
+  std::vector<Pose> once_poses, gated_poses, always_poses;
+  const LengthAdaptResult once = adapt(0.0, 0.01, &once_poses);
+  const LengthAdaptResult gated = adapt(0.15, 0.01, &gated_poses);
+  const LengthAdaptResult always = adapt(0.15, 1.0, &always_poses);
+  std::printf("spine: one descent %.3f, gated restarts %.3f, restarts always %.3f; wanted %.3f\n",
+              once.factors[kSpine], gated.factors[kSpine], always.factors[kSpine], 1.0 / 1.2);
+  EXPECT_LT(once.factors[kSpine], 0.93);  // adapted (outside min_change)
+  EXPECT_EQ(gated.factors, once.factors);
+  for (size_t f = 0; f < frames.size(); ++f)
+    EXPECT_EQ(gated_poses[f].angles, once_poses[f].angles) << "frame " << f;
+  EXPECT_NE(always.factors[kSpine], once.factors[kSpine]);
+  LengthAdaptOptions bad;
+  bad.restart_change = 0.5;
+  EXPECT_THROW(bad.Check(), Error);
+  bad = LengthAdaptOptions();
+  bad.restart_head_share = -0.1;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
 TEST(LengthAdaptationTest, OnlyTheNamedSegmentsAdaptAndPairsShareAFactor) {
   const BodyModel truth(ModelSpec::Default(), 1.75);
   std::array<double, kNumSegments> off{};

@@ -332,6 +332,13 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "length adaptation: left and right segments share one length factor");
   b.Double("tracker", "adapt_min_change", &t.adapt.min_change,
            "length adaptation: factors within 1 +- this are not applied (the estimator's bias)");
+  b.Double("tracker", "adapt_restart_change", &t.adapt.restart_change,
+           "length adaptation: the descent also started with the factors at 1 - this and 1 + "
+           "this when the first descent leaves the head without points, the more likely "
+           "result kept (0 = one descent from the model)");
+  b.Double("tracker", "adapt_restart_head_share", &t.adapt.restart_head_share,
+           "length adaptation: the head's support (share of the points) below which the "
+           "descent is started again (adapt_restart_change)");
   b.Double("tracker", "init_standing_from_top_min_m", &t.init.standing_from_top_min_m,
            "the automatic initialization also stands the model hung from the points' top when "
            "that pelvis height is more than this from the rest height (m; 0 = never)");
