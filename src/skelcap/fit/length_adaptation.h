@@ -81,9 +81,11 @@ struct LengthAdaptOptions {
   // Not for every run: on a head that has its points the likelihood
   // prefers a spine shortened for a head too long (20 % seeds 2 and 7: 0.74
   // for 0.83 wanted, 0 -> 9 frames off); docs/results/size.md, session 15.
-  // restart_change in [0, 0.5) (0 = one descent), restart_head_share in
-  // [0, 1].
-  double restart_change = 0.15;
+  // Off by default: at 0.15 the size bench's 20 % over seeds 1-15 goes
+  // 10.5 -> 5.0 frames off per 100 (seed 13 73 -> 7, seed 15 35 -> 19) but
+  // 30 % seeds 1-5 27.4 -> 34.4 (seed 3 7 -> 41). restart_change in
+  // [0, 0.5) (0 = one descent, the default), restart_head_share in [0, 1].
+  double restart_change = 0.0;
   double restart_head_share = 0.01;
   void Check() const;
   // `segments` and `symmetric` parsed: per segment the index of its factor

@@ -364,7 +364,8 @@ TEST(LengthAdaptationTest, OneFrameTurnedRoundDoesNotTurnTheStart) {
 // bit for bit (spine 0.897); the restarts forced on every run
 // (restart_head_share 1) change it, and for the worse (0.756 for 0.833
 // wanted: the likelihood shortens the spine for the short head, as on the
-// bench's seeds 2 and 7), which is why they are gated.
+// bench's seeds 2 and 7), which is why they are gated. (Off by default:
+// restart_change 0; the test sets it.)
 TEST(LengthAdaptationTest, TheDescentIsStartedAgainOnlyForAHeadWithoutPoints) {
   const BodyModel truth(ModelSpec::Default(), 1.75);
   std::array<double, kNumSegments> perturbed{};

@@ -335,7 +335,7 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "adapt_restart_change", &t.adapt.restart_change,
            "length adaptation: the descent also started with the factors at 1 - this and 1 + "
            "this when the first descent leaves the head without points, the more likely "
-           "result kept (0 = one descent from the model)");
+           "result kept (0 = one descent from the model, the default; 0.15 tried)");
   b.Double("tracker", "adapt_restart_head_share", &t.adapt.restart_head_share,
            "length adaptation: the head's support (share of the points) below which the "
            "descent is started again (adapt_restart_change)");
