@@ -22,35 +22,36 @@ double Area(const Silhouette& silhouette) {
   return a;
 }
 
-bool Contains(const Silhouette& silhouette, const Vec2& p) {
-  bool inside = false;
+namespace {
+
+// Calls f(x) for every edge of the silhouette's contours that crosses the
+// horizontal line at height y (exactly one end above y), x where it crosses.
+template <typename F>
+void ForEachCrossing(const Silhouette& silhouette, double y, F&& f) {
   for (const Contour& c : silhouette.contours) {
     const auto& pts = c.points;
     const size_t n = pts.size();
     for (size_t i = 0, j = n - 1; i < n; j = i++) {
       const Vec2& a = pts[j];
       const Vec2& b = pts[i];
-      if ((a.y() > p.y()) != (b.y() > p.y())) {
-        const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-        if (p.x() < x) inside = !inside;
-      }
+      if ((a.y() > y) != (b.y() > y)) f(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
     }
   }
+}
+
+}  // namespace
+
+bool Contains(const Silhouette& silhouette, const Vec2& p) {
+  bool inside = false;
+  ForEachCrossing(silhouette, p.y(), [&](double x) {
+    if (p.x() < x) inside = !inside;
+  });
   return inside;
 }
 
 void RowCrossings(const Silhouette& silhouette, double y, std::vector<double>* xs) {
   xs->clear();
-  for (const Contour& c : silhouette.contours) {
-    const auto& pts = c.points;
-    const size_t n = pts.size();
-    for (size_t i = 0, j = n - 1; i < n; j = i++) {
-      const Vec2& a = pts[j];
-      const Vec2& b = pts[i];
-      if ((a.y() > y) != (b.y() > y))
-        xs->push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
-    }
-  }
+  ForEachCrossing(silhouette, y, [xs](double x) { xs->push_back(x); });
   std::sort(xs->begin(), xs->end());
 }
 

@@ -185,18 +185,25 @@ TEST_F(TrackTest, BadInputIsNamed) {
   EXPECT_THROW(TrackCapture(*dir_ / "no_such_capture", *dir_ / "bad", TrackOptions{}), Error);
 }
 
+// The CMU kick's first `frames` frames, exact masks, seen by 4 cameras of
+// 390x290: written to dir/capture of a fresh folder `name` (returned).
+fs::path SmallKickCapture(const char* name, int frames) {
+  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / name;
+  fs::remove_all(dir);
+  SynthOptions o = synth_test::MotionMasks("10_06.bvh", frames, 0, 2);
+  o.rig.num_cameras = 4;
+  o.rig.width = 390;
+  o.rig.height = 290;
+  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir / "capture");
+  return dir;
+}
+
 // The CMU kick (10_06) starts with a run-up: the head 11 cm below standing
 // height at frame 0 and lower still at frame 9. The median hull top of the
 // first frames makes the body too short; the tops spread over the first
 // seconds find it standing taller.
 TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "track_height_test";
-  fs::remove_all(dir);
-  SynthOptions o = synth_test::MotionMasks("10_06.bvh", 60, 0, 2);
-  o.rig.num_cameras = 4;
-  o.rig.width = 390;
-  o.rig.height = 290;
-  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir / "capture");
+  const fs::path dir = SmallKickCapture("track_height_test", 60);
   TrackOptions first;  // the first 10 frames in a row, their median
   first.height_window_s = 0.0;
   first.height_percentile = 0.5;
@@ -220,13 +227,7 @@ TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
 // standing, so the hull top's height stays, bit for bit, and the track is the
 // one without the option.
 TEST(TrackHeightTest, AStandingStartKeepsTheHullTopsHeightFromItsPose) {
-  const fs::path dir = fs::path(SKELCAP_TEST_TMP_DIR) / "track_height_pose_test";
-  fs::remove_all(dir);
-  SynthOptions o = synth_test::MotionMasks("10_06.bvh", 3, 0, 2);
-  o.rig.num_cameras = 4;
-  o.rig.width = 390;
-  o.rig.height = 290;
-  WriteSyntheticCapture(o, SKELCAP_TEST_DATA_DIR, dir / "capture");
+  const fs::path dir = SmallKickCapture("track_height_pose_test", 3);
   TrackOptions off;
   TrackOptions on;
   on.height_from_pose = true;
