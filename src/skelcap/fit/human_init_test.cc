@@ -92,7 +92,7 @@ void ExpectInitializedOnTheTruth(const HumanFrame& frame, const char* what) {
   const double heading_error =
       std::remainder(pose.Heading() - TruthHeading(frame.truth), 2.0 * M_PI);
   std::printf("%s: %zu medial points, heading error %.1f deg, MPJPE %.1f mm, worst %.1f mm (%s)\n",
-              what, frame.medial.size(), heading_error * 180.0 / M_PI, 1e3 * sum / kNumJoints,
+              what, frame.medial.size(), heading_error * 180.0 / M_PI, 1e3 * sum / static_cast<double>(kNumJoints),
               1e3 * worst, kJointNames[worst_joint]);
   EXPECT_LT(std::abs(heading_error), 20.0 * M_PI / 180.0) << what;
   // Measured (session 2): walk 69.6 mm, worst 197 mm (the right forearm
@@ -105,7 +105,7 @@ void ExpectInitializedOnTheTruth(const HumanFrame& frame, const char* what) {
   // (l_shoulder); kick 36.4, worst 79.4; with the candidates fitted on the
   // offset lines instead of the bones (InitOptions::candidates_on_bones =
   // false) the walk's right wrist was 237 mm off (forearm folded).
-  EXPECT_LT(sum / kNumJoints, 0.060) << what;
+  EXPECT_LT(sum / static_cast<double>(kNumJoints), 0.060) << what;
   EXPECT_LT(worst, 0.150) << what;
 }
 
@@ -274,7 +274,7 @@ double MeanVerticalError(const BodyModel& model, const Pose& pose, const JointPo
   const JointPositions j = model.Joints(kin);
   double sum = 0.0;
   for (int k = 0; k < kNumJoints; ++k) sum += j[k].z() - truth[k].z();
-  return sum / kNumJoints;
+  return sum / static_cast<double>(kNumJoints);
 }
 
 // Frame 384 of the standard walk as `skelcap track` saw it at the start of
@@ -376,7 +376,7 @@ TEST(HumanInitTest, CoarselySampledWalkFrame0StartsFacingTheRightWay) {
     std::printf("%s: heading error %.1f deg, pelvis z %.3f m (truth %.3f), MPJPE %.1f mm, "
                 "worst %.1f mm\n",
                 name, heading_error * 180.0 / M_PI, j[kPelvis].z(), truth[kPelvis].z(),
-                1e3 * sum / kNumJoints, 1e3 * worst);
+                1e3 * sum / static_cast<double>(kNumJoints), 1e3 * worst);
     // The facing and the height, not every limb: on the shared tree of
     // 00:20 UTC (the fit engineer's model edits) the 1.0 px / 4 cm frame
     // faces right (-1.5 deg) with its right shin wrong (worst 433 mm, as
