@@ -129,14 +129,8 @@ int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
             f(y * nx + x, static_cast<int>((c << 20) | i));
       }
   };
-  std::vector<int> start(static_cast<size_t>(nx) * ny + 1, 0);
-  for_cells([&](int cell, int) { ++start[cell + 1]; });
-  for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-  std::vector<int> items(start.back());
-  {
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for_cells([&](int cell, int edge) { items[fill[cell]++] = edge; });
-  }
+  std::vector<int> start, items, fill;
+  FillBuckets(nx * ny, for_cells, &start, &items, &fill);
   std::vector<std::vector<Vec2>> moved = cs;
   int num_moved = 0;
   for (size_t c = 0; c < cs.size(); ++c) {
@@ -457,20 +451,16 @@ void ConeSet::BuildBins() {
       *s0 = std::clamp(static_cast<int>(std::floor((lo - y0) / cd.slab_h)), 0, ns - 1);
       *s1 = std::clamp(static_cast<int>(std::floor((hi - y0) / cd.slab_h)), 0, ns - 1);
     };
-    cd.slab_start.assign(ns + 1, 0);
-    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
-      int s0, s1;
-      slab_range(ei, &s0, &s1);
-      for (int s = s0; s <= s1; ++s) ++cd.slab_start[s + 1];
-    }
-    for (int s = 0; s < ns; ++s) cd.slab_start[s + 1] += cd.slab_start[s];
-    cd.slab_items.resize(cd.slab_start[ns]);
-    fill.assign(cd.slab_start.begin(), cd.slab_start.end() - 1);
-    for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
-      int s0, s1;
-      slab_range(ei, &s0, &s1);
-      for (int s = s0; s <= s1; ++s) cd.slab_items[fill[s]++] = static_cast<int>(ei);
-    }
+    FillBuckets(
+        ns,
+        [&](auto&& f) {
+          for (size_t ei = 0; ei < cd.edges.size(); ++ei) {
+            int s0, s1;
+            slab_range(ei, &s0, &s1);
+            for (int s = s0; s <= s1; ++s) f(s, static_cast<int>(ei));
+          }
+        },
+        &cd.slab_start, &cd.slab_items, &fill);
   }
   polar.assign(n * n, {});
   for (int k = 0; k < n; ++k)
@@ -553,27 +543,23 @@ void ConeSet::BuildBins() {
         }
         arcs[ei] = {b0, b1};
       }
-      pb.start.assign(pb.nbins + 1, 0);
-      // Bins arc.first .. arc.second modulo nbins: one modulo per arc, then
-      // a wrapping counter (two integer divisions per bin visit were most of
-      // this function's time).
-      auto for_bins = [&](const std::pair<int, int>& arc, auto&& f) {
-        const int nb = pb.nbins;
-        // (The modulo only when the arc starts outside [0, nb): two integer
-        // divisions per arc and pass were ~10 % of this function.)
-        int bb = arc.first;
-        if (bb < 0 || bb >= nb) bb = ((bb % nb) + nb) % nb;
-        for (int k = arc.first; k <= arc.second; ++k) {
-          f(bb);
-          if (++bb == nb) bb = 0;
-        }
-      };
-      for (const auto& arc : arcs) for_bins(arc, [&](int bb) { ++pb.start[bb + 1]; });
-      for (int bb = 0; bb < pb.nbins; ++bb) pb.start[bb + 1] += pb.start[bb];
-      pb.items.resize(pb.start[pb.nbins]);
-      fill.assign(pb.start.begin(), pb.start.end() - 1);
-      for (size_t ei = 0; ei < arcs.size(); ++ei)
-        for_bins(arcs[ei], [&](int bb) { pb.items[fill[bb]++] = static_cast<int>(ei); });
+      // Bins arc.first .. arc.second modulo nbins: at most one modulo per
+      // arc (WrapBin: the integer divisions only when the arc starts outside
+      // [0, nbins); two per bin visit were most of this function's time, two
+      // per arc ~10 %), then a wrapping counter.
+      FillBuckets(
+          pb.nbins,
+          [&](auto&& f) {
+            const int nb = pb.nbins;
+            for (size_t ei = 0; ei < arcs.size(); ++ei) {
+              int bb = WrapBin(arcs[ei].first, nb);
+              for (int k = arcs[ei].first; k <= arcs[ei].second; ++k) {
+                f(bb, static_cast<int>(ei));
+                if (++bb == nb) bb = 0;
+              }
+            }
+          },
+          &pb.start, &pb.items, &fill);
     }  for (int q = cams[0].near_plane; q < static_cast<int>(planes.size()); ++q) shared.push_back(q);
 }
 

@@ -141,17 +141,15 @@ int RayClipper::Candidates(int j, int i, const Vec2& p0, const Vec2& p1, const i
     b1 = static_cast<int>(std::floor((rel + delta) / w));
     if (b1 - b0 >= pb.nbins) return all();
   }
-  // A bin index modulo nbins (the integer divisions only when needed).
-  auto wrap = [&](int b) { return b >= 0 && b < pb.nbins ? b : ((b % pb.nbins) + pb.nbins) % pb.nbins; };
   if (b0 == b1) {
-    const int bb = wrap(b0);
+    const int bb = hull_internal::WrapBin(b0, pb.nbins);
     *first = pb.items.data() + pb.start[bb], *last = pb.items.data() + pb.start[bb + 1];
     return bb;
   }
   ++stamp_id_;
   std::vector<int>& stamp = stamp_[j];
   for (int b = b0; b <= b1; ++b) {
-    const int bb = wrap(b);
+    const int bb = hull_internal::WrapBin(b, pb.nbins);
     for (int it = pb.start[bb]; it < pb.start[bb + 1]; ++it) {
       const int ei = pb.items[it];
       if (stamp[ei] != stamp_id_) stamp[ei] = stamp_id_, cand_.push_back(ei);
