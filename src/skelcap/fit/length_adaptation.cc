@@ -374,13 +374,12 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
                                           << (poses ? poses->size() : 0) << " poses");
   const double nf = std::max<double>(1.0, static_cast<double>(frames.size()));
   const Eigen::MatrixXd P = FreeParameters(options);
-  // One descent from the log factors s0 and the poses *p; the factors with
-  // min_change applied, the poses refitted on that model, and the frames'
-  // mean log-likelihood per point there.
+  // One descent from the log factors s0 and the poses p; the factors with
+  // min_change applied and the poses refitted on that model.
   struct Descent {
     LogFactors s = LogFactors::Zero();  // before min_change
     LogFactors applied = LogFactors::Zero();
-    double cost_before = 0.0, cost_after = 0.0, log_likelihood = 0.0;
+    double cost_before = 0.0, cost_after = 0.0;
     LogFactors support = LogFactors::Zero();  // per segment, mean over the frames, at the end
     int rounds = 0;
     std::vector<Pose> poses;
@@ -389,21 +388,20 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
     Descent d;
     d.s = s0;
     std::vector<FrameData> data(frames.size());
-    auto attach_all = [&](const BodyModel& current, LogFactors* support, double* ll) {
+    auto attach_all = [&](const BodyModel& current, LogFactors* support) {
       PoseFitter fitter(&current);
       support->setZero();
-      *ll = 0.0;
       for (size_t f = 0; f < frames.size(); ++f) {
-        *ll += fitter.Fit(frames[f], fit, &p[f]).log_likelihood / nf;
+        fitter.Fit(frames[f], fit, &p[f]);
         data[f] = Attach(current, frames[f], p[f], fit);
         for (int j = 0; j < kNumSegments; ++j) (*support)[j] += data[f].support[j];
       }
     };
-    double damping = 1e-3, ll = 0.0;
+    double damping = 1e-3;
     for (int round = 0; round < options.rounds; ++round) {
       const BodyModel current(ScaleSegmentLengths(model.spec(), Factors(d.s)), model.height_m());
       Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
-      attach_all(current, &obj.support_total, &ll);
+      attach_all(current, &obj.support_total);
       if (round == 0) d.cost_before = obj.Value(d.s, p) / nf;
       for (int step = 0; step < options.gauss_newton_steps; ++step) {
         if (!JointStep(obj, P, &damping, &d.s, &p)) break;
@@ -417,7 +415,7 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
     const BodyModel adapted(ScaleSegmentLengths(model.spec(), Factors(d.applied)),
                             model.height_m());
     Objective obj{model, frames, data, fit, options, LogFactors::Zero()};
-    attach_all(adapted, &obj.support_total, &d.log_likelihood);
+    attach_all(adapted, &obj.support_total);
     d.cost_after = obj.Value(d.applied, p) / nf;
     d.support = obj.support_total / nf;
     d.poses = std::move(p);
@@ -447,7 +445,7 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
     return ll;
   };
   for (const double start : restarts) {
-    if (options.restart_change == 0.0 || !head_unsupported) break;
+    if (options.restart_change == 0.0 || !head_unsupported) break;  // one descent
     const Descent d = descend(P * Eigen::VectorXd::Constant(P.cols(), std::log(start)), *poses);
     if (d.applied == best.applied) continue;
     const double ll_best = likelihood(best.applied, best, d), ll_d = likelihood(d.applied, best, d);

@@ -523,21 +523,10 @@ InitResult InitializePose(const BodyModel& flesh_model, const std::vector<Vec3>&
   return best;
 }
 
-double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points) {
-  if (points.size() < 50) return 0.0;
-  Kinematics kin;
-  model.Forward(pose, &kin);
-  const double ext = model.spec().segments[kHeadSegment].extension_fraction;
-  const Vec3 head_top =
-      kin.start[kHeadSegment] + (1.0 + ext) * (kin.end[kHeadSegment] - kin.start[kHeadSegment]);
-  const double ankle = std::min(kin.end[kLShin].z(), kin.end[kRShin].z());
-  const double ankle_height = model.spec().ankle_height_fraction * model.height_m();
-  return (head_top.z() - ankle) - (TopZ(points) - ankle_height);
-}
-
 namespace {
 
-// Height of the head primitive's far end above the lower ankle.
+// Height of the head primitive's far end (its end plus the head's extension)
+// above the lower ankle.
 double HeadTopAboveAnkle(const BodyModel& model, const Pose& pose) {
   Kinematics kin;
   model.Forward(pose, &kin);
@@ -549,16 +538,23 @@ double HeadTopAboveAnkle(const BodyModel& model, const Pose& pose) {
 
 }  // namespace
 
+double StatureExcess(const BodyModel& model, const Pose& pose, const std::vector<Vec3>& points) {
+  if (points.size() < 50) return 0.0;
+  const double ankle_height = model.spec().ankle_height_fraction * model.height_m();
+  return HeadTopAboveAnkle(model, pose) - (TopZ(points) - ankle_height);
+}
+
 double StandingExtentFraction(const BodyModel& model, const Pose& pose) {
   return HeadTopAboveAnkle(model, pose) / HeadTopAboveAnkle(model, Pose());
 }
 
 double StatureFromPose(const BodyModel& model, const Pose& pose, double top_m) {
-  const double fraction = StandingExtentFraction(model, pose);
+  const double rest = HeadTopAboveAnkle(model, Pose());
+  const double fraction = HeadTopAboveAnkle(model, pose) / rest;  // StandingExtentFraction
   if (fraction <= 0.0) return top_m;
   // The rest extent as a share of the height: the floor to the ankle and
   // the head's top above its primitive's far end make up the rest.
-  const double e = HeadTopAboveAnkle(model, Pose()) / model.height_m();
+  const double e = rest / model.height_m();
   return top_m / (1.0 - e * (1.0 - fraction));
 }
 
