@@ -369,8 +369,9 @@ ModelSpec ModelSpec::FromTomlString(const std::string& text, const std::string& 
 }
 
 void ModelSpec::Check() const {
-  SKELCAP_REQUIRE(default_height_m > 0.5 && default_height_m < 2.5,
-                  "body model '" << name << "': default_height_m must be in (0.5, 2.5) m");
+  SKELCAP_REQUIRE(IsPlausibleBodyHeight(default_height_m),
+                  "body model '" << name << "': default_height_m must be in (" << kMinBodyHeightM << ", "
+                                 << kMaxBodyHeightM << ") m");
   SKELCAP_REQUIRE(ankle_height_fraction > 0.0 && ankle_height_fraction < 0.2,
                   "body model '" << name << "': ankle_height_fraction must be in (0, 0.2)");
   for (double f : head_joint_fraction) {
@@ -418,8 +419,9 @@ void ModelSpec::Check() const {
 
 BodyModel::BodyModel(const ModelSpec& spec, double height_m) : spec_(spec), height_m_(height_m) {
   spec_.Check();
-  SKELCAP_REQUIRE(height_m > 0.5 && height_m < 2.5,
-                  "body height " << height_m << " m is outside (0.5, 2.5) m");
+  SKELCAP_REQUIRE(IsPlausibleBodyHeight(height_m), "body height " << height_m << " m is outside ("
+                                                                  << kMinBodyHeightM << ", " << kMaxBodyHeightM
+                                                                  << ") m");
   int joint = 0;
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentSpec& seg = spec_.segments[s];

@@ -57,6 +57,15 @@ inline constexpr int kNumModelJoints = 9;  // two-DOF joints
 inline constexpr int kNumPoseParams = 24;
 inline constexpr int kNumJointAngles = 2 * kNumModelJoints;
 
+// The body heights (floor to crown, metres) a model can be scaled to: the
+// open interval (kMinBodyHeightM, kMaxBodyHeightM). Every height skelcap is
+// given or estimates is checked against it.
+inline constexpr double kMinBodyHeightM = 0.5;
+inline constexpr double kMaxBodyHeightM = 2.5;
+inline bool IsPlausibleBodyHeight(double height_m) {
+  return height_m > kMinBodyHeightM && height_m < kMaxBodyHeightM;
+}
+
 enum Segment : int {
   kSpine = 0,
   kShoulders,
@@ -195,7 +204,8 @@ using PointJacobian = Eigen::Matrix<double, 3, kNumPoseParams>;
 // A model scaled to a body height. Immutable; const methods are thread-safe.
 class BodyModel {
  public:
-  // Throws skelcap::Error if the spec is invalid or height_m is outside (0.5, 2.5).
+  // Throws skelcap::Error if the spec is invalid or height_m is not a
+  // plausible body height (IsPlausibleBodyHeight).
   BodyModel(const ModelSpec& spec, double height_m);
 
   const ModelSpec& spec() const { return spec_; }

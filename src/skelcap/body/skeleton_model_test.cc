@@ -280,6 +280,12 @@ TEST(SkeletonModelTest, BadModelFilesNameTheProblem) {
   }
   ExpectErrorContains("format = [", "model.toml: invalid TOML");
   EXPECT_THROW(BodyModel(ModelSpec::Default(), 3.0), Error);
+  // The plausible heights are an open interval, the same one the tracker's
+  // checks use.
+  EXPECT_NO_THROW(BodyModel(ModelSpec::Default(), kMinBodyHeightM + 1e-6));
+  EXPECT_NO_THROW(BodyModel(ModelSpec::Default(), kMaxBodyHeightM - 1e-6));
+  EXPECT_THROW(BodyModel(ModelSpec::Default(), kMinBodyHeightM), Error);
+  EXPECT_THROW(BodyModel(ModelSpec::Default(), kMaxBodyHeightM), Error);
   EXPECT_THROW(ModelSpec::FromTomlFile("/nonexistent/model.toml"), Error);
 }
 

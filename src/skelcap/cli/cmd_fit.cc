@@ -89,7 +89,7 @@ void RunFiles(const FitArgs& args, const ModelSpec& spec, TrackerOptions options
       double height = args.height_m;
       if (height <= 0) {
         height = EstimateHeightFromPoints(medial.points);
-        SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
+        SKELCAP_REQUIRE(IsPlausibleBodyHeight(height),
                         args.inputs[f] << ": cannot estimate the body height from " << medial.size()
                                        << " points; pass --height");
         std::printf("estimated height %.3f m\n", height);

@@ -189,14 +189,18 @@ TEST(LengthAdaptationTest, TheDefaultTrackerShortensALongSpineByTheFourthFrame) 
       factors = r.length_factors;
       std::printf("adapted at frame %d: %s\n", adapted_at, r.message.c_str());
     }
-    if (adapted_at >= 0) EXPECT_EQ(r.length_factors, factors) << f;
+    if (adapted_at >= 0) {
+      EXPECT_EQ(r.length_factors, factors) << f;
+    }
   }
   ASSERT_EQ(adapted_at, 3);
   // Wanted 1 / 1.2 = 0.833; the band (min_change) leaves [0.935, 1.07] at 1.
   EXPECT_LT(factors[kSpine], 0.93);
   EXPECT_GT(factors[kSpine], 0.75);
   for (int s = 0; s < kNumSegments; ++s) {
-    if (s != kSpine) EXPECT_EQ(factors[s], 1.0) << kSegmentNames[s];
+    if (s != kSpine) {
+      EXPECT_EQ(factors[s], 1.0) << kSegmentNames[s];
+    }
   }
 }
 
@@ -221,7 +225,7 @@ TEST(LengthAdaptationTest, TheFramesBeforeTheAdaptationAreFittedAgainOnTheAdapte
     const JointPositions want = truth.Joints(kin);
     double sum = 0;
     for (int k = 0; k < kNumJoints; ++k) sum += (r.joints[k] - want[k]).norm();
-    return sum / kNumJoints;
+    return sum / static_cast<double>(kNumJoints);
   };
   Tracker tracker(wrong, TrackerOptions());
   std::vector<TrackResult> results;

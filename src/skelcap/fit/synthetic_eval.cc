@@ -93,7 +93,7 @@ SyntheticEvalReport EvaluateSyntheticWalk(const SyntheticEvalOptions& o, const M
     rep.mpjpe_per_joint_m[j] /= std::max(1, rep.frames_with_pose);
     sum += rep.mpjpe_per_joint_m[j];
   }
-  rep.mpjpe_m = sum / kNumJoints;
+  rep.mpjpe_m = sum / static_cast<double>(kNumJoints);
   rep.mean_em_iterations = em / std::max(1, tracked);
   rep.mean_lm_iterations = lm / std::max(1, tracked);
   rep.mean_ms = ms / std::max(1, tracked);

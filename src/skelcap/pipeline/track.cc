@@ -21,6 +21,7 @@
 #include <type_traits>
 
 #include "skelcap/body/model_perturbation.h"
+#include "skelcap/body/skeleton_model.h"
 #include "skelcap/core/cpu_timer.h"
 #include "skelcap/core/error.h"
 #include "skelcap/io/atomic_file.h"
@@ -196,7 +197,7 @@ double HeightFromFirstPose(const std::vector<Camera>& cameras, const TrackOption
   if (!r.has_pose) return top;
   const Pose pose = Pose::FromParams(r.params);
   summary->height_pose_fraction = StandingExtentFraction(model, pose);
-  const double height = std::clamp(StatureFromPose(model, pose, top), 0.51, 2.49);
+  const double height = std::clamp(StatureFromPose(model, pose, top), kMinBodyHeightM + 0.01, kMaxBodyHeightM - 0.01);
   if (std::abs(height / top - 1.0) <= options.height_from_pose_min_change) return top;  // standing
   summary->height_top_m = top;
   return height;
@@ -893,7 +894,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       height = EstimateHeight(&silhouettes, cameras, options, end, capture_dir, &height_reads,
                               options.height_from_pose ? &first_work : nullptr);
       summary.height_estimated = true;
-      SKELCAP_REQUIRE(height > 0.5 && height < 2.5,
+      SKELCAP_REQUIRE(IsPlausibleBodyHeight(height),
                       capture_dir.string() << ": the estimated body height " << height
                                            << " m is implausible (the hull top); give the height (--height)");
       if (first_work.index == options.first_frame)

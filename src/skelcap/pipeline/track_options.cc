@@ -4,6 +4,7 @@
 // libraries that hold the sub-options' Check().
 #include <cmath>
 
+#include "skelcap/body/skeleton_model.h"
 #include "skelcap/core/error.h"
 #include "skelcap/pipeline/track.h"
 
@@ -14,8 +15,9 @@ void TrackOptions::Check() const {
   hull.Check();
   medial.Check();
   tracker.Check();
-  SKELCAP_REQUIRE(height_m == 0.0 || (height_m > 0.5 && height_m < 2.5),
-                  "track: height must be 0 (estimate) or in (0.5, 2.5) m, got " << height_m);
+  SKELCAP_REQUIRE(height_m == 0.0 || IsPlausibleBodyHeight(height_m),
+                  "track: height must be 0 (estimate) or in (" << kMinBodyHeightM << ", " << kMaxBodyHeightM
+                                                                << ") m, got " << height_m);
   SKELCAP_REQUIRE(fallback_voxel_m == 0.0 || (fallback_voxel_m >= 0.005 && fallback_voxel_m <= 0.1),
                   "track: fallback_voxel_m must be 0 (off) or in [0.005, 0.1] m, got "
                       << fallback_voxel_m);

@@ -248,7 +248,9 @@ TEST_F(TrackResumeTest, ResumeHoldsTheStartBackUntilItIsFittedAgain) {
       const auto ja = nlohmann::json::parse(a), jb = nlohmann::json::parse(b);
       const bool again = ja.at("message").get<std::string>().find("fitted again") != std::string::npos;
       EXPECT_EQ(again, f < 4) << f;
-      if (f >= 4) EXPECT_EQ(ja.at("joints"), jb.at("joints")) << f;
+      if (f >= 4) {
+        EXPECT_EQ(ja.at("joints"), jb.at("joints")) << f;
+      }
     }
   }
   for (int stop : {2, 6}) {
