@@ -347,6 +347,18 @@ struct FaceEdge {
   int id_a;
 };
 
+// The hull edge on the line of planes a < b from the vertex kx = PackKey(a,
+// b, x) to ky = PackKey(a, b, y), x before y along u = na x nb, handed to
+// both faces (the one emission of both builders): face a receives it as x ->
+// y when its region lies on the inside of b (in_a = ConeSet::InsideSide(a,
+// b)), else y -> x; face b the other way round (in_b = InsideSide(b, a)).
+// id_x, id_y: the two vertices' dense ids (FaceEdge::id_a; 0 without ids).
+inline void EmitLineEdge(uint64_t kx, uint64_t ky, int a, int b, bool in_a, bool in_b, int id_x,
+                         int id_y, std::vector<FaceEdge>* out) {
+  out->push_back(in_a ? FaceEdge{kx, ky, a, id_x} : FaceEdge{ky, kx, a, id_y});
+  out->push_back(in_b ? FaceEdge{ky, kx, b, id_y} : FaceEdge{kx, ky, b, id_x});
+}
+
 // The mesh from the edges every face received, in any order
 // (visual_hull.cc; shared by the face-by-face and the EPVH builders): per
 // plane the edges are sorted by their tail and linked into loops (one edge

@@ -159,10 +159,8 @@ uint8_t Walker::BitOf(uint64_t key, int omit) {
 }
 
 void Walker::Emit(int a, int b, int x, int y, int id_x, int id_y) {
-  const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
-  const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
-  out_->push_back(in_a ? FaceEdge{kx, ky, a, id_x} : FaceEdge{ky, kx, a, id_y});
-  out_->push_back(in_b ? FaceEdge{ky, kx, b, id_y} : FaceEdge{kx, ky, b, id_x});
+  EmitLineEdge(PackKey(a, b, x), PackKey(a, b, y), a, b, InsideSide(a, b), InsideSide(b, a), id_x,
+               id_y, out_);
   ++res_->num_segments;
 }
 

@@ -100,6 +100,7 @@ using hull_internal::UnpackKey;
 using hull_internal::WrapPi;
 
 using hull_internal::Clock;
+using hull_internal::EmitLineEdge;
 using hull_internal::FaceEdge;
 using hull_internal::Seconds;
 
@@ -738,9 +739,7 @@ void Builder::ProcessLine(int a, int b, double s0, double s1) {
   const bool in_a = InsideSide(a, b), in_b = InsideSide(b, a);
   auto emit = [&](int x, int y) {  // vertex (a,b,x) before (a,b,y) along u
     ++res_->num_segments;
-    const uint64_t kx = PackKey(a, b, x), ky = PackKey(a, b, y);
-    face_edges_.push_back(in_a ? FaceEdge{kx, ky, a, 0} : FaceEdge{ky, kx, a, 0});
-    face_edges_.push_back(in_b ? FaceEdge{ky, kx, b, 0} : FaceEdge{kx, ky, b, 0});
+    EmitLineEdge(PackKey(a, b, x), PackKey(a, b, y), a, b, in_a, in_b, 0, 0, &face_edges_);
   };
   int from = lo;
   for (const Crossing& c : cross_) {
