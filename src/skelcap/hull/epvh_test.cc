@@ -86,10 +86,13 @@ std::vector<bool> PartHasViewingEdge(const HullMesh& m, int* parts_without) {
 // difference (vertex keys, positions bit for bit, faces and labels), and when
 // there is none the two meshes are checked identical array for array.
 // Returns the number of such parts.
+// `options`: both methods' other options.
 int ExpectSameHull(const std::vector<Camera>& cams, const std::vector<Silhouette>& sils,
-                   const std::string& what, size_t* num_cone_cone_edges = nullptr) {
+                   const std::string& what, size_t* num_cone_cone_edges = nullptr,
+                   const HullOptions& options = HullOptions()) {
   SCOPED_TRACE(what);
-  HullOptions fo, eo;
+  HullOptions fo = options, eo = options;
+  fo.method = HullMethod::kFaceByFace;
   eo.method = HullMethod::kEpvh;
   const HullResult f = ComputeVisualHull(cams, sils, fo);
   const HullResult e = ComputeVisualHull(cams, sils, eo);
@@ -181,6 +184,41 @@ TEST(Epvh, TunnelTwoPartsAndEmpty) {
   HullOptions eo;
   eo.method = HullMethod::kEpvh;
   EXPECT_EQ(ComputeVisualHull(c3, apart, eo).status, HullStatus::kEmpty);
+}
+
+// A user box that cuts the body: viewing rays of one camera end on
+// different box planes from one contour vertex to the next (EPVH clips each
+// ray by the two shared planes that ended the camera's previous ray when
+// every other one holds both ends strictly inside, else by all of them;
+// viewing_edges.cc), and faces lie on the box.
+TEST(Epvh, AUserBoxThatCutsTheBodyGivesTheFaceByFaceHull) {
+  static const hull_test::WalkScenes walk(SKELCAP_TEST_DATA_DIR);
+  const auto sc = walk.Frame(0, 0.7);
+  const HullResult whole = ComputeVisualHull(sc.cameras, sc.silhouettes, HullOptions());
+  ASSERT_TRUE(whole.ok()) << whole.Report();
+  Vec3 lo = whole.mesh.vertices[0], hi = lo;
+  for (const Vec3& v : whole.mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  const Vec3 size = hi - lo;
+  // Boxes cutting one, two, three or six sides (fractions of the body's
+  // bounding box).
+  const std::array<std::pair<Vec3, Vec3>, 4> cuts = {{
+      {Vec3(-1, -1, -1), Vec3(2, 2, 0.5)},
+      {Vec3(0.3, -1, -1), Vec3(2, 0.6, 2)},
+      {Vec3(-1, 0.2, 0.25), Vec3(0.7, 2, 0.8)},
+      {Vec3(0.1, 0.15, 0.1), Vec3(0.9, 0.85, 0.9)},
+  }};
+  for (size_t k = 0; k < cuts.size(); ++k) {
+    HullOptions o;
+    o.bounding_box.min = lo + cuts[k].first.cwiseProduct(size);
+    o.bounding_box.max = lo + cuts[k].second.cwiseProduct(size);
+    const HullResult cut = ComputeVisualHull(sc.cameras, sc.silhouettes, o);
+    int on_box = 0;
+    for (const ConeFaceLabel& l : cut.mesh.face_labels) on_box += l.camera < 0 && l.edge >= 0;
+    EXPECT_GT(on_box, 0) << "box " << k << " does not cut the hull";
+    EXPECT_EQ(ExpectSameHull(sc.cameras, sc.silhouettes, "walk frame 0, box " + std::to_string(k),
+                             nullptr, o),
+              0);
+  }
 }
 
 TEST(Epvh, StandardWalkFramesGiveTheFaceByFaceHullWithoutItsPartsWithoutViewingEdges) {

@@ -96,6 +96,8 @@ class RayClipper {
   std::vector<RayCrossing> cross_;
   std::vector<RayPiece> kept_, pieces_, next_;
   std::vector<int> par_;
+  // Per camera: the shared planes (lo, hi) that ended its last clipped ray.
+  std::vector<std::pair<int, int>> last_ends_;
   std::vector<ViewingEdge> ray_edges_;
 };
 
@@ -175,29 +177,70 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
   // vertex (a,b,hi)] along u = na x nb.
   int lo = -1, hi = -1, slo = 0, shi = 0;
   LV vlo{}, vhi{};
-  par_.clear();
-  for (int c : cs_.shared) {
-    const LV vc = line.Meet(planes[c].c);
-    const int s = s3(vc, c);
-    if (s == 0) {
-      par_.push_back(c);
-      continue;
-    }
-    // Inside (n.X + d < 0) lies below the vertex along u when s > 0.
-    if (s > 0) {
-      if (hi < 0 || s4(vc, c, hi) * s * shi < 0) hi = c, shi = s, vhi = vc;
-    } else {
-      if (lo < 0 || s4(vc, c, lo) * s * slo > 0) lo = c, slo = s, vlo = vc;
-    }
-  }
-  SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
-  if (s4(vlo, lo, hi) * slo * shi >= 0) return;
-  for (int c : par_)
-    if (s4(vlo, lo, c) * slo >= 0) return;  // parallel and outside
   auto position = [&](const LV& v, int x) -> Vec3 {
     if (std::abs(v.v[3]) > 0.1 * v.mag[3]) return v.v.head<3>() / v.v[3];
     return IntersectPlanes(planes[a].c, planes[b].c, planes[x].c);
   };
+  // The interval's ends among the planes `only` (all shared planes when
+  // null), in the order of cs_.shared; false when it is empty (or a
+  // parallel plane excludes the ray).
+  auto clip = [&](const std::pair<int, int>* only) {
+    lo = hi = -1, slo = shi = 0;
+    par_.clear();
+    for (int c : cs_.shared) {
+      if (only && c != only->first && c != only->second) continue;
+      const LV vc = line.Meet(planes[c].c);
+      const int s = s3(vc, c);
+      if (s == 0) {
+        par_.push_back(c);
+        continue;
+      }
+      // Inside (n.X + d < 0) lies below the vertex along u when s > 0.
+      if (s > 0) {
+        if (hi < 0 || s4(vc, c, hi) * s * shi < 0) hi = c, shi = s, vhi = vc;
+      } else {
+        if (lo < 0 || s4(vc, c, lo) * s * slo > 0) lo = c, slo = s, vlo = vc;
+      }
+    }
+    if (lo < 0 || hi < 0) return false;
+    if (s4(vlo, lo, hi) * slo * shi >= 0) return false;
+    for (int c : par_)
+      if (s4(vlo, lo, c) * slo >= 0) return false;  // parallel and outside
+    return true;
+  };
+  // The rays of one camera nearly all end on the same two shared planes
+  // (its near plane or a box face, and a far box face): the interval is
+  // first clipped by the two that ended this camera's last ray. Every
+  // other shared plane that holds both ends strictly inside (by far more
+  // than the ~1e-12 m rounding of a vertex position) meets the line outside
+  // the interval (a half-space meets a line in one interval, or holds it
+  // whole when parallel), so it is neither end nor excludes the ray: the
+  // full clip would choose the same ends. Otherwise the full clip decides.
+  // An interval empty on the two planes is empty on all (more constraints
+  // only shrink it).
+  std::pair<int, int>& last = last_ends_[i];
+  bool done = false;
+  if (last.first >= 0) {
+    if (!clip(&last)) {
+      if (lo >= 0 && hi >= 0) return;  // empty already
+    } else {
+      const Vec3 xlo = position(vlo, lo), xhi = position(vhi, hi);
+      done = true;
+      for (int c : cs_.shared) {
+        if (c == lo || c == hi) continue;
+        if (!(planes[c].Eval(xlo) < -1e-6 && planes[c].Eval(xhi) < -1e-6)) {
+          done = false;
+          break;
+        }
+      }
+    }
+  }
+  if (!done) {
+    const bool kept = clip(nullptr);
+    SKELCAP_CHECK(lo >= 0 && hi >= 0);  // the box bounds every line
+    last = {lo, hi};
+    if (!kept) return;
+  }
   // The parts of the ray kept so far, sorted along u and disjoint: at
   // first [lo, hi]. Camera by camera they are cut to the parts inside its
   // cone, and a camera is searched only over the span of what is left
@@ -356,6 +399,7 @@ bool RayClipper::Run() {
   std::iota(cam_order_.begin(), cam_order_.end(), 0);
   stamp_.resize(n);
   for (int k = 0; k < n; ++k) stamp_[k].assign(cs_.cams[k].segs.size(), 0);
+  last_ends_.assign(n, {-1, -1});
   for (int i = 0; i < n && problem_.empty(); ++i) {
     const CamData& cd = cs_.cams[i];
     for (size_t c = 0; c < cd.contours.size() && problem_.empty(); ++c) {
