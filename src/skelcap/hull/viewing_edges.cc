@@ -253,11 +253,16 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     return x.plane != y.plane && s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
   };
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
+  // The span's end points, computed again only when an end moved (a camera
+  // that keeps the whole span leaves both).
+  int xs_plane = -1, xt_plane = -1;
+  Vec3 xs, xt;
   for (int oj = 0; oj < n; ++oj) {
     const int j = cam_order_[oj];
     if (j == i) continue;
     const RayEnd s = kept_.front().first, t = kept_.back().second;
-    const Vec3 xs = position(s.v, s.plane), xt = position(t.v, t.plane);
+    if (s.plane != xs_plane) xs = position(s.v, s.plane), xs_plane = s.plane;
+    if (t.plane != xt_plane) xt = position(t.v, t.plane), xt_plane = t.plane;
     const CamData& cd = cs_.cams[j];
     // Both ends are in front of camera j (its near plane bounds the interval).
     const Vec3 h0 = cd.P * xs.homogeneous(), h1 = cd.P * xt.homogeneous();
@@ -315,6 +320,8 @@ void RayClipper::ClipRay(int in, int out, int i, int contour, int vertex) {
     std::sort(cross_.begin(), cross_.end(), [&](const RayCrossing& x, const RayCrossing& y) {
       return s4(x.v, x.plane, y.plane) * x.s3 * y.s3 < 0;
     });
+    // Inside camera j's cone all along [s, t]: the kept parts stay.
+    if (cross_.empty() && st == 1) continue;
     // The parts of [s, t] inside camera j's cone.
     pieces_.clear();
     RayEnd from = s;
