@@ -275,6 +275,13 @@ bool JointStep(const Objective& obj, const Eigen::MatrixXd& P, double* damping, 
   return false;
 }
 
+// Whether a restart's result may replace the kept one: with
+// restart_feed_head only when its head has restart_head_share of the points
+// (mean per frame), i.e. the restart left the minimum that starved it.
+bool FeedsTheHead(const LengthAdaptOptions& options, double head_support, double points) {
+  return !options.restart_feed_head || head_support >= options.restart_head_share * points;
+}
+
 }  // namespace
 
 void LengthAdaptOptions::Check() const {
@@ -447,7 +454,8 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
   for (const double start : restarts) {
     if (options.restart_change == 0.0 || !head_unsupported) break;  // one descent
     const Descent d = descend(P * Eigen::VectorXd::Constant(P.cols(), std::log(start)), *poses);
-    if (d.applied == best.applied) continue;
+    if (d.applied == best.applied || !FeedsTheHead(options, d.support[kHeadSegment], points))
+      continue;
     const double ll_best = likelihood(best.applied, best, d), ll_d = likelihood(d.applied, best, d);
     if (ll_d > ll_best) best = d;
   }

@@ -81,12 +81,24 @@ struct LengthAdaptOptions {
   // Not for every run: on a head that has its points the likelihood
   // prefers a spine shortened for a head too long (20 % seeds 2 and 7: 0.74
   // for 0.83 wanted, 0 -> 9 frames off); docs/results/size.md, session 15.
-  // Off by default: at 0.15 the size bench's 20 % over seeds 1-15 goes
-  // 10.5 -> 5.0 frames off per 100 (seed 13 73 -> 7, seed 15 35 -> 19) but
-  // 30 % seeds 1-5 27.4 -> 34.4 (seed 3 7 -> 41). restart_change in
-  // [0, 0.5) (0 = one descent, the default), restart_head_share in [0, 1].
-  double restart_change = 0.0;
-  double restart_head_share = 0.01;
+  // A restart whose result still leaves the head below restart_head_share
+  // of the points is the same minimum and is not kept, however likely
+  // (restart_feed_head; the size bench's 30 % seed 4: 1.15 ends at 0.867
+  // with the head at 1.7 points, "more likely" than 0.872 with 1.8).
+  // Session 15 had the restarts off (0.15 with the share 0.01: 20 % over
+  // seeds 1-15 10.5 -> 5.0 frames off per 100, but 30 % seeds 1-5 27.4 ->
+  // 34.4, seed 3 7 -> 41, seed 4 31 -> 32). The share is 0.007 (about 7
+  // points of ~960; session 16): the first descents' heads on the size
+  // bench's walk, seeds 1-15, have 26-53 points at 10-20 % but seeds 13 and
+  // 15 at 20 % (0.9 and 3.6), 10-54 at 30 % but seeds 4, 7, 13 (1.8, 4.8,
+  // 2.7) and seeds 3 and 15 (9.2 each), where a restart's spine shortened
+  // nearer the truth (seed 3: 0.816 for 0.769) loses the right forearm (7 ->
+  // 41 frames off). A value set between those runs; docs/results/size.md,
+  // session 16. restart_change in [0, 0.5) (0 = one descent),
+  // restart_head_share in [0, 1].
+  double restart_change = 0.15;
+  double restart_head_share = 0.007;
+  bool restart_feed_head = true;
   void Check() const;
   // `segments` and `symmetric` parsed: per segment the index of its factor
   // (0, 1, ... in segment order of first appearance), -1 when it keeps its

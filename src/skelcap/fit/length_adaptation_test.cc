@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -352,6 +353,38 @@ TEST(LengthAdaptationTest, OneFrameTurnedRoundDoesNotTurnTheStart) {
   EXPECT_LT(turned, 0.5 * M_PI);  // still facing as frames 0-3 did
 }
 
+// The default restarts on a head left without points (seed 13's signs in
+// small again, the spine a further 8 % long: 1.296 of the truth's, the head
+// 0.8): the descent from that model keeps the spine, its head hung above the
+// skull's points with none; started again at 0.85 it shortens the spine
+// towards the truth and gives the head its points, and that result is kept
+// (the default restart_change; with 0 the first descent's is).
+TEST(LengthAdaptationTest, ARestartThatFeedsAStarvedHeadIsKept) {
+  const BodyModel truth(ModelSpec::Default(), 1.75);
+  std::array<double, kNumSegments> longer{};
+  longer.fill(1.0);
+  longer[kSpine] = 1.08;
+  const BodyModel wrong(
+      ScaleSegmentLengths(PerturbSegmentLengths(ModelSpec::Default(), 0.2, 13), longer), 1.75);
+  std::vector<std::vector<Vec3>> frames;
+  std::vector<Pose> truth_poses;
+  WalkFrames(truth, &frames, &truth_poses, 4);
+  auto adapt = [&](double change) {
+    LengthAdaptOptions o;
+    o.restart_change = change;
+    std::vector<Pose> poses = truth_poses;
+    return AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, o, &poses);
+  };
+  const LengthAdaptResult once = adapt(0.0), restarted = adapt(LengthAdaptOptions().restart_change);
+  std::printf("spine: one descent %.3f, with the restarts %.3f; wanted %.3f\n",
+              once.estimate[kSpine], restarted.factors[kSpine], 1.0 / 1.296);
+  // Measured: 0.947 (not applied, the head at 0.3 points of ~1000), 0.704
+  // with the restarts (the head at 30; the spine 0.91 of the truth's).
+  EXPECT_EQ(once.factors[kSpine], 1.0);
+  EXPECT_LT(restarted.factors[kSpine], 0.85);
+  EXPECT_LT(std::abs(1.296 * restarted.factors[kSpine] - 1.0), 0.5 * 0.296);
+}
+
 // LengthAdaptOptions::segments and ::symmetric: the segments not named keep
 // their length exactly, a left/right pair shares one factor, and the named
 // ones come back towards the truth (a model with the spine 20 % too long,
@@ -364,8 +397,11 @@ TEST(LengthAdaptationTest, OneFrameTurnedRoundDoesNotTurnTheStart) {
 // bit for bit (spine 0.897); the restarts forced on every run
 // (restart_head_share 1) change it, and for the worse (0.756 for 0.833
 // wanted: the likelihood shortens the spine for the short head, as on the
-// bench's seeds 2 and 7), which is why they are gated. (Off by default:
-// restart_change 0; the test sets it.)
+// bench's seeds 2 and 7), which is why they are gated (the test sets the
+// gate, 0.01, and restart_change). With restart_feed_head (the default) a
+// restart is kept only when its head has that share of the points: forced
+// with the share 1 (no head has every point) none is kept, the one
+// descent's result bit for bit again.
 TEST(LengthAdaptationTest, TheDescentIsStartedAgainOnlyForAHeadWithoutPoints) {
   const BodyModel truth(ModelSpec::Default(), 1.75);
   std::array<double, kNumSegments> perturbed{};
@@ -375,17 +411,19 @@ TEST(LengthAdaptationTest, TheDescentIsStartedAgainOnlyForAHeadWithoutPoints) {
   std::vector<std::vector<Vec3>> frames;
   std::vector<Pose> truth_poses;
   WalkFrames(truth, &frames, &truth_poses, 4);
-  auto adapt = [&](double change, double head_share, std::vector<Pose>* poses) {
+  auto adapt = [&](double change, double head_share, bool feed_head, std::vector<Pose>* poses) {
     LengthAdaptOptions o;
     o.restart_change = change;
     o.restart_head_share = head_share;
+    o.restart_feed_head = feed_head;
     *poses = truth_poses;
     return AdaptSegmentLengths(wrong, frames, TrackerOptions().fit, o, poses);
   };
-  std::vector<Pose> once_poses, gated_poses, always_poses;
-  const LengthAdaptResult once = adapt(0.0, 0.01, &once_poses);
-  const LengthAdaptResult gated = adapt(0.15, 0.01, &gated_poses);
-  const LengthAdaptResult always = adapt(0.15, 1.0, &always_poses);
+  std::vector<Pose> once_poses, gated_poses, always_poses, unfed_poses;
+  const LengthAdaptResult once = adapt(0.0, 0.01, true, &once_poses);
+  const LengthAdaptResult gated = adapt(0.15, 0.01, true, &gated_poses);
+  const LengthAdaptResult always = adapt(0.15, 1.0, false, &always_poses);
+  const LengthAdaptResult unfed = adapt(0.15, 1.0, true, &unfed_poses);
   std::printf("spine: one descent %.3f, gated restarts %.3f, restarts always %.3f; wanted %.3f\n",
               once.factors[kSpine], gated.factors[kSpine], always.factors[kSpine], 1.0 / 1.2);
   EXPECT_LT(once.factors[kSpine], 0.93);  // adapted (outside min_change)
@@ -393,6 +431,9 @@ TEST(LengthAdaptationTest, TheDescentIsStartedAgainOnlyForAHeadWithoutPoints) {
   for (size_t f = 0; f < frames.size(); ++f)
     EXPECT_EQ(gated_poses[f].angles, once_poses[f].angles) << "frame " << f;
   EXPECT_NE(always.factors[kSpine], once.factors[kSpine]);
+  EXPECT_EQ(unfed.factors, once.factors);
+  for (size_t f = 0; f < frames.size(); ++f)
+    EXPECT_EQ(unfed_poses[f].angles, once_poses[f].angles) << "frame " << f;
   LengthAdaptOptions bad;
   bad.restart_change = 0.5;
   EXPECT_THROW(bad.Check(), Error);

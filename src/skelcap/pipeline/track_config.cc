@@ -340,10 +340,13 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("tracker", "adapt_restart_change", &t.adapt.restart_change,
            "length adaptation: the descent also started with the factors at 1 - this and 1 + "
            "this when the first descent leaves the head without points, the more likely "
-           "result kept (0 = one descent from the model, the default; 0.15 tried)");
+           "result kept (0 = one descent from the model)");
   b.Double("tracker", "adapt_restart_head_share", &t.adapt.restart_head_share,
            "length adaptation: the head's support (share of the points) below which the "
            "descent is started again (adapt_restart_change)");
+  b.Bool("tracker", "adapt_restart_feed_head", &t.adapt.restart_feed_head,
+         "length adaptation: a restarted descent is kept only when its head has "
+         "adapt_restart_head_share of the points again");
   b.Double("tracker", "init_standing_from_top_min_m", &t.init.standing_from_top_min_m,
            "the automatic initialization also stands the model hung from the points' top when "
            "that pelvis height is more than this from the rest height (m; 0 = never)");
