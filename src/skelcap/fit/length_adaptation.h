@@ -69,8 +69,8 @@ struct LengthAdaptOptions {
   // them with none, gives the spine no reason to shorten (the walk, 20 %
   // seed 13: spine +20 %, legs +20 %, head -20 %; the descent from the
   // starting model keeps 0.999 with the head's support 0.9 points per frame
-  // of ~960, where every other run of the size bench's seeds 1-15 at 10-20 %
-  // and the right model give it 26-53). When the head's support at the end
+  // of ~960, where the other runs of the size bench's seeds 1-15 at 10-20 %
+  // and the right model give it 11-53). When the head's support at the end
   // of that descent is below restart_head_share of the points (mean per
   // frame), the descent is also started with every free factor at
   // 1 - restart_change and at 1 + restart_change, and the result whose
@@ -89,7 +89,7 @@ struct LengthAdaptOptions {
   // seeds 1-15 10.5 -> 5.0 frames off per 100, but 30 % seeds 1-5 27.4 ->
   // 34.4, seed 3 7 -> 41, seed 4 31 -> 32). The share is 0.007 (about 7
   // points of ~960; session 16): the first descents' heads on the size
-  // bench's walk, seeds 1-15, have 26-53 points at 10-20 % but seeds 13 and
+  // bench's walk, seeds 1-15, have 11-53 points at 10-20 % but seeds 13 and
   // 15 at 20 % (0.9 and 3.6), 10-54 at 30 % but seeds 4, 7, 13 (1.8, 4.8,
   // 2.7) and seeds 3 and 15 (9.2 each), where a restart's spine shortened
   // nearer the truth (seed 3: 0.816 for 0.769) loses the right forearm (7 ->
