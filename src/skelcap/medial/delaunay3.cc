@@ -269,6 +269,37 @@ uint64_t HilbertIndex(uint32_t x[3], int bits) {
   return h;
 }
 
+// The Hilbert keying of a point set (Build's and Insert's): the points' box,
+// its longest side scaled to the 2^bits - 1 grid steps of HilbertIndex.
+// Requires finite points; the message numbers them from first_id.
+struct HilbertGrid {
+  HilbertGrid(std::span<const Vec3> points, int bits_in, int first_id)
+      : bits(bits_in), cells(static_cast<double>((1u << bits_in) - 1)) {
+    for (size_t j = 0; j < points.size(); ++j) {
+      const Vec3& p = points[j];
+      SKELCAP_REQUIRE(p.allFinite(), "Delaunay3: point " << first_id + j << " is not finite");
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], p[k]);
+        hi[k] = std::max(hi[k], p[k]);
+      }
+    }
+    double extent = 0;
+    for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
+    scale = extent > 0 ? cells / extent : 0.0;
+  }
+  // The Hilbert index of p's grid cell (p in the box).
+  uint64_t Index(const Vec3& p) const {
+    uint32_t g[3];
+    for (int k = 0; k < 3; ++k)
+      g[k] = static_cast<uint32_t>(std::clamp((p[k] - lo[k]) * scale, 0.0, cells));
+    return HilbertIndex(g, bits);
+  }
+  int bits;
+  double cells;
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double scale = 0.0;
+};
+
 uint32_t Mix32(uint32_t h) {
   h ^= h >> 16;
   h *= 0x7feb352dU;
@@ -349,35 +380,19 @@ int Delaunay3::OrientIds(int a, int b, int c, int d, Delaunay3Summary* s) const 
 
 void Delaunay3::SortPoints(std::span<const Vec3> points) {
   const int n = static_cast<int>(points.size());
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (int j = 0; j < n; ++j) {
-    const Vec3& p = points[j];
-    SKELCAP_REQUIRE(p.allFinite(), "Delaunay3: point " << j << " is not finite");
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], p[k]);
-      hi[k] = std::max(hi[k], p[k]);
-    }
-  }
-  const int bits = options_.hilbert_bits;
-  const double cells = static_cast<double>((1u << bits) - 1);
-  double extent = 0;
-  for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
-  const double scale = extent > 0 ? cells / extent : 0.0;
+  const HilbertGrid grid(points, options_.hilbert_bits, 0);
   keys_.resize(n);
   for (int j = 0; j < n; ++j) {
-    uint32_t g[3];
-    for (int k = 0; k < 3; ++k)
-      g[k] = static_cast<uint32_t>(std::clamp((points[j][k] - lo[k]) * scale, 0.0, cells));
     // BRIO: round kMaxRound (the last) with probability 1/2, the one before
     // with 1/4, ...: the number of trailing one bits of a hash.
     const int ones = std::countr_one(Mix32(static_cast<uint32_t>(j) ^ Mix32(options_.seed)));
     const uint64_t round = static_cast<uint64_t>(kMaxRound - std::min(ones, kMaxRound));
-    keys_[j] =
-        (((round << (3 * bits)) | HilbertIndex(g, bits)) << kIndexBits) | static_cast<uint64_t>(j);
+    keys_[j] = (((round << (3 * grid.bits)) | grid.Index(points[j])) << kIndexBits) |
+               static_cast<uint64_t>(j);
   }
   // ~5x cheaper than std::sort's comparisons for a few thousand points, and
   // the same order (the keys are distinct).
-  delaunay3_internal::RadixSortKeys(keys_, kIndexBits, 4 + 3 * bits, &keys_scratch_);
+  delaunay3_internal::RadixSortKeys(keys_, kIndexBits, 4 + 3 * grid.bits, &keys_scratch_);
   pts_.resize(n);
   input_index_.resize(n);
   const uint64_t index_mask = (uint64_t{1} << kIndexBits) - 1;
@@ -782,26 +797,10 @@ Delaunay3Summary Delaunay3::Insert(std::span<const Vec3> points) {
   }
   // The new points in Hilbert order over their own box (few points: a
   // std::sort of (index, position) keys), after the Build's.
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t j = 0; j < points.size(); ++j) {
-    SKELCAP_REQUIRE(points[j].allFinite(), "Delaunay3: point " << n0 + j << " is not finite");
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], points[j][k]);
-      hi[k] = std::max(hi[k], points[j][k]);
-    }
-  }
-  const int bits = options_.hilbert_bits;
-  const double cells = static_cast<double>((1u << bits) - 1);
-  double extent = 0;
-  for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
-  const double scale = extent > 0 ? cells / extent : 0.0;
+  const HilbertGrid grid(points, options_.hilbert_bits, n0);
   insert_keys_.resize(points.size());
-  for (size_t j = 0; j < points.size(); ++j) {
-    uint32_t g[3];
-    for (int k = 0; k < 3; ++k)
-      g[k] = static_cast<uint32_t>(std::clamp((points[j][k] - lo[k]) * scale, 0.0, cells));
-    insert_keys_[j] = (HilbertIndex(g, bits) << kIndexBits) | static_cast<uint64_t>(j);
-  }
+  for (size_t j = 0; j < points.size(); ++j)
+    insert_keys_[j] = (grid.Index(points[j]) << kIndexBits) | static_cast<uint64_t>(j);
   std::sort(insert_keys_.begin(), insert_keys_.end());
   pts_.resize(total);
   input_index_.resize(total);
