@@ -9,7 +9,9 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <string>
+#include <tuple>
 
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/io/capture.h"
@@ -174,6 +176,72 @@ TEST_F(HumanMedialTest, TheExactBodyMeshSeparatesTheHullFromTheShape) {
   }
   // The exact shape's medial points are closer to the bones than the hull's.
   EXPECT_GT(exact.FractionWithin(), hull.FractionWithin());
+}
+
+// Leaving the hull's convex vertices out of the triangulation keeps a subset
+// of the centres, each bit-identical to one of all the points (same
+// tetrahedron), and most of them: a centre of the smaller triangulation whose
+// sphere holds a left-out vertex is not a Delaunay centre and is dropped.
+TEST_F(HumanMedialTest, LeavingOutConvexVerticesKeepsMostCentresUnmoved) {
+  ASSERT_FALSE(hull_->mesh.vertices.empty()) << hull_->message;
+  MedialOptions off;
+  MedialOptions on;
+  on.leave_out_convex_vertices = true;
+  MedialAxisExtractor all(off), fewer(on);
+  MedialPoints a, b;
+  const MedialSummary sa = all.Extract(hull_->mesh, &a);
+  const MedialSummary sb = fewer.Extract(hull_->mesh, &b);
+  ASSERT_GT(a.size(), 500u);
+  EXPECT_EQ(sa.num_left_out_vertices, 0);
+  EXPECT_GT(sb.num_left_out_vertices, static_cast<int>(hull_->mesh.vertices.size()) / 5);
+  EXPECT_EQ(sb.num_surface_points + sb.num_left_out_vertices, sa.num_surface_points);
+  EXPECT_GT(sb.num_dropped_by_left_out, 0);
+  std::set<std::tuple<double, double, double, double, double>> centres;
+  for (size_t i = 0; i < a.size(); ++i)
+    centres.emplace(a.points[i].x(), a.points[i].y(), a.points[i].z(), a.radius_m[i],
+                    a.bisector_angle_rad[i]);
+  int unmatched = 0;
+  for (size_t i = 0; i < b.size(); ++i)
+    unmatched += !centres.count({b.points[i].x(), b.points[i].y(), b.points[i].z(), b.radius_m[i],
+                                 b.bisector_angle_rad[i]});
+  EXPECT_LE(unmatched, 2) << "of " << b.size();
+  EXPECT_GE(b.size(), a.size() * 9 / 10);
+  EXPECT_LT(b.size(), a.size());
+  // The warm extractor gives the same again.
+  MedialPoints c;
+  fewer.Extract(hull_->mesh, &c);
+  EXPECT_EQ(c.points, b.points);
+}
+
+// Without the drop (drop_centres_holding_left_out false) the same
+// triangulation's centres are all kept: those of the drop plus the inside ones
+// whose sphere holds a left-out vertex, about as many as all the points give.
+TEST_F(HumanMedialTest, KeepingTheCentresHoldingALeftOutVertexAddsTheDroppedOnes) {
+  ASSERT_FALSE(hull_->mesh.vertices.empty()) << hull_->message;
+  MedialOptions drop;
+  drop.leave_out_convex_vertices = true;
+  MedialOptions keep = drop;
+  keep.drop_centres_holding_left_out = false;
+  MedialPoints a, b, c;
+  const MedialSummary sa = ExtractMedialPoints(hull_->mesh, MedialOptions{}, &a);
+  const MedialSummary sb = ExtractMedialPoints(hull_->mesh, drop, &b);
+  const MedialSummary sc = ExtractMedialPoints(hull_->mesh, keep, &c);
+  ASSERT_GT(sb.num_dropped_by_left_out, 0);
+  EXPECT_EQ(sc.num_left_out_vertices, sb.num_left_out_vertices);
+  EXPECT_EQ(sc.num_dropped_by_left_out, 0);
+  EXPECT_EQ(sc.num_after_angle, sb.num_after_angle);
+  // The dropped candidates are counted before the inside test: the inside
+  // ones among them are kept now.
+  EXPECT_GT(c.size(), b.size());
+  EXPECT_LE(c.size(), b.size() + static_cast<size_t>(sb.num_dropped_by_left_out));
+  std::set<std::tuple<double, double, double>> kept;
+  for (const Vec3& p : c.points) kept.emplace(p.x(), p.y(), p.z());
+  int missing = 0;
+  for (const Vec3& p : b.points) missing += !kept.count({p.x(), p.y(), p.z()});
+  EXPECT_EQ(missing, 0);
+  // Within 3 % of all the points' count (the drop keeps ~96 %).
+  EXPECT_GE(c.size() * 100, a.size() * 97) << sa.num_kept;
+  EXPECT_LE(c.size() * 100, a.size() * 103) << sa.num_kept;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <CGAL/spatial_sort.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 
@@ -227,6 +228,9 @@ std::string MedialSummary::BriefReport() const {
       num_degenerate, num_after_radius, num_after_angle, num_kept, 1e3 * total_s, 1e3 * sampling_s,
       1e3 * inside_build_s, 1e3 * delaunay_s, 1e3 * centres_s, 1e3 * inside_s);
   std::string line = buf;
+  if (num_left_out_vertices > 0)
+    line += "; " + std::to_string(num_left_out_vertices) + " convex vertices left out, " +
+            std::to_string(num_dropped_by_left_out) + " centres dropped for them";
   if (small_parts.small_parts > 0)
     line += "; " + std::to_string(small_parts.small_parts) + " of " +
             std::to_string(small_parts.parts) + " hull parts left out as small";
@@ -270,11 +274,27 @@ MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* o
     if (small.small_parts > 0) mesh = &without_small_parts_;
   }
   const SurfaceSamplingSummary sampling = sampler_.Sample(*mesh, options_.sampling, &surface_points_);
+  // The convex vertices out (the plain sampling only: there the vertices are
+  // the first points, in order).
+  left_out_.clear();
+  const SurfaceSamplingOptions& so = options_.sampling;
+  if (options_.leave_out_convex_vertices && so.include_vertices && so.min_separation_m == 0.0 &&
+      so.max_points == 0 && surface_points_.size() >= mesh->vertices.size())
+    LeaveOutConvexVertices(*mesh);
   const auto t1 = Clock::now();
   MedialSummary s = Candidates(surface_points_);
   s.sampling = sampling;
   s.small_parts = small;
   s.sampling_s = Seconds(t0, t1);
+  s.num_left_out_vertices = static_cast<int>(left_out_.size());
+  if (!left_out_.empty() && options_.drop_centres_holding_left_out &&
+      s.status != MedialStatus::kTooFewSurfacePoints) {
+    const auto t = Clock::now();
+    DropCandidatesHoldingLeftOut(&s);
+    const double dt = Seconds(t, Clock::now());
+    s.centres_s += dt;
+    s.total_s += dt;
+  }
   // The inside test is built after the triangulation, just before its
   // queries: its triangles and grid (~1.3 MB for a walk frame's hull) are then
   // still in the cache, where the triangulation's cells (~1.5 MB at 7 000
@@ -286,6 +306,152 @@ MedialSummary MedialAxisExtractor::Extract(const HullMesh& hull, MedialPoints* o
   if (s.status != MedialStatus::kTooFewSurfacePoints) Keep(mesh_inside_, &s, out);
   s.total_s += s.sampling_s + s.inside_build_s;
   return s;
+}
+
+void MedialAxisExtractor::LeaveOutConvexVertices(const HullMesh& mesh) {
+  ConvexVertexFlags(mesh, &convex_, &edge_keys_, &edge_faces_, &face_normals_);
+  const size_t nv = mesh.vertices.size();
+  size_t w = 0;
+  for (size_t i = 0; i < surface_points_.size(); ++i) {
+    if (i < nv && convex_[i]) {
+      left_out_.push_back(surface_points_[i]);
+      continue;
+    }
+    surface_points_[w++] = surface_points_[i];
+  }
+  surface_points_.resize(w);
+}
+
+void MedialAxisExtractor::DropCandidatesHoldingLeftOut(MedialSummary* s) {
+  if (candidates_.empty()) return;
+  // A uniform grid over the left-out points: ~1 point per cell, cells of at
+  // least min_radius_m (and at most 512 per axis).
+  Vec3 lo = left_out_[0], hi = left_out_[0];
+  for (const Vec3& p : left_out_) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Vec3 extent = hi - lo;
+  const double volume = std::max(extent.x(), 1e-3) * std::max(extent.y(), 1e-3) *
+                        std::max(extent.z(), 1e-3);
+  double h = std::max({options_.min_radius_m, 0.01,
+                       std::cbrt(volume / static_cast<double>(left_out_.size())),
+                       extent.maxCoeff() / 511.0});
+  int n[3];
+  for (int k = 0; k < 3; ++k) n[k] = static_cast<int>(extent[k] / h) + 1;
+  const double inv_h = 1.0 / h;
+  auto cell_of = [&](double x, int k) {
+    return std::clamp(static_cast<int>(std::floor((x - lo[k]) * inv_h)), 0, n[k] - 1);
+  };
+  const size_t num_cells = static_cast<size_t>(n[0]) * n[1] * n[2];
+  grid_start_.assign(num_cells + 1, 0);
+  grid_points_.resize(left_out_.size());
+  auto index = [&](const Vec3& p) {
+    return (static_cast<size_t>(cell_of(p.z(), 2)) * n[1] + cell_of(p.y(), 1)) * n[0] +
+           cell_of(p.x(), 0);
+  };
+  for (const Vec3& p : left_out_) ++grid_start_[index(p) + 1];
+  for (size_t k = 0; k < num_cells; ++k) grid_start_[k + 1] += grid_start_[k];
+  for (size_t i = 0; i < left_out_.size(); ++i)
+    grid_points_[grid_start_[index(left_out_[i])]++] = static_cast<int>(i);
+  for (size_t k = num_cells; k > 0; --k) grid_start_[k] = grid_start_[k - 1];
+  grid_start_[0] = 0;
+
+  size_t w = 0;
+  for (size_t i = 0; i < candidates_.size(); ++i) {
+    const Vec3 c = candidates_[i];
+    const double r = candidate_radius_[i];
+    const double r2 = r * r;
+    bool holds = false;
+    if ((c.array() + r >= lo.array()).all() && (c.array() - r <= hi.array()).all()) {
+      int a[3], b[3];
+      for (int k = 0; k < 3; ++k) {
+        a[k] = cell_of(c[k] - r, k);
+        b[k] = cell_of(c[k] + r, k);
+      }
+      for (int z = a[2]; z <= b[2] && !holds; ++z)
+        for (int y = a[1]; y <= b[1] && !holds; ++y) {
+          const size_t row = (static_cast<size_t>(z) * n[1] + y) * n[0];
+          for (int q = grid_start_[row + a[0]]; q < grid_start_[row + b[0] + 1]; ++q)
+            if ((left_out_[grid_points_[q]] - c).squaredNorm() < r2) {
+              holds = true;
+              break;
+            }
+        }
+    }
+    if (holds) continue;
+    candidates_[w] = c;
+    candidate_radius_[w] = r;
+    candidate_min_cos_[w] = candidate_min_cos_[i];
+    ++w;
+  }
+  s->num_dropped_by_left_out = static_cast<int>(candidates_.size() - w);
+  candidates_.resize(w);
+  candidate_radius_.resize(w);
+  candidate_min_cos_.resize(w);
+}
+
+void ConvexVertexFlags(const HullMesh& mesh, std::vector<uint8_t>* convex,
+                       std::vector<int64_t>* scratch_keys, std::vector<int>* scratch_faces,
+                       std::vector<Vec3>* scratch_normals) {
+  SKELCAP_CHECK(convex != nullptr);
+  std::vector<int64_t> own_keys;
+  std::vector<int> own_faces;
+  std::vector<Vec3> own_normals;
+  std::vector<int64_t>& keys = scratch_keys != nullptr ? *scratch_keys : own_keys;
+  std::vector<int>& faces = scratch_faces != nullptr ? *scratch_faces : own_faces;
+  std::vector<Vec3>& normals = scratch_normals != nullptr ? *scratch_normals : own_normals;
+  // Directed edges in an open-addressing table: key (a, b), value the face.
+  size_t num_edges = 0;
+  for (const auto& f : mesh.faces) num_edges += f.size();
+  const size_t capacity = std::bit_ceil(std::max<size_t>(16, 2 * num_edges));
+  const int shift = 64 - std::countr_zero(capacity);
+  keys.assign(capacity, -1);
+  faces.resize(capacity);
+  auto key_of = [](int a, int b) {
+    return static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) |
+                                static_cast<uint32_t>(b));
+  };
+  auto slot_of = [&](int64_t key) {
+    return static_cast<size_t>((static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull) >> shift);
+  };
+  normals.resize(mesh.faces.size());
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    normals[f] = face.size() >= 3 ? NewellVector(mesh.vertices, face) : Vec3::Zero();
+    for (size_t i = 0; i < face.size(); ++i) {
+      const int64_t key = key_of(face[i], face[(i + 1) % face.size()]);
+      size_t h = slot_of(key);
+      while (keys[h] != -1 && keys[h] != key) h = (h + 1) & (capacity - 1);
+      if (keys[h] == -1) {
+        keys[h] = key;
+        faces[h] = static_cast<int>(f);
+      }
+    }
+  }
+  // Bit 0: the vertex has an edge; bit 1: one of its edges is reflex (or
+  // open, or between degenerate faces).
+  convex->assign(mesh.vertices.size(), 0);
+  uint8_t* flag = convex->data();
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    for (size_t i = 0; i < face.size(); ++i) {
+      const int a = face[i], b = face[(i + 1) % face.size()];
+      const int64_t twin = key_of(b, a);
+      size_t h = slot_of(twin);
+      while (keys[h] != -1 && keys[h] != twin) h = (h + 1) & (capacity - 1);
+      uint8_t bits = 1;
+      if (keys[h] == -1) {
+        bits |= 2;
+      } else {
+        const Vec3 d = mesh.vertices[b] - mesh.vertices[a];
+        if (!(normals[f].cross(normals[faces[h]]).dot(d) > 0.0)) bits |= 2;
+      }
+      flag[a] |= bits;
+      flag[b] |= bits;
+    }
+  }
+  for (uint8_t& v : *convex) v = v == 1 ? 1 : 0;
 }
 
 void MedialAxisExtractor::AddCandidate(const Vec3 (&q_any)[4], double r2_min, double cos_min,

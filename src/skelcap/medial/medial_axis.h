@@ -74,6 +74,29 @@ struct MedialOptions {
   // small. HullMesh entry point only (a failed mesh's surface points are
   // used as they are). MedialSummary::small_parts counts them.
   bool drop_small_parts = false;
+  // Leave the hull's convex vertices (those with no reflex edge) out of the
+  // triangulation, then drop every centre whose sphere holds one of them
+  // strictly inside (HullMesh entry point; only with the plain sampling:
+  // sampling.include_vertices, no min_separation_m, no budget). A centre of
+  // the smaller triangulation whose sphere holds no left-out point is a
+  // Delaunay centre of all the points, with the same value (the same four
+  // vertices): so the kept centres are those of all the points less the ones
+  // with a convex vertex (walk frames: 96-98 % of them kept, none moved), for
+  // ~25 % fewer points in the triangulation; the kept points come in the
+  // smaller triangulation's order. Only ~1-1.5 % of the convex vertices are a
+  // vertex of a kept centre's tetrahedron (docs/results/medial.md, session
+  // 15). Default off: medial CPU -22 % on the walk, but the tracking guards
+  // (walk, kicks, noise, model-size seeds) are no better and partly worse
+  // (docs/results/medial.md, session 16).
+  bool leave_out_convex_vertices = false;
+  // With leave_out_convex_vertices: drop the centres whose sphere holds a
+  // left-out vertex (the exact subset above). false keeps them (their centre
+  // passed the inside test; the sphere pokes through the surface near the
+  // left-out vertex): the walk's kept count per frame 99.9 % of all the
+  // points' (96.2 % with the drop), the same 2-4 % of all the points'
+  // centres missing, replaced by as many others, median 11-19 mm from one of
+  // all the points' (docs/results/medial.md, session 16). Default true.
+  bool drop_centres_holding_left_out = true;
   // Triangulation used (see DelaunayBackend).
   DelaunayBackend delaunay = DelaunayBackend::kOwn;
   // With the own triangulation on x86-64: the circumcentres of 4 tetrahedra
@@ -129,6 +152,11 @@ struct MedialSummary {
   SurfaceSamplingSummary sampling;
   // MedialOptions::drop_small_parts (HullMesh entry point; default: not run).
   SmallPartsSummary small_parts;
+  // MedialOptions::leave_out_convex_vertices: the hull vertices left out of
+  // the triangulation, and the centres dropped because a left-out vertex lay
+  // inside their sphere (counted in num_after_angle, not in num_kept).
+  int num_left_out_vertices = 0;
+  int num_dropped_by_left_out = 0;
   // Wall-clock seconds per phase.
   double sampling_s = 0.0;      // small parts + surface points (HullMesh entry point only)
   double inside_build_s = 0.0;  // MeshInsideTest::Build (HullMesh entry only)
@@ -188,6 +216,12 @@ class MedialAxisExtractor {
   // The candidates `inside` keeps, into *out (cleared by the caller); the
   // summary's inside counters, timing and status.
   void Keep(const InsideTest& inside, MedialSummary* s, MedialPoints* out);
+  // MedialOptions::leave_out_convex_vertices: moves the convex vertices of
+  // `mesh` out of surface_points_ (the plain sampling puts the vertices first,
+  // in order) into left_out_; then drops the candidates whose sphere holds
+  // one of them strictly inside.
+  void LeaveOutConvexVertices(const HullMesh& mesh);
+  void DropCandidatesHoldingLeftOut(MedialSummary* s);
   // Circumcentre, radius and angle filters of one tetrahedron (any order).
   void AddCandidate(const Vec3 (&q)[4], double r2_min, double cos_min, MedialSummary* s);
   MedialOptions options_;
@@ -200,6 +234,12 @@ class MedialAxisExtractor {
   std::vector<double> candidate_radius_;
   std::vector<double> candidate_min_cos_;
   std::vector<uint8_t> candidate_inside_;
+  std::vector<uint8_t> convex_;
+  std::vector<int64_t> edge_keys_;
+  std::vector<int> edge_faces_;
+  std::vector<Vec3> face_normals_;
+  std::vector<Vec3> left_out_;
+  std::vector<int> grid_start_, grid_points_;
   std::unique_ptr<Delaunay> delaunay_;
   Delaunay3 own_delaunay_;
 };
@@ -207,6 +247,15 @@ class MedialAxisExtractor {
 // One-shot convenience: MedialAxisExtractor(options).Extract(hull, out).
 MedialSummary ExtractMedialPoints(const HullMesh& hull, const MedialOptions& options,
                                   MedialPoints* out);
+
+// convex[v] = 1 when vertex v of the closed oriented mesh has at least one
+// edge and none of its edges is reflex (the two faces' outward normals n_f,
+// n_g across edge a -> b of face f turn convexly: (n_f x n_g) . (b - a) > 0);
+// else 0. Floating-point normals: a nearly flat edge may go either way.
+void ConvexVertexFlags(const HullMesh& mesh, std::vector<uint8_t>* convex,
+                       std::vector<int64_t>* scratch_keys = nullptr,
+                       std::vector<int>* scratch_faces = nullptr,
+                       std::vector<Vec3>* scratch_normals = nullptr);
 
 // Bare CGAL Delaunay of `points` (CGAL's range insert: spatial sort +
 // insertion, Epick kernel) returning the number of finite tetrahedra. The

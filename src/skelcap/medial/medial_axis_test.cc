@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string_view>
@@ -264,6 +265,28 @@ TEST(MedialAxis, EmptyAndCoplanarInputAreReportedNotThrown) {
   EXPECT_EQ(s.status, MedialStatus::kNoPointsKept);
   EXPECT_GT(s.num_after_angle, 0);
   EXPECT_EQ(s.num_kept, 0);
+}
+
+TEST(MedialAxis, ConvexVertexFlagsOfABoxAndAnLPrism) {
+  std::vector<uint8_t> convex;
+  ConvexVertexFlags(testing::MakeBoxHull(Vec3(0, 0, 0), Vec3(1, 2, 3)), &convex);
+  EXPECT_EQ(convex, std::vector<uint8_t>(8, 1));
+  // An L-shaped prism: its one reflex edge is the vertical edge at (1, 1).
+  HullMesh l;
+  const double xy[6][2] = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+  for (int z = 0; z < 2; ++z)
+    for (const auto& p : xy) l.vertices.emplace_back(p[0], p[1], z);
+  l.faces = {{5, 4, 3, 2, 1, 0}, {6, 7, 8, 9, 10, 11}};
+  for (int i = 0; i < 6; ++i) l.faces.push_back({i, (i + 1) % 6, 6 + (i + 1) % 6, 6 + i});
+  ConvexVertexFlags(l, &convex);
+  std::vector<uint8_t> expected(12, 1);
+  expected[3] = expected[9] = 0;
+  EXPECT_EQ(convex, expected);
+  // The same prism inside out (every face reversed): every edge turns the
+  // other way, so no vertex is convex.
+  for (auto& f : l.faces) std::reverse(f.begin(), f.end());
+  ConvexVertexFlags(l, &convex);
+  EXPECT_EQ(convex, std::vector<uint8_t>(12, 0));
 }
 
 TEST(MedialAxis, OptionsCheckNamesTheField) {

@@ -234,6 +234,13 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
          "leave out the hull parts whose vertices lie within a ball of min_radius_m (no kept "
          "centre can lie inside one): mm-sized phantoms, among them those that hull.method epvh "
          "leaves out");
+  b.Bool("medial", "leave_out_convex_vertices", &o->medial.leave_out_convex_vertices,
+         "triangulate without the hull's convex vertices (no reflex edge) and drop the centres "
+         "whose sphere holds one: the same centres less 2-4 %, none moved, ~25 % fewer points "
+         "(plain sampling only; medial CPU -22 %, tracking no better: off)");
+  b.Bool("medial", "drop_centres_holding_left_out", &o->medial.drop_centres_holding_left_out,
+         "with leave_out_convex_vertices: drop the centres whose sphere holds a left-out vertex "
+         "(the exact subset of all the points' centres); false keeps them");
   b.Double("medial", "min_separation_m", &o->medial.sampling.min_separation_m,
            "drop a surface point closer than this to one kept before it, metres; 0 = off");
   b.Int("medial", "max_surface_points", &o->medial.sampling.max_points,
