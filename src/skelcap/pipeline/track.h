@@ -104,9 +104,11 @@ struct TrackOptions {
   // top's model: fitted again on the larger model the seated start folds
   // (the head onto the chest), and a second measure ran away to the 2.49 m
   // limit (docs/results/tracking.md, session 15). A standing start keeps the
-  // hull top's height (the cost: one fit of the first frame). Off by
-  // default; on in data/configs/real_one_sided.toml.
-  bool height_from_pose = false;
+  // hull top's height (the cost: one fit of the first frame). On by default
+  // since session 16: every run of `skelcap bench --seeds 15` (57 runs, all
+  // standing starts) is byte-identical with it, and the real seated capture
+  // loses fewer frames (docs/results/tracking.md, "Session 16 (lead)").
+  bool height_from_pose = true;
   double height_from_pose_min_change = 0.1;
   // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
   int first_frame = 0;

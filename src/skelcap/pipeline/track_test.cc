@@ -229,8 +229,9 @@ TEST(TrackHeightTest, ACrouchedStartDoesNotShrinkTheBody) {
 TEST(TrackHeightTest, AStandingStartKeepsTheHullTopsHeightFromItsPose) {
   const fs::path dir = SmallKickCapture("track_height_pose_test", 3);
   TrackOptions off;
+  off.height_from_pose = false;
   TrackOptions on;
-  on.height_from_pose = true;
+  EXPECT_TRUE(on.height_from_pose);  // the default
   const TrackSummary a = TrackCapture(dir / "capture", dir / "off", off);
   const TrackSummary b = TrackCapture(dir / "capture", dir / "on", on);
   std::printf("kick: height %.3f m, the first pose reaches %.3f of standing\n", b.height_m,
