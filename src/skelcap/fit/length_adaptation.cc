@@ -275,13 +275,6 @@ bool JointStep(const Objective& obj, const Eigen::MatrixXd& P, double* damping, 
   return false;
 }
 
-// Whether a restart's result may replace the kept one: with
-// restart_feed_head only when its head has restart_head_share of the points
-// (mean per frame), i.e. the restart left the minimum that starved it.
-bool FeedsTheHead(const LengthAdaptOptions& options, double head_support, double points) {
-  return !options.restart_feed_head || head_support >= options.restart_head_share * points;
-}
-
 }  // namespace
 
 void LengthAdaptOptions::Check() const {
@@ -431,7 +424,13 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
   Descent best = descend(LogFactors::Zero(), *poses);
   double points = 0.0;  // mean per frame
   for (const std::vector<Vec3>& x : frames) points += static_cast<double>(x.size()) / nf;
-  const bool head_unsupported = best.support[kHeadSegment] < options.restart_head_share * points;
+  // The head left with less than restart_head_share of the points (mean per
+  // frame): the first descent's trigger, and with restart_feed_head a
+  // restart that stays in the minimum that starved it.
+  auto head_starved = [&](const Descent& d) {
+    return d.support[kHeadSegment] < options.restart_head_share * points;
+  };
+  const bool head_unsupported = head_starved(best);
   const double restarts[2] = {1.0 - options.restart_change, 1.0 + options.restart_change};
   // Two models compared on the frames: each frame fitted from either
   // descent's pose (the prior off), its more likely fit taken.
@@ -454,8 +453,7 @@ LengthAdaptResult AdaptSegmentLengths(const BodyModel& model,
   for (const double start : restarts) {
     if (options.restart_change == 0.0 || !head_unsupported) break;  // one descent
     const Descent d = descend(P * Eigen::VectorXd::Constant(P.cols(), std::log(start)), *poses);
-    if (d.applied == best.applied || !FeedsTheHead(options, d.support[kHeadSegment], points))
-      continue;
+    if (d.applied == best.applied || (options.restart_feed_head && head_starved(d))) continue;
     const double ll_best = likelihood(best.applied, best, d), ll_d = likelihood(d.applied, best, d);
     if (ll_d > ll_best) best = d;
   }

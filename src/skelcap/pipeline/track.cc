@@ -197,7 +197,8 @@ double HeightFromFirstPose(const std::vector<Camera>& cameras, const TrackOption
   if (!r.has_pose) return top;
   const Pose pose = Pose::FromParams(r.params);
   summary->height_pose_fraction = StandingExtentFraction(model, pose);
-  const double height = std::clamp(StatureFromPose(model, pose, top), kMinBodyHeightM + 0.01, kMaxBodyHeightM - 0.01);
+  const double height =
+      std::clamp(StatureFromPose(model, pose, top), kMinBodyHeightM + 0.01, kMaxBodyHeightM - 0.01);
   if (std::abs(height / top - 1.0) <= options.height_from_pose_min_change) return top;  // standing
   summary->height_top_m = top;
   return height;
