@@ -17,6 +17,19 @@ if(SKELCAP_BUILD_TESTS)
            COMMAND skelcap bench --smoke --fresh --jobs 1 --cache ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke
                    --out ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke/experiments.md)
   set_tests_properties(cli/bench_smoke_test PROPERTIES TIMEOUT 300)
+  # --track-option reaches every track run (its stamp holds the command line) and the tables say so.
+  set(_bto ${CMAKE_BINARY_DIR}/test_tmp/bench_track_option)
+  add_test(NAME cli/bench_track_option_test
+           COMMAND sh -c "$<TARGET_FILE:skelcap> bench --smoke --fresh --jobs 1 --cache ${_bto} --out ${_bto}/e.md \
+                          --track-option tracker.prediction=constant_velocity \
+                          && grep -q -- '--tracker.prediction constant_velocity' ${_bto}/smoke/runs/walk/bench_stamp.txt \
+                          && grep -q 'not the defaults' ${_bto}/e.md")
+  set_tests_properties(cli/bench_track_option_test PROPERTIES TIMEOUT 300)
+  add_test(NAME cli/bench_bad_track_option_test
+           COMMAND skelcap bench --smoke --jobs 1 --cache ${CMAKE_BINARY_DIR}/test_tmp/bench_bad_option
+                   --track-option tracker_prediction)
+  set_tests_properties(cli/bench_bad_track_option_test PROPERTIES
+                       PASS_REGULAR_EXPRESSION "--track-option must be section.key=value")
 endif()
 # `skelcap hull` end to end (hull_cli_test.cc runs the skelcap binary).
 skelcap_add_test(cli hull_cli_test DEPS skelcap_hull skelcap_viewer TIMEOUT 300)

@@ -98,6 +98,11 @@ struct BenchOptions {
   fs::path cache = "out/bench";
   fs::path out = "docs/results/experiments.md";
   bool fresh = false;
+  // Options added to every track run, each "section.key=value" (a key of
+  // `skelcap track --print-config`), as "--section.key value": one experiment
+  // over the whole guard set with a setting other than the default. The runs'
+  // stamps hold them, so cached runs made without them are redone.
+  std::vector<std::string> track_options;
   std::string command_line;  // as typed, for the header
 
   void Check() const {
@@ -111,6 +116,14 @@ struct BenchOptions {
       SKELCAP_REQUIRE(e > 0.0 && e <= 0.9, "bench: size errors must be in (0, 0.9], got " << e);
     SKELCAP_REQUIRE(jobs >= 1, "bench: --jobs must be >= 1, got " << jobs);
     SKELCAP_REQUIRE(deadline_min >= 0.0, "bench: --deadline-min must be >= 0, got " << deadline_min);
+    for (const std::string& t : track_options) {
+      const size_t eq = t.find('=');
+      const size_t dot = t.find('.');
+      SKELCAP_REQUIRE(eq != std::string::npos && dot != std::string::npos && dot > 0 && dot + 1 < eq &&
+                          eq + 1 < t.size() && t.find_first_of(" \t") == std::string::npos,
+                      "bench: --track-option must be section.key=value (a key of `skelcap track --print-config`), "
+                      "got '" << t << "'");
+    }
   }
 };
 
@@ -274,6 +287,11 @@ Plan MakePlan(const BenchOptions& o) {
               "--threads", "1"};
     if (num > 0) r.args = cat(r.args, {"--frames", std::to_string(first) + ":" + std::to_string(first + num)});
     r.args.insert(r.args.end(), extra.begin(), extra.end());
+    for (const std::string& t : o.track_options) {
+      const size_t eq = t.find('=');
+      r.args.push_back("--" + t.substr(0, eq));
+      r.args.push_back(t.substr(eq + 1));
+    }
     plan.runs.push_back(std::move(r));
   };
   // Most important first, so that a --deadline cuts the least useful runs
@@ -595,6 +613,11 @@ class Report {
     md << "- " << o_.jobs << " run(s) at once, each `--threads 1`; bench wall time " << Fixed(wall_s_ / 60.0, 1)
        << " min (" << cached_runs_ << " of " << plan_.runs.size() << " runs reused from the cache "
        << (o_.cache / ModeName(o_.mode)).string() << ")\n";
+    if (!o_.track_options.empty()) {
+      md << "- **not the defaults**: every track run also has";
+      for (const std::string& t : o_.track_options) md << " `--" << t.substr(0, t.find('=')) << " " << t.substr(t.find('=') + 1) << "`";
+      md << "\n";
+    }
     md << "- truth: the synthetic captures' gt/joints3d.csv (exact). Mistracked: a frame with any of the 15 joints "
           "more than 100 mm from the truth, or without a pose (the paper judged by eye). Times are wall-clock ms per "
           "frame of one process on one thread, while the other runs (and, on a shared machine, other work) used the "
@@ -912,6 +935,10 @@ void Setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--jobs,-j", opts->jobs, "Processes at once (each track run uses one thread)")->capture_default_str();
   cmd->add_flag("--fresh", opts->fresh, "Redo every capture and run, ignoring the cache");
+  cmd->add_option("--track-option", opts->track_options,
+                  "section.key=value added to every track run as --section.key value (repeatable; a key of "
+                  "`skelcap track --print-config`); use another --cache (its captures/ may be a link to the default "
+                  "cache's) to keep the default runs");
   cmd->add_option("--deadline-min", opts->deadline_min,
                   "Start no run after this many minutes (running ones finish; the tables say which were not run); "
                   "0 = no limit")
@@ -936,6 +963,7 @@ void Setup(CLI::App& app) {
     if (m != BenchMode::kFull) o.command_line += std::string(" --") + ModeName(m);
     for (const auto& [name, value] : *flags) o.command_line += " " + name + " " + value;
     if (o.deadline_min > 0.0) o.command_line += " --deadline-min " + Fixed(o.deadline_min, 0);
+    for (const std::string& t : o.track_options) o.command_line += " --track-option " + Quote(t);
     o.command_line += " --jobs " + std::to_string(o.jobs) + " --cache " + Quote(o.cache.string()) + " --out " +
                       Quote(o.out.string()) + (o.fresh ? " --fresh" : "");
     const int failures = RunBench(o);
