@@ -17,14 +17,20 @@ if(SKELCAP_BUILD_TESTS)
            COMMAND skelcap bench --smoke --fresh --jobs 1 --cache ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke
                    --out ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke/experiments.md)
   set_tests_properties(cli/bench_smoke_test PROPERTIES TIMEOUT 300)
-  # --track-option reaches every track run (its stamp holds the command line) and the tables say so.
+  # A second cache whose captures/ links to the smoke test's finds them current (the stamps are
+  # free of the cache's path), and --track-option reaches every track run (its stamp holds the
+  # command line) and the tables' header.
   set(_bto ${CMAKE_BINARY_DIR}/test_tmp/bench_track_option)
   add_test(NAME cli/bench_track_option_test
-           COMMAND sh -c "$<TARGET_FILE:skelcap> bench --smoke --fresh --jobs 1 --cache ${_bto} --out ${_bto}/e.md \
-                          --track-option tracker.prediction=constant_velocity \
+           COMMAND sh -c "rm -rf ${_bto} && mkdir -p ${_bto}/smoke \
+                          && ln -s ${CMAKE_BINARY_DIR}/test_tmp/bench_smoke/smoke/captures ${_bto}/smoke/captures \
+                          && $<TARGET_FILE:skelcap> bench --smoke --jobs 1 --cache ${_bto} --out ${_bto}/e.md \
+                             --track-option tracker.prediction=constant_velocity > ${_bto}/log.txt 2>&1 \
+                          && grep -q 'capture cached' ${_bto}/log.txt && ! grep -q 'bench: capture' ${_bto}/log.txt \
                           && grep -q -- '--tracker.prediction constant_velocity' ${_bto}/smoke/runs/walk/bench_stamp.txt \
                           && grep -q 'not the defaults' ${_bto}/e.md")
-  set_tests_properties(cli/bench_track_option_test PROPERTIES TIMEOUT 300)
+  set_tests_properties(cli/bench_smoke_test PROPERTIES FIXTURES_SETUP bench_smoke_captures)
+  set_tests_properties(cli/bench_track_option_test PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED bench_smoke_captures)
   add_test(NAME cli/bench_bad_track_option_test
            COMMAND skelcap bench --smoke --jobs 1 --cache ${CMAKE_BINARY_DIR}/test_tmp/bench_bad_option
                    --track-option tracker_prediction)

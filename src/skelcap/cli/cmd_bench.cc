@@ -12,7 +12,8 @@
 //
 // Captures are synthesized once into <cache>/<mode>/captures/<id> and reused;
 // runs go to <cache>/<mode>/runs/<id>. A capture or run whose stamp file
-// (bench_stamp.txt: the command line, and for runs the skelcap binary's size
+// (bench_stamp.txt: the command line, with the cache and data folders as
+// <cache> and <data> for captures, and for runs the skelcap binary's size
 // and modification time) matches is not redone; --fresh redoes everything.
 // Up to --jobs processes run at once (default: 2, one per core of this
 // machine), each with one worker thread so that the per-stage times of a run
@@ -824,9 +825,23 @@ int RunBench(const BenchOptions& o) {
   const Plan plan = MakePlan(o);
   const std::string binary = BinaryIdentity();
 
+  // A capture's stamp names the cache and the data folder by placeholders, so
+  // that a cache whose captures/ is a link to another checkout's (or another
+  // cache's) captures finds them current instead of synthesizing them again
+  // over the shared folder.
+  const std::string cache_root = (o.cache / ModeName(o.mode)).string();
+  const std::string data_root = DataDir().string();
+  auto portable = [&](std::string text) {
+    for (const auto& [from, to] : {std::pair{cache_root, std::string("<cache>")}, std::pair{data_root, std::string("<data>")}}) {
+      if (from.empty()) continue;
+      for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+        text.replace(at, from.size(), to);
+    }
+    return text;
+  };
   std::vector<Job> capture_jobs;
   for (const CaptureJob& c : plan.captures)
-    capture_jobs.push_back(MakeJob(c.id, c.args, c.dir, CommandText(c.args) + "\n"));
+    capture_jobs.push_back(MakeJob(c.id, c.args, c.dir, portable(CommandText(c.args)) + "\n"));
   const auto deadline = o.deadline_min > 0.0
                             ? t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(60.0 * o.deadline_min))
