@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "skelcap/core/buckets.h"
 #include "skelcap/core/camera.h"
 #include "skelcap/core/polygon.h"
 #include "skelcap/core/types.h"
@@ -129,21 +130,6 @@ inline double WrapPi(double a) {
 
 // b modulo n, in [0, n) (the integer divisions only when b is outside).
 inline int WrapBin(int b, int n) { return b >= 0 && b < n ? b : ((b % n) + n) % n; }
-
-// Buckets in one array (CSR), filled in two passes: for_each(f) calls
-// f(bucket, item) for every pair, the same pairs in the same order on both
-// calls; then bucket k holds (*items)[start[k] .. start[k+1]) in call order.
-// *fill is scratch.
-template <typename ForEach>
-void FillBuckets(int num_buckets, ForEach&& for_each, std::vector<int>* start,
-                 std::vector<int>* items, std::vector<int>* fill) {
-  start->assign(static_cast<size_t>(num_buckets) + 1, 0);
-  for_each([&](int bucket, int) { ++(*start)[bucket + 1]; });
-  for (int k = 0; k < num_buckets; ++k) (*start)[k + 1] += (*start)[k];
-  items->resize((*start)[num_buckets]);
-  fill->assign(start->begin(), start->end() - 1);
-  for_each([&](int bucket, int item) { (*items)[(*fill)[bucket]++] = item; });
-}
 
 inline uint64_t PackKey(int a, int b, int c) {
   // The three ids sorted by three compare-exchanges (std::sort's call cost

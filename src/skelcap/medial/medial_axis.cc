@@ -15,6 +15,7 @@
 #define SKELCAP_MEDIAL_AVX 1
 #endif
 
+#include "skelcap/core/buckets.h"
 #include "skelcap/core/error.h"
 #include "skelcap/medial/simd_override.h"
 
@@ -344,18 +345,15 @@ void MedialAxisExtractor::DropCandidatesHoldingLeftOut(MedialSummary* s) {
     return std::clamp(static_cast<int>(std::floor((x - lo[k]) * inv_h)), 0, n[k] - 1);
   };
   const size_t num_cells = static_cast<size_t>(n[0]) * n[1] * n[2];
-  grid_start_.assign(num_cells + 1, 0);
-  grid_points_.resize(left_out_.size());
   auto index = [&](const Vec3& p) {
-    return (static_cast<size_t>(cell_of(p.z(), 2)) * n[1] + cell_of(p.y(), 1)) * n[0] +
-           cell_of(p.x(), 0);
+    return (cell_of(p.z(), 2) * n[1] + cell_of(p.y(), 1)) * n[0] + cell_of(p.x(), 0);
   };
-  for (const Vec3& p : left_out_) ++grid_start_[index(p) + 1];
-  for (size_t k = 0; k < num_cells; ++k) grid_start_[k + 1] += grid_start_[k];
-  for (size_t i = 0; i < left_out_.size(); ++i)
-    grid_points_[grid_start_[index(left_out_[i])]++] = static_cast<int>(i);
-  for (size_t k = num_cells; k > 0; --k) grid_start_[k] = grid_start_[k - 1];
-  grid_start_[0] = 0;
+  FillBuckets(
+      static_cast<int>(num_cells),
+      [&](auto&& f) {
+        for (size_t i = 0; i < left_out_.size(); ++i) f(index(left_out_[i]), static_cast<int>(i));
+      },
+      &grid_start_, &grid_points_, &grid_fill_);
 
   size_t w = 0;
   for (size_t i = 0; i < candidates_.size(); ++i) {

@@ -239,7 +239,7 @@ class MedialAxisExtractor {
   std::vector<int> edge_faces_;
   std::vector<Vec3> face_normals_;
   std::vector<Vec3> left_out_;
-  std::vector<int> grid_start_, grid_points_;
+  std::vector<int> grid_start_, grid_points_, grid_fill_;
   std::unique_ptr<Delaunay> delaunay_;
   Delaunay3 own_delaunay_;
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "skelcap/core/buckets.h"
 #include "skelcap/core/error.h"
 
 namespace skelcap {
@@ -147,26 +148,19 @@ void MeshInsideTest::Build(const HullMesh& mesh, double cells_per_triangle) {
     if (fb > 1.0 - 1e-6 && *last < n - 1) ++*last;
   };
 
-  cell_start_.assign(static_cast<size_t>(nu_) * nv_ + 1, 0);
-  for (const Tri& t : tris_) {
-    int i0, i1, j0, j1;
-    cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
-    cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) ++cell_start_[static_cast<size_t>(j) * nu_ + i + 1];
-  }
-  for (size_t k = 1; k < cell_start_.size(); ++k) cell_start_[k] += cell_start_[k - 1];
-  cell_tris_.resize(cell_start_.back());
-  cell_fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (int ti = 0; ti < static_cast<int>(tris_.size()); ++ti) {
-    const Tri& t = tris_[ti];
-    int i0, i1, j0, j1;
-    cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
-    cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i)
-        cell_tris_[cell_fill_[static_cast<size_t>(j) * nu_ + i]++] = ti;
-  }
+  FillBuckets(
+      nu_ * nv_,
+      [&](auto&& put) {
+        for (int ti = 0; ti < static_cast<int>(tris_.size()); ++ti) {
+          const Tri& t = tris_[ti];
+          int i0, i1, j0, j1;
+          cell_range(t.umin, t.umax, u0_, inv_du_, nu_, &i0, &i1);
+          cell_range(t.vmin, t.vmax, v0_, inv_dv_, nv_, &j0, &j1);
+          for (int j = j0; j <= j1; ++j)
+            for (int i = i0; i <= i1; ++i) put(j * nu_ + i, ti);
+        }
+      },
+      &cell_start_, &cell_tris_, &cell_fill_);
 }
 
 inline bool MeshInsideTest::CrossesInBox(const Tri& t, const Vec3& q) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "skelcap/core/buckets.h"
 #include "skelcap/core/error.h"
 
 namespace skelcap {
@@ -495,12 +496,12 @@ void FaceThickness::Compute(const HullMesh& mesh, double max_m, std::vector<doub
             pairs_.emplace_back(cell_of(i, j, k), static_cast<int>(f));
         }
   }
-  cell_start_.assign(ncells + 1, 0);
-  for (const auto& [c, f] : pairs_) ++cell_start_[c + 1];
-  for (int c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_faces_.resize(pairs_.size());
-  stamp_.assign(ncells, 0);  // fill cursor per cell first
-  for (const auto& [c, f] : pairs_) cell_faces_[cell_start_[c] + stamp_[c]++] = f;
+  FillBuckets(
+      ncells,
+      [&](auto&& put) {
+        for (const auto& [c, f] : pairs_) put(c, f);
+      },
+      &cell_start_, &cell_faces_, &stamp_);  // stamp_: the fill cursors first
 
   // One ray per face, cell by cell (Amanatides-Woo), stopping at the first
   // hit nearer than the next cell boundary.
