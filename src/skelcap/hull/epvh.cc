@@ -292,6 +292,8 @@ void Walker::WalkLine(const Walk& w) {
     const Vec2 d = p1 - p0;
     // Clip the segment to the grid (padded): t in [t0, t1].
     double t0 = 0, t1 = 1;
+    // The only cell the traversal can visit, when the box below is one cell.
+    size_t one_cell = ~size_t{0};
     {
       const double lo[2] = {g.x0 - margin, g.y0 - margin};
       const double hi[2] = {g.x0 + g.nx * g.cell + margin, g.y0 + g.ny * g.cell + margin};
@@ -327,92 +329,119 @@ void Walker::WalkLine(const Walk& w) {
         const int r0 = g.Cell(1, std::min(p0.y(), q.y()) - margin);
         const int r1 = g.Cell(1, std::max(p0.y(), q.y()) + margin);
         if (g.Empty(c0, r0, c1, r1)) continue;
+        if (c0 == c1 && r0 == r1) one_cell = static_cast<size_t>(r0) * g.nx + c0;
       }
     }
-    // The cells along the segment in order, column by column along the
-    // longer axis; the segment's end moves nearer at every crossing found.
-    const int major = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
-    const int minor = 1 - major;
-    const double org[2] = {g.x0, g.y0};
-    const double len = d.norm();
-    const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
-    double t_end = 1.0;                              // the current end e, in t
-    auto cell_of = [&](int k, double v) { return g.Cell(k, v); };
-    const double dmaj = d[major];
-    const int c_first = cell_of(major, p0[major] + t0 * dmaj);
-    const int c_last = cell_of(major, p0[major] + t1 * dmaj);
-    const int step = c_last >= c_first ? 1 : -1;
-    ++stamp_id_;
-    std::vector<int>& stamp = stamp_[j];
-    const Vec2 d01 = d;
     // The current segment [p0, p1] for the pre-test (renewed when p1 moves).
     Vec2 dd = p1 - p0;
     double l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
-    // The parameter of the column boundary shared with the next column
-    // (the same expression either way, so one division per column).
-    double u_shared = 0;
-    for (int c = c_first;; c += step) {
-      // The t range of the segment in column c (all of it when d is ~0 on
-      // the major axis), padded by the margin.
-      double ta = t0, tb = t1;
-      if (std::abs(dmaj) > 1e-300) {
-        auto boundary = [&](int k) { return (org[major] + k * g.cell - p0[major]) / dmaj; };
-        const bool first = c == c_first;
-        const double u0 = step < 0 || first ? boundary(c) : u_shared;
-        const double u1 = step > 0 || first ? boundary(c + 1) : u_shared;
-        u_shared = step > 0 ? u1 : u0;
-        ta = std::max(t0, std::min(u0, u1) - tm), tb = std::min(t1, std::max(u0, u1) + tm);
+    // One candidate edge: when it crosses the line strictly between the
+    // start and the current end (and inside its wedge), it becomes the end
+    // (true).
+    auto try_edge = [&](int ei) {
+      const CamData::Seg& sg = cd.segs[ei];
+      const int q = sg.plane;
+      if (q == z || q == e) return false;
+      const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
+      if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) return false;
+      if (l01 > margin) {
+        // (Products by the inverse length: a last-bit difference
+        // matters only 1e-6 px from the pre-test's limit, where no
+        // crossing is; the exact tests below decide.)
+        const Vec2 ea = sg.a - p0, eb = sg.b - p0;
+        const double w0 = Cross2(dd, ea) * il01, w1 = Cross2(dd, eb) * il01;
+        if ((w0 > margin && w1 > margin) || (w0 < -margin && w1 < -margin)) return false;
+        const double v0 = dd.dot(ea) * il01, v1 = dd.dot(eb) * il01;
+        if ((v0 < -margin && v1 < -margin) || (v0 > l01 + margin && v1 > l01 + margin)) return false;
       }
-      if (ta > t_end + tm) break;
-      tb = std::min(tb, t_end + tm);
-      if (ta <= tb) {
-        const double m0 = p0[minor] + ta * d[minor], m1 = p0[minor] + tb * d[minor];
-        const int r0 = cell_of(minor, std::min(m0, m1) - margin);
-        const int r1 = cell_of(minor, std::max(m0, m1) + margin);
-        for (int r = r0; r <= r1; ++r) {
-          const int cx = major == 0 ? c : r, cy = major == 0 ? r : c;
-          const size_t cell = static_cast<size_t>(cy) * g.nx + cx;
-          for (int it = g.start[cell]; it < g.start[cell + 1]; ++it) {
-            const int ei = g.items[it];
-            if (stamp[ei] == stamp_id_) continue;
-            stamp[ei] = stamp_id_;
-            ++res_->num_walk_candidates;
-            const CamData::Seg& sg = cd.segs[ei];
-            const int q = sg.plane;
-            if (q == z || q == e) continue;
-            const double q0 = sg.nrm.dot(p0) - sg.off, q1 = sg.nrm.dot(p1) - sg.off;
-            if ((q0 > margin && q1 > margin) || (q0 < -margin && q1 < -margin)) continue;
-            if (l01 > margin) {
-              // (Products by the inverse length: a last-bit difference
-              // matters only 1e-6 px from the pre-test's limit, where no
-              // crossing is; the exact tests below decide.)
-              const Vec2 ea = sg.a - p0, eb = sg.b - p0;
-              const double w0 = Cross2(dd, ea) * il01, w1 = Cross2(dd, eb) * il01;
-              if ((w0 > margin && w1 > margin) || (w0 < -margin && w1 < -margin)) continue;
-              const double v0 = dd.dot(ea) * il01, v1 = dd.dot(eb) * il01;
-              if ((v0 < -margin && v1 < -margin) || (v0 > l01 + margin && v1 > l01 + margin)) continue;
+      const LV vq = line.Meet(planes[q].c);
+      const int sq = s3(vq, q);
+      if (sq == 0) return false;  // parallel to the line: no crossing
+      // Strictly after the start and before the current end.
+      if (s4(vz, z, q) * sz * sq != -sgn) return false;
+      if (s4(vq, q, e) * sq * se != -sgn) return false;
+      const Plane& Q = planes[q];
+      if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) return false;
+      if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) return false;
+      e = q, se = sq, ve = vq, e_camera = j;
+      marks_.Prefetch(PackKey(a, b, e));
+      xe = position(ve, e);
+      const Vec3 h = cd.P * xe.homogeneous();
+      p1 = Vec2(h.x() / h.z(), h.y() / h.z());
+      dd = p1 - p0, l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
+      return true;
+    };
+    if (one_cell != ~size_t{0}) {
+      // The box is one cell (about half the traversals: the projected
+      // segment is ~1.7 px, a cell about one contour edge), so the
+      // traversal below would visit that cell alone, once: its one column
+      // holds p0 and p0 + d (t0 = 0, t1 = 1: both ends are inside), so the
+      // column's t range, padded by tm >> the rounding of the column
+      // boundaries, meets [0, 1], and its rows lie in the box. Its edges
+      // are tried here in the same order, without the column set-up and the
+      // stamps (a cell holds each edge once). (Were p0 within the margin
+      // outside the grid, the traversal could skip the cell; trying its
+      // edges anyway changes nothing: the exact tests reject every edge
+      // that does not cross.)
+      const int* it = g.items.data() + g.start[one_cell];
+      const int* it_end = g.items.data() + g.start[one_cell + 1];
+      res_->num_walk_candidates += it_end - it;
+      for (; it != it_end; ++it) try_edge(*it);
+    } else {
+      // The cells along the segment in order, column by column along the
+      // longer axis; the segment's end moves nearer at every crossing found.
+      const int major = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
+      const int minor = 1 - major;
+      const double org[2] = {g.x0, g.y0};
+      const double len = d.norm();
+      const double tm = len > 0 ? margin / len : 1.0;  // the margin in t
+      double t_end = 1.0;                              // the current end e, in t
+      auto cell_of = [&](int k, double v) { return g.Cell(k, v); };
+      const double dmaj = d[major];
+      const int c_first = cell_of(major, p0[major] + t0 * dmaj);
+      const int c_last = cell_of(major, p0[major] + t1 * dmaj);
+      const int step = c_last >= c_first ? 1 : -1;
+      ++stamp_id_;
+      std::vector<int>& stamp = stamp_[j];
+      const Vec2 d01 = d;
+      // The parameter of the column boundary shared with the next column
+      // (the same expression either way, so one division per column).
+      double u_shared = 0;
+      for (int c = c_first;; c += step) {
+        // The t range of the segment in column c (all of it when d is ~0 on
+        // the major axis), padded by the margin.
+        double ta = t0, tb = t1;
+        if (std::abs(dmaj) > 1e-300) {
+          auto boundary = [&](int k) { return (org[major] + k * g.cell - p0[major]) / dmaj; };
+          const bool first = c == c_first;
+          const double u0 = step < 0 || first ? boundary(c) : u_shared;
+          const double u1 = step > 0 || first ? boundary(c + 1) : u_shared;
+          u_shared = step > 0 ? u1 : u0;
+          ta = std::max(t0, std::min(u0, u1) - tm), tb = std::min(t1, std::max(u0, u1) + tm);
+        }
+        if (ta > t_end + tm) break;
+        tb = std::min(tb, t_end + tm);
+        if (ta <= tb) {
+          const double m0 = p0[minor] + ta * d[minor], m1 = p0[minor] + tb * d[minor];
+          const int r0 = cell_of(minor, std::min(m0, m1) - margin);
+          const int r1 = cell_of(minor, std::max(m0, m1) + margin);
+          for (int r = r0; r <= r1; ++r) {
+            const int cx = major == 0 ? c : r, cy = major == 0 ? r : c;
+            const size_t cell = static_cast<size_t>(cy) * g.nx + cx;
+            for (int it = g.start[cell]; it < g.start[cell + 1]; ++it) {
+              const int ei = g.items[it];
+              if (stamp[ei] == stamp_id_) continue;
+              stamp[ei] = stamp_id_;
+              ++res_->num_walk_candidates;
+              if (try_edge(ei)) {
+                // The new end's parameter along the original segment.
+                t_end = len > 0 ? std::clamp((p1 - p0).dot(d01) / (len * len), 0.0, 1.0) : 1.0;
+              }
             }
-            const LV vq = line.Meet(planes[q].c);
-            const int sq = s3(vq, q);
-            if (sq == 0) continue;  // parallel to the line: no crossing
-            // Strictly after the start and before the current end.
-            if (s4(vz, z, q) * sz * sq != -sgn) continue;
-            if (s4(vq, q, e) * sq * se != -sgn) continue;
-            const Plane& Q = planes[q];
-            if ((s4(vq, q, Q.prev) * sq < 0) != Q.convex_p) continue;
-            if ((s4(vq, q, Q.next) * sq < 0) != Q.convex_q) continue;
-            e = q, se = sq, ve = vq, e_camera = j;
-            marks_.Prefetch(PackKey(a, b, e));
-            xe = position(ve, e);
-            const Vec3 h = cd.P * xe.homogeneous();
-            p1 = Vec2(h.x() / h.z(), h.y() / h.z());
-            dd = p1 - p0, l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
-            // The new end's parameter along the original segment.
-            t_end = len > 0 ? std::clamp((p1 - p0).dot(d01) / (len * len), 0.0, 1.0) : 1.0;
           }
         }
+        if (c == c_last) break;
       }
-      if (c == c_last) break;
     }
     if (e_camera == j)
       std::rotate(cam_order_.begin(), cam_order_.begin() + oj, cam_order_.begin() + oj + 1);
