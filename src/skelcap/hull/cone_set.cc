@@ -1,7 +1,6 @@
 #include "skelcap/hull/cone_set.h"
 
 #include <algorithm>
-#include <cstring>
 #include <numeric>
 
 #include "skelcap/core/error.h"
@@ -60,38 +59,8 @@ void SeparateTouchingVertices(std::vector<std::vector<Vec2>>* contours, double e
   std::vector<Key> keys;
   for (const auto& c : *contours)
     for (const Vec2& p : c) keys.push_back(key(p));
-  {
-    // Nearly always nothing is repeated: found first with a hash table of
-    // the keys (open addressing, at most half full; the sort below cost
-    // ~2 % of the EPVH hull). Keys are compared as the pairs are (+0.0
-    // hashes -0.0 as 0.0; the keys are finite).
-    size_t cap = 16;
-    while (cap < 2 * keys.size()) cap <<= 1;
-    std::vector<int> slot(cap, -1);
-    auto bits = [](double v) {
-      v += 0.0;
-      uint64_t u;
-      std::memcpy(&u, &v, sizeof u);
-      return u;
-    };
-    bool repeated_any = false;
-    for (size_t k = 0; k < keys.size() && !repeated_any; ++k) {
-      uint64_t h = bits(keys[k].first) * 0x9e3779b97f4a7c15ULL ^ bits(keys[k].second);
-      h ^= h >> 29, h *= 0xbf58476d1ce4e5b9ULL, h ^= h >> 32;
-      for (size_t i = h & (cap - 1);; i = (i + 1) & (cap - 1)) {
-        if (slot[i] < 0) {
-          slot[i] = static_cast<int>(k);
-          break;
-        }
-        if (keys[slot[i]] == keys[k]) {
-          repeated_any = true;
-          break;
-        }
-      }
-    }
-    if (!repeated_any) return;  // nothing repeated
-  }
   std::sort(keys.begin(), keys.end());
+  if (std::adjacent_find(keys.begin(), keys.end()) == keys.end()) return;  // nothing repeated
   auto repeated = [&](const Vec2& p) {
     const auto r = std::equal_range(keys.begin(), keys.end(), key(p));
     return r.second - r.first >= 2;
@@ -176,14 +145,6 @@ int SeparateVerticesOnEdges(std::vector<std::vector<Vec2>>* contours) {
         if (ec == c && (ei == i || (ei + 1) % m == i)) continue;  // its own edges
         const Vec2& a = cs[ec][ei];
         const Vec2& b = cs[ec][(ei + 1) % m];
-        // A vertex within the contact distance of the edge's inside lies in
-        // its bounding box widened by that distance (by 2 x touch here:
-        // the rounding below is ~1e-13 px): the others are not in contact
-        // (the tests below reject them too), without the square root and
-        // the divisions.
-        if (v.x() < std::min(a.x(), b.x()) - 2 * touch || v.x() > std::max(a.x(), b.x()) + 2 * touch ||
-            v.y() < std::min(a.y(), b.y()) - 2 * touch || v.y() > std::max(a.y(), b.y()) + 2 * touch)
-          continue;
         const Vec2 ab = b - a;
         const double len = ab.norm();
         if (len <= 2 * touch) continue;
