@@ -146,6 +146,7 @@ class Walker {
   std::vector<std::vector<int>> stamp_;
   int stamp_id_ = 0;
   std::vector<int> cam_order_;
+  std::vector<Vec2> proj_;  // WalkLine: per camera j, the start (2 j) and end (2 j + 1) projected
   KeyMap<VertexState> marks_;  // the walk's state per hull vertex
   int num_ids_ = 0;
   std::vector<Walk> queue_;
@@ -280,15 +281,31 @@ void Walker::WalkLine(const Walk& w) {
   Vec3 xe = position(ve, e);
   int e_camera = -1;
   const double margin = 1e-6;  // px: candidates farther than this cannot cross
+  // Both ends projected into every other camera first, in one loop: the
+  // projections (and their divisions) are independent work that overlaps
+  // here, instead of waiting ahead of each camera's branches. An end that
+  // moves (a crossing found) is projected again for the cameras after it;
+  // the same expressions on the same numbers, so the same bits.
+  proj_.resize(2 * n);
+  for (int j = 0; j < n; ++j) {
+    if (j == ca || j == cb) continue;
+    const Mat34& P = cs_.cams[j].P;
+    const Vec3 h0 = P * xs.homogeneous(), h1 = P * xe.homogeneous();
+    proj_[2 * j] = Vec2(h0.x() / h0.z(), h0.y() / h0.z());
+    proj_[2 * j + 1] = Vec2(h1.x() / h1.z(), h1.y() / h1.z());
+  }
   for (int oj = 0; oj < n; ++oj) {
     const int j = cam_order_[oj];
     if (j == ca || j == cb) continue;
     const CamData& cd = cs_.cams[j];
     const EdgeGrid& g = grid_[j];
     // Both ends are in front of camera j (its near plane bounds the line).
-    const Vec3 h0 = cd.P * xs.homogeneous(), h1 = cd.P * xe.homogeneous();
-    const Vec2 p0(h0.x() / h0.z(), h0.y() / h0.z());
-    Vec2 p1(h1.x() / h1.z(), h1.y() / h1.z());
+    const Vec2 p0 = proj_[2 * j];
+    Vec2 p1 = proj_[2 * j + 1];
+    if (e_camera >= 0) {
+      const Vec3 h1 = cd.P * xe.homogeneous();
+      p1 = Vec2(h1.x() / h1.z(), h1.y() / h1.z());
+    }
     const Vec2 d = p1 - p0;
     // Clip the segment to the grid (padded): t in [t0, t1].
     double t0 = 0, t1 = 1;
@@ -337,8 +354,9 @@ void Walker::WalkLine(const Walk& w) {
     double l01 = dd.norm(), il01 = l01 > 0 ? 1.0 / l01 : 0.0;
     // One candidate edge: when it crosses the line strictly between the
     // start and the current end (and inside its wedge), it becomes the end
-    // (true).
-    auto try_edge = [&](int ei) {
+    // (true). (Inlined in both loops below: a call per candidate cost more
+    // than the one-cell path saves.)
+    auto try_edge = [&](int ei) __attribute__((always_inline)) {
       const CamData::Seg& sg = cd.segs[ei];
       const int q = sg.plane;
       if (q == z || q == e) return false;
