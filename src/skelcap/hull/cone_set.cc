@@ -352,6 +352,7 @@ bool ConeSet::Setup(const std::vector<Silhouette>& sils) {
       for (const auto& c : cd.contours) total += c.size();
     planes.reserve(total + n + 6);
   }
+  std::vector<Vec3> dirs;
   for (int k = 0; k < n; ++k) {
     CamData& cd = cams[k];
     for (size_t c = 0; c < cd.contours.size(); ++c) {
@@ -359,6 +360,9 @@ bool ConeSet::Setup(const std::vector<Silhouette>& sils) {
       const int m = static_cast<int>(pts.size());
       const int base = static_cast<int>(planes.size());
       cd.first_plane.push_back(base);
+      // Each vertex's ray direction once (edge e's q is edge e + 1's p).
+      dirs.resize(m);
+      for (int e = 0; e < m; ++e) dirs[e] = (*cameras)[k].RayDirectionIdeal(pts[e]);
       for (int e = 0; e < m; ++e) {
         Plane pl;
         pl.kind = PlaneKind::kCone;
@@ -367,8 +371,8 @@ bool ConeSet::Setup(const std::vector<Silhouette>& sils) {
         // The caller's edge between these two points (reversed contours run
         // backwards: our edge e joins the caller's points e+1 and e).
         pl.edge = cd.reversed[c] ? cd.orig_index[c][(e + 1) % m] : cd.orig_index[c][e];
-        pl.dir_p = (*cameras)[k].RayDirectionIdeal(pts[e]);
-        pl.dir_q = (*cameras)[k].RayDirectionIdeal(pts[(e + 1) % m]);
+        pl.dir_p = dirs[e];
+        pl.dir_q = dirs[(e + 1) % m];
         // d(q) x d(p) points out of the silhouette side (contour inside on the left).
         const Vec3 nrm = pl.dir_q.cross(pl.dir_p).normalized();
         pl.c << nrm, -nrm.dot(cd.centre);
