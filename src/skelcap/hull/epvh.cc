@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <numeric>
 
+#include "skelcap/core/buckets.h"
 #include "skelcap/core/error.h"
 #include "skelcap/hull/plane_predicates.h"
 
@@ -52,28 +53,24 @@ struct EdgeGrid {
     x0 = xa - pad, y0 = ya - pad;
     nx = std::max(1, static_cast<int>(std::ceil((xb + pad - x0) * inv)));
     ny = std::max(1, static_cast<int>(std::ceil((yb + pad - y0) * inv)));
-    start.assign(static_cast<size_t>(nx) * ny + 1, 0);
     auto range = [&](const CamData::Seg& s, int* c0, int* c1, int* r0, int* r1) {
       *c0 = std::clamp(static_cast<int>((std::min(s.a.x(), s.b.x()) - pad - x0) * inv), 0, nx - 1);
       *c1 = std::clamp(static_cast<int>((std::max(s.a.x(), s.b.x()) + pad - x0) * inv), 0, nx - 1);
       *r0 = std::clamp(static_cast<int>((std::min(s.a.y(), s.b.y()) - pad - y0) * inv), 0, ny - 1);
       *r1 = std::clamp(static_cast<int>((std::max(s.a.y(), s.b.y()) + pad - y0) * inv), 0, ny - 1);
     };
-    for (const CamData::Seg& s : cd.segs) {
-      int c0, c1, r0, r1;
-      range(s, &c0, &c1, &r0, &r1);
-      for (int r = r0; r <= r1; ++r)
-        for (int c = c0; c <= c1; ++c) ++start[static_cast<size_t>(r) * nx + c + 1];
-    }
-    for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-    items.resize(start.back());
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (int ei = 0; ei < ne; ++ei) {
-      int c0, c1, r0, r1;
-      range(cd.segs[ei], &c0, &c1, &r0, &r1);
-      for (int r = r0; r <= r1; ++r)
-        for (int c = c0; c <= c1; ++c) items[fill[static_cast<size_t>(r) * nx + c]++] = ei;
-    }
+    std::vector<int> fill;
+    FillBuckets(
+        nx * ny,
+        [&](auto&& put) {
+          for (int ei = 0; ei < ne; ++ei) {
+            int c0, c1, r0, r1;
+            range(cd.segs[ei], &c0, &c1, &r0, &r1);
+            for (int r = r0; r <= r1; ++r)
+              for (int c = c0; c <= c1; ++c) put(r * nx + c, ei);
+          }
+        },
+        &start, &items, &fill);
     const size_t w = static_cast<size_t>(nx) + 1;
     sat.assign(w * (ny + 1), 0);
     for (int r = 0; r < ny; ++r)
