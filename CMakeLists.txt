@@ -24,6 +24,10 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(PNG REQUIRED)  # synth: fast PNG writer (fixed row filter)
+# io: the mask reader's whole-buffer inflate (io/mask_file.h); Debian/Ubuntu
+# package libdeflate-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # CGAL and Ceres are found by the stages that use them (hull, medial, fit) so
 # that their heavy headers stay in few translation units.
 find_package(CGAL REQUIRED)

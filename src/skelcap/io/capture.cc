@@ -15,6 +15,7 @@
 
 #include "skelcap/core/error.h"
 #include "skelcap/io/joint_table.h"
+#include "skelcap/io/mask_file.h"
 
 namespace skelcap {
 namespace fs = std::filesystem;
@@ -536,11 +537,24 @@ cv::Mat Capture::Mask(int f, int cam) const {
   const Camera& camera = s_->cameras[static_cast<size_t>(cam)];
   SKELCAP_REQUIRE(has_masks(), s_->summary.dir.string()
                                    << ": camera '" << camera.name << "': the capture has no masks");
-  const cv::Mat m = ReadImageFile(s_->files[static_cast<size_t>(cam)].masks[static_cast<size_t>(f)],
-                                  cv::IMREAD_GRAYSCALE, camera, FrameText(FrameNumber(f)));
   cv::Mat out;
-  cv::threshold(m, out, 127, 255, cv::THRESH_BINARY);
+  Mask(f, cam, &out);
   return out;
+}
+
+void Capture::Mask(int f, int cam, cv::Mat* mask) const {
+  s_->RequireFrame(f, cam);
+  const Camera& camera = s_->cameras[static_cast<size_t>(cam)];
+  SKELCAP_REQUIRE(has_masks(), s_->summary.dir.string()
+                                   << ": camera '" << camera.name << "': the capture has no masks");
+  const fs::path& file = s_->files[static_cast<size_t>(cam)].masks[static_cast<size_t>(f)];
+  const std::string frame = FrameText(FrameNumber(f));
+  SKELCAP_REQUIRE(!JpegLooksTruncated(file), file.string() << ": camera '" << camera.name << "'" << frame
+                                                           << ": cannot read the image: the JPEG is "
+                                                              "truncated (no end-of-image marker)");
+  SKELCAP_REQUIRE(ReadBinaryMask(file, mask),
+                  file.string() << ": camera '" << camera.name << "'" << frame << ": cannot read the image");
+  CheckSize(camera, mask->size(), frame, file);
 }
 
 int Capture::NumBackgroundFrames(int cam) const {

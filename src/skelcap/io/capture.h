@@ -135,7 +135,11 @@ class Capture {
   cv::Mat Image(int f, int cam);
   // Silhouette f of camera `cam`: CV_8UC1, 255 inside (file value >= 128),
   // 0 outside. Requires has_masks().
+  // Decoded by ReadBinaryMask (io/mask_file.h).
   cv::Mat Mask(int f, int cam) const;
+  // The same into *mask, whose buffer is reused when it has the size (it must
+  // not be shared with a Mat that is still in use).
+  void Mask(int f, int cam, cv::Mat* mask) const;
   // Number of background plates of camera `cam` (0 without background; 1 for
   // an image; the frame count of a video).
   int NumBackgroundFrames(int cam) const;

@@ -159,7 +159,9 @@ void CaptureSilhouettes::GetOne(int f, int cam, SilhouetteResult* result) {
   const std::string& name = capture_->cameras()[cam].name;
   const int frame_number = capture_->FrameNumber(f);
   if (reads_masks_) {
-    SilhouetteFromMask(capture_->Mask(f, cam), options_.silhouette, result);
+    if (mask_buffers_.size() != extractors_.size()) mask_buffers_.resize(extractors_.size());
+    capture_->Mask(f, cam, &mask_buffers_[cam]);
+    SilhouetteFromMask(mask_buffers_[cam], options_.silhouette, result);
     result->message = "camera '" + name + "', frame " + std::to_string(frame_number) + ": " +
                       result->message + " (" + capture_->MaskPath(f, cam).filename().string() + ")";
     return;

@@ -97,6 +97,8 @@ class CaptureSilhouettes {
   int cached_frame_ = -1;
   std::vector<SilhouetteResult> cached_;
   std::vector<cv::Mat> frame_masks_;
+  // Per camera, the decoded mask file (reused from frame to frame).
+  std::vector<cv::Mat> mask_buffers_;
 
   // One camera's silhouette without the cross-view step.
   void GetOne(int f, int cam, SilhouetteResult* result);

@@ -5,12 +5,15 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <filesystem>
+#include <unistd.h>
 #include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "skelcap/io/mask_file.h"
 #include "skelcap/silhouette/contour_simplify.h"
 #include "skelcap/silhouette/silhouette_extractor.h"
 #include "skelcap/silhouette/toy_scene.h"
@@ -195,6 +198,41 @@ void BM_FromMask(benchmark::State& state) {
   state.counters["png_bytes"] = static_cast<double>(png.size());
 }
 BENCHMARK(BM_FromMask)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// Reading the toy mask from a PNG file as tracking does (Capture::Mask):
+// arg 0 = 1-bit file (what skelcap synth writes), 8 = 8-bit grey; second arg
+// 0 = cv::imread(IMREAD_GRAYSCALE) + threshold (the reader before session 17),
+// 1 = ReadBinaryMask (io/mask_file.h) into a reused buffer.
+void BM_ReadMask(benchmark::State& state) {
+  const ToyScene& s = Scene();
+  const int bits = static_cast<int>(state.range(0));
+  const bool fast = state.range(1) != 0;
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("skelcap_bm_mask_" + std::to_string(getpid()) + "_" +
+                                      std::to_string(bits) + ".png");
+  std::vector<int> params;
+  if (bits == 1) params = {cv::IMWRITE_PNG_BILEVEL, 1};
+  cv::imwrite(file.string(), s.mask, params);
+  cv::Mat mask;
+  for (auto _ : state) {
+    if (fast) {
+      if (!ReadBinaryMask(file, &mask)) state.SkipWithError("ReadBinaryMask failed");
+    } else {
+      const cv::Mat m = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+      cv::threshold(m, mask, 127, 255, cv::THRESH_BINARY);
+    }
+    benchmark::DoNotOptimize(mask.data);
+  }
+  state.counters["png_bytes"] = static_cast<double>(std::filesystem::file_size(file));
+  std::filesystem::remove(file);
+}
+BENCHMARK(BM_ReadMask)
+    ->ArgNames({"bits", "fast"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({8, 0})
+    ->Args({8, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace skelcap
