@@ -109,7 +109,10 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
     for (int c = 0; c < n; ++c) {
       cached_[c] = SilhouetteResult();  // no buffer shared with a result handed out before
       GetOne(f, c, &cached_[c]);
-      cached_[c].mask.copyTo(frame_masks_[c]);
+      // Shared, not copied: the cross-view steps write only into the masks
+      // of the cameras they change (restored or removed pixels), and those
+      // cameras' results get the mask traced again below.
+      frame_masks_[c] = cached_[c].mask;
     }
     const GapVoteStats gaps =
         RestoreVotedGaps(capture_->cameras(), options_.gap_vote, &frame_masks_);

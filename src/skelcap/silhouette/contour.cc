@@ -73,6 +73,12 @@ void TraceOne(const uint8_t* p, uint8_t* visited, int step, int k0, int i0, int 
   out->twice_area = twice;
 }
 
+inline uint64_t Word(const uint8_t* p) {
+  uint64_t w;
+  std::memcpy(&w, p, 8);
+  return w;
+}
+
 }  // namespace
 
 void TraceCrackContoursPadded(const cv::Mat& padded, cv::Mat* visited,
@@ -91,23 +97,27 @@ void TraceCrackContoursPadded(const cv::Mat& padded, cv::Mat* visited,
   for (int r = 0; r < height; ++r) {
     const uint8_t* cur = p + (r + 1) * step + 1;  // image row r
     const uint8_t* above = p + r * step + 1;      // image row r - 1 (or the zero border)
-    int c = 0;
-    for (; c < width; ++c) {
-      // Skip eight pixels at a time where no foreground pixel has background above.
-      if ((c & 7) == 0 && c + 8 <= width) {
-        uint64_t a, b;
-        std::memcpy(&a, cur + c, 8);
-        std::memcpy(&b, above + c, 8);
-        if ((a & ~b) == 0) {
+    // Blocks of 32 pixels where no foreground pixel has background above are
+    // skipped (most of every row); the others are looked at 8 pixels at a
+    // time, then pixel by pixel. Contours are found in the same raster order.
+    for (int c0 = 0; c0 < width; c0 += 32) {
+      const int end = std::min(c0 + 32, width);
+      if (end - c0 == 32 && (Word(cur + c0) & ~Word(above + c0)) == 0 &&
+          (Word(cur + c0 + 8) & ~Word(above + c0 + 8)) == 0 &&
+          (Word(cur + c0 + 16) & ~Word(above + c0 + 16)) == 0 &&
+          (Word(cur + c0 + 24) & ~Word(above + c0 + 24)) == 0)
+        continue;
+      for (int c = c0; c < end; ++c) {
+        if ((c & 7) == 0 && c + 8 <= end && (Word(cur + c) & ~Word(above + c)) == 0) {
           c += 7;
           continue;
         }
+        if (!cur[c] || above[c]) continue;
+        const int k = r * step + c;  // corner (c, r) = top-left corner of pixel (c, r)
+        if (vis[k]) continue;
+        TraceOne(p, vis, step, k, c, r, &traced);
+        contours->push_back(traced);
       }
-      if (!cur[c] || above[c]) continue;
-      const int k = r * step + c;  // corner (c, r) = top-left corner of pixel (c, r)
-      if (vis[k]) continue;
-      TraceOne(p, vis, step, k, c, r, &traced);
-      contours->push_back(traced);
     }
   }
 }

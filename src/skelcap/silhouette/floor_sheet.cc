@@ -98,6 +98,34 @@ Box2 FootprintBox(const Camera& cam, const cv::Rect& rect, double z_plane) {
   return b;
 }
 
+// The bounding box of the nonzero pixels of a CV_8U mask (an empty rect
+// when there is none), as cv::boundingRect gives it, in one pass that the
+// compiler vectorizes: the OR of the rows per column, and whether each row
+// has any. `column_any` is scratch.
+cv::Rect NonzeroBounds(const cv::Mat& mask, std::vector<uint8_t>* column_any) {
+  const int w = mask.cols;
+  column_any->assign(static_cast<size_t>(w), 0);
+  uint8_t* acc = column_any->data();
+  int r0 = -1, r1 = -1;
+  for (int r = 0; r < mask.rows; ++r) {
+    const uint8_t* row = mask.ptr<uint8_t>(r);
+    uint8_t any = 0;
+    for (int c = 0; c < w; ++c) {
+      acc[c] |= row[c];
+      any |= row[c];
+    }
+    if (any != 0) {
+      if (r0 < 0) r0 = r;
+      r1 = r;
+    }
+  }
+  if (r0 < 0) return cv::Rect();
+  int c0 = 0, c1 = w - 1;
+  while (acc[c0] == 0) ++c0;
+  while (acc[c1] == 0) --c1;
+  return cv::Rect(c0, r0, c1 - c0 + 1, r1 - r0 + 1);
+}
+
 }  // namespace
 
 FloorSheetStats RemoveFloorSheet(const std::vector<Camera>& cameras,
@@ -116,8 +144,9 @@ FloorSheetStats RemoveFloorSheet(const std::vector<Camera>& cameras,
   stats.ran = true;
   // 1. The box on the floor's planes where the below-floor hull can be.
   Box2 box;
+  std::vector<uint8_t> column_any;
   for (size_t c = 0; c < cameras.size(); ++c) {
-    const cv::Rect rect = cv::boundingRect((*masks)[c]);  // of the nonzero pixels
+    const cv::Rect rect = NonzeroBounds((*masks)[c], &column_any);
     if (rect.area() == 0) return finish();
     Box2 view;
     view.x0 = view.y0 = 1e300;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include <opencv2/imgproc.hpp>
 
@@ -133,7 +134,6 @@ void SilhouetteFromMask(const cv::Mat& mask, const SilhouetteOptions& options,
   const auto t0 = Clock::now();
   *result = SilhouetteResult();
   result->from_mask_file = true;
-  cv::compare(mask, 0, result->mask, cv::CMP_NE);
   // Buffers kept per thread: the padded mask and the visited flags are
   // image-sized (above malloc's mmap threshold), and allocating them per call
   // cost page faults on every camera frame.
@@ -143,8 +143,32 @@ void SilhouetteFromMask(const cv::Mat& mask, const SilhouetteOptions& options,
     ContourSimplifyWorkspace simplify;
   };
   thread_local Buffers buffers;
-  TraceCrackContours(result->mask, &buffers.contours, &buffers.trace);
-  result->raw_foreground_px = cv::countNonZero(result->mask);
+  // One pass: the 0 / 255 mask and the same with a zero border for the
+  // tracer (what cv::compare and cv::copyMakeBorder gave in two).
+  result->mask.create(mask.size(), CV_8U);
+  cv::Mat& padded = buffers.trace.padded;
+  padded.create(mask.rows + 2, mask.cols + 2, CV_8U);
+  const int w = mask.cols;
+  std::memset(padded.ptr<uint8_t>(0), 0, padded.cols);
+  std::memset(padded.ptr<uint8_t>(padded.rows - 1), 0, padded.cols);
+  for (int r = 0; r < mask.rows; ++r) {
+    const uint8_t* __restrict in = mask.ptr<uint8_t>(r);
+    uint8_t* __restrict out = result->mask.ptr<uint8_t>(r);
+    uint8_t* __restrict pad = padded.ptr<uint8_t>(r + 1);
+    pad[0] = 0;
+    pad[w + 1] = 0;
+    for (int c = 0; c < w; ++c) {
+      const uint8_t v = in[c] != 0 ? 255 : 0;
+      out[c] = v;
+      pad[c + 1] = v;
+    }
+  }
+  TraceCrackContoursPadded(padded, &buffers.trace.visited, &buffers.contours);
+  // The traced contours' signed areas sum to the foreground pixel count
+  // exactly (contour.h): cv::countNonZero's figure without its pass.
+  int64_t twice = 0;
+  for (const CrackContour& c : buffers.contours) twice += c.twice_area;
+  result->raw_foreground_px = static_cast<int>(twice / 2);
   const auto t1 = Clock::now();
   result->cleanup_ms = Ms(t0, t1);
   Finish(buffers.contours, mask.size(), options, "", &buffers.simplify, result);
