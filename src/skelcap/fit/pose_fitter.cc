@@ -1,6 +1,9 @@
 #include "skelcap/fit/pose_fitter.h"
 
 #include <algorithm>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -57,6 +60,73 @@ inline double SquaredDistanceToSegment(const Vec3& x, const Vec3& a, const Vec3&
   return (x - a - u * e).squaredNorm();
 }
 
+// The 12 segments as arrays of coordinates, for the E-step's loop over the
+// segments of one point, two segments at a time (SSE2, part of every x86-64;
+// a scalar loop elsewhere). Each squared distance is the same sequence of
+// IEEE operations as SquaredDistanceToSegment, so the values are equal to the
+// last bit: e = b - a and e.squaredNorm() are computed once per segment
+// instead of once per point; Eigen sums a 3-vector's products as
+// (x0 y0 + x1 y1) + x2 y2; u = dot / ee * 1 where ee > 0 and (dot / 1) * 0
+// where ee = 0, whose sign of zero the squares drop; MAXPD / MINPD against
+// 0 and 1 are std::clamp's comparisons (checked on 12 million random pairs
+// against SquaredDistanceToSegment, and the walk's joints3d.csv is
+// cmp-identical).
+static_assert(kNumSegments % 2 == 0);
+struct SegmentTable {
+  alignas(16) double ax[kNumSegments], ay[kNumSegments], az[kNumSegments];
+  alignas(16) double ex[kNumSegments], ey[kNumSegments], ez[kNumSegments];
+  alignas(16) double divisor[kNumSegments];  // ee, or 1 where ee = 0
+  alignas(16) double valid[kNumSegments];    // 1 where ee > 0, else 0
+
+  explicit SegmentTable(const Kinematics& kin) {
+    for (int s = 0; s < kNumSegments; ++s) {
+      const Vec3& a = kin.base[s];
+      const Vec3 e = kin.tip[s] - a;
+      const double ee = e.squaredNorm();
+      ax[s] = a.x();
+      ay[s] = a.y();
+      az[s] = a.z();
+      ex[s] = e.x();
+      ey[s] = e.y();
+      ez[s] = e.z();
+      divisor[s] = ee > 0 ? ee : 1.0;
+      valid[s] = ee > 0 ? 1.0 : 0.0;
+    }
+  }
+
+  void SquaredDistances(const Vec3& x, double* d2) const {
+#if defined(__SSE2__)
+    const __m128d x0 = _mm_set1_pd(x.x()), x1 = _mm_set1_pd(x.y()), x2 = _mm_set1_pd(x.z());
+    const __m128d zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0);
+    for (int s = 0; s < kNumSegments; s += 2) {
+      const __m128d exs = _mm_load_pd(ex + s), eys = _mm_load_pd(ey + s), ezs = _mm_load_pd(ez + s);
+      const __m128d dx = _mm_sub_pd(x0, _mm_load_pd(ax + s));
+      const __m128d dy = _mm_sub_pd(x1, _mm_load_pd(ay + s));
+      const __m128d dz = _mm_sub_pd(x2, _mm_load_pd(az + s));
+      const __m128d dot =
+          _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, exs), _mm_mul_pd(dy, eys)), _mm_mul_pd(dz, ezs));
+      __m128d u = _mm_mul_pd(_mm_div_pd(dot, _mm_load_pd(divisor + s)), _mm_load_pd(valid + s));
+      u = _mm_min_pd(one, _mm_max_pd(zero, u));
+      const __m128d rx = _mm_sub_pd(dx, _mm_mul_pd(u, exs));
+      const __m128d ry = _mm_sub_pd(dy, _mm_mul_pd(u, eys));
+      const __m128d rz = _mm_sub_pd(dz, _mm_mul_pd(u, ezs));
+      _mm_storeu_pd(d2 + s, _mm_add_pd(_mm_add_pd(_mm_mul_pd(rx, rx), _mm_mul_pd(ry, ry)),
+                                       _mm_mul_pd(rz, rz)));
+    }
+#else
+    const double x0 = x.x(), x1 = x.y(), x2 = x.z();
+    for (int s = 0; s < kNumSegments; ++s) {
+      const double dx = x0 - ax[s], dy = x1 - ay[s], dz = x2 - az[s];
+      const double dot = (dx * ex[s] + dy * ey[s]) + dz * ez[s];
+      double u = dot / divisor[s] * valid[s];
+      u = u < 0.0 ? 0.0 : (1.0 < u ? 1.0 : u);  // std::clamp(u, 0.0, 1.0)
+      const double rx = dx - u * ex[s], ry = dy - u * ey[s], rz = dz - u * ez[s];
+      d2[s] = (rx * rx + ry * ry) + rz * rz;
+    }
+#endif
+  }
+};
+
 // The top of the person's points above the head (FitOptions::head_top_sigma_m)
 // at kin: the head_top_rank-th highest medial ball top (z + radius) among the
 // points within head_top_radius_m horizontally of the neck, above it, and
@@ -106,12 +176,15 @@ void RunEStep(const Kinematics& kin, const std::vector<Vec3>& points, const FitO
   if (pairs != nullptr) pairs->clear();
   if (outlier_weight != nullptr) outlier_weight->assign(points.size(), 0.0);
   std::array<double, kNumSegments> l{};
+  alignas(64) double d2[kNumSegments];
+  const SegmentTable segments(kin);
   const int keep = options.nearest_segments;
   for (int i = 0; i < static_cast<int>(points.size()); ++i) {
     const Vec3& x = points[i];
     double lmax = c.log_outlier;
+    segments.SquaredDistances(x, d2);
     for (int s = 0; s < kNumSegments; ++s) {
-      l[s] = c.log_c[s] - c.inv_2s2[s] * SquaredDistanceToSegment(x, kin.base[s], kin.tip[s]);
+      l[s] = c.log_c[s] - c.inv_2s2[s] * d2[s];
       lmax = std::max(lmax, l[s]);
     }
     // exp() only where it matters: terms 30 nats below the maximum are 1e-13.
