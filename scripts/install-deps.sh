@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libceres-dev
-  libopencv-dev libpng-dev
+  libopencv-dev libpng-dev libdeflate-dev  # libdeflate: io/mask_file.h
   libtbb-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
