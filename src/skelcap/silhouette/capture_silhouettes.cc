@@ -109,7 +109,10 @@ void CaptureSilhouettes::Get(int f, int cam, SilhouetteResult* result) {
     for (int c = 0; c < n; ++c) {
       cached_[c] = SilhouetteResult();  // no buffer shared with a result handed out before
       GetOne(f, c, &cached_[c]);
-      cached_[c].mask.copyTo(frame_masks_[c]);
+      // Shared, not copied: the cross-view steps write only into the masks
+      // of the cameras they change (restored or removed pixels), and those
+      // cameras' results get the mask traced again below.
+      frame_masks_[c] = cached_[c].mask;
     }
     const GapVoteStats gaps =
         RestoreVotedGaps(capture_->cameras(), options_.gap_vote, &frame_masks_);
@@ -159,7 +162,9 @@ void CaptureSilhouettes::GetOne(int f, int cam, SilhouetteResult* result) {
   const std::string& name = capture_->cameras()[cam].name;
   const int frame_number = capture_->FrameNumber(f);
   if (reads_masks_) {
-    SilhouetteFromMask(capture_->Mask(f, cam), options_.silhouette, result);
+    if (mask_buffers_.size() != extractors_.size()) mask_buffers_.resize(extractors_.size());
+    capture_->Mask(f, cam, &mask_buffers_[cam]);
+    SilhouetteFromMask(mask_buffers_[cam], options_.silhouette, result);
     result->message = "camera '" + name + "', frame " + std::to_string(frame_number) + ": " +
                       result->message + " (" + capture_->MaskPath(f, cam).filename().string() + ")";
     return;
