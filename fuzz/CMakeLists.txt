@@ -22,6 +22,7 @@ function(skelcap_fuzz_deps target out)
     # the stages below hold the sub-options' Check().
     set(${out} ${PROJECT_SOURCE_DIR}/src/skelcap/pipeline/track_config.cc
         ${PROJECT_SOURCE_DIR}/src/skelcap/pipeline/track_options.cc
+        ${PROJECT_SOURCE_DIR}/src/skelcap/pipeline/shoulder_width.cc
         skelcap_fit skelcap_medial skelcap_hull skelcap_silhouette skelcap_body skelcap_io skelcap_core
         tomlplusplus::tomlplusplus PARENT_SCOPE)
   elseif(target STREQUAL "medial_ply")

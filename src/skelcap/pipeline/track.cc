@@ -116,10 +116,11 @@ void ReadSilhouettes(CaptureSilhouettes* source, const std::vector<Camera>& came
 // height_frames hulls had vertices, and their height_percentile. *reads
 // counts the silhouette reads (replayed on resume). *first_work (if not
 // null) receives the silhouettes of the first frame of the range when they
-// are read (else its index is left).
+// are read (else its index is left); *hulls (if not null) the meshes whose
+// tops were taken.
 double EstimateHeight(CaptureSilhouettes* silhouettes, const std::vector<Camera>& cameras,
                       const TrackOptions& options, int end, const std::filesystem::path& capture_dir, int* reads,
-                      FrameWork* first_work = nullptr) {
+                      FrameWork* first_work = nullptr, std::vector<HullMesh>* hulls = nullptr) {
   std::vector<double> tops;
   FrameWork w;
   for (int f : HeightFrames(options, end)) {
@@ -136,6 +137,7 @@ double EstimateHeight(CaptureSilhouettes* silhouettes, const std::vector<Camera>
     double top = -1e300;
     for (const Vec3& v : hull.mesh.vertices) top = std::max(top, v.z());
     tops.push_back(top);
+    if (hulls) hulls->push_back(hull.mesh);
   }
   SKELCAP_REQUIRE(!tops.empty(), capture_dir.string()
                                      << ": cannot estimate the body height: no visual hull in the first "
@@ -202,6 +204,17 @@ double HeightFromFirstPose(const std::vector<Camera>& cameras, const TrackOption
   if (std::abs(height / top - 1.0) <= options.height_from_pose_min_change) return top;  // standing
   summary->height_top_m = top;
   return height;
+}
+
+// TrackOptions::shoulders_from_hull: the factor of the model's bar (spec at
+// `height`) that gives the measured one; 1 when nothing was measured or the
+// two agree within min_change.
+double ShouldersFactor(const ShoulderWidthResult& measured, const ModelSpec& spec, double height,
+                       double min_change) {
+  if (!measured.ok || measured.bar_m <= 0.0) return 1.0;
+  const double factor = measured.bar_m / (spec.segments[kShoulders].length_fraction * height);
+  if (factor <= 1.0 + min_change && factor >= 1.0 / (1.0 + min_change)) return 1.0;
+  return factor;
 }
 
 // Groups of points far apart on the floor plane: the occupied cells of a
@@ -705,6 +718,9 @@ nlohmann::json TrackSummary::ToJson() const {
   j["height_estimated"] = height_estimated;
   j["height_top_m"] = height_top_m;
   j["height_pose_fraction"] = height_pose_fraction;
+  j["shoulder_breadth_m"] = shoulder_breadth_m;
+  j["shoulder_bar_m"] = shoulder_bar_m;
+  j["shoulders_factor"] = shoulders_factor;
   j["stage_times"] = StageStatsJson(wall);
   j["stage_cpu_times"] = StageStatsJson(cpu);
   j["wall_s"] = wall_s;
@@ -727,6 +743,12 @@ std::string TrackSummary::Report() const {
                   "height from the first pose: the hull top says %.3f m, the first pose reaches %.2f of "
                   "standing\n",
                   height_top_m, height_pose_fraction);
+    s += buf;
+  }
+  if (shoulder_breadth_m > 0.0) {
+    std::snprintf(buf, sizeof buf, "shoulders from the hull: breadth %.3f m, bar %.3f m; the model's bar %s %.3f\n",
+                  shoulder_breadth_m, shoulder_bar_m, shoulders_factor == 1.0 ? "kept," : "scaled by",
+                  shoulders_factor);
     s += buf;
   }
   if (hull_failed_frames > 0) {
@@ -809,7 +831,7 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
   // long runs).
   int frames_done = 0;
 
-  const ModelSpec spec = PerturbSegmentLengths(
+  ModelSpec spec = PerturbSegmentLengths(
       options.model_file.empty() ? ModelSpec::Default() : ModelSpec::FromTomlFile(options.model_file),
       options.segment_length_error, static_cast<uint64_t>(options.segment_length_seed));
 
@@ -853,6 +875,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
       height_reads = ck.at("height_reads").get<int>();
       summary.height_top_m = ck.value("height_top_m", 0.0);
       summary.height_pose_fraction = ck.value("height_pose_fraction", 0.0);
+      summary.shoulder_breadth_m = ck.value("shoulder_breadth_m", 0.0);
+      summary.shoulder_bar_m = ck.value("shoulder_bar_m", 0.0);
+      summary.shoulders_factor = ck.value("shoulders_factor", 1.0);
       restored = StateFromJson(ck.at("tracker"));
       const long bytes = ck.at("journal_bytes").get<long>();
       // Killed after the journal became poses.jsonl: take it back.
@@ -892,16 +917,31 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     if (height == 0.0) {
       FrameWork first_work;
       first_work.index = -1;
+      std::vector<HullMesh> hulls;
       height = EstimateHeight(&silhouettes, cameras, options, end, capture_dir, &height_reads,
-                              options.height_from_pose ? &first_work : nullptr);
+                              options.height_from_pose ? &first_work : nullptr,
+                              options.shoulders_from_hull ? &hulls : nullptr);
       summary.height_estimated = true;
       SKELCAP_REQUIRE(IsPlausibleBodyHeight(height),
                       capture_dir.string() << ": the estimated body height " << height
                                            << " m is implausible (the hull top); give the height (--height)");
+      const double top = height;
       if (first_work.index == options.first_frame)
         height = HeightFromFirstPose(cameras, options, spec, height, &first_work, &summary);
+      // The cutting planes are fractions of a standing height: a start the
+      // first pose found not standing (height_top_m set) is not measured.
+      if (options.shoulders_from_hull && summary.height_top_m == 0.0) {
+        const ShoulderWidthResult sw = MeasureShoulderWidth(hulls, top, options.shoulder_width);
+        if (sw.ok) {
+          summary.shoulder_breadth_m = sw.breadth;
+          summary.shoulder_bar_m = sw.bar_m;
+        }
+        const double factor = ShouldersFactor(sw, spec, height, options.shoulders_from_hull_min_change);
+        summary.shoulders_factor = factor;
+      }
     }
   }
+  spec.segments[kShoulders].length_fraction *= summary.shoulders_factor;
   summary.height_m = height;
   const BodyModel model(spec, height);
   Tracker tracker(model, options.tracker);
@@ -933,6 +973,9 @@ TrackSummary TrackCapture(const std::filesystem::path& capture_dir,
     ck["height_reads"] = height_reads;
     ck["height_top_m"] = summary.height_top_m;
     ck["height_pose_fraction"] = summary.height_pose_fraction;
+    ck["shoulder_breadth_m"] = summary.shoulder_breadth_m;
+    ck["shoulder_bar_m"] = summary.shoulder_bar_m;
+    ck["shoulders_factor"] = summary.shoulders_factor;
     ck["journal_bytes"] = journal.bytes();
     ck["tracker"] = StateJson(tracker.state());
     ck["options"] = fingerprint;

@@ -46,6 +46,7 @@
 #include "skelcap/fit/tracker.h"
 #include "skelcap/hull/visual_hull.h"
 #include "skelcap/medial/medial_axis.h"
+#include "skelcap/pipeline/shoulder_width.h"
 #include "skelcap/silhouette/capture_silhouettes.h"
 
 namespace skelcap {
@@ -110,6 +111,22 @@ struct TrackOptions {
   // loses fewer frames (docs/results/tracking.md, "Session 16 (lead)").
   bool height_from_pose = true;
   double height_from_pose_min_change = 0.1;
+  // The shoulders' bar measured from the hulls of the height estimate
+  // (pipeline/shoulder_width.h; with height_m 0 only, those hulls at hand,
+  // and a standing start, not one height_from_pose replaced): when the
+  // measured bar / the model's is outside [1 / (1 + m), 1 + m] (m =
+  // shoulders_from_hull_min_change, >= 0), the model starts with the
+  // measured bar (its shoulders' length_fraction scaled). The length
+  // adaptation cannot see the bar (docs/results/size.md, session 16).
+  // Off: on the size bench (session 17) it reads the bar within 1 % on
+  // every 30 % and 20 % seed and keeps the right-size captures' (0.92-1.06
+  // of the model) within 0.12, the right arm's 30 % frames fall 468 -> 149
+  // and 30 % goes 46.3 -> 36.4 frames off per 100, but the spine's estimate
+  // moves with the bar and the head folds on 20 % seeds 4 and 15 (0 -> 44,
+  // 19 -> 60): 20 % 5.1 -> 11.1.
+  bool shoulders_from_hull = false;
+  double shoulders_from_hull_min_change = 0.12;
+  ShoulderWidthOptions shoulder_width;
   // Frame range: indices [first_frame, first_frame + num_frames); -1 = to the end.
   int first_frame = 0;
   int num_frames = -1;
@@ -225,6 +242,11 @@ struct TrackSummary {
   // not replaced) and the first pose's StandingExtentFraction (0 = not measured).
   double height_top_m = 0.0;
   double height_pose_fraction = 0.0;
+  // TrackOptions::shoulders_from_hull: the hulls' breadth at the shoulders
+  // (0 = not measured) and the factor applied to the model's bar (1 = kept).
+  double shoulder_breadth_m = 0.0;
+  double shoulder_bar_m = 0.0;  // the bar measured (0 = not measured)
+  double shoulders_factor = 1.0;
   StageTimeStats wall;  // wall clock per frame and stage
   // Thread CPU time per frame and stage: comparable across machine loads.
   StageTimeStats cpu;

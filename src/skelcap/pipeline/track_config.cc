@@ -161,6 +161,18 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
   b.Double("track", "height_from_pose_min_change", &o->height_from_pose_min_change,
            "height_from_pose: the first pose's height replaces the hull top's when they differ by more "
            "than this share");
+  b.Bool("track", "shoulders_from_hull", &o->shoulders_from_hull,
+         "an estimated height's hulls also measure the shoulders' bar, which replaces the model's when "
+         "they differ by more than shoulders_from_hull_min_change");
+  b.Double("track", "shoulders_from_hull_min_change", &o->shoulders_from_hull_min_change,
+           "shoulders_from_hull: the share the measured bar must differ from the model's to replace it");
+  b.Double("track", "shoulders_low_fraction", &o->shoulder_width.low_fraction,
+           "shoulders_from_hull: the lowest cutting plane, a fraction of the height");
+  b.Double("track", "shoulders_high_fraction", &o->shoulder_width.high_fraction,
+           "shoulders_from_hull: the highest cutting plane, a fraction of the height");
+  b.Int("track", "shoulders_planes", &o->shoulder_width.planes, "shoulders_from_hull: cutting planes per hull");
+  b.Double("track", "shoulders_flesh_fraction", &o->shoulder_width.flesh_fraction,
+           "shoulders_from_hull: the bar is the hull's breadth minus this fraction of the height");
   b.Int("track", "first_frame", &o->first_frame, "first frame index to track");
   b.Int("track", "num_frames", &o->num_frames, "frames to track; -1 = to the end");
   b.Int("track", "threads", &o->threads, "threads for silhouettes, hull and medial points");

@@ -28,6 +28,9 @@ void TrackOptions::Check() const {
                   "track: height_percentile must be in [0, 1], got " << height_percentile);
   SKELCAP_REQUIRE(height_from_pose_min_change > 0.0 && std::isfinite(height_from_pose_min_change),
                   "track: height_from_pose_min_change must be > 0, got " << height_from_pose_min_change);
+  SKELCAP_REQUIRE(shoulders_from_hull_min_change >= 0.0 && std::isfinite(shoulders_from_hull_min_change),
+                  "track: shoulders_from_hull_min_change must be >= 0, got " << shoulders_from_hull_min_change);
+  shoulder_width.Check();
   SKELCAP_REQUIRE(first_frame >= 0, "track: first frame must be >= 0, got " << first_frame);
   SKELCAP_REQUIRE(num_frames == -1 || num_frames >= 1,
                   "track: number of frames must be -1 (all) or >= 1, got " << num_frames);
