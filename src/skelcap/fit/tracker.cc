@@ -289,22 +289,31 @@ double ThighsForward(const BodyModel& model, const Pose& pose) {
   return least;
 }
 
-bool ArmInsideTorso(const BodyModel& model, const Pose& pose, double clearance_m) {
-  if (clearance_m <= 0) return false;
-  Kinematics kin;
-  model.Forward(pose, &kin);
+namespace {
+
+// True if a sample of the forearm `fore` (elbow to wrist) lies closer than
+// clearance_m to the spine segment at kin (ArmInsideTorso for one arm).
+bool ForearmInsideTorso(const Kinematics& kin, int fore, double clearance_m) {
   const Vec3 a = kin.start[kSpine];
   const Vec3 d = kin.end[kSpine] - a;
   const double dd = std::max(d.squaredNorm(), 1e-12);
   constexpr int kSamples = 8;
-  for (int fore : {kLForearm, kRForearm}) {
-    for (int i = 0; i <= kSamples; ++i) {
-      const Vec3 p = kin.start[fore] + (kin.end[fore] - kin.start[fore]) * (double(i) / kSamples);
-      const double u = std::clamp((p - a).dot(d) / dd, 0.0, 1.0);
-      if ((p - a - u * d).norm() < clearance_m) return true;
-    }
+  for (int i = 0; i <= kSamples; ++i) {
+    const Vec3 p = kin.start[fore] + (kin.end[fore] - kin.start[fore]) * (double(i) / kSamples);
+    const double u = std::clamp((p - a).dot(d) / dd, 0.0, 1.0);
+    if ((p - a - u * d).norm() < clearance_m) return true;
   }
   return false;
+}
+
+}  // namespace
+
+bool ArmInsideTorso(const BodyModel& model, const Pose& pose, double clearance_m) {
+  if (clearance_m <= 0) return false;
+  Kinematics kin;
+  model.Forward(pose, &kin);
+  return ForearmInsideTorso(kin, kLForearm, clearance_m) ||
+         ForearmInsideTorso(kin, kRForearm, clearance_m);
 }
 
 namespace {
@@ -567,6 +576,8 @@ void TrackerOptions::Check() const {
   SKELCAP_REQUIRE(fps > 0, "TrackerOptions.fps must be > 0");
   SKELCAP_REQUIRE(prior_free_after_failures >= 0,
                   "TrackerOptions.prior_free_after_failures must be >= 0");
+  SKELCAP_REQUIRE(arm_torso_clearance_fraction >= 0 && arm_torso_clearance_fraction < 0.2,
+                  "TrackerOptions.arm_torso_clearance_fraction must be in [0, 0.2)");
   SKELCAP_REQUIRE(angle_prior_rad_per_s >= 0, "TrackerOptions.angle_prior_rad_per_s must be >= 0");
   SKELCAP_REQUIRE(min_limb_support >= 0, "TrackerOptions.min_limb_support must be >= 0");
   SKELCAP_REQUIRE(min_support_ratio >= 0 && min_support_ratio < 1,
@@ -1108,6 +1119,53 @@ bool Tracker::RecoverLimbs(const std::vector<Vec3>& points,
   return tried > 0;
 }
 
+bool Tracker::ClearArmsFromTorso(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                                 TrackResult* result) {
+  if (options_.arm_torso_clearance_fraction <= 0) return false;
+  const double clearance_m = options_.arm_torso_clearance_fraction * model_.height_m();
+  constexpr std::array<std::array<int, 3>, 2> kArms = {
+      {{1, kLUpperArm, kLForearm}, {2, kRUpperArm, kRForearm}}};  // chain, upper arm, forearm
+  auto inside_arms = [&](const Pose& p) {
+    Kinematics kin;
+    model_.Forward(p, &kin);
+    std::array<bool, 2> inside{};
+    for (int a = 0; a < 2; ++a) inside[a] = ForearmInsideTorso(kin, kArms[a][2], clearance_m);
+    return inside;
+  };
+  const std::array<bool, 2> inside = inside_arms(*pose);
+  if (!inside[0] && !inside[1]) return false;
+  // The arms inside, re-seeded with their joints outside the prior; a seed
+  // is acceptable when every one of them is clear.
+  std::array<bool, kNumSegments> reseed{};
+  std::array<bool, kNumLimbChains> free_chains{};
+  std::string names;
+  for (int a = 0; a < 2; ++a) {
+    if (!inside[a]) continue;
+    reseed[kArms[a][1]] = true;
+    free_chains[kArms[a][0]] = true;
+    names += std::string(names.empty() ? "" : ", ") + kSegmentNames[kArms[a][2]];
+  }
+  auto clear = [&](const Pose& p) {
+    const std::array<bool, 2> now = inside_arms(p);
+    return !(inside[0] && now[0]) && !(inside[1] && now[1]);
+  };
+  result->candidates_tried +=
+      ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds, reseed, pose, fit,
+                  clear, false, &free_chains);
+  const bool cleared = clear(*pose);
+  // The checks again on the pose kept (the speed check as it was: a pose
+  // re-initialized before this compares with a pose that was wrong).
+  const bool too_fast = result->too_fast;
+  Check(points, *pose, *fit, result);
+  if (result->status == FrameStatus::kReinitialized || result->status == FrameStatus::kInitialized)
+    result->too_fast = too_fast;
+  if (cleared && result->status == FrameStatus::kTracked) result->status = FrameStatus::kLimbRecovered;
+  result->message += std::string(result->message.empty() ? "" : "; ") +
+                     (cleared ? "a forearm inside the torso was re-seeded (" + names + ")"
+                              : "a forearm inside the torso (" + names + "), no re-seed clear");
+  return true;
+}
+
 TrackResult Tracker::Step(const std::vector<Vec3>& points, const std::vector<double>& radii_m) {
   SKELCAP_REQUIRE(radii_m.size() == points.size(),
                   "Tracker::Step: " + std::to_string(radii_m.size()) + " point radii for " +
@@ -1324,6 +1382,7 @@ TrackResult Tracker::StepOn(const std::vector<Vec3>& points) {
     // The travel window restarts after a flag, flagged or re-initialized.
     if (backwards) travel_.clear();
   }
+  ClearArmsFromTorso(points, &pose, &fit, &result);
   fitter_.SetAnglePriorMean(nullptr);
   AdaptLengths(points, &pose, &fit, &result);
   result.fit = fit;

@@ -632,6 +632,88 @@ TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
   }
 }
 
+// Medial points sampled on `truth` with only one in `keep_one_in` of those
+// within 6 cm of the right arm (upper arm and forearm): an arm hanging
+// against the torso and the hip, as the walk's right arm, leaves few points
+// of its own.
+std::vector<Vec3> PointsWithFewOnTheRightArm(const BodyModel& model, const Pose& truth,
+                                             int keep_one_in, std::mt19937* rng) {
+  Kinematics kin;
+  model.Forward(truth, &kin);
+  std::vector<Vec3> points;
+  int arm_points = 0;
+  for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), rng)) {
+    bool near = false;
+    for (int s : {kRUpperArm, kRForearm}) {
+      const Vec3 a = kin.start[s];
+      const Vec3 e = kin.tip[s] - a;
+      const double u = std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+      near = near || (x - a - u * e).norm() < 0.06;
+    }
+    if (!near || arm_points++ % keep_one_in == 0) points.push_back(x);
+  }
+  return points;
+}
+
+// An arm held inside the torso (the size bench's walk at 20 %, seed 15: the
+// right forearm 3-6 cm from the spine on frames 0-18, "tracked", its support
+// the torso's points): after frame 0 of the synthetic walk the tracker's
+// state is restored with the right arm folded across the belly, and frames
+// 1-8 are tracked on points with a third of the right arm's own. With
+// TrackerOptions::arm_torso_clearance_fraction the arm is re-seeded out of
+// the torso on frame 1 and tracked within 5 cm from there (measured: 7 mm at
+// frame 1); without it, it stays inside on frames 1 and 2 (wrist 0.44 and
+// 0.31 m off) until the re-seeds of its lost support bring it out.
+TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const WalkOptions walk;
+  const double clearance_m = TrackerOptions().arm_torso_clearance_fraction * model.height_m();
+  constexpr int kKeepOneIn = 3;
+  for (double fraction : {0.0, TrackerOptions().arm_torso_clearance_fraction}) {
+    TrackerOptions options;
+    options.arm_torso_clearance_fraction = fraction;
+    options.adapt_lengths = false;  // the model is the truth's
+    Tracker tracker(model, options);
+    std::mt19937 rng(7);
+    const TrackResult first = tracker.Step(
+        SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), PointSamplingOptions(), &rng));
+    ASSERT_TRUE(first.has_pose);
+    TrackerState st = tracker.state();
+    Pose folded = Pose::FromParams(first.params);
+    PointSegment(model, kRUpperArm, Vec3(0.1, 0.35, -1.0), &folded);
+    PointSegment(model, kRForearm, Vec3(0.3, 1.0, 0.1), &folded);
+    ASSERT_TRUE(ArmInsideTorso(model, folded, clearance_m));
+    st.last = folded;
+    st.have_before_last = false;
+    Kinematics kin;
+    model.Forward(folded, &kin);
+    st.last_joints = model.Joints(kin);
+    tracker.Restore(st);
+    std::vector<bool> inside;
+    std::vector<double> wrist_error;
+    for (int f = 1; f <= 8; ++f) {
+      const Pose truth = SyntheticWalkPose(model, walk, f);
+      const TrackResult r =
+          tracker.Step(PointsWithFewOnTheRightArm(model, truth, kKeepOneIn, &rng));
+      ASSERT_TRUE(r.has_pose);
+      inside.push_back(ArmInsideTorso(model, Pose::FromParams(r.params), clearance_m));
+      wrist_error.push_back((r.joints[kRWrist] - TruthJoints(model, truth)[kRWrist]).norm());
+      if (f == 1) std::printf("fraction %.3f, %s\n", fraction, r.BriefReport().c_str());
+    }
+    std::printf("fraction %.3f: a forearm inside the torso on %ld of frames 1-8; the right wrist "
+                "%.3f m off at frame 1, at most %.3f m\n",
+                fraction, std::count(inside.begin(), inside.end(), true), wrist_error[0],
+                *std::max_element(wrist_error.begin(), wrist_error.end()));
+    if (fraction > 0) {
+      EXPECT_EQ(std::count(inside.begin(), inside.end(), true), 0);
+      EXPECT_LT(*std::max_element(wrist_error.begin(), wrist_error.end()), 0.05);
+    } else {
+      EXPECT_TRUE(inside[0]);
+      EXPECT_GT(wrist_error[0], 0.2);
+    }
+  }
+}
+
 TEST(TrackerTest, ThinPointIndicesSpreadTheBudgetEvenly) {
   EXPECT_EQ(ThinPointIndices(10, 4), (std::vector<int>{0, 2, 5, 7}));
   EXPECT_EQ(ThinPointIndices(3, 5), (std::vector<int>{0, 1, 2}));  // under the budget: all
@@ -780,6 +862,11 @@ TEST(TrackerTest, BadOptionsThrow) {
   options.max_fit_points = options.fit.min_points - 1;  // a budget below the fit's minimum
   EXPECT_THROW(Tracker(model, options), Error);
   options.max_fit_points = -1;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.arm_torso_clearance_fraction = -0.01;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options.arm_torso_clearance_fraction = 0.2;
   EXPECT_THROW(Tracker(model, options), Error);
 }
 

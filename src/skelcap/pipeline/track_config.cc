@@ -294,6 +294,8 @@ std::vector<ConfigEntry> TrackConfigEntries(TrackOptions* o) {
            "temporal prior: joint angles pulled towards the prediction with sigma = this / fps (rad/s; 0 = off)");
   b.Int("tracker", "prior_free_after_failures", &t.prior_free_after_failures,
         "a limb whose re-seeds failed this many frames in a row is re-seeded outside the temporal prior (0 = never)");
+  b.Double("tracker", "arm_torso_clearance_fraction", &t.arm_torso_clearance_fraction,
+           "an arm whose forearm comes closer than this fraction of the height to the spine is re-seeded out of the torso (0 = never)");
   b.Bool("tracker", "prior_towards_prediction", &t.prior_towards_prediction,
          "with the temporal prior (angle_prior_rad_per_s): every fit of a tracked frame pulled towards the prediction (false: each towards its own start)");
   b.Int("tracker", "limb_seeds", &t.limb_seeds, "directions tried per unsupported limb");

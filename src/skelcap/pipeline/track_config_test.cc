@@ -92,6 +92,16 @@ TEST(TrackConfigTest, SegmentLengthErrorKnobIsReadAndChecked) {
   EXPECT_THROW(o.Check(), Error);
 }
 
+TEST(TrackConfigTest, ArmTorsoClearanceKeyIsReadAndChecked) {
+  TrackOptions o;
+  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.04);
+  LoadTrackConfigString("[tracker]\narm_torso_clearance_fraction = 0\n", "cfg", &o);
+  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.0);  // off
+  EXPECT_NO_THROW(o.Check());
+  o.tracker.arm_torso_clearance_fraction = 0.25;
+  EXPECT_THROW(o.Check(), Error);
+}
+
 std::string ErrorOf(const std::string& text) {
   TrackOptions o;
   try {
