@@ -1132,7 +1132,12 @@ bool Tracker::ClearArmsFromTorso(const std::vector<Vec3>& points, Pose* pose, Fi
     for (int a = 0; a < 2; ++a) inside[a] = ForearmInsideTorso(kin, kArms[a][2], clearance_m);
     return inside;
   };
-  const std::array<bool, 2> inside = inside_arms(*pose);
+  std::array<bool, 2> inside = inside_arms(*pose);
+  // An arm that lost its support on this frame is the limb re-seeds' (it
+  // was re-seeded, or waits); only an arm whose points hold it inside is
+  // taken out here.
+  for (int a = 0; a < 2; ++a)
+    inside[a] = inside[a] && !ChainWeak(kChains[kArms[a][0]], result->unsupported);
   if (!inside[0] && !inside[1]) return false;
   // The arms inside, re-seeded with their joints outside the prior; a seed
   // is acceptable when every one of them is clear.

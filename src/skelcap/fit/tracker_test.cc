@@ -632,43 +632,44 @@ TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
   }
 }
 
-// Medial points sampled on `truth` with only one in `keep_one_in` of those
-// within 6 cm of the right arm (upper arm and forearm): an arm hanging
-// against the torso and the hip, as the walk's right arm, leaves few points
-// of its own.
-std::vector<Vec3> PointsWithFewOnTheRightArm(const BodyModel& model, const Pose& truth,
-                                             int keep_one_in, std::mt19937* rng) {
+// The right arm of `pose` folded across the belly (the forearm inside the
+// torso).
+Pose RightArmFolded(const BodyModel& model, Pose pose) {
+  PointSegment(model, kRUpperArm, Vec3(0.1, 0.35, -1.0), &pose);
+  PointSegment(model, kRForearm, Vec3(0.3, 1.0, 0.1), &pose);
+  return pose;
+}
+
+// Medial points sampled on `truth`, and those of `folded` within 6 cm of its
+// right forearm: points inside the torso that an arm lying there can hold
+// (the walk's hull gives the torso thick points there).
+std::vector<Vec3> PointsWithTorsoPointsOnTheFoldedArm(const BodyModel& model, const Pose& truth,
+                                                      const Pose& folded, std::mt19937* rng) {
+  std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), rng);
   Kinematics kin;
-  model.Forward(truth, &kin);
-  std::vector<Vec3> points;
-  int arm_points = 0;
-  for (const Vec3& x : SampleMedialPoints(model, truth, PointSamplingOptions(), rng)) {
-    bool near = false;
-    for (int s : {kRUpperArm, kRForearm}) {
-      const Vec3 a = kin.start[s];
-      const Vec3 e = kin.tip[s] - a;
-      const double u = std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
-      near = near || (x - a - u * e).norm() < 0.06;
-    }
-    if (!near || arm_points++ % keep_one_in == 0) points.push_back(x);
+  model.Forward(folded, &kin);
+  const Vec3 a = kin.start[kRForearm];
+  const Vec3 e = kin.tip[kRForearm] - a;
+  for (const Vec3& x : SampleMedialPoints(model, folded, PointSamplingOptions(), rng)) {
+    const double u = std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    if ((x - a - u * e).norm() < 0.06) points.push_back(x);
   }
   return points;
 }
 
-// An arm held inside the torso (the size bench's walk at 20 %, seed 15: the
-// right forearm 3-6 cm from the spine on frames 0-18, "tracked", its support
-// the torso's points): after frame 0 of the synthetic walk the tracker's
-// state is restored with the right arm folded across the belly, and frames
-// 1-8 are tracked on points with a third of the right arm's own. With
+// An arm held inside the torso by points there (the size bench's walk at
+// 20 %, seed 15: the right forearm 1.4-5.4 cm from the spine on frames 4-18,
+// "tracked" with 8-15 points of support, 35-54 degrees off): after frame 0 of
+// the synthetic walk the tracker's state is restored with the right arm
+// folded across the belly, and frames 1-8 are tracked on the walk's points
+// plus points where the folded forearm lies. With
 // TrackerOptions::arm_torso_clearance_fraction the arm is re-seeded out of
-// the torso on frame 1 and tracked within 5 cm from there (measured: 7 mm at
-// frame 1); without it, it stays inside on frames 1 and 2 (wrist 0.44 and
-// 0.31 m off) until the re-seeds of its lost support bring it out.
+// the torso on frame 1 and follows its own points; without it, it stays
+// inside, supported.
 TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   const WalkOptions walk;
   const double clearance_m = TrackerOptions().arm_torso_clearance_fraction * model.height_m();
-  constexpr int kKeepOneIn = 3;
   for (double fraction : {0.0, TrackerOptions().arm_torso_clearance_fraction}) {
     TrackerOptions options;
     options.arm_torso_clearance_fraction = fraction;
@@ -679,9 +680,7 @@ TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
         SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), PointSamplingOptions(), &rng));
     ASSERT_TRUE(first.has_pose);
     TrackerState st = tracker.state();
-    Pose folded = Pose::FromParams(first.params);
-    PointSegment(model, kRUpperArm, Vec3(0.1, 0.35, -1.0), &folded);
-    PointSegment(model, kRForearm, Vec3(0.3, 1.0, 0.1), &folded);
+    const Pose folded = RightArmFolded(model, Pose::FromParams(first.params));
     ASSERT_TRUE(ArmInsideTorso(model, folded, clearance_m));
     st.last = folded;
     st.have_before_last = false;
@@ -693,8 +692,8 @@ TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
     std::vector<double> wrist_error;
     for (int f = 1; f <= 8; ++f) {
       const Pose truth = SyntheticWalkPose(model, walk, f);
-      const TrackResult r =
-          tracker.Step(PointsWithFewOnTheRightArm(model, truth, kKeepOneIn, &rng));
+      const TrackResult r = tracker.Step(
+          PointsWithTorsoPointsOnTheFoldedArm(model, truth, RightArmFolded(model, truth), &rng));
       ASSERT_TRUE(r.has_pose);
       inside.push_back(ArmInsideTorso(model, Pose::FromParams(r.params), clearance_m));
       wrist_error.push_back((r.joints[kRWrist] - TruthJoints(model, truth)[kRWrist]).norm());
