@@ -1154,9 +1154,18 @@ bool Tracker::ClearArmsFromTorso(const std::vector<Vec3>& points, Pose* pose, Fi
     const std::array<bool, 2> now = inside_arms(p);
     return !(inside[0] && now[0]) && !(inside[1] && now[1]);
   };
+  const Pose inside_pose = *pose;
+  const FitSummary inside_fit = *fit;
   result->candidates_tried +=
       ReseedLimbs(model_, &fitter_, points, options_.fit, options_.limb_seeds, reseed, pose, fit,
                   clear, false, &free_chains);
+  // The arm taken out only when the points agree: a clear re-seed less
+  // likely than the arm inside is a limb lost elsewhere (the kick's frames
+  // 107-108 took one 111 degrees off, a frame more > 100 mm).
+  if (fit->log_likelihood < inside_fit.log_likelihood) {
+    *pose = inside_pose;
+    *fit = inside_fit;
+  }
   const bool cleared = clear(*pose);
   // The checks again on the pose kept (the speed check as it was: a pose
   // re-initialized before this compares with a pose that was wrong).

@@ -245,20 +245,19 @@ struct TrackerOptions {
   // candidates) while neither of its segments lost its support on the
   // frame (those are the limb re-seeds'), the arm is re-seeded (limb_seeds
   // directions, its joints outside the angle prior) and the most likely
-  // re-seed whose forearm is clear replaces it, even when the forearm
-  // inside explained the points better. Any frame with a pose, after the
-  // limb re-seeds. On the size bench such arms were tracked for tens of
-  // frames, supported (the walk at 20 %, seed 15: a forearm 1.4-6.6 cm from
-  // the spine on frames 0-18, 35-54 degrees off; at 10 %, seed 9: 0.6-5.2
-  // cm on frames 0-10, then 8-9.6 cm to frame 34), where the truth's
-  // forearms keep >= 11.8 cm (joints) away. 0.04 (7 cm at 1.75 m), not the
-  // start's 0.055: at 0.055 the rule also fired on forearms brushing the
-  // torso for a frame or two (the kicks 9.2-10.4 cm, moderate mask noise
-  // 9.6 cm), took clear re-seeds up to 0.09 nats/point less likely and made
-  // moderate noise 9 -> 15 frames > 100 mm (a value set between those
-  // runs); an arm that had just lost its support, re-seeded by the limb
-  // re-seeds into the torso, was taken out to worse places (20 % seeds 6, 7:
-  // 5 -> 8, 0 -> 4 frames), hence only supported arms; docs/results/size.md,
+  // re-seed whose forearm is clear replaces it if it is at least as likely.
+  // Any frame with a pose, after the limb re-seeds. On the size bench such
+  // arms were tracked for tens of frames, supported (the walk at 20 %, seed
+  // 15: a forearm 1.4-6.6 cm from the spine on frames 0-18, 35-54 degrees
+  // off; at 10 %, seed 9: 0.6-5.2 cm on frames 0-10, then 8-9.6 cm to frame
+  // 34), where the truth's forearms keep >= 11.8 cm (joints) away. 0.04 (7
+  // cm at 1.75 m), not the start's 0.055: at 0.055 the rule also fired on
+  // forearms brushing the torso for a frame or two (the kicks 9.2-10.4 cm,
+  // moderate mask noise 9.6 cm; a value set between those runs). Taken
+  // without the last two conditions, clear re-seeds of arms that had just
+  // lost their support or that the points preferred inside went to worse
+  // places (moderate noise 9 -> 15 frames > 100 mm at 0.055, kick27 12 -> 13
+  // and 20 % seeds 6, 7 5 -> 8, 0 -> 4 frames at 0.04); docs/results/size.md,
   // session 17. 0 disables; [0, 0.2).
   double arm_torso_clearance_fraction = 0.04;
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
