@@ -669,8 +669,9 @@ std::vector<Vec3> PointsWithTorsoPointsOnTheFoldedArm(const BodyModel& model, co
 TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   const WalkOptions walk;
-  const double clearance_m = TrackerOptions().arm_torso_clearance_fraction * model.height_m();
-  for (double fraction : {0.0, TrackerOptions().arm_torso_clearance_fraction}) {
+  constexpr double kOn = 0.04;  // the rule's value (off by default)
+  const double clearance_m = kOn * model.height_m();
+  for (double fraction : {0.0, kOn}) {
     TrackerOptions options;
     options.arm_torso_clearance_fraction = fraction;
     options.adapt_lengths = false;  // the model is the truth's
