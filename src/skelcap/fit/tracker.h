@@ -239,6 +239,30 @@ struct TrackerOptions {
   // prediction no longer says where it is (a wrong start's arm was held
   // there for 100 frames). 0 = never; >= 0.
   int prior_free_after_failures = 2;
+  // An arm held inside the torso by points there: when its forearm comes
+  // closer to the spine segment than this fraction of the height (at any of
+  // its samples, as InitOptions::torso_clearance_fraction judges a start's
+  // candidates) while neither of its segments lost its support on the
+  // frame (those are the limb re-seeds'), the arm is re-seeded (limb_seeds
+  // directions, its joints outside the angle prior) and the most likely
+  // re-seed whose forearm is clear replaces it if it is at least as likely.
+  // Any frame with a pose, after the limb re-seeds. On the size bench such
+  // arms were tracked for tens of frames, supported (the walk at 20 %, seed
+  // 15: a forearm 1.4-6.6 cm from the spine on frames 0-18, 35-54 degrees
+  // off; at 10 %, seed 9: 0.6-5.2 cm on frames 0-10, then 8-9.6 cm to frame
+  // 34), where the truth's forearms keep >= 11.8 cm (joints) away. 0.04 (7
+  // cm at 1.75 m), not the start's 0.055: at 0.055 the rule also fired on
+  // forearms brushing the torso for a frame or two (the kicks 9.2-10.4 cm,
+  // moderate mask noise 9.6 cm; a value set between those runs). Taken
+  // without the last two conditions, clear re-seeds of arms that had just
+  // lost their support or that the points preferred inside went to worse
+  // places (moderate noise 9 -> 15 frames > 100 mm at 0.055, kick27 12 -> 13
+  // and 20 % seeds 6, 7 5 -> 8, 0 -> 4 frames at 0.04); docs/results/size.md,
+  // session 17. Off by default: at 0.04 the size bench's walk at 20 %, seed
+  // 15 19 -> 0 frames with a bone > 30 degrees off and at 10 %, seed 9 35 -> 0,
+  // but strong mask noise 59.0 mm / 83 -> 60.7 mm / 85 frames > 100 mm (it
+  // fired on 17 of its frames). 0 disables; 0.04 on; [0, 0.2).
+  double arm_torso_clearance_fraction = 0.0;
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
   // Back-off: after the n-th failed re-seed in a row (the limb still
   // unsupported), a limb waits min(2^(n-1) - 1, limb_retry_frames) frames
@@ -555,6 +579,11 @@ class Tracker {
   bool ChainPatient(int chain) const;
   bool RecoverLimbs(const std::vector<Vec3>& points, const std::array<bool, kNumSegments>& limbs,
                     Pose* pose, FitSummary* fit, TrackResult* result);
+  // TrackerOptions::arm_torso_clearance_fraction: an arm whose forearm lies
+  // inside the torso at *pose is re-seeded (then *pose, *fit, the checks,
+  // the status and the message change); returns whether one was.
+  bool ClearArmsFromTorso(const std::vector<Vec3>& points, Pose* pose, FitSummary* fit,
+                          TrackResult* result);
   void Fill(const Pose& pose, TrackResult* result) const;
 
   // The length adaptation's collection and, when due, the adaptation itself

@@ -632,6 +632,88 @@ TEST(TrackerTest, AWalkerTrackedFacingBackwardsIsFlaggedAndTurnedRound) {
   }
 }
 
+// The right arm of `pose` folded across the belly (the forearm inside the
+// torso).
+Pose RightArmFolded(const BodyModel& model, Pose pose) {
+  PointSegment(model, kRUpperArm, Vec3(0.1, 0.35, -1.0), &pose);
+  PointSegment(model, kRForearm, Vec3(0.3, 1.0, 0.1), &pose);
+  return pose;
+}
+
+// Medial points sampled on `truth`, and those of `folded` within 6 cm of its
+// right forearm: points inside the torso that an arm lying there can hold
+// (the walk's hull gives the torso thick points there).
+std::vector<Vec3> PointsWithTorsoPointsOnTheFoldedArm(const BodyModel& model, const Pose& truth,
+                                                      const Pose& folded, std::mt19937* rng) {
+  std::vector<Vec3> points = SampleMedialPoints(model, truth, PointSamplingOptions(), rng);
+  Kinematics kin;
+  model.Forward(folded, &kin);
+  const Vec3 a = kin.start[kRForearm];
+  const Vec3 e = kin.tip[kRForearm] - a;
+  for (const Vec3& x : SampleMedialPoints(model, folded, PointSamplingOptions(), rng)) {
+    const double u = std::clamp((x - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    if ((x - a - u * e).norm() < 0.06) points.push_back(x);
+  }
+  return points;
+}
+
+// An arm held inside the torso by points there (the size bench's walk at
+// 20 %, seed 15: the right forearm 1.4-5.4 cm from the spine on frames 4-18,
+// "tracked" with 8-15 points of support, 35-54 degrees off): after frame 0 of
+// the synthetic walk the tracker's state is restored with the right arm
+// folded across the belly, and frames 1-8 are tracked on the walk's points
+// plus points where the folded forearm lies. With
+// TrackerOptions::arm_torso_clearance_fraction the arm is re-seeded out of
+// the torso on frame 1 and follows its own points; without it, it stays
+// inside, supported.
+TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
+  const BodyModel model(ModelSpec::Default(), 1.75);
+  const WalkOptions walk;
+  constexpr double kOn = 0.04;  // the rule's value (off by default)
+  const double clearance_m = kOn * model.height_m();
+  for (double fraction : {0.0, kOn}) {
+    TrackerOptions options;
+    options.arm_torso_clearance_fraction = fraction;
+    options.adapt_lengths = false;  // the model is the truth's
+    Tracker tracker(model, options);
+    std::mt19937 rng(7);
+    const TrackResult first = tracker.Step(
+        SampleMedialPoints(model, SyntheticWalkPose(model, walk, 0), PointSamplingOptions(), &rng));
+    ASSERT_TRUE(first.has_pose);
+    TrackerState st = tracker.state();
+    const Pose folded = RightArmFolded(model, Pose::FromParams(first.params));
+    ASSERT_TRUE(ArmInsideTorso(model, folded, clearance_m));
+    st.last = folded;
+    st.have_before_last = false;
+    Kinematics kin;
+    model.Forward(folded, &kin);
+    st.last_joints = model.Joints(kin);
+    tracker.Restore(st);
+    std::vector<bool> inside;
+    std::vector<double> wrist_error;
+    for (int f = 1; f <= 8; ++f) {
+      const Pose truth = SyntheticWalkPose(model, walk, f);
+      const TrackResult r = tracker.Step(
+          PointsWithTorsoPointsOnTheFoldedArm(model, truth, RightArmFolded(model, truth), &rng));
+      ASSERT_TRUE(r.has_pose);
+      inside.push_back(ArmInsideTorso(model, Pose::FromParams(r.params), clearance_m));
+      wrist_error.push_back((r.joints[kRWrist] - TruthJoints(model, truth)[kRWrist]).norm());
+      if (f == 1) std::printf("fraction %.3f, %s\n", fraction, r.BriefReport().c_str());
+    }
+    std::printf("fraction %.3f: a forearm inside the torso on %ld of frames 1-8; the right wrist "
+                "%.3f m off at frame 1, at most %.3f m\n",
+                fraction, std::count(inside.begin(), inside.end(), true), wrist_error[0],
+                *std::max_element(wrist_error.begin(), wrist_error.end()));
+    if (fraction > 0) {
+      EXPECT_EQ(std::count(inside.begin(), inside.end(), true), 0);
+      EXPECT_LT(*std::max_element(wrist_error.begin(), wrist_error.end()), 0.05);
+    } else {
+      EXPECT_TRUE(inside[0]);
+      EXPECT_GT(wrist_error[0], 0.2);
+    }
+  }
+}
+
 TEST(TrackerTest, ThinPointIndicesSpreadTheBudgetEvenly) {
   EXPECT_EQ(ThinPointIndices(10, 4), (std::vector<int>{0, 2, 5, 7}));
   EXPECT_EQ(ThinPointIndices(3, 5), (std::vector<int>{0, 1, 2}));  // under the budget: all
@@ -780,6 +862,11 @@ TEST(TrackerTest, BadOptionsThrow) {
   options.max_fit_points = options.fit.min_points - 1;  // a budget below the fit's minimum
   EXPECT_THROW(Tracker(model, options), Error);
   options.max_fit_points = -1;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options = TrackerOptions();
+  options.arm_torso_clearance_fraction = -0.01;
+  EXPECT_THROW(Tracker(model, options), Error);
+  options.arm_torso_clearance_fraction = 0.2;
   EXPECT_THROW(Tracker(model, options), Error);
 }
 
