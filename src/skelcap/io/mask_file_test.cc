@@ -172,15 +172,19 @@ TEST(MaskFileTest, OtherFilesTakeTheGeneralPathWithTheSamePixels) {
   s = PngSpec();
   s.bit_depth = 2;
   cases.push_back({"two_bit.png", s, &two_bit});
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.name);
-    const fs::path file = TmpFile(c.name);
-    WritePng(file, *c.image, c.spec);
+  // A file the grey-PNG path declines: read by cv::imread, the same pixels.
+  auto expect_general_path = [](const fs::path& file) {
     cv::Mat mask;
     MaskReadStats stats;
     ASSERT_TRUE(ReadBinaryMask(file, &mask, &stats));
     EXPECT_FALSE(stats.fast_path);
     EXPECT_TRUE(Equal(mask, Reference(file)));
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path file = TmpFile(c.name);
+    WritePng(file, *c.image, c.spec);
+    expect_general_path(file);
   }
   // Colour PNG, 16-bit grey, JPEG.
   cv::Mat colour;
@@ -193,11 +197,7 @@ TEST(MaskFileTest, OtherFilesTakeTheGeneralPathWithTheSamePixels) {
     SCOPED_TRACE(name);
     const fs::path file = TmpFile(name);
     ASSERT_TRUE(cv::imwrite(file.string(), image));
-    cv::Mat mask;
-    MaskReadStats stats;
-    ASSERT_TRUE(ReadBinaryMask(file, &mask, &stats));
-    EXPECT_FALSE(stats.fast_path);
-    EXPECT_TRUE(Equal(mask, Reference(file)));
+    expect_general_path(file);
   }
 }
 
