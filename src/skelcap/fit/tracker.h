@@ -258,11 +258,13 @@ struct TrackerOptions {
   // lost their support or that the points preferred inside went to worse
   // places (moderate noise 9 -> 15 frames > 100 mm at 0.055, kick27 12 -> 13
   // and 20 % seeds 6, 7 5 -> 8, 0 -> 4 frames at 0.04); docs/results/size.md,
-  // session 17. Off by default: at 0.04 the size bench's walk at 20 %, seed
-  // 15 19 -> 0 frames with a bone > 30 degrees off and at 10 %, seed 9 35 -> 0,
-  // but strong mask noise 59.0 mm / 83 -> 60.7 mm / 85 frames > 100 mm (it
-  // fired on 17 of its frames). 0 disables; 0.04 on; [0, 0.2).
-  double arm_torso_clearance_fraction = 0.0;
+  // session 17. On by default (0.04): the whole bench (`--seeds 15`) with it
+  // against without, frames with a bone > 30 degrees off per 100 at 10 / 20 /
+  // 30 %: 2.4 / 5.1 / 46.3 -> 0.1 / 3.7 / 42.3 (20 % seed 15 19 -> 0, 10 % seed
+  // 9 35 -> 0, 30 % seed 9 62 -> 20); the walk, the kicks, moderate noise and
+  // the colour images byte-identical; strong mask noise 59.0 mm / 83 -> 60.7 mm
+  // / 85 frames > 100 mm (it fires on 17 of its frames). 0 disables; [0, 0.2).
+  double arm_torso_clearance_fraction = 0.04;
   int limb_seeds = 6;                 // directions tried per unsupported limb; >= 1
   // Back-off: after the n-th failed re-seed in a row (the limb still
   // unsupported), a limb waits min(2^(n-1) - 1, limb_retry_frames) frames

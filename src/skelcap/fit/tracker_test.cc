@@ -669,7 +669,7 @@ std::vector<Vec3> PointsWithTorsoPointsOnTheFoldedArm(const BodyModel& model, co
 TEST(TrackerTest, AForearmInsideTheTorsoIsReseededOut) {
   const BodyModel model(ModelSpec::Default(), 1.75);
   const WalkOptions walk;
-  constexpr double kOn = 0.04;  // the rule's value (off by default)
+  constexpr double kOn = 0.04;  // the default
   const double clearance_m = kOn * model.height_m();
   for (double fraction : {0.0, kOn}) {
     TrackerOptions options;

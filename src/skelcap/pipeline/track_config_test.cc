@@ -94,9 +94,9 @@ TEST(TrackConfigTest, SegmentLengthErrorKnobIsReadAndChecked) {
 
 TEST(TrackConfigTest, ArmTorsoClearanceKeyIsReadAndChecked) {
   TrackOptions o;
-  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.0);  // off by default
-  LoadTrackConfigString("[tracker]\narm_torso_clearance_fraction = 0.04\n", "cfg", &o);
-  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.04);
+  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.04);  // on by default
+  LoadTrackConfigString("[tracker]\narm_torso_clearance_fraction = 0\n", "cfg", &o);
+  EXPECT_EQ(o.tracker.arm_torso_clearance_fraction, 0.0);
   EXPECT_NO_THROW(o.Check());
   o.tracker.arm_torso_clearance_fraction = 0.25;
   EXPECT_THROW(o.Check(), Error);
